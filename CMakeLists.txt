@@ -1,0 +1,102 @@
+cmake_minimum_required(VERSION 3.18)
+project(hydrofiber VERSION 0.1.0 LANGUAGES C
+        DESCRIPTION "Elastic fibers settling in Stokes flow with precise hydrodynamic interactions")
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(HF_TOP_LEVEL ON)
+else()
+  set(HF_TOP_LEVEL OFF)
+endif()
+
+option(HF_BUILD_SHARED   "Build the shared library"             ON)
+option(HF_BUILD_STATIC   "Build the static library"             ON)
+option(HF_BUILD_TESTS    "Build the cmocka test suite"          ${HF_TOP_LEVEL})
+option(HF_BUILD_EXAMPLES "Build the example programs"           ${HF_TOP_LEVEL})
+option(HF_WERROR         "Treat compiler warnings as errors"    ON)
+set(HF_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address;undefined")
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+if(NOT HF_BUILD_SHARED AND NOT HF_BUILD_STATIC)
+  message(FATAL_ERROR "hydrofiber: enable at least one of HF_BUILD_SHARED, HF_BUILD_STATIC")
+endif()
+
+# ---- dependencies (Debian: libopenblas-dev liblapacke-dev libcmocka-dev pkg-config) ----
+find_package(PkgConfig)
+if(NOT PKG_CONFIG_FOUND)
+  message(FATAL_ERROR "hydrofiber: pkg-config not found (Debian: apt-get install pkg-config)")
+endif()
+pkg_check_modules(HF_OPENBLAS IMPORTED_TARGET openblas)
+if(NOT HF_OPENBLAS_FOUND)
+  message(FATAL_ERROR "hydrofiber: OpenBLAS not found (Debian: apt-get install libopenblas-dev)")
+endif()
+pkg_check_modules(HF_LAPACKE IMPORTED_TARGET lapacke)
+if(NOT HF_LAPACKE_FOUND)
+  message(FATAL_ERROR "hydrofiber: LAPACKE not found (Debian: apt-get install liblapacke-dev)")
+endif()
+
+# ---- warnings and sanitizers, per target ----
+add_library(hf_build_flags INTERFACE)
+target_compile_options(hf_build_flags INTERFACE
+  $<$<COMPILE_LANG_AND_ID:C,GNU,Clang>:-Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes>
+  $<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang>:-Wall -Wextra>)
+if(HF_WERROR)
+  target_compile_options(hf_build_flags INTERFACE $<$<COMPILE_LANG_AND_ID:C,GNU,Clang>:-Werror>)
+endif()
+if(HF_SANITIZE)
+  string(REPLACE ";" "," _hf_san "${HF_SANITIZE}")
+  target_compile_options(hf_build_flags INTERFACE -fsanitize=${_hf_san} -fno-omit-frame-pointer
+                         -fno-sanitize-recover=all)
+  target_link_options(hf_build_flags INTERFACE -fsanitize=${_hf_san})
+endif()
+
+configure_file(include/hydrofiber/version.h.in
+               ${PROJECT_BINARY_DIR}/include/hydrofiber/version.h @ONLY)
+
+add_subdirectory(lib)
+
+if(HF_BUILD_TESTS)
+  include(CTest)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(HF_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+
+# ---- install: headers, scenes, pkg-config, CMake package ----
+install(FILES include/hydrofiber.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/hydrofiber DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+        FILES_MATCHING PATTERN "*.h")
+install(FILES ${PROJECT_BINARY_DIR}/include/hydrofiber/version.h
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/hydrofiber)
+install(DIRECTORY examples/scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/hydrofiber/scenes
+        FILES_MATCHING PATTERN "*.scene")
+
+if(IS_ABSOLUTE "${CMAKE_INSTALL_LIBDIR}")
+  set(HF_PC_LIBDIR "${CMAKE_INSTALL_LIBDIR}")
+else()
+  set(HF_PC_LIBDIR "\${prefix}/${CMAKE_INSTALL_LIBDIR}")
+endif()
+if(IS_ABSOLUTE "${CMAKE_INSTALL_INCLUDEDIR}")
+  set(HF_PC_INCLUDEDIR "${CMAKE_INSTALL_INCLUDEDIR}")
+else()
+  set(HF_PC_INCLUDEDIR "\${prefix}/${CMAKE_INSTALL_INCLUDEDIR}")
+endif()
+configure_file(pkgconfig/hydrofiber.pc.in ${PROJECT_BINARY_DIR}/hydrofiber.pc @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/hydrofiber.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+
+install(EXPORT hydrofiberTargets NAMESPACE hydrofiber::
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hydrofiber)
+configure_package_config_file(lib/cmake/hydrofiberConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/hydrofiberConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hydrofiber)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/hydrofiberConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/hydrofiberConfig.cmake
+              ${PROJECT_BINARY_DIR}/hydrofiberConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hydrofiber)

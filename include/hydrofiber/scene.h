@@ -1,0 +1,104 @@
+/**
+ * @file scene.h
+ * @brief Scenes: a text description of a system and of how to run it.
+ *
+ * A scene holds every physical parameter (bead radius, viscosity, bead
+ * weight, stretching and bending constants, fibers) and the run settings
+ * (mobility model, stepper, tolerances, end time, output interval, stopping
+ * distance). It is read from a scene file (format in docs/scene-format.md),
+ * modified key by key (hf_scene_set(), as the CLI does for its options), and
+ * run by hf_scene_run(), which writes the output files. The CLI, the examples
+ * and the Fortran module share this one implementation.
+ *
+ * Angles in scene files are in degrees.
+ */
+#ifndef HYDROFIBER_SCENE_H
+#define HYDROFIBER_SCENE_H
+
+#include <stddef.h>
+#include "hydrofiber/common.h"
+#include "hydrofiber/mobility.h"
+#include "hydrofiber/stepper.h"
+#include "hydrofiber/system.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Opaque scene. */
+typedef struct hf_scene hf_scene;
+
+/**
+ * @brief Progress callback of hf_scene_run(): called after accepted steps
+ * (at most about ten times a second of work is not guaranteed; the caller
+ * throttles). Return nonzero to stop the run (::HF_EUSER).
+ */
+typedef int (*hf_progress_fn)(double t, double t_end, void *user_data);
+
+/** @brief Create a scene with built-in defaults and no fibers. */
+HF_API int hf_scene_create(hf_scene **out);
+/** @brief Destroy a scene and set *sc to NULL. Accepts NULL. */
+HF_API void hf_scene_destroy(hf_scene **sc);
+/** @brief Status and message of the last failure; parse messages name file and line. */
+HF_API int hf_scene_last_error(const hf_scene *sc, const char **msg);
+
+/**
+ * @brief Read a scene file; its keys override the current values, its fibers
+ * are appended. On failure (::HF_EIO, ::HF_EPARSE) the scene is unchanged and
+ * the message is "FILE:LINE: ...".
+ */
+HF_API int hf_scene_load_file(hf_scene *sc, const char *path);
+
+/** @brief As hf_scene_load_file() from a string; @p name labels messages. */
+HF_API int hf_scene_parse_string(hf_scene *sc, const char *text, const char *name);
+
+/**
+ * @brief Set one key (any key of the scene format) from its text value, as a
+ * line "key = value" of a scene file would. ::HF_EPARSE / ::HF_EINVAL on a
+ * bad key or value, with a message.
+ */
+HF_API int hf_scene_set(hf_scene *sc, const char *key, const char *value);
+
+/**
+ * @brief The current value of a key as text (as it would be written in a
+ * scene file) into buf[len]. ::HF_EINVAL for an unknown key, ::HF_EDIM if
+ * buf is too small.
+ */
+HF_API int hf_scene_get(const hf_scene *sc, const char *key, char *buf, size_t len);
+
+/** @brief Number of fibers in the scene. */
+HF_API size_t hf_scene_num_fibers(const hf_scene *sc);
+
+/** @brief Build the system the scene describes (beads, radius, viscosity, potentials). */
+HF_API int hf_scene_build_system(hf_scene *sc, hf_system **out);
+/** @brief Create the scene's mobility evaluator. */
+HF_API int hf_scene_build_mobility(hf_scene *sc, hf_mobility **out);
+/** @brief Create the scene's stepper for sys and mob, with the scene's tolerances, dt and stop distance. */
+HF_API int hf_scene_build_stepper(hf_scene *sc, hf_system *sys, hf_mobility *mob,
+                                  hf_stepper **out);
+
+/**
+ * @brief Run the scene and write its outputs into directory @p outdir
+ * (created if missing): observables.csv (every dt_out and at the stop),
+ * run.txt (resolved parameters, library version, models, tolerances,
+ * statistics), final.scene (a scene file that continues the run), and with
+ * key trajectory = 1 also trajectory.xyz (extended XYZ).
+ * @param progress   optional progress callback (NULL: none)
+ * @param t_final    optional output: the time reached
+ * @param stop       optional output: ::hf_stop_reason
+ * @return ::HF_OK or the failure status (the files written so far are kept,
+ *         final.scene holds the last accepted state).
+ */
+HF_API int hf_scene_run(hf_scene *sc, const char *outdir, hf_progress_fn progress,
+                        void *user_data, double *t_final, int *stop);
+
+/**
+ * @brief Write the scene (all keys with their current values and all fibers)
+ * to a scene file at @p path.
+ */
+HF_API int hf_scene_write_file(const hf_scene *sc, const char *path);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,144 @@
+/**
+ * @file system.h
+ * @brief Fiber systems: beads, fibers, bead radius, viscosity, forces.
+ *
+ * A system holds M beads (centres as xyz-interleaved `double[3M]`), grouped
+ * into fibers that are contiguous bead ranges, the bead radius a and the fluid
+ * viscosity eta, a list of potentials (potential.h) and an optional user force
+ * callback. Units are any consistent set; the paper's scenes use d = 2a = 1,
+ * N m g = 1 and pi eta = 1 (model.md §3).
+ *
+ * Thread safety: a system must not be used by two threads at once; separate
+ * systems are independent.
+ */
+#ifndef HYDROFIBER_SYSTEM_H
+#define HYDROFIBER_SYSTEM_H
+
+#include <stddef.h>
+#include "hydrofiber/common.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Opaque fiber system. */
+typedef struct hf_system hf_system;
+
+/**
+ * @brief User force callback: adds forces into @p f_accum.
+ * @param t         time
+ * @param nbeads    number of beads M
+ * @param x         bead centres, `double[3M]`, xyz-interleaved
+ * @param f_accum   forces `double[3M]`; add to it, do not overwrite
+ * @param user_data the pointer given to hf_system_set_force_fn()
+ * @return 0 to go on, > 0 to ask for a smaller step (the trial step is
+ *         rejected; fixed-step steppers stop with ::HF_ESTEP), < 0 to stop
+ *         (the call returns ::HF_EUSER).
+ */
+typedef int (*hf_force_fn)(double t, size_t nbeads, const double *x, double *f_accum,
+                           void *user_data);
+
+/**
+ * @brief Create an empty system (no beads, no potentials).
+ * Defaults: radius 0.5, viscosity 1/pi (the paper's units).
+ * @param[out] out  the new system, or NULL on failure
+ * @return ::HF_OK, ::HF_EINVAL (out NULL), ::HF_ENOMEM
+ */
+HF_API int hf_system_create(hf_system **out);
+
+/** @brief Destroy a system and set *sys to NULL. Accepts NULL and *sys == NULL. */
+HF_API void hf_system_destroy(hf_system **sys);
+
+/**
+ * @brief Status and message of the last failure on this system.
+ * @param[in]  sys  the system (NULL gives ::HF_EINVAL and "NULL handle")
+ * @param[out] msg  if not NULL, a view of the message, valid until the next call on sys
+ * @return the status of the last failed call, or ::HF_OK
+ */
+HF_API int hf_system_last_error(const hf_system *sys, const char **msg);
+
+/** @brief Set the bead radius a (> 0, finite; length). */
+HF_API int hf_system_set_radius(hf_system *sys, double radius);
+/** @brief Set the fluid viscosity eta (> 0, finite; force·time/length²). */
+HF_API int hf_system_set_viscosity(hf_system *sys, double viscosity);
+/** @brief Bead radius a. Returns 0 for a NULL system. */
+HF_API double hf_system_radius(const hf_system *sys);
+/** @brief Fluid viscosity eta. Returns 0 for a NULL system. */
+HF_API double hf_system_viscosity(const hf_system *sys);
+
+/**
+ * @brief Append a fiber of @p nbeads beads with the given centres.
+ * @param sys     the system
+ * @param nbeads  number of beads (>= 1)
+ * @param x       centres `double[3*nbeads]`, copied; must be finite
+ * @return ::HF_OK, ::HF_EINVAL, ::HF_ENOMEM
+ */
+HF_API int hf_system_add_fiber(hf_system *sys, size_t nbeads, const double *x);
+
+/**
+ * @brief Append a straight fiber (model.md §4).
+ *
+ * Beads r_n = c + (n - (N+1)/2) l u, n = 1..N, with
+ * u = (sin theta cos phi, sin theta sin phi, cos theta): theta from +z to the
+ * end-to-end vector, phi from +x to its projection on the xy plane.
+ * @param centre      centre of mass c, `double[3]`
+ * @param theta, phi  orientation angles in radians
+ * @param nbeads      N >= 1
+ * @param bond_length l > 0
+ */
+HF_API int hf_system_add_straight_fiber(hf_system *sys, const double *centre, double theta,
+                                        double phi, size_t nbeads, double bond_length);
+
+/** @brief Number of beads M (0 for NULL). */
+HF_API size_t hf_system_num_beads(const hf_system *sys);
+/** @brief Number of fibers (0 for NULL). */
+HF_API size_t hf_system_num_fibers(const hf_system *sys);
+
+/**
+ * @brief Bead range of fiber @p k: beads [*first, *first + *count).
+ * @return ::HF_OK, ::HF_EINVAL, ::HF_EDIM (k out of range)
+ */
+HF_API int hf_system_fiber_range(const hf_system *sys, size_t k, size_t *first, size_t *count);
+
+/**
+ * @brief View of the bead centres `double[3M]`; valid until the system's
+ * beads are changed (add_fiber, set_positions, a stepper step). NULL if empty.
+ */
+HF_API const double *hf_system_positions(const hf_system *sys);
+
+/**
+ * @brief Overwrite all bead centres.
+ * @param x `double[3M]`, copied; must be finite (else ::HF_EINVAL, nothing changed)
+ */
+HF_API int hf_system_set_positions(hf_system *sys, const double *x);
+
+/**
+ * @brief Install (or, with fn NULL, remove) the user force callback.
+ * It is called after the potentials at every force evaluation.
+ */
+HF_API int hf_system_set_force_fn(hf_system *sys, hf_force_fn fn, void *user_data);
+
+/**
+ * @brief Total forces on all beads at positions @p x and time @p t.
+ *
+ * Sum of all potentials' forces (-dU/dx) plus the user callback.
+ * @param x  centres `double[3M]` (NULL: the system's own positions)
+ * @param f  output `double[3M]`
+ * @return ::HF_OK; ::HF_EDOMAIN when a bond is outside its window (model.md
+ *         §2) or a force is not finite; ::HF_ESTEP when the callback asked for a
+ *         smaller step; ::HF_EUSER when it asked to stop. On failure f is
+ *         unspecified; the message names the bead or bond.
+ */
+HF_API int hf_system_forces(hf_system *sys, double t, const double *x, double *f);
+
+/**
+ * @brief Total elastic and external potential energy at @p x (NULL: own positions).
+ * The user callback contributes no energy.
+ * @return ::HF_OK or ::HF_EDOMAIN (bond outside its window)
+ */
+HF_API int hf_system_energy(hf_system *sys, const double *x, double *energy);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,150 @@
+/* Elastic and external potentials: energies and forces (-dU/dx). */
+#include <math.h>
+#include <string.h>
+
+#include "internal/system_impl.h"
+
+static inline void sub3(const double *a, const double *b, double *out) {
+  out[0] = a[0] - b[0];
+  out[1] = a[1] - b[1];
+  out[2] = a[2] - b[2];
+}
+static inline double dot3(const double *a, const double *b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+static inline void cross3(const double *a, const double *b, double *out) {
+  out[0] = a[1] * b[2] - a[2] * b[1];
+  out[1] = a[2] * b[0] - a[0] * b[2];
+  out[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+int hf__potential_is_inert(const hf__potential *p) {
+  switch (p->kind) {
+  case HF__POT_FENE:
+  case HF__POT_HARMONIC:
+  case HF__POT_BENDING:
+    return p->p[0] == 0.0;
+  case HF__POT_CONSTANT_FORCE:
+    return p->p[0] == 0.0 && p->p[1] == 0.0 && p->p[2] == 0.0;
+  }
+  return 1;
+}
+
+/* Stretching of every bond: FENE-like or harmonic. */
+static int eval_bonds(const hf__potential *p, const hf_system *sys, const double *x, double *f,
+                      double *U, hf__error *err) {
+  const int fene = p->kind == HF__POT_FENE;
+  const double k = p->p[0], l0 = p->p[1], delta = fene ? p->p[2] : 0.0;
+  double energy = 0.0;
+  for (size_t fib = 0; fib < sys->nfibers; fib++) {
+    for (size_t n = sys->fiber_off[fib]; n + 1 < sys->fiber_off[fib + 1]; n++) {
+      double b[3];
+      sub3(x + 3 * (n + 1), x + 3 * n, b);
+      const double l = sqrt(dot3(b, b));
+      double dUdl;
+      if (fene) {
+        const double e = (l - l0) / delta;
+        if (!(fabs(e) < 1.0))
+          return hf__fail(err, HF_EDOMAIN,
+                          "bond %zu-%zu of fiber %zu has length %.17g outside the "
+                          "finite-extension window (%.17g, %.17g)",
+                          n - sys->fiber_off[fib], n + 1 - sys->fiber_off[fib], fib, l,
+                          l0 - delta, l0 + delta);
+        const double one_m = (1.0 - e) * (1.0 + e); /* accurate near |e| = 1 */
+        dUdl = k * (l - l0) / one_m;
+        energy += -0.5 * k * delta * delta * log(one_m);
+      } else {
+        dUdl = k * (l - l0);
+        energy += 0.5 * k * (l - l0) * (l - l0);
+      }
+      if (f != NULL) {
+        if (!(l > 0.0))
+          return hf__fail(err, HF_EDOMAIN, "beads %zu and %zu of fiber %zu coincide",
+                          n - sys->fiber_off[fib], n + 1 - sys->fiber_off[fib], fib);
+        const double s = dUdl / l;
+        for (int a = 0; a < 3; a++) {
+          f[3 * n + a] += s * b[a];
+          f[3 * (n + 1) + a] -= s * b[a];
+        }
+      }
+    }
+  }
+  if (U != NULL) *U += energy;
+  return HF_OK;
+}
+
+/* beta / sin(beta), smooth at beta = 0 (series below 1e-4: error < 1e-17). */
+static double beta_over_sin(double beta, double sinb) {
+  if (beta < 1e-4) return 1.0 + beta * beta / 6.0;
+  return beta / sinb;
+}
+
+/* Bending U = C sum beta^2 with C = A/(2 l0), beta = atan2(|a x b|, a.b). */
+static int eval_bending(const hf__potential *p, const hf_system *sys, const double *x, double *f,
+                        double *U, hf__error *err) {
+  const double C = p->p[0] / (2.0 * p->p[1]);
+  double energy = 0.0;
+  for (size_t fib = 0; fib < sys->nfibers; fib++) {
+    const size_t first = sys->fiber_off[fib], last = sys->fiber_off[fib + 1];
+    for (size_t n = first + 1; n + 1 < last; n++) {
+      double a[3], b[3], w[3];
+      sub3(x + 3 * n, x + 3 * (n - 1), a);
+      sub3(x + 3 * (n + 1), x + 3 * n, b);
+      cross3(a, b, w);
+      const double c = dot3(a, b), s = sqrt(dot3(w, w));
+      const double la = sqrt(dot3(a, a)), lb = sqrt(dot3(b, b));
+      if (!(la > 0.0 && lb > 0.0))
+        return hf__fail(err, HF_EDOMAIN, "bead %zu of fiber %zu coincides with a neighbour",
+                        n - first, fib);
+      const double beta = atan2(s, c);
+      energy += C * beta * beta;
+      if (f == NULL) continue;
+      /* dbeta = (c ds - s dc) / (la lb)^2 with ds/da = (b x w)/s, ds/db = (w x a)/s.
+       * beta/s = g/(la lb) stays finite as the chain straightens. */
+      const double lalb = la * lb, den = lalb * lalb;
+      const double beta_over_s = s > 0.0 ? beta_over_sin(beta, s / lalb) / lalb : 1.0 / lalb;
+      double bw[3], wa[3];
+      cross3(b, w, bw);
+      cross3(w, a, wa);
+      double dUda[3], dUdb[3];
+      for (int k = 0; k < 3; k++) {
+        dUda[k] = 2.0 * C * (c * beta_over_s * bw[k] - beta * b[k]) / den;
+        dUdb[k] = 2.0 * C * (c * beta_over_s * wa[k] - beta * a[k]) / den;
+      }
+      for (int k = 0; k < 3; k++) {
+        f[3 * (n - 1) + k] += dUda[k];
+        f[3 * n + k] -= dUda[k] - dUdb[k];
+        f[3 * (n + 1) + k] -= dUdb[k];
+      }
+    }
+  }
+  if (U != NULL) *U += energy;
+  return HF_OK;
+}
+
+static int eval_constant(const hf__potential *p, const hf_system *sys, const double *x,
+                         double *f, double *U) {
+  double energy = 0.0;
+  for (size_t n = 0; n < sys->nbeads; n++) {
+    if (f != NULL)
+      for (int a = 0; a < 3; a++) f[3 * n + a] += p->p[a];
+    energy -= dot3(p->p, x + 3 * n);
+  }
+  if (U != NULL) *U += energy;
+  return HF_OK;
+}
+
+int hf__potential_eval(const hf__potential *p, const hf_system *sys, const double *x,
+                       double *f, double *U, hf__error *err) {
+  if (hf__potential_is_inert(p)) return HF_OK;
+  switch (p->kind) {
+  case HF__POT_FENE:
+  case HF__POT_HARMONIC:
+    return eval_bonds(p, sys, x, f, U, err);
+  case HF__POT_BENDING:
+    return eval_bending(p, sys, x, f, U, err);
+  case HF__POT_CONSTANT_FORCE:
+    return eval_constant(p, sys, x, f, U);
+  }
+  return hf__fail(err, HF_EINVAL, "unknown potential kind %d", (int)p->kind);
+}

@@ -1,0 +1,35 @@
+/* Internals of mobility evaluators: a small vtable behind the opaque handle. */
+#ifndef HF_MOBILITY_IMPL_H
+#define HF_MOBILITY_IMPL_H
+
+#include "hydrofiber/mobility.h"
+#include "internal/hf_internal.h"
+
+typedef struct hf__mobility_ops {
+  const char *name;
+  /* Required: u = M(x) f for torque-free beads. Inputs are checked finite. */
+  int (*apply)(hf_mobility *m, size_t n, const double *x, const double *f, double *u);
+  /* Required: dense 3n x 3n translational mobility, row-major. */
+  int (*matrix)(hf_mobility *m, size_t n, const double *x, double *mat);
+  /* Optional: dense 6n x 6n grand mobility, bead by bead (U, Omega) vs (F, T). */
+  int (*grand)(hf_mobility *m, size_t n, const double *x, double *mat);
+  /* Optional: release impl. */
+  void (*destroy)(void *impl);
+} hf__mobility_ops;
+
+struct hf_mobility {
+  const hf__mobility_ops *ops;
+  void *impl;
+  double radius, viscosity;
+  size_t nevals;
+  hf__error err;
+};
+
+extern const hf__mobility_ops hf__rpy_ops;
+extern const hf__mobility_ops hf__free_ops;
+
+/* 3x3 RPY pair block for centre difference r (length units), written with
+ * the given row stride into out; mu0 = 1/(6 pi eta a). */
+void hf__rpy_block(const double *r, double a, double mu0, double *out, size_t stride);
+
+#endif

@@ -1,0 +1,44 @@
+/* The system's internals, shared by the core, the steppers and the scenes. */
+#ifndef HF_SYSTEM_IMPL_H
+#define HF_SYSTEM_IMPL_H
+
+#include "hydrofiber/system.h"
+#include "internal/hf_internal.h"
+
+typedef enum hf__potential_kind {
+  HF__POT_FENE,
+  HF__POT_HARMONIC,
+  HF__POT_BENDING,
+  HF__POT_CONSTANT_FORCE
+} hf__potential_kind;
+
+/* One entry of a system's potential list. Parameters by kind:
+ * FENE: p[0] = k, p[1] = l0, p[2] = delta; HARMONIC: k, l0;
+ * BENDING: p[0] = A, p[1] = l0; CONSTANT_FORCE: p[0..2] = force. */
+typedef struct hf__potential {
+  hf__potential_kind kind;
+  double p[3];
+} hf__potential;
+
+struct hf_system {
+  hf__error err;
+  double radius, viscosity;
+  size_t nbeads, bead_cap;
+  double *x;            /* 3*nbeads */
+  size_t nfibers, fiber_cap;
+  size_t *fiber_off;    /* nfibers + 1 offsets, fiber k = [off[k], off[k+1]) */
+  hf__potential *pot;
+  size_t npot, pot_cap;
+  hf_force_fn user_fn;
+  void *user_data;
+};
+
+/* Add the forces (f may be NULL) and energy (U may be NULL) of one potential
+ * at positions x into f and *U. Returns HF_OK or HF_EDOMAIN (message in err). */
+int hf__potential_eval(const hf__potential *p, const hf_system *sys, const double *x,
+                       double *f, double *U, hf__error *err);
+
+/* True when the potential cannot contribute (zero stiffness or force). */
+int hf__potential_is_inert(const hf__potential *p);
+
+#endif

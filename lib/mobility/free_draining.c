@@ -1,0 +1,22 @@
+/* Free draining: every bead moves with its own Stokes drag, M = I/(6 pi eta a).
+ * The baseline that shows what hydrodynamic interactions change. */
+#include <string.h>
+
+#include "internal/mobility_impl.h"
+
+static int free_apply(hf_mobility *m, size_t n, const double *x, const double *f, double *u) {
+  (void)x;
+  const double mu0 = 1.0 / (6.0 * HF_PI * m->viscosity * m->radius);
+  for (size_t i = 0; i < 3 * n; i++) u[i] = mu0 * f[i];
+  return HF_OK;
+}
+
+static int free_matrix(hf_mobility *m, size_t n, const double *x, double *mat) {
+  (void)x;
+  const double mu0 = 1.0 / (6.0 * HF_PI * m->viscosity * m->radius);
+  memset(mat, 0, 9 * n * n * sizeof *mat);
+  for (size_t i = 0; i < 3 * n; i++) mat[i * 3 * n + i] = mu0;
+  return HF_OK;
+}
+
+const hf__mobility_ops hf__free_ops = {"free", free_apply, free_matrix, NULL, NULL};

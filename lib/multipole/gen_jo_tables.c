@@ -1,0 +1,259 @@
+/* Generator of lib/multipole/jo_tables.c: coefficient tables of the equal-sphere
+ * Jeffrey-Onishi (1984) resistance functions. Build-time tool, not part of the library.
+ *
+ *   hf_gen_jo_tables OUT.c [K]      (K = number of series terms, default GEN_K)
+ *
+ * 1. Recurrences of multipole.md 7.1. For lambda = 1 the coefficients of the three-index
+ *    recurrences depend on (n, s) only, so the sums over p + q = k collapse exactly:
+ *    S_{n,k} = sum_{p+q=k} P_{n,p,q} obeys the same recurrence with the last two indices
+ *    replaced by their sum, and f_k = 2^k S_{1,k}. Cost O(K^3) instead of O(K^4).
+ *    Everything in long double (the f_k / 4^k stay O(1), the S_{n,k} fit easily).
+ * 2. rho_m = sigma * f_m / 4^m - (coefficient of q^m of the singular part S_f), i.e. the
+ *    coefficients of the regular remainder R_f = F - S_f as a series in q = 2/s.
+ * 3. Near contact (xi = s - 2 <= HF__JO_XI_SW): node values of R_f at Chebyshev points,
+ *    x- and c-functions from the exact bispherical solutions (Stimson & Jeffery 1926;
+ *    Maude 1961 / Brenner 1961; Jeffery 1915), y-functions from the K-term series of rho_m.
+ *    Chebyshev coefficients by the discrete cosine transform. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "internal/jeffrey_onishi.h"
+
+#ifndef GEN_K
+#define GEN_K 1200
+#endif
+
+typedef long double R;
+#define HF_PI_L 3.141592653589793238462643383279502884L
+
+static int K;
+static size_t ix(int n, int k) { return (size_t)n * (size_t)(K + 1) + (size_t)k; }
+static R get(const R *A, int n, int k) { return k < 0 ? 0.0L : A[ix(n, k)]; }
+
+enum { FAM_XA, FAM_Y, FAM_YC, FAM_XC };
+
+/* Fill a1[k] = S^P_{1,k} / 2^k and a2[k] = S^Q_{1,k} / 2^k (so f_k / 4^k = a1, and
+ * f^YB_k / 4^k = 2 a2, f^YC_k / 4^k = a2). */
+static int recur(int fam, R *a1, R *a2)
+{
+  size_t sz = (size_t)(K + 3) * (size_t)(K + 1);
+  R *P = calloc(sz, sizeof(R)), *Q = calloc(sz, sizeof(R)), *V = calloc(sz, sizeof(R));
+  if (!P || !Q || !V) { free(P); free(Q); free(V); return -1; }
+  if (fam == FAM_XA || fam == FAM_Y || fam == FAM_XC) P[ix(1, 0)] = 1.0L;
+  if (fam == FAM_XA || fam == FAM_Y) V[ix(1, 0)] = 1.0L;
+  if (fam == FAM_YC) Q[ix(1, 0)] = 1.0L;
+  for (int k = 1; k <= K; k++) {
+    for (int n = 1; n <= k + 1; n++) {
+      R nn = n, p = 0, q = 0, v = 0;
+      R c0 = 1.0L; /* C(n+s, n) built incrementally; C(n+s, n+1) = C(n+s, n) s/(n+1) */
+      for (int s = 1; s <= k - n + 1; s++) {
+        R ss = s;
+        c0 *= (nn + ss) / ss;
+        if (fam == FAM_XA) {
+          p += c0 * (nn * (2 * nn + 1) * (2 * nn * ss - nn - ss + 2) /
+                         (2 * (nn + 1) * (2 * ss - 1) * (nn + ss)) * get(P, s, k - n - s + 1)
+                     - nn * (2 * nn - 1) / (2 * (nn + 1)) * get(P, s, k - n - s - 1)
+                     - nn * (4 * nn * nn - 1) / (2 * (nn + 1) * (2 * ss + 1)) * get(V, s, k - n - s - 1));
+          v += c0 * get(P, s, k - n - s - 1);
+        } else if (fam == FAM_Y || fam == FAM_YC) {
+          R c1 = c0 * ss / (nn + 1);
+          p += c1 * ((2 * nn + 1) / (2 * (nn + 1)) * (3 * (nn + ss) - (nn * ss + 1) * (2 * nn * ss - ss - nn + 2)) /
+                         (ss * (nn + ss) * (2 * ss - 1)) * get(P, s, k - n - s + 1)
+                     + nn * (2 * nn - 1) / (2 * (nn + 1)) * get(P, s, k - n - s - 1)
+                     + nn * (4 * nn * nn - 1) / (2 * (nn + 1) * (2 * ss + 1)) * get(V, s, k - n - s - 1)
+                     - 2 * (4 * nn * nn - 1) / (3 * (nn + 1)) * get(Q, s, k - n - s));
+          q += c1 * (ss / (nn + 1) * get(Q, s, k - s - n - 1) - 3 / (2 * nn * ss * (nn + 1)) * get(P, s, k - s - n));
+          v += c1 * get(P, s, k - n - s - 1);
+        } else {
+          p += c0 * ss / (nn + 1) * get(P, s, k - s - n - 1);
+        }
+      }
+      P[ix(n, k)] = p;
+      Q[ix(n, k)] = q;
+      V[ix(n, k)] = (fam == FAM_XA) ? p - 2 * nn / ((nn + 1) * (2 * nn + 3)) * v
+                                    : p + 2 * nn / ((nn + 1) * (2 * nn + 3)) * v;
+    }
+  }
+  for (int k = 0; k <= K; k++) {
+    a1[k] = ldexpl(P[ix(1, k)], -k);
+    a2[k] = ldexpl(Q[ix(1, k)], -k);
+  }
+  free(P); free(Q); free(V);
+  return 0;
+}
+
+/* ---- exact bispherical solutions, s = 2 cosh(alpha) ---- */
+
+/* 2 sinh(x) - N sinh(2 alpha), x = N alpha, without cancellation for small x. */
+static R dbren(R N, R al)
+{
+  R x = N * al;
+  if (x > 1.0L) return 2 * sinhl(x) - N * sinhl(2 * al);
+  R sum = 0, a2 = al * al, apow = al, fact = 1, Np = N, p2 = 1;
+  for (int k = 1; k < 40; k++) {
+    apow *= a2; Np *= N * N; p2 *= 4; fact *= (R)(2 * k) * (R)(2 * k + 1);
+    R term = 2 * apow * (Np - N * p2) / fact;
+    sum += term;
+    if (fabsl(term) < 1e-24L * fabsl(sum)) break;
+  }
+  return sum;
+}
+
+/* X11A + X12A (equal velocities, Stimson & Jeffery), X11A - X12A (approach, Maude/Brenner),
+ * X11C - X12C (counter-rotation) and X11C + X12C (co-rotation) (Jeffery 1915). */
+static void bispherical(R xi, R out[4])
+{
+  R sha = sqrtl(xi * (4 + xi)) / 2, al = asinhl(sha);
+  R s2a = sinhl(2 * al), sha2 = sha * sha;
+  R lsj = 0, lb = 0;
+  for (int n = 1; n < 10000000; n++) {
+    R N = 2 * n + 1, x = N * al, w = (R)n * (n + 1) / ((R)(2 * n - 1) * (2 * n + 3));
+    R D = 2 * sinhl(x) + N * s2a;
+    R tsj = w * (-2 * expm1l(-x) + N * s2a + N * N * sha2) / D;
+    R tb = w * (2 + 2 * expl(-x) + N * N * sha2 + N * s2a) / dbren(N, al);
+    lsj += tsj; lb += tb;
+    if (x > 60 && fabsl(tb) < 1e-23L * lb) break;
+  }
+  lsj *= 4 * sha / 3; lb *= 4 * sha / 3;
+  R cm = 0, cp = 0;
+  for (int n = 1; n < 10000000; n++) {
+    R r = sha / sinhl(n * al), t3 = r * r * r;
+    cm += t3; cp += (n % 2) ? t3 : -t3;
+    if (t3 < 1e-24L) break;
+  }
+  out[0] = lsj; out[1] = lb; out[2] = cm; out[3] = cp;
+}
+
+static void write_table(FILE *fp, const char *name, int n1, int n2, double *v)
+{
+  fprintf(fp, "const double %s[HF__JO_NFUNC][%s] = {\n", name, n2 == HF__JO_NRHO ? "HF__JO_NRHO" : "HF__JO_NCHEB");
+  for (int f = 0; f < n1; f++) {
+    fprintf(fp, "  {");
+    for (int i = 0; i < n2; i++)
+      fprintf(fp, "%s%.17e,", (i % 3 == 0) ? "\n    " : " ", v[f * n2 + i]);
+    fprintf(fp, "\n  },\n");
+  }
+  fprintf(fp, "};\n\n");
+}
+
+int main(int argc, char **argv)
+{
+  if (argc < 2) {
+    fprintf(stderr, "usage: %s OUT.c [K]\n", argv[0]);
+    return 2;
+  }
+  K = (argc > 2) ? atoi(argv[2]) : GEN_K;
+  if (K < HF__JO_MMAX + 1) {
+    fprintf(stderr, "K must be > %d\n", HF__JO_MMAX);
+    return 2;
+  }
+  R *seq[6];
+  for (int i = 0; i < 6; i++) seq[i] = calloc((size_t)K + 1, sizeof(R));
+  R *tmp = calloc((size_t)K + 1, sizeof(R));
+  for (int i = 0; i < 6; i++) if (!seq[i]) return 1;
+  if (!tmp) return 1;
+  /* seq: 0 XA, 1 YA, 2 YB, 3 XC, 4 YC (as f_k / 4^k) */
+  if (recur(FAM_XA, seq[0], tmp) || recur(FAM_Y, seq[1], seq[2]) || recur(FAM_XC, seq[3], tmp) ||
+      recur(FAM_YC, tmp, seq[4]))
+    return 1;
+  for (int k = 0; k <= K; k++) seq[2][k] *= 2;
+  static const int src[HF__JO_NFUNC] = {0, 0, 1, 1, 2, 2, 3, 3, 4, 4};
+  /* signs of multipole.md 7.2: X11A = sum_even T, X12A = -sum_odd T, ... Y12C = +sum_odd T */
+  static const int sgn[HF__JO_NFUNC] = {1, -1, 1, -1, 1, -1, 1, -1, 1, 1};
+
+  /* remainder coefficients rho_m, m = 0..K */
+  R *rho = calloc((size_t)HF__JO_NFUNC * (size_t)(K + 1), sizeof(R));
+  if (!rho) return 1;
+  for (int f = 0; f < HF__JO_NFUNC; f++)
+    for (int m = hf__jo_parity(f); m <= K; m += 2)
+      rho[(size_t)f * (K + 1) + m] = sgn[f] * seq[src[f]][m] - (R)hf__jo_singular_coef(f, m);
+
+  if (getenv("HF_JO_DUMP_RHO"))
+    for (int m = 100; m <= K; m += 50)
+      for (int f = 0; f < HF__JO_NFUNC; f++) {
+        int mm = m + hf__jo_parity(f);
+        if (mm <= K) fprintf(stderr, "rho f=%d m=%d m^3 rho=% .6Le\n", f, mm, rho[(size_t)f * (K + 1) + mm] * (R)mm * mm * mm);
+      }
+  static double trho[HF__JO_NFUNC * HF__JO_NRHO], tcheb[HF__JO_NFUNC * HF__JO_NCHEB];
+  for (int f = 0; f < HF__JO_NFUNC; f++)
+    for (int i = 0; i < HF__JO_NRHO; i++)
+      trho[f * HF__JO_NRHO + i] = (double)rho[(size_t)f * (K + 1) + hf__jo_parity(f) + 2 * i];
+
+  /* Chebyshev interpolation of R_f on [0, XI_SW] in xi */
+  const int N = HF__JO_NCHEB;
+  static R node[HF__JO_NFUNC][HF__JO_NCHEB];
+  for (int j = 0; j < N; j++) {
+    double xi0 = HF__JO_XI_SW * 0.5 * (1.0 + cos(HF_PI_L * (j + 0.5) / N));
+    double s = 2.0 + xi0, xi = s - 2.0; /* the node as the evaluator will see it */
+    R q = 2.0L / (R)s, qm[2] = {1.0L, q};
+    R ser[HF__JO_NFUNC] = {0}, ser2[HF__JO_NFUNC] = {0};
+    for (int m = 0; m <= K; m++) {
+      int p = m % 2;
+      for (int f = 0; f < HF__JO_NFUNC; f++)
+        if (hf__jo_parity(f) == p) ser[f] += rho[(size_t)f * (K + 1) + m] * qm[p];
+      if (m == K / 2)
+        for (int f = 0; f < HF__JO_NFUNC; f++) ser2[f] = ser[f];
+      qm[p] *= q * q;
+    }
+    /* Tail beyond K: the remainder coefficients decay like c / m^3 (logarithmic singular
+     * parts removed); c is fitted from the partial sums at K/2 and K, using the exact
+     * tails T_M(q) = sum_{m > M} q^m / m^3 of the model. */
+    R tl[2][2] = {{0, 0}, {0, 0}}; /* [parity][0: beyond K/2, 1: beyond K] */
+    {
+      R qq = 1.0L;
+      for (long m = 1; m < 8000000L; m++) {
+        qq *= q;
+        if (m > K / 2) {
+          R v = qq / ((R)m * (R)m * (R)m);
+          tl[m % 2][0] += v;
+          if (m > K) tl[m % 2][1] += v;
+          if (qq < 1e-30L) break;
+        }
+      }
+    }
+    for (int f = 0; f < HF__JO_NFUNC; f++) {
+      int p = hf__jo_parity(f);
+      R c = (ser[f] - ser2[f]) / (tl[p][0] - tl[p][1]);
+      ser[f] += c * tl[p][1];
+    }
+    double S[HF__JO_NFUNC];
+    hf__jo_singular(s, S);
+    R bx[4];
+    bispherical((R)xi, bx);
+    R ex[HF__JO_NFUNC];
+    ex[HF__JO_X11A] = (bx[0] + bx[1]) / 2;
+    ex[HF__JO_X12A] = (bx[0] - bx[1]) / 2;
+    ex[HF__JO_X11C] = (bx[3] + bx[2]) / 2;
+    ex[HF__JO_X12C] = (bx[3] - bx[2]) / 2;
+    for (int f = 0; f < HF__JO_NFUNC; f++) {
+      int xc = (f == HF__JO_X11A || f == HF__JO_X12A || f == HF__JO_X11C || f == HF__JO_X12C);
+      node[f][j] = xc ? ex[f] - (R)S[f] : ser[f];
+      if (argc > 3 && xc) /* diagnostics: series vs exact */
+        fprintf(stderr, "xi=%.3e f=%d series-exact=% .3Le\n", xi, f, ser[f] - (ex[f] - (R)S[f]));
+    }
+  }
+  for (int f = 0; f < HF__JO_NFUNC; f++)
+    for (int k = 0; k < N; k++) {
+      R c = 0;
+      for (int j = 0; j < N; j++) c += node[f][j] * cosl(HF_PI_L * k * (j + 0.5L) / N);
+      c *= 2.0L / N;
+      if (k == 0) c /= 2;
+      tcheb[f * N + k] = (double)c;
+    }
+
+  FILE *fp = fopen(argv[1], "w");
+  if (!fp) return 1;
+  fprintf(fp, "/* GENERATED by lib/multipole/gen_jo_tables.c (K = %d series terms). Do not edit:\n"
+              " * regenerate with  hf_gen_jo_tables lib/multipole/jo_tables.c  (the ctest\n"
+              " * jeffrey_onishi_tables checks that this file is up to date). */\n"
+              "#include \"internal/jeffrey_onishi.h\"\n\n", K);
+  fprintf(fp, "/* rho_m, m = p + 2i: coefficients of (2/s)^m of the regular remainder R_f */\n");
+  write_table(fp, "hf__jo_rho", HF__JO_NFUNC, HF__JO_NRHO, trho);
+  fprintf(fp, "/* Chebyshev coefficients of R_f in x = 2 xi / HF__JO_XI_SW - 1 */\n");
+  write_table(fp, "hf__jo_cheb", HF__JO_NFUNC, HF__JO_NCHEB, tcheb);
+  if (fclose(fp) != 0) return 1;
+  for (int i = 0; i < 6; i++) free(seq[i]);
+  free(tmp); free(rho);
+  return 0;
+}

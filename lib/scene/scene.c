@@ -1,0 +1,537 @@
+/* Scenes: the key table, the text parser, and building the objects. */
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "hydrofiber/potential.h"
+#include "internal/scene_impl.h"
+
+/* ---- the key table (const: the single description of every key) ---- */
+
+typedef enum { K_REAL, K_POSREAL, K_NONNEG, K_NAME, K_BOOL } key_type;
+
+typedef struct key_info {
+  const char *name;
+  key_type type;
+  size_t offset;
+  const char *help;
+} key_info;
+
+#define OFF(field) offsetof(hf__scene_params, field)
+static const key_info keys[] = {
+    {"radius", K_POSREAL, OFF(radius), "bead radius a (length)"},
+    {"viscosity", K_POSREAL, OFF(viscosity), "fluid viscosity eta"},
+    {"bead_weight", K_REAL, OFF(bead_weight), "buoyancy-corrected weight m g of one bead, along -z"},
+    {"k", K_NONNEG, OFF(k), "spring constant of the bonds (force/length)"},
+    {"l0", K_POSREAL, OFF(l0), "rest length of the bonds"},
+    {"A", K_NONNEG, OFF(A), "bending stiffness (energy x length)"},
+    {"delta", K_NONNEG, OFF(delta), "half-width of the finite-extension window (0: l0 - 2 radius)"},
+    {"stretching", K_NAME, OFF(stretching), "bond potential: fene or harmonic"},
+    {"t_start", K_REAL, OFF(t_start), "starting time"},
+    {"t_end", K_REAL, OFF(t_end), "end time"},
+    {"dt_out", K_POSREAL, OFF(dt_out), "output interval (rows at t = k dt_out)"},
+    {"stop_dend", K_NONNEG, OFF(stop_dend), "stop when the closest end beads are this close (0: never)"},
+    {"mobility", K_NAME, OFF(mobility), "mobility model: rp or free"},
+    {"stepper", K_NAME, OFF(stepper), "stepper: euler, rk4 or dopri5"},
+    {"rtol", K_NONNEG, OFF(rtol), "relative tolerance (adaptive steppers)"},
+    {"atol", K_NONNEG, OFF(atol), "absolute tolerance (adaptive steppers, length)"},
+    {"dt", K_NONNEG, OFF(dt), "fixed step, or first trial step of adaptive steppers (0: automatic)"},
+    {"trajectory", K_BOOL, OFF(trajectory), "write trajectory.xyz (0 or 1)"},
+};
+#undef OFF
+#define NKEYS (sizeof keys / sizeof keys[0])
+
+static void set_defaults(hf__scene_params *p) {
+  memset(p, 0, sizeof *p);
+  /* the paper's reduced units (model.md §3) with N = 4 */
+  p->radius = 0.5;
+  p->viscosity = 0.31830988618379067;
+  p->bead_weight = 0.25;
+  p->k = 14.544;
+  p->l0 = 1.01;
+  p->A = 0.91809;
+  p->delta = 0.0;
+  snprintf(p->stretching, sizeof p->stretching, "fene");
+  p->t_start = 0.0;
+  p->t_end = 1600.0;
+  p->dt_out = 1.0;
+  p->stop_dend = 0.0;
+  snprintf(p->mobility, sizeof p->mobility, "rp");
+  snprintf(p->stepper, sizeof p->stepper, "dopri5");
+  p->rtol = 1e-6;
+  p->atol = 1e-8;
+  p->dt = 0.0;
+  p->trajectory = 0;
+}
+
+static const key_info *find_key(const char *name) {
+  for (size_t i = 0; i < NKEYS; i++)
+    if (strcmp(keys[i].name, name) == 0) return &keys[i];
+  return NULL;
+}
+
+static const char *const stretchings[] = {"fene", "harmonic", NULL};
+static const char *const mobilities[] = {"rp", "rpy", "free", NULL};
+static const char *const steppers[] = {"euler", "rk4", "dopri5", NULL};
+
+static const char *const *allowed_names(const key_info *k) {
+  if (strcmp(k->name, "stretching") == 0) return stretchings;
+  if (strcmp(k->name, "mobility") == 0) return mobilities;
+  return steppers;
+}
+
+/* Parse one number: the whole token must be a finite double. */
+static int parse_real(const char *s, double *out) {
+  char *end;
+  errno = 0;
+  double v = strtod(s, &end);
+  if (end == s || *end != '\0' || errno == ERANGE || !isfinite(v)) return 0;
+  *out = v;
+  return 1;
+}
+
+/* Set key k of p from text; on failure write a message into msg. */
+static int set_key(hf__scene_params *p, const key_info *k, const char *value, char *msg, size_t len) {
+  char *field = (char *)p + k->offset;
+  double v;
+  switch (k->type) {
+  case K_REAL:
+  case K_POSREAL:
+  case K_NONNEG:
+    if (!parse_real(value, &v)) {
+      snprintf(msg, len, "'%s' needs a finite number, got '%s'", k->name, value);
+      return HF_EPARSE;
+    }
+    if (k->type == K_POSREAL && !(v > 0.0)) {
+      snprintf(msg, len, "'%s' must be > 0, got %s", k->name, value);
+      return HF_EINVAL;
+    }
+    if (k->type == K_NONNEG && !(v >= 0.0)) {
+      snprintf(msg, len, "'%s' must be >= 0, got %s", k->name, value);
+      return HF_EINVAL;
+    }
+    memcpy(field, &v, sizeof v);
+    return HF_OK;
+  case K_BOOL: {
+    int b;
+    if (strcmp(value, "1") == 0 || strcmp(value, "yes") == 0 || strcmp(value, "on") == 0 ||
+        strcmp(value, "true") == 0)
+      b = 1;
+    else if (strcmp(value, "0") == 0 || strcmp(value, "no") == 0 || strcmp(value, "off") == 0 ||
+             strcmp(value, "false") == 0)
+      b = 0;
+    else {
+      snprintf(msg, len, "'%s' needs 0 or 1, got '%s'", k->name, value);
+      return HF_EPARSE;
+    }
+    memcpy(field, &b, sizeof b);
+    return HF_OK;
+  }
+  case K_NAME: {
+    const char *const *names = allowed_names(k);
+    for (size_t i = 0; names[i]; i++)
+      if (strcmp(names[i], value) == 0) {
+        snprintf(field, HF__NAME_LEN, "%s", value);
+        return HF_OK;
+      }
+    char list[128] = "";
+    for (size_t i = 0; names[i]; i++) {
+      strncat(list, names[i], sizeof list - strlen(list) - 1);
+      if (names[i + 1]) strncat(list, ", ", sizeof list - strlen(list) - 1);
+    }
+    snprintf(msg, len, "unknown %s '%s' (known: %s)", k->name, value, list);
+    return HF_EINVAL;
+  }
+  }
+  return HF_EINVAL;
+}
+
+static void format_key(const hf__scene_params *p, const key_info *k, char *buf, size_t len) {
+  const char *field = (const char *)p + k->offset;
+  double v;
+  int b;
+  switch (k->type) {
+  case K_REAL:
+  case K_POSREAL:
+  case K_NONNEG:
+    memcpy(&v, field, sizeof v);
+    snprintf(buf, len, "%.17g", v);
+    return;
+  case K_BOOL:
+    memcpy(&b, field, sizeof b);
+    snprintf(buf, len, "%d", b);
+    return;
+  case K_NAME:
+    snprintf(buf, len, "%s", field);
+    return;
+  }
+}
+
+/* ---- handle ---- */
+
+int hf_scene_create(hf_scene **out) {
+  if (out == NULL) return HF_EINVAL;
+  *out = NULL;
+  hf_scene *sc = calloc(1, sizeof *sc);
+  if (sc == NULL) return HF_ENOMEM;
+  set_defaults(&sc->p);
+  *out = sc;
+  return HF_OK;
+}
+
+static void free_fibers(hf__fiber_spec *f, size_t n) {
+  for (size_t i = 0; i < n; i++) free(f[i].x);
+  free(f);
+}
+
+void hf_scene_destroy(hf_scene **sc) {
+  if (sc == NULL || *sc == NULL) return;
+  free_fibers((*sc)->fib, (*sc)->nfib);
+  free(*sc);
+  *sc = NULL;
+}
+
+int hf_scene_last_error(const hf_scene *sc, const char **msg) {
+  return hf__last(sc ? &sc->err : NULL, msg);
+}
+
+size_t hf_scene_num_fibers(const hf_scene *sc) { return sc ? sc->nfib : 0; }
+
+double hf__scene_delta(const hf_scene *sc) {
+  return sc->p.delta > 0.0 ? sc->p.delta : sc->p.l0 - 2.0 * sc->p.radius;
+}
+
+int hf_scene_set(hf_scene *sc, const char *key, const char *value) {
+  if (sc == NULL) return HF_EINVAL;
+  if (key == NULL || value == NULL) return hf__fail(&sc->err, HF_EINVAL, "key or value is NULL");
+  const key_info *k = find_key(key);
+  if (k == NULL) return hf__fail(&sc->err, HF_EINVAL, "unknown scene key '%s'", key);
+  char msg[256];
+  int rc = set_key(&sc->p, k, value, msg, sizeof msg);
+  if (rc != HF_OK) return hf__fail(&sc->err, rc, "%s", msg);
+  return HF_OK;
+}
+
+int hf_scene_get(const hf_scene *sc, const char *key, char *buf, size_t len) {
+  if (sc == NULL || key == NULL || buf == NULL) return HF_EINVAL;
+  const key_info *k = find_key(key);
+  if (k == NULL) return HF_EINVAL;
+  char tmp[64];
+  format_key(&sc->p, k, tmp, sizeof tmp);
+  if (strlen(tmp) + 1 > len) return HF_EDIM;
+  memcpy(buf, tmp, strlen(tmp) + 1);
+  return HF_OK;
+}
+
+/* ---- parser ---- */
+
+typedef struct parser {
+  const char *name;
+  const char *text, *pos;
+  size_t line;
+  char buf[1024];
+} parser;
+
+/* Next line into p->buf without comment and surrounding blanks; 0 at the end. */
+static int next_line(parser *p, int *too_long) {
+  *too_long = 0;
+  if (*p->pos == '\0') return 0;
+  const char *eol = strchr(p->pos, '\n');
+  size_t n = eol ? (size_t)(eol - p->pos) : strlen(p->pos);
+  p->line++;
+  if (n >= sizeof p->buf) {
+    *too_long = 1;
+    n = sizeof p->buf - 1;
+  }
+  memcpy(p->buf, p->pos, n);
+  p->buf[n] = '\0';
+  p->pos = eol ? eol + 1 : p->pos + strlen(p->pos);
+  char *hash = strchr(p->buf, '#');
+  if (hash) *hash = '\0';
+  for (char *c = p->buf; *c; c++)
+    if (*c == '\r' || *c == '\t') *c = ' ';
+  size_t len = strlen(p->buf);
+  while (len && isspace((unsigned char)p->buf[len - 1])) p->buf[--len] = '\0';
+  size_t lead = strspn(p->buf, " ");
+  memmove(p->buf, p->buf + lead, len - lead + 1);
+  return 1;
+}
+
+/* Split s into at most max whitespace-separated tokens. */
+static size_t tokenize(char *s, char **tok, size_t max) {
+  size_t n = 0;
+  for (char *save = NULL, *t = strtok_r(s, " ", &save); t; t = strtok_r(NULL, " ", &save)) {
+    if (n == max) return max + 1;
+    tok[n++] = t;
+  }
+  return n;
+}
+
+static int push_fiber(hf__fiber_spec **fib, size_t *n, size_t *cap, hf__fiber_spec f) {
+  if (*n == *cap) {
+    size_t nc = *cap ? 2 * *cap : 4;
+    hf__fiber_spec *nf = realloc(*fib, nc * sizeof *nf);
+    if (nf == NULL) return HF_ENOMEM;
+    *fib = nf;
+    *cap = nc;
+  }
+  (*fib)[(*n)++] = f;
+  return HF_OK;
+}
+
+#define HF_MAX_FIBER_BEADS 1000000
+
+/* Parse the whole text into a copy of the parameters and a fiber list, then
+ * commit both only when everything parsed (the scene stays unchanged on error). */
+int hf_scene_parse_string(hf_scene *sc, const char *text, const char *name) {
+  if (sc == NULL) return HF_EINVAL;
+  if (text == NULL) return hf__fail(&sc->err, HF_EINVAL, "scene text is NULL");
+  parser ps = {name ? name : "<string>", text, text, 0, {0}};
+  hf__scene_params p = sc->p;
+  hf__fiber_spec *fib = NULL;
+  size_t nfib = 0, cap = 0;
+  int rc = HF_OK, too_long;
+  char msg[320];
+#define FAIL(code, ...)                            \
+  do {                                             \
+    rc = (code);                                   \
+    snprintf(msg, sizeof msg, __VA_ARGS__);        \
+    goto fail;                                     \
+  } while (0)
+  while (next_line(&ps, &too_long)) {
+    if (too_long) FAIL(HF_EPARSE, "line longer than %zu characters", sizeof ps.buf - 1);
+    if (ps.buf[0] == '\0') continue;
+    char *eq = strchr(ps.buf, '=');
+    if (eq != NULL) {
+      *eq = '\0';
+      char *tk[3], *tv[3];
+      size_t nk = tokenize(ps.buf, tk, 2), nv = tokenize(eq + 1, tv, 2);
+      if (nk != 1) FAIL(HF_EPARSE, "expected 'key = value'");
+      if (nv != 1) FAIL(HF_EPARSE, "'%s' needs exactly one value", tk[0]);
+      const key_info *k = find_key(tk[0]);
+      if (k == NULL) FAIL(HF_EPARSE, "unknown key '%s'", tk[0]);
+      char m[256];
+      int r = set_key(&p, k, tv[0], m, sizeof m);
+      if (r != HF_OK) FAIL(HF_EPARSE, "%s", m);
+      continue;
+    }
+    char *tok[9];
+    size_t nt = tokenize(ps.buf, tok, 8);
+    if (strcmp(tok[0], "fiber") == 0) {
+      if (nt != 7) FAIL(HF_EPARSE, "expected 'fiber N xc yc zc theta phi' (angles in degrees)");
+      double v[6];
+      for (int i = 0; i < 6; i++)
+        if (!parse_real(tok[i + 1], &v[i])) FAIL(HF_EPARSE, "'%s' is not a finite number", tok[i + 1]);
+      if (v[0] < 1 || v[0] > HF_MAX_FIBER_BEADS || v[0] != floor(v[0]))
+        FAIL(HF_EPARSE, "bead count must be an integer in 1..%d, got %s", HF_MAX_FIBER_BEADS, tok[1]);
+      hf__fiber_spec f = {(size_t)v[0], 0, {v[1], v[2], v[3]}, v[4], v[5], NULL};
+      if (push_fiber(&fib, &nfib, &cap, f) != HF_OK) FAIL(HF_ENOMEM, "out of memory");
+    } else if (strcmp(tok[0], "beads") == 0) {
+      double nb;
+      if (nt != 2 || !parse_real(tok[1], &nb) || nb < 1 || nb > HF_MAX_FIBER_BEADS || nb != floor(nb))
+        FAIL(HF_EPARSE, "expected 'beads N' (N in 1..%d) followed by N lines 'x y z'", HF_MAX_FIBER_BEADS);
+      hf__fiber_spec f = {(size_t)nb, 1, {0, 0, 0}, 0, 0, NULL};
+      f.x = malloc(3 * f.nbeads * sizeof *f.x);
+      if (f.x == NULL) FAIL(HF_ENOMEM, "out of memory");
+      if (push_fiber(&fib, &nfib, &cap, f) != HF_OK) {
+        free(f.x);
+        FAIL(HF_ENOMEM, "out of memory");
+      }
+      for (size_t b = 0; b < f.nbeads;) {
+        if (!next_line(&ps, &too_long))
+          FAIL(HF_EPARSE, "end of input: 'beads %zu' got only %zu bead lines", f.nbeads, b);
+        if (too_long) FAIL(HF_EPARSE, "line longer than %zu characters", sizeof ps.buf - 1);
+        if (ps.buf[0] == '\0') continue;
+        char *c[4];
+        if (tokenize(ps.buf, c, 3) != 3) FAIL(HF_EPARSE, "expected a bead line 'x y z'");
+        for (int a = 0; a < 3; a++)
+          if (!parse_real(c[a], &f.x[3 * b + a])) FAIL(HF_EPARSE, "'%s' is not a finite number", c[a]);
+        b++;
+      }
+    } else {
+      FAIL(HF_EPARSE, "unknown statement '%s' (expected 'key = value', 'fiber ...' or 'beads N')",
+           tok[0]);
+    }
+  }
+#undef FAIL
+  /* commit */
+  for (size_t i = 0; i < nfib; i++) {
+    if (push_fiber(&sc->fib, &sc->nfib, &sc->fib_cap, fib[i]) != HF_OK) {
+      /* roll back the fibers appended so far; they are still owned by fib */
+      sc->nfib -= i;
+      free_fibers(fib, nfib);
+      return hf__fail(&sc->err, HF_ENOMEM, "%s: out of memory", ps.name);
+    }
+  }
+  free(fib);
+  sc->p = p;
+  return HF_OK;
+fail:
+  free_fibers(fib, nfib);
+  return hf__fail(&sc->err, rc, "%s:%zu: %s", ps.name, ps.line, msg);
+}
+
+int hf_scene_load_file(hf_scene *sc, const char *path) {
+  if (sc == NULL) return HF_EINVAL;
+  if (path == NULL) return hf__fail(&sc->err, HF_EINVAL, "path is NULL");
+  FILE *f = fopen(path, "rb");
+  if (f == NULL) return hf__fail(&sc->err, HF_EIO, "%s: cannot open: %s", path, strerror(errno));
+  size_t cap = 4096, n = 0;
+  char *text = malloc(cap);
+  if (text == NULL) {
+    fclose(f);
+    return hf__fail(&sc->err, HF_ENOMEM, "out of memory");
+  }
+  for (;;) {
+    if (n + 1 >= cap) {
+      if (cap > ((size_t)1 << 30)) {
+        free(text);
+        fclose(f);
+        return hf__fail(&sc->err, HF_EIO, "%s: file too large", path);
+      }
+      char *nt = realloc(text, 2 * cap);
+      if (nt == NULL) {
+        free(text);
+        fclose(f);
+        return hf__fail(&sc->err, HF_ENOMEM, "out of memory");
+      }
+      text = nt;
+      cap *= 2;
+    }
+    size_t got = fread(text + n, 1, cap - n - 1, f);
+    n += got;
+    if (got == 0) break;
+  }
+  int bad = ferror(f);
+  fclose(f);
+  if (bad) {
+    free(text);
+    return hf__fail(&sc->err, HF_EIO, "%s: read error", path);
+  }
+  text[n] = '\0';
+  if (memchr(text, '\0', n) != NULL) {
+    free(text);
+    return hf__fail(&sc->err, HF_EPARSE, "%s: contains a NUL byte (not a text file)", path);
+  }
+  int rc = hf_scene_parse_string(sc, text, path);
+  free(text);
+  return rc;
+}
+
+/* ---- writing ---- */
+
+int hf__scene_write_keys(const hf_scene *sc, void *file) {
+  FILE *f = file;
+  for (size_t i = 0; i < NKEYS; i++) {
+    char v[64];
+    format_key(&sc->p, &keys[i], v, sizeof v);
+    if (fprintf(f, "%-12s = %-24s # %s\n", keys[i].name, v, keys[i].help) < 0) return HF_EIO;
+  }
+  return HF_OK;
+}
+
+int hf_scene_write_file(const hf_scene *sc, const char *path) {
+  if (sc == NULL || path == NULL) return HF_EINVAL;
+  FILE *f = fopen(path, "w");
+  if (f == NULL) return HF_EIO;
+  int rc = hf__scene_write_keys(sc, f);
+  for (size_t i = 0; rc == HF_OK && i < sc->nfib; i++) {
+    const hf__fiber_spec *fs = &sc->fib[i];
+    if (!fs->explicit_beads) {
+      if (fprintf(f, "fiber %zu %.17g %.17g %.17g %.17g %.17g\n", fs->nbeads, fs->c[0], fs->c[1],
+                  fs->c[2], fs->theta_deg, fs->phi_deg) < 0)
+        rc = HF_EIO;
+      continue;
+    }
+    if (fprintf(f, "beads %zu\n", fs->nbeads) < 0) rc = HF_EIO;
+    for (size_t b = 0; rc == HF_OK && b < fs->nbeads; b++)
+      if (fprintf(f, "%.17g %.17g %.17g\n", fs->x[3 * b], fs->x[3 * b + 1], fs->x[3 * b + 2]) < 0)
+        rc = HF_EIO;
+  }
+  if (fclose(f) != 0) rc = HF_EIO;
+  return rc;
+}
+
+/* ---- building ---- */
+
+int hf_scene_build_system(hf_scene *sc, hf_system **out) {
+  if (out == NULL) return HF_EINVAL;
+  *out = NULL;
+  if (sc == NULL) return HF_EINVAL;
+  if (sc->nfib == 0) return hf__fail(&sc->err, HF_EINVAL, "the scene has no fibers");
+  const hf__scene_params *p = &sc->p;
+  const double delta = hf__scene_delta(sc);
+  if (strcmp(p->stretching, "fene") == 0 && !(delta > 0.0 && delta <= p->l0))
+    return hf__fail(&sc->err, HF_EINVAL,
+                    "finite-extension window delta = %g must be in (0, l0]; with delta = 0 it is "
+                    "l0 - 2 radius, so l0 must exceed the bead diameter",
+                    delta);
+  hf_system *sys;
+  int rc = hf_system_create(&sys);
+  if (rc != HF_OK) return hf__fail(&sc->err, rc, "cannot create the system");
+  const char *msg = NULL;
+  if ((rc = hf_system_set_radius(sys, p->radius)) || (rc = hf_system_set_viscosity(sys, p->viscosity)))
+    goto fail;
+  for (size_t i = 0; i < sc->nfib; i++) {
+    const hf__fiber_spec *f = &sc->fib[i];
+    if (f->explicit_beads)
+      rc = hf_system_add_fiber(sys, f->nbeads, f->x);
+    else
+      rc = hf_system_add_straight_fiber(sys, f->c, f->theta_deg * HF_PI / 180.0,
+                                        f->phi_deg * HF_PI / 180.0, f->nbeads, p->l0);
+    if (rc) goto fail;
+  }
+  if (strcmp(p->stretching, "fene") == 0)
+    rc = hf_system_add_fene(sys, p->k, p->l0, delta);
+  else
+    rc = hf_system_add_harmonic(sys, p->k, p->l0);
+  if (rc) goto fail;
+  if ((rc = hf_system_add_bending(sys, p->A, p->l0))) goto fail;
+  const double g[3] = {0.0, 0.0, -p->bead_weight};
+  if ((rc = hf_system_add_constant_force(sys, g))) goto fail;
+  *out = sys;
+  return HF_OK;
+fail:
+  hf_system_last_error(sys, &msg);
+  rc = hf__fail(&sc->err, rc, "building the system: %s", msg ? msg : hf_strerror(rc));
+  hf_system_destroy(&sys);
+  return rc;
+}
+
+int hf_scene_build_mobility(hf_scene *sc, hf_mobility **out) {
+  if (out == NULL) return HF_EINVAL;
+  *out = NULL;
+  if (sc == NULL) return HF_EINVAL;
+  int rc = hf_mobility_create(out, sc->p.mobility, sc->p.radius, sc->p.viscosity);
+  if (rc != HF_OK)
+    return hf__fail(&sc->err, rc, "cannot create mobility '%s': %s", sc->p.mobility, hf_strerror(rc));
+  return HF_OK;
+}
+
+int hf_scene_build_stepper(hf_scene *sc, hf_system *sys, hf_mobility *mob, hf_stepper **out) {
+  if (out == NULL) return HF_EINVAL;
+  *out = NULL;
+  if (sc == NULL) return HF_EINVAL;
+  if (sys == NULL || mob == NULL) return hf__fail(&sc->err, HF_EINVAL, "system or mobility is NULL");
+  int rc = hf_stepper_create(out, sc->p.stepper, sys, mob);
+  if (rc != HF_OK)
+    return hf__fail(&sc->err, rc, "cannot create stepper '%s': %s", sc->p.stepper, hf_strerror(rc));
+  const char *msg = NULL;
+  const int adaptive = hf_stepper_is_adaptive(*out);
+  if (!adaptive && !(sc->p.dt > 0.0)) {
+    hf_stepper_destroy(out);
+    return hf__fail(&sc->err, HF_EINVAL, "stepper '%s' has a fixed step: set dt > 0", sc->p.stepper);
+  }
+  if ((rc = hf_stepper_set_dt(*out, sc->p.dt)) ||
+      (adaptive && (rc = hf_stepper_set_tolerances(*out, sc->p.rtol, sc->p.atol))) ||
+      (rc = hf_stepper_set_stop_end_distance(*out, sc->p.stop_dend))) {
+    hf_stepper_last_error(*out, &msg);
+    rc = hf__fail(&sc->err, rc, "configuring the stepper: %s", msg);
+    hf_stepper_destroy(out);
+    return rc;
+  }
+  return HF_OK;
+}

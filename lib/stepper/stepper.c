@@ -1,0 +1,296 @@
+/* The stepper handle: settings, right-hand side, one accepted step. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "internal/mobility_impl.h"
+#include "internal/stepper_impl.h"
+#include "internal/system_impl.h"
+
+static const hf__stepper_ops *find_stepper(const char *name) {
+  if (strcmp(name, "euler") == 0) return &hf__euler_ops;
+  if (strcmp(name, "rk4") == 0) return &hf__rk4_ops;
+  if (strcmp(name, "dopri5") == 0) return &hf__dopri5_ops;
+  return NULL;
+}
+
+int hf_stepper_create(hf_stepper **out, const char *name, hf_system *sys, hf_mobility *mob) {
+  if (out == NULL) return HF_EINVAL;
+  *out = NULL;
+  if (name == NULL || sys == NULL || mob == NULL) return HF_EINVAL;
+  const hf__stepper_ops *ops = find_stepper(name);
+  if (ops == NULL || sys->nbeads == 0) return HF_EINVAL;
+  hf_stepper *st = calloc(1, sizeof *st);
+  if (st == NULL) return HF_ENOMEM;
+  st->ops = ops;
+  st->sys = sys;
+  st->mob = mob;
+  st->n3 = 3 * sys->nbeads;
+  /* one block: y, ynew, ytmp, force, k_last, k[0..6] */
+  double *buf = calloc((7 + HF__MAX_STAGES) * st->n3, sizeof *buf);
+  if (buf == NULL) {
+    free(st);
+    return HF_ENOMEM;
+  }
+  st->y = buf;
+  st->ynew = buf + st->n3;
+  st->ytmp = buf + 2 * st->n3;
+  st->force = buf + 3 * st->n3;
+  st->k_last = buf + 4 * st->n3;
+  for (int s = 0; s < HF__MAX_STAGES; s++) st->k[s] = buf + (5 + s) * st->n3;
+  st->ev_y0 = buf + (5 + HF__MAX_STAGES) * st->n3;
+  st->ev_k0 = st->ev_y0 + st->n3;
+  st->dt = 0.01;
+  st->rtol = 1e-6;
+  st->atol = 1e-8;
+  st->dt_min = 1e-12;
+  st->dt_max = 0.0;
+  *out = st;
+  return HF_OK;
+}
+
+void hf_stepper_destroy(hf_stepper **st) {
+  if (st == NULL || *st == NULL) return;
+  free((*st)->y);
+  free(*st);
+  *st = NULL;
+}
+
+const char *hf_stepper_name(const hf_stepper *st) { return st ? st->ops->name : ""; }
+int hf_stepper_order(const hf_stepper *st) { return st ? st->ops->order : 0; }
+int hf_stepper_is_adaptive(const hf_stepper *st) { return st ? st->ops->adaptive : 0; }
+int hf_stepper_last_error(const hf_stepper *st, const char **msg) {
+  return hf__last(st ? &st->err : NULL, msg);
+}
+
+int hf_stepper_set_dt(hf_stepper *st, double dt) {
+  if (st == NULL) return HF_EINVAL;
+  const int ok = st->ops->adaptive ? (isfinite(dt) && dt >= 0.0) : (isfinite(dt) && dt > 0.0);
+  if (!ok) return hf__fail(&st->err, HF_EINVAL, "dt must be finite and > 0 (got %g)", dt);
+  st->dt = dt;
+  st->h_next = 0.0;
+  return HF_OK;
+}
+
+int hf_stepper_set_tolerances(hf_stepper *st, double rtol, double atol) {
+  if (st == NULL) return HF_EINVAL;
+  if (!(isfinite(rtol) && isfinite(atol) && rtol >= 0.0 && atol >= 0.0 && rtol + atol > 0.0))
+    return hf__fail(&st->err, HF_EINVAL,
+                    "tolerances must be finite, >= 0 and not both 0 (rtol %g, atol %g)", rtol, atol);
+  st->rtol = rtol;
+  st->atol = atol;
+  return HF_OK;
+}
+
+int hf_stepper_set_dt_limits(hf_stepper *st, double dt_min, double dt_max) {
+  if (st == NULL) return HF_EINVAL;
+  if (!(isfinite(dt_min) && dt_min > 0.0 && isfinite(dt_max) && dt_max >= 0.0 &&
+        (dt_max == 0.0 || dt_max >= dt_min)))
+    return hf__fail(&st->err, HF_EINVAL, "need 0 < dt_min <= dt_max or dt_max = 0 (got %g, %g)",
+                    dt_min, dt_max);
+  st->dt_min = dt_min;
+  st->dt_max = dt_max;
+  return HF_OK;
+}
+
+int hf_stepper_set_max_steps(hf_stepper *st, size_t max_steps) {
+  if (st == NULL) return HF_EINVAL;
+  st->max_steps = max_steps;
+  return HF_OK;
+}
+
+int hf_stepper_set_stop_end_distance(hf_stepper *st, double dend) {
+  if (st == NULL) return HF_EINVAL;
+  if (!(isfinite(dend) && dend >= 0.0))
+    return hf__fail(&st->err, HF_EINVAL, "stop distance must be finite and >= 0 (got %g)", dend);
+  st->stop_dend = dend;
+  return HF_OK;
+}
+
+int hf_stepper_reset(hf_stepper *st) {
+  if (st == NULL) return HF_EINVAL;
+  st->have_k0 = 0;
+  st->h_next = 0.0;
+  st->err_prev = 0.0;
+  st->nsteps = st->nrejected = st->nforce = st->nmobility = 0;
+  st->last_dt = 0.0;
+  st->stop_reason = HF_STOP_NONE;
+  return HF_OK;
+}
+
+int hf_stepper_stop_reason(const hf_stepper *st) { return st ? st->stop_reason : HF_STOP_NONE; }
+size_t hf_stepper_num_steps(const hf_stepper *st) { return st ? st->nsteps : 0; }
+size_t hf_stepper_num_rejected(const hf_stepper *st) { return st ? st->nrejected : 0; }
+size_t hf_stepper_num_force_evals(const hf_stepper *st) { return st ? st->nforce : 0; }
+size_t hf_stepper_num_mobility_evals(const hf_stepper *st) { return st ? st->nmobility : 0; }
+double hf_stepper_last_dt(const hf_stepper *st) { return st ? st->last_dt : 0.0; }
+
+int hf__is_recoverable(int status) {
+  return status == HF_EDOMAIN || status == HF_ESTEP || status == HF_ENUMERIC;
+}
+
+int hf__stepper_rhs(hf_stepper *st, double t, const double *y, double *dydt) {
+  st->nforce++;
+  int rc = hf_system_forces(st->sys, t, y, st->force);
+  if (rc != HF_OK) return hf__propagate(&st->err, &st->sys->err);
+  st->nmobility++;
+  rc = hf_mobility_apply(st->mob, st->sys->nbeads, y, st->force, dydt);
+  if (rc != HF_OK) {
+    hf__propagate(&st->err, &st->mob->err);
+    return rc == HF_EINVAL ? hf__fail(&st->err, HF_EDOMAIN, "%s", st->mob->err.msg) : rc;
+  }
+  return HF_OK;
+}
+
+double hf__error_norm(const hf_stepper *st, const double *e, const double *y0, const double *y1) {
+  double s = 0.0;
+  for (size_t i = 0; i < st->n3; i++) {
+    const double sc = st->atol + st->rtol * fmax(fabs(y0[i]), fabs(y1[i]));
+    const double q = e[i] / sc;
+    s += q * q;
+  }
+  const double r = sqrt(s / (double)st->n3);
+  return isfinite(r) ? r : INFINITY;
+}
+
+/* Make st->y the system's current state, and k[0] its derivative at t. */
+int hf__stepper_sync(hf_stepper *st, double t) {
+  if (st->sys->nbeads * 3 != st->n3)
+    return hf__fail(&st->err, HF_EDIM, "the system's bead count changed after the stepper was made");
+  if (!st->have_k0 || st->t_k0 != t || memcmp(st->y, st->sys->x, st->n3 * sizeof(double)) != 0) {
+    memcpy(st->y, st->sys->x, st->n3 * sizeof(double));
+    int rc = hf__stepper_rhs(st, t, st->y, st->k[0]);
+    if (rc != HF_OK) return rc;
+    st->have_k0 = 1;
+    st->t_k0 = t;
+  }
+  return HF_OK;
+}
+
+/* Accept ynew at t_new: it becomes the system's state. */
+static void accept(hf_stepper *st, double t_new, double h) {
+  memcpy(st->y, st->ynew, st->n3 * sizeof(double));
+  memcpy(st->sys->x, st->ynew, st->n3 * sizeof(double));
+  if (st->ops->fsal) {
+    double *tmp = st->k[0];
+    st->k[0] = st->k_last;
+    st->k_last = tmp;
+    st->have_k0 = 1;
+    st->t_k0 = t_new;
+  } else {
+    st->have_k0 = 0;
+  }
+  st->nsteps++;
+  st->last_dt = h;
+}
+
+/* Hairer's starting step for an adaptive method of order p. */
+static double initial_step(hf_stepper *st, double t, double t_max) {
+  const size_t n = st->n3;
+  double d0 = 0.0, d1 = 0.0;
+  for (size_t i = 0; i < n; i++) {
+    const double sc = st->atol + st->rtol * fabs(st->y[i]);
+    d0 += (st->y[i] / sc) * (st->y[i] / sc);
+    d1 += (st->k[0][i] / sc) * (st->k[0][i] / sc);
+  }
+  d0 = sqrt(d0 / (double)n);
+  d1 = sqrt(d1 / (double)n);
+  double h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
+  h0 = fmin(h0, t_max - t);
+  for (size_t i = 0; i < n; i++) st->ytmp[i] = st->y[i] + h0 * st->k[0][i];
+  if (hf__stepper_rhs(st, t + h0, st->ytmp, st->ynew) != HF_OK) return h0 * 1e-3;
+  double d2 = 0.0;
+  for (size_t i = 0; i < n; i++) {
+    const double sc = st->atol + st->rtol * fabs(st->y[i]);
+    const double q = (st->ynew[i] - st->k[0][i]) / sc;
+    d2 += q * q;
+  }
+  d2 = sqrt(d2 / (double)n) / h0;
+  const double dm = fmax(d1, d2);
+  const double h1 = dm <= 1e-15 ? fmax(1e-6, h0 * 1e-3)
+                                : pow(0.01 / dm, 1.0 / (st->ops->order + 1.0));
+  return fmin(100.0 * h0, h1);
+}
+
+int hf_stepper_step(hf_stepper *st, double *t, double t_max) {
+  if (st == NULL) return HF_EINVAL;
+  if (t == NULL || !isfinite(*t) || !isfinite(t_max))
+    return hf__fail(&st->err, HF_EINVAL, "time and t_max must be finite");
+  if (!(t_max > *t)) return hf__fail(&st->err, HF_EINVAL, "t_max (%.17g) must exceed t (%.17g)", t_max, *t);
+  int rc = hf__stepper_sync(st, *t);
+  if (rc != HF_OK) {
+    /* a refused start state cannot be stepped from */
+    return hf__is_recoverable(rc) ? hf__fail(&st->err, rc, "cannot step from time %.17g: %s", *t,
+                                             st->err.msg)
+                                  : rc;
+  }
+  const double t0 = *t, span = t_max - t0;
+  /* Land exactly on t_max when the step would reach it (or nearly). */
+  if (!st->ops->adaptive) {
+    double h = st->dt;
+    int last = 0;
+    if (h >= span * (1.0 - 1e-12)) {
+      h = span;
+      last = 1;
+    }
+    double err;
+    rc = st->ops->trial(st, t0, st->y, h, st->ynew, &err);
+    if (rc != HF_OK) {
+      if (hf__is_recoverable(rc))
+        return hf__fail(&st->err, HF_ESTEP, "fixed step %.6g at t = %.17g refused: %s", h, t0,
+                        st->err.msg);
+      return rc;
+    }
+    if (!hf__all_finite(st->ynew, st->n3))
+      return hf__fail(&st->err, HF_ESTEP, "fixed step %.6g at t = %.17g gave non-finite positions", h, t0);
+    accept(st, last ? t_max : t0 + h, h);
+    *t = last ? t_max : t0 + h;
+    return HF_OK;
+  }
+  double h = st->h_next > 0.0 ? st->h_next : (st->dt > 0.0 ? st->dt : initial_step(st, t0, t_max));
+  if (st->dt_max > 0.0) h = fmin(h, st->dt_max);
+  int rejected_before = 0;
+  for (size_t tries = 0;; tries++) {
+    if (st->max_steps && tries >= st->max_steps)
+      return hf__fail(&st->err, HF_ESTEP, "no acceptable step after %zu trials at t = %.17g", tries, t0);
+    int last = 0;
+    double hh = h;
+    if (hh >= span * (1.0 - 1e-12)) {
+      hh = span;
+      last = 1;
+    }
+    if (hh < st->dt_min && !last)
+      return hf__fail(&st->err, HF_ESTEP, "step size %.3g fell below dt_min %.3g at t = %.17g%s%s",
+                      hh, st->dt_min, t0, st->err.msg[0] ? "; last refusal: " : "", st->err.msg);
+    double err = INFINITY;
+    rc = st->ops->trial(st, t0, st->y, hh, st->ynew, &err);
+    if (rc != HF_OK && !hf__is_recoverable(rc)) return rc;
+    if (rc == HF_OK && !hf__all_finite(st->ynew, st->n3)) err = INFINITY;
+    if (rc != HF_OK || !(err <= 1.0)) {
+      st->nrejected++;
+      rejected_before = 1;
+      /* refused evaluation: shrink hard; too large an error: controller */
+      const double fac = (rc != HF_OK || !isfinite(err))
+                             ? 0.25
+                             : fmax(0.2, 0.9 * pow(err, -1.0 / st->ops->order));
+      h = hh * fac;
+      continue;
+    }
+    /* PI controller (Hairer, Norsett & Wanner II.4, beta = 0.04) */
+    const double p = st->ops->order;
+    const double e = fmax(err, 1e-10);
+    const double eprev = st->err_prev > 0.0 ? st->err_prev : 1e-4;
+    double fac = 0.9 * pow(e, -(1.0 / p - 0.75 * 0.04)) * pow(eprev, 0.04);
+    fac = fmin(fac, rejected_before ? 1.0 : 10.0);
+    fac = fmax(fac, 0.2);
+    st->err_prev = fmax(err, 1e-4);
+    double hn = hh * fac;
+    if (last && hn < h) hn = fmax(hn, h); /* a step shortened to land on t_max says little */
+    if (st->dt_max > 0.0) hn = fmin(hn, st->dt_max);
+    st->h_next = hn;
+    const double t_new = last ? t_max : t0 + hh;
+    accept(st, t_new, hh);
+    *t = t_new;
+    return HF_OK;
+  }
+}

@@ -1,0 +1,34 @@
+pkg_check_modules(HF_CMOCKA IMPORTED_TARGET cmocka)
+if(NOT HF_CMOCKA_FOUND)
+  message(FATAL_ERROR "hydrofiber: cmocka not found (Debian: apt-get install libcmocka-dev), "
+                      "or configure with -DHF_BUILD_TESTS=OFF")
+endif()
+
+# hf_add_unit_test(NAME src... [LABELS l...]): one cmocka executable per module,
+# linked to the static library so that internal hf__ functions can be tested.
+function(hf_add_unit_test name)
+  cmake_parse_arguments(T "" "" "LABELS" ${ARGN})
+  add_executable(test_${name} ${T_UNPARSED_ARGUMENTS})
+  set_target_properties(test_${name} PROPERTIES C_EXTENSIONS OFF)
+  target_compile_features(test_${name} PRIVATE c_std_11)
+  target_compile_definitions(test_${name} PRIVATE _POSIX_C_SOURCE=200809L
+                             HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_include_directories(test_${name} PRIVATE ${PROJECT_SOURCE_DIR}/lib ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(test_${name} PRIVATE ${HF_TEST_LIB} PkgConfig::HF_CMOCKA hf_build_flags m)
+  add_test(NAME ${name} COMMAND test_${name})
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1" LABELS "unit;${T_LABELS}")
+endfunction()
+
+#hf_add_unit_test(errors test_errors.c)
+#hf_add_unit_test(potentials test_potentials.c)
+#hf_add_unit_test(rpy test_rpy.c)
+#hf_add_unit_test(steppers test_steppers.c)
+#hf_add_unit_test(observables test_observables.c)
+#hf_add_unit_test(physics test_physics.c)
+#hf_add_unit_test(scene test_scene.c)
+
+# Multipole modules register their own tests (each file owns its list).
+include(${CMAKE_CURRENT_SOURCE_DIR}/jeffrey_onishi_tests.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/galerkin_tests.cmake OPTIONAL)
+
+include(${CMAKE_CURRENT_SOURCE_DIR}/cli_tests.cmake OPTIONAL)
