@@ -20,11 +20,11 @@ function(hf_add_unit_test name)
 endfunction()
 
 #hf_add_unit_test(errors test_errors.c)
-#hf_add_unit_test(potentials test_potentials.c)
-#hf_add_unit_test(rpy test_rpy.c)
-#hf_add_unit_test(steppers test_steppers.c)
-#hf_add_unit_test(observables test_observables.c)
-#hf_add_unit_test(physics test_physics.c)
+hf_add_unit_test(potentials test_potentials.c)
+hf_add_unit_test(rpy test_rpy.c)
+hf_add_unit_test(steppers test_steppers.c)
+hf_add_unit_test(observables test_observables.c)
+hf_add_unit_test(physics test_physics.c)
 #hf_add_unit_test(scene test_scene.c)
 
 # Multipole modules register their own tests (each file owns its list).

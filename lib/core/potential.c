@@ -108,8 +108,8 @@ static int eval_bending(const hf__potential *p, const hf_system *sys, const doub
       cross3(w, a, wa);
       double dUda[3], dUdb[3];
       for (int k = 0; k < 3; k++) {
-        dUda[k] = 2.0 * C * (c * beta_over_s * bw[k] - beta * b[k]) / den;
-        dUdb[k] = 2.0 * C * (c * beta_over_s * wa[k] - beta * a[k]) / den;
+        dUda[k] = 2.0 * C * (c * beta_over_s * bw[k] - beta * s * b[k]) / den;
+        dUdb[k] = 2.0 * C * (c * beta_over_s * wa[k] - beta * s * a[k]) / den;
       }
       for (int k = 0; k < 3; k++) {
         f[3 * (n - 1) + k] += dUda[k];

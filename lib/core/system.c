@@ -155,19 +155,23 @@ int hf_system_set_force_fn(hf_system *sys, hf_force_fn fn, void *user_data) {
   return HF_OK;
 }
 
-int hf_system_forces(hf_system *sys, double t, const double *x, double *f) {
-  if (sys == NULL) return HF_EINVAL;
-  if (f == NULL) return hf__fail(&sys->err, HF_EINVAL, "force array is NULL");
-  if (x == NULL) x = sys->x;
+int hf__system_forces_at(hf_system *sys, double t, const double *y, const double *origin,
+                         double *xabs, double *f) {
   const size_t n3 = 3 * sys->nbeads;
   if (n3 == 0) return HF_OK;
-  if (!hf__all_finite(x, n3)) return hf__fail(&sys->err, HF_EDOMAIN, "positions are not finite");
+  if (!hf__all_finite(y, n3)) return hf__fail(&sys->err, HF_EDOMAIN, "positions are not finite");
   memset(f, 0, n3 * sizeof *f);
+  /* built-in potentials depend on differences only: evaluate them on y */
   for (size_t i = 0; i < sys->npot; i++) {
-    int rc = hf__potential_eval(&sys->pot[i], sys, x, f, NULL, &sys->err);
+    int rc = hf__potential_eval(&sys->pot[i], sys, y, f, NULL, &sys->err);
     if (rc != HF_OK) return rc;
   }
   if (sys->user_fn != NULL) {
+    const double *x = y;
+    if (origin != NULL) { /* the callback sees absolute positions */
+      for (size_t i = 0; i < n3; i++) xabs[i] = y[i] + origin[i % 3];
+      x = xabs;
+    }
     int rc = sys->user_fn(t, sys->nbeads, x, f, sys->user_data);
     if (rc > 0)
       return hf__fail(&sys->err, HF_ESTEP, "user force callback asked for a smaller step (%d)", rc);
@@ -178,6 +182,12 @@ int hf_system_forces(hf_system *sys, double t, const double *x, double *f) {
       return hf__fail(&sys->err, HF_EDOMAIN, "force component %zu of bead %zu is not finite%s",
                       i % 3, i / 3, sys->user_fn ? " (check the user force callback)" : "");
   return HF_OK;
+}
+
+int hf_system_forces(hf_system *sys, double t, const double *x, double *f) {
+  if (sys == NULL) return HF_EINVAL;
+  if (f == NULL) return hf__fail(&sys->err, HF_EINVAL, "force array is NULL");
+  return hf__system_forces_at(sys, t, x ? x : sys->x, NULL, NULL, f);
 }
 
 int hf_system_energy(hf_system *sys, const double *x, double *energy) {

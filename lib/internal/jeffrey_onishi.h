@@ -43,6 +43,11 @@ void hf__jo_singular(double s, double out[HF__JO_NFUNC]);
  * HF_EINVAL for out == NULL. */
 int hf__jo_resistance(double s, double out[HF__JO_NFUNC]);
 
+/* Same, with the evaluation form forced (for tests of the overlap of the forms):
+ * form 0 automatic, 1 near-contact interpolant (HF_EDOMAIN unless s - 2 <= HF__JO_XI_SW),
+ * 2 series of the remainder (accurate for s - 2 >= ~0.02 only). */
+int hf__jo_resistance_form(double s, int form, double out[HF__JO_NFUNC]);
+
 /* Exact mobility scalars x11a, x12a, y11a, y12a, y11b, y12b, x11c, x12c, y11c, y12c
  * (same index order), Kim-Karrila normalisation (1/(6 pi mu a), 1/(4 pi mu a^2),
  * 1/(8 pi mu a^3)); y12b = 4 pi mu a^2 (Omega_1)_x / (F_2)_y for e = e_z from sphere 1 to 2

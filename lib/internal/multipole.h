@@ -52,13 +52,21 @@ static inline size_t hf__mp_idx(int n, int m, int f) {
 /* Gauss-Legendre nodes/weights on [-1, 1] (Newton on P_n), n >= 1. */
 void hf__mp_gauss_legendre(int n, double *x, double *w);
 
+/* Recurrence coefficients of the normalised Legendre functions (no sqrt per call). */
+typedef struct hf__mp_legtab {
+  int L;
+  double A[(HF__MP_LMAX + 1) * (HF__MP_LMAX + 1)], B[(HF__MP_LMAX + 1) * (HF__MP_LMAX + 1)];
+  double dc[(HF__MP_LMAX + 1) * (HF__MP_LMAX + 1)], pmm[HF__MP_LMAX + 1], p1[HF__MP_LMAX + 1];
+} hf__mp_legtab;
+void hf__mp_legtab_init(hf__mp_legtab *t, int L);
+
 /* Orthonormal real Legendre factors Pt[n][m] (= sqrt(2) Pbar_n^m for m >= 1, no
  * Condon-Shortley phase), dPt/dtheta and m Pt / sin(theta), n, m <= L, at
  * x = cos(theta), y = sin(theta) > 0. Arrays of (L+1)^2 entries, index n*(L+1)+m. */
-void hf__mp_legendre(int L, double x, double y, double *P, double *dP, double *mPs);
+void hf__mp_legendre(const hf__mp_legtab *t, double x, double y, double *P, double *dP, double *mPs);
 /* Real orthonormal harmonics Y_{n,m}(u) for all n <= L at the unit vector u,
  * stored at n*n + (m + n) (n = 0..L, m = -n..n); pole-safe. */
-void hf__mp_ylm_real(int L, const double u[3], double *Y);
+void hf__mp_ylm_real(const hf__mp_legtab *t, const double u[3], double *Y);
 
 /* Radial factors of the exterior Lamb modes of degree n at rho (multipole.md 2.3):
  * ab[0..1] = A_P, B_P; ab[2..3] = A_D, B_D; ab[4] = C_R. */

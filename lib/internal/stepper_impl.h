@@ -27,7 +27,14 @@ struct hf_stepper {
   hf_mobility *mob;
   hf__error err;
   size_t n3;
-  double *y;                 /* state at the start of the step (copy of sys->x) */
+  /* The state is kept relative to a moving origin (the bead centroid), so that
+   * small differences stay resolvable however far the fibers fall; the system
+   * holds origin + y, and xabs is the copy last written there. */
+  double origin[3];
+  double *y;                 /* state at the start of the step, relative to origin */
+  double *xabs;              /* origin + y as last written into the system */
+  double *xscratch;          /* absolute positions handed to the user callback */
+  int have_state;
   double *ynew, *ytmp, *force;
   double *k[HF__MAX_STAGES]; /* stage derivatives; k[0] = y'(t, y) */
   double *k_last;            /* FSAL: y'(t+h, ynew) of the last trial */
@@ -50,6 +57,12 @@ int hf__stepper_rhs(hf_stepper *st, double t, const double *y, double *dydt);
 
 /* Make st->y the system's state at t and st->k[0] its derivative. */
 int hf__stepper_sync(hf_stepper *st, double t);
+
+/* Make y (relative to the origin) the accepted state and publish it. */
+void hf__stepper_set_state(hf_stepper *st, const double *y);
+
+/* x = origin + y. */
+void hf__stepper_absolute(const hf_stepper *st, const double *y, double *x);
 
 /* Statuses after which a trial step may be retried with a smaller step. */
 int hf__is_recoverable(int status);

@@ -38,6 +38,12 @@ struct hf_system {
 int hf__potential_eval(const hf__potential *p, const hf_system *sys, const double *x,
                        double *f, double *U, hf__error *err);
 
+/* Total forces at positions y (+ origin, if origin != NULL: the user callback
+ * sees y + origin, computed into xabs[3M]; built-in potentials see y, since
+ * they depend on differences only). */
+int hf__system_forces_at(hf_system *sys, double t, const double *y, const double *origin,
+                         double *xabs, double *f);
+
 /* True when the potential cannot contribute (zero stiffness or force). */
 int hf__potential_is_inert(const hf__potential *p);
 

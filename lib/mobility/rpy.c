@@ -22,7 +22,7 @@ void hf__rpy_block(const double *r, double a, double mu0, double *out, size_t st
     for (int k = 0; k < 3; k++) e[k] = r[k] / d;
   for (int i = 0; i < 3; i++)
     for (int j = 0; j < 3; j++)
-      out[i * stride + j] = mu0 * ((i == j ? c_iso : 0.0) + c_rr * e[i] * e[j]);
+      out[i * stride + j] = mu0 * ((i == j ? c_iso : 0.0) + c_rr * (e[i] * e[j])); /* exactly symmetric */
 }
 
 static int rpy_apply(hf_mobility *m, size_t n, const double *x, const double *f, double *u) {

@@ -9,7 +9,6 @@
  * (axial symmetry). So Gcoax restricted to order +-m is K_m on E and on O. */
 #include <math.h>
 #include <string.h>
-#include <cblas.h>
 #include "galerkin_impl.h"
 
 #define PI_ 3.14159265358979323846
@@ -72,16 +71,16 @@ void hf__mp_chat(int n, double Ch[9]) {
 }
 
 /* Test-function amplitude tables (called once from create). */
-void hf__mp_init_tables(hf__mp *mp);
-void hf__mp_init_tables(hf__mp *mp) {
-  const int L = mp->L, s = L + 1, nq = mp->nq;
+void hf__mp_init_tables(hf__mp *mp, int set);
+void hf__mp_init_tables(hf__mp *mp, int set) {
+  const int L = mp->L, s = L + 1, nq = mp->nq[set];
   double *P = mp->leg, *dP = P + s * s, *mP = dP + s * s;
   for (int k = 0; k < nq; ++k) {
-    hf__mp_legendre(L, mp->qx[k], mp->qy[k], P, dP, mP);
+    hf__mp_legendre(&mp->lt, mp->qx[set][k], mp->qy[set][k], P, dP, mP);
     for (int m = 0; m <= L; ++m) {
-      const int nmin = m > 1 ? m : 1, dm = mp->kdim[m];
-      const double fac = mp->qw[k] * (m == 0 ? 2 * PI_ : PI_);
-      double *t = mp->test + mp->toff[m] + (size_t)3 * k * dm;
+      const int nmin = m > 1 ? m : 1;
+      const double fac = mp->qw[set][k] * (m == 0 ? 2 * PI_ : PI_);
+      double *t = mp->test[set] + mp->toff[set][m] + k;
       for (int n = nmin; n <= L; ++n) {
         const double isN = 1.0 / sqrt(n * (n + 1.0));
         const double p = P[n * s + m], d = dP[n * s + m], q = mP[n * s + m];
@@ -93,47 +92,68 @@ void hf__mp_init_tables(hf__mp *mp) {
             a[1][c] = R1[2] * y + R1[3] * ps;
           }
         for (int f = 0; f < 3; ++f)
-          for (int c = 0; c < 3; ++c) t[(size_t)c * dm + (n - nmin) * 3 + f] = fac * a[f][c];
+          for (int c = 0; c < 3; ++c) t[((size_t)((n - nmin) * 3 + f) * 3 + c) * nq] = fac * a[f][c];
       }
     }
   }
 }
 
 static void coax_compute(hf__mp *mp, double D, int mmax, double *K) {
-  const int L = mp->L, s = L + 1, nq = mp->nq;
+  const int set = D < 2.5 ? 0 : (D < 4.0 ? 1 : (D < 6.0 ? 2 : 3));
+  const int L = mp->L, s = L + 1, nq = mp->nq[set];
+  const double *qx = mp->qx[set], *qy = mp->qy[set];
+  const size_t *toff = mp->toff[set];
   double *P = mp->leg, *dP = P + s * s, *mP = dP + s * s;
   for (int k = 0; k < nq; ++k) {
-    const double xi = mp->qx[k], yi = mp->qy[k];
+    const double xi = qx[k], yi = qy[k];
     const double zz = D + xi, rho = sqrt(yi * yi + zz * zz);
     const double xj = zz / rho, yj = yi / rho;
     const double cd = xj * xi + yj * yi, sd = yj * xi - xj * yi; /* theta_j - theta_i */
-    hf__mp_legendre(L, xj, yj, P, dP, mP);
+    hf__mp_legendre(&mp->lt, xj, yj, P, dP, mP);
     for (int n = 1; n <= L; ++n) {
       double ab[5];
       hf__mp_lamb_radial(n, rho, ab);
       const double *Ch = mp->Chat[n];
       const int mtop = n < mmax ? n : mmax;
       for (int m = 0; m <= mtop; ++m) {
-        const int nmin = m > 1 ? m : 1, dm = mp->kdim[m];
+        const int nmin = m > 1 ? m : 1;
         const double p = P[n * s + m], d = dP[n * s + m], q = mP[n * s + m];
         const double u[3][3] = {{ab[0] * p, ab[1] * d, -ab[1] * q},
                                 {ab[2] * p, ab[3] * d, -ab[3] * q},
                                 {0, -ab[4] * q, ab[4] * d}};
-        double *o = mp->src + mp->toff[m] + (size_t)3 * k * dm + (n - nmin) * 3;
+        double *o = mp->src + toff[m] + (size_t)(n - nmin) * 9 * nq + k; /* [col][c][k] */
         for (int f = 0; f < 3; ++f) {
           double v[3];
           for (int c = 0; c < 3; ++c) v[c] = Ch[f] * u[0][c] + Ch[3 + f] * u[1][c] + Ch[6 + f] * u[2][c];
-          o[f] = v[0] * cd - v[1] * sd;
-          o[dm + f] = v[0] * sd + v[1] * cd;
-          o[2 * dm + f] = v[2];
+          o[(3 * f) * nq] = v[0] * cd - v[1] * sd;
+          o[(3 * f + 1) * nq] = v[0] * sd + v[1] * cd;
+          o[(3 * f + 2) * nq] = v[2];
         }
       }
     }
   }
+  /* K_m[row][col] = sum over nodes and components of test * source; rows of
+   * degree >= 2 are Yhat (radial only) or Psihat/Phihat (tangential only). */
   for (int m = 0; m <= mmax; ++m) {
-    const int dm = mp->kdim[m];
-    cblas_dgemm(CblasRowMajor, CblasTrans, CblasNoTrans, dm, dm, 3 * nq, 1.0, mp->test + mp->toff[m], dm,
-                mp->src + mp->toff[m], dm, 0.0, K + mp->koff[m], dm);
+    const int dm = mp->kdim[m], nmin = m > 1 ? m : 1;
+    const double *T = mp->test[set] + toff[m], *S = mp->src + toff[m];
+    double *Km = K + mp->koff[m];
+    for (int r = 0; r < dm; ++r) {
+      const int n = nmin + r / 3, f = r % 3;
+      const int c0 = (n >= 2 && f > 0) || f == 2 ? 1 : 0, c1 = (n >= 2 && f == 0) ? 1 : 3;
+      const double *tr = T + (size_t)(3 * r + c0) * nq;
+      const int len = (c1 - c0) * nq;
+      for (int c = 0; c < dm; ++c) {
+        const double *sc = S + (size_t)(3 * c + c0) * nq;
+        double a[8] = {0, 0, 0, 0, 0, 0, 0, 0}; /* independent partial sums */
+        int k = 0;
+        for (; k + 8 <= len; k += 8)
+          for (int j = 0; j < 8; ++j) a[j] += tr[k + j] * sc[k + j];
+        double acc = ((a[0] + a[4]) + (a[1] + a[5])) + ((a[2] + a[6]) + (a[3] + a[7]));
+        for (; k < len; ++k) acc += tr[k] * sc[k];
+        Km[r * dm + c] = acc;
+      }
+    }
   }
 }
 
@@ -161,7 +181,7 @@ int hf__mp_wigner(hf__mp *mp, const double Q[9], double *D) {
     const double *u = mp->wu + 3 * k;
     const double v[3] = {Q[0] * u[0] + Q[3] * u[1] + Q[6] * u[2], Q[1] * u[0] + Q[4] * u[1] + Q[7] * u[2],
                          Q[2] * u[0] + Q[5] * u[1] + Q[8] * u[2]};
-    hf__mp_ylm_real(L, v, mp->wr + (size_t)k * nh);
+    hf__mp_ylm_real(&mp->lt, v, mp->wr + (size_t)k * nh);
   }
   size_t off = 0;
   for (int n = 1; n <= L; ++n) {

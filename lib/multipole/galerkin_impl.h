@@ -5,21 +5,25 @@
 #include <stddef.h>
 #include "internal/multipole.h"
 
-#define HF__MP_NCACHE 8 /* coaxial blocks kept, keyed by exact distance */
+#define HF__MP_NCACHE 8
+#define HF__MP_NSET 4 /* coaxial blocks kept, keyed by exact distance */
 
 struct hf__mp {
   int L;
   size_t NL;          /* unknowns per sphere */
   char msg[256];
-  /* coaxial 1-D quadrature (multipole.md 4.3) */
-  int nq;
-  double *qx, *qy, *qw;          /* cos, sin of the test-sphere nodes, weights */
-  int kdim[HF__MP_LMAX + 1];     /* sector size of order m: 3 (L - max(1,m) + 1) */
-  size_t koff[HF__MP_LMAX + 2];  /* offsets of the sector blocks K_m */
-  double *test;                  /* per m: (3 nq) x kdim[m] test amplitudes, weighted */
-  size_t toff[HF__MP_LMAX + 2];
+  /* coaxial 1-D quadrature (multipole.md 4.3): node sets by distance, error
+   * ~1e-13 each: D < 2.5: L + 40 (down to contact), < 4: L + 24, < 6: L + 18,
+   * else L + 12 (the error decays like D^(-1.6 (nq - L)), checks C8) */
+  int nq[HF__MP_NSET];
+  double *qx[HF__MP_NSET], *qy[HF__MP_NSET], *qw[HF__MP_NSET];
+  int kdim[HF__MP_LMAX + 1];      /* sector size of order m: 3 (L - max(1,m) + 1) */
+  size_t koff[HF__MP_LMAX + 2];   /* offsets of the sector blocks K_m */
+  double *test[HF__MP_NSET];                /* per m: (3 nq) x kdim[m] test amplitudes, weighted */
+  size_t toff[HF__MP_NSET][HF__MP_LMAX + 2];
   double *src;                   /* (3 nq) x kdim max, per-distance workspace */
   double *leg;                   /* 3 (L+1)^2 Legendre workspace */
+  hf__mp_legtab lt;
   double Chat[HF__MP_LMAX + 1][9]; /* Lamb coefficients of the unit f-basis densities */
   double self[HF__MP_LMAX + 1][9]; /* self block per degree */
   /* cache of coaxial blocks */

@@ -42,75 +42,88 @@ void hf__mp_gauss_legendre(int n, double *x, double *w) {
   if (n % 2 == 1) x[n / 2] = 0.0; /* exact centre node */
 }
 
-/* Normalised Legendre Pbar_n^m (complex-harmonic normalisation, no CS phase)
- * divided by y^m; returns the table q[n*(L+1)+m]. Pole-safe. */
-static void legendre_q(int L, double x, double *q) {
+void hf__mp_legtab_init(hf__mp_legtab *t, int L) {
   const int s = L + 1;
+  t->L = L;
   double pmm = 1.0 / sqrt(4.0 * PI_);
   for (int m = 0; m <= L; ++m) {
     if (m > 0) pmm *= sqrt((2.0 * m + 1.0) / (2.0 * m));
-    q[m * s + m] = pmm;
-    if (m + 1 <= L) q[(m + 1) * s + m] = sqrt(2.0 * m + 3.0) * x * pmm;
-    for (int n = m + 2; n <= L; ++n) {
-      double A = sqrt((4.0 * n * n - 1.0) / ((double)n * n - (double)m * m));
-      double B = sqrt(((n - 1.0) * (n - 1.0) - (double)m * m) / (4.0 * (n - 1.0) * (n - 1.0) - 1.0));
-      q[n * s + m] = A * (x * q[(n - 1) * s + m] - B * q[(n - 2) * s + m]);
+    t->pmm[m] = (m > 0 ? sqrt(2.0) : 1.0) * pmm; /* sqrt2 of the real harmonics folded in */
+    t->p1[m] = sqrt(2.0 * m + 3.0);
+    for (int n = 0; n <= L; ++n) {
+      t->A[n * s + m] = t->B[n * s + m] = t->dc[n * s + m] = 0.0;
+      if (n >= m + 2) {
+        t->A[n * s + m] = sqrt((4.0 * n * n - 1.0) / ((double)n * n - (double)m * m));
+        t->B[n * s + m] = sqrt(((n - 1.0) * (n - 1.0) - (double)m * m) / (4.0 * (n - 1.0) * (n - 1.0) - 1.0));
+      }
+      if (m < n) t->dc[n * s + m] = sqrt((double)(n - m) * (n + m + 1)) * (m == 0 ? sqrt(0.5) : 1.0);
     }
   }
 }
 
-void hf__mp_legendre(int L, double x, double y, double *P, double *dP, double *mPs) {
-  const int s = L + 1;
-  legendre_q(L, x, P);
-  /* P <- sqrt2^(m>0) * y^m * q ; mPs = m P / y */
-  double ym = 1.0;
+/* Pt_n^m / y^m (real-harmonic normalisation, no CS phase): table q[n*(L+1)+m]. */
+static void legendre_q(const hf__mp_legtab *t, double x, double *q) {
+  const int L = t->L, s = L + 1;
   for (int m = 0; m <= L; ++m) {
-    double f = (m > 0 ? sqrt(2.0) : 1.0) * ym;
-    double fm = (m > 0 ? sqrt(2.0) * m * (ym / y) : 0.0);
+    const double pmm = t->pmm[m];
+    q[m * s + m] = pmm;
+    if (m + 1 <= L) q[(m + 1) * s + m] = t->p1[m] * x * pmm;
+    for (int n = m + 2; n <= L; ++n)
+      q[n * s + m] = t->A[n * s + m] * (x * q[(n - 1) * s + m] - t->B[n * s + m] * q[(n - 2) * s + m]);
+  }
+}
+
+void hf__mp_legendre(const hf__mp_legtab *t, double x, double y, double *P, double *dP, double *mPs) {
+  const int L = t->L, s = L + 1;
+  legendre_q(t, x, P);
+  /* P <- y^m q ; mPs = m P / y */
+  double ym = 1.0, iy = 1.0 / y, cot = x / y;
+  for (int m = 0; m <= L; ++m) {
+    const double fm = m * ym * iy;
     for (int n = m; n <= L; ++n) {
-      double q = P[n * s + m];
-      P[n * s + m] = f * q;
+      const double q = P[n * s + m];
+      P[n * s + m] = ym * q;
       mPs[n * s + m] = fm * q;
     }
     ym *= y;
   }
-  /* dPt_n^m/dtheta = m (x/y) Pt_n^m - sqrt((n-m)(n+m+1)) r_m Pt_n^{m+1} */
-  for (int n = 0; n <= L; ++n)
-    for (int m = 0; m <= n; ++m) {
-      double v = m * (x / y) * P[n * s + m];
-      if (m < n) v -= sqrt((double)(n - m) * (n + m + 1)) * (m == 0 ? sqrt(0.5) : 1.0) * P[n * s + m + 1];
-      dP[n * s + m] = v;
-    }
+  /* dPt_n^m/dtheta = m cot(theta) Pt_n^m - sqrt((n-m)(n+m+1)) r_m Pt_n^{m+1} */
+  for (int n = 0; n <= L; ++n) {
+    for (int m = 0; m < n; ++m) dP[n * s + m] = m * cot * P[n * s + m] - t->dc[n * s + m] * P[n * s + m + 1];
+    dP[n * s + n] = n * cot * P[n * s + n];
+  }
 }
 
-void hf__mp_ylm_real(int L, const double u[3], double *Y) {
+void hf__mp_ylm_real(const hf__mp_legtab *t, const double u[3], double *Y) {
   double q[(HF__MP_LMAX + 1) * (HF__MP_LMAX + 1)];
-  const int s = L + 1;
-  legendre_q(L, u[2], q);
+  const int L = t->L, s = L + 1;
+  legendre_q(t, u[2], q);
   double cr = 1.0, ci = 0.0; /* (x + i y)^m */
   for (int m = 0; m <= L; ++m) {
     for (int n = m; n <= L; ++n) {
-      double v = q[n * s + m];
+      const double v = q[n * s + m];
       if (m == 0) {
         Y[n * n + n] = v;
       } else {
-        Y[n * n + n + m] = sqrt(2.0) * v * cr;
-        Y[n * n + n - m] = sqrt(2.0) * v * ci;
+        Y[n * n + n + m] = v * cr;
+        Y[n * n + n - m] = v * ci;
       }
     }
-    double t = cr * u[0] - ci * u[1];
+    const double tt = cr * u[0] - ci * u[1];
     ci = cr * u[1] + ci * u[0];
-    cr = t;
+    cr = tt;
   }
 }
 
 void hf__mp_lamb_radial(int n, double rho, double ab[5]) {
-  double rn = pow(rho, -n);
+  const double ir = 1.0 / rho;
+  double rn = ir;
+  for (int k = 1; k < n; ++k) rn *= ir;
   ab[0] = (n + 1.0) / (2.0 * (2.0 * n - 1.0)) * rn;
   ab[1] = (2.0 - n) / (2.0 * n * (2.0 * n - 1.0)) * rn;
-  ab[2] = -(n + 1.0) * rn / (rho * rho);
-  ab[3] = rn / (rho * rho);
-  ab[4] = -rn / rho;
+  ab[2] = -(n + 1.0) * rn * ir * ir;
+  ab[3] = rn * ir * ir;
+  ab[4] = -rn * ir;
 }
 
 /* 2x2 inverse helper */

@@ -169,36 +169,37 @@ int main(int argc, char **argv)
     for (int m = hf__jo_parity(f); m <= K; m += 2)
       rho[(size_t)f * (K + 1) + m] = sgn[f] * seq[src[f]][m] - (R)hf__jo_singular_coef(f, m);
 
-  if (getenv("HF_JO_DUMP_RHO"))
-    for (int m = 100; m <= K; m += 50)
-      for (int f = 0; f < HF__JO_NFUNC; f++) {
-        int mm = m + hf__jo_parity(f);
-        if (mm <= K) fprintf(stderr, "rho f=%d m=%d m^3 rho=% .6Le\n", f, mm, rho[(size_t)f * (K + 1) + mm] * (R)mm * mm * mm);
-      }
   static double trho[HF__JO_NFUNC * HF__JO_NRHO], tcheb[HF__JO_NFUNC * HF__JO_NCHEB];
   for (int f = 0; f < HF__JO_NFUNC; f++)
     for (int i = 0; i < HF__JO_NRHO; i++)
       trho[f * HF__JO_NRHO + i] = (double)rho[(size_t)f * (K + 1) + hf__jo_parity(f) + 2 * i];
 
   /* Chebyshev interpolation of R_f on [0, XI_SW] in xi */
+  /* mean of m^3 rho_m over (K/2, K]: the smooth part of the coefficients' decay */
+  R cmean[HF__JO_NFUNC];
+  for (int f = 0; f < HF__JO_NFUNC; f++) {
+    R sum = 0;
+    int cnt = 0;
+    for (int m = K / 2 + 1; m <= K; m++)
+      if (m % 2 == hf__jo_parity(f)) { sum += rho[(size_t)f * (K + 1) + m] * (R)m * m * m; cnt++; }
+    cmean[f] = sum / cnt;
+  }
   const int N = HF__JO_NCHEB;
   static R node[HF__JO_NFUNC][HF__JO_NCHEB];
   for (int j = 0; j < N; j++) {
     double xi0 = HF__JO_XI_SW * 0.5 * (1.0 + cos(HF_PI_L * (j + 0.5) / N));
     double s = 2.0 + xi0, xi = s - 2.0; /* the node as the evaluator will see it */
     R q = 2.0L / (R)s, qm[2] = {1.0L, q};
-    R ser[HF__JO_NFUNC] = {0}, ser2[HF__JO_NFUNC] = {0};
+    R ser[HF__JO_NFUNC] = {0};
     for (int m = 0; m <= K; m++) {
       int p = m % 2;
       for (int f = 0; f < HF__JO_NFUNC; f++)
         if (hf__jo_parity(f) == p) ser[f] += rho[(size_t)f * (K + 1) + m] * qm[p];
-      if (m == K / 2)
-        for (int f = 0; f < HF__JO_NFUNC; f++) ser2[f] = ser[f];
       qm[p] *= q * q;
     }
-    /* Tail beyond K: the remainder coefficients decay like c / m^3 (logarithmic singular
-     * parts removed); c is fitted from the partial sums at K/2 and K, using the exact
-     * tails T_M(q) = sum_{m > M} q^m / m^3 of the model. */
+    /* Tail beyond K: m^3 rho_m tends to a constant plus an oscillation of zero mean
+     * (the log singular parts are removed); the tail is modelled as cmean * T_K(q),
+     * T_K(q) = sum_{m > K} q^m / m^3 (m of the parity of f). */
     R tl[2][2] = {{0, 0}, {0, 0}}; /* [parity][0: beyond K/2, 1: beyond K] */
     {
       R qq = 1.0L;
@@ -212,11 +213,7 @@ int main(int argc, char **argv)
         }
       }
     }
-    for (int f = 0; f < HF__JO_NFUNC; f++) {
-      int p = hf__jo_parity(f);
-      R c = (ser[f] - ser2[f]) / (tl[p][0] - tl[p][1]);
-      ser[f] += c * tl[p][1];
-    }
+    for (int f = 0; f < HF__JO_NFUNC; f++) ser[f] += cmean[f] * tl[hf__jo_parity(f)][1];
     double S[HF__JO_NFUNC];
     hf__jo_singular(s, S);
     R bx[4];
@@ -229,8 +226,9 @@ int main(int argc, char **argv)
     for (int f = 0; f < HF__JO_NFUNC; f++) {
       int xc = (f == HF__JO_X11A || f == HF__JO_X12A || f == HF__JO_X11C || f == HF__JO_X12C);
       node[f][j] = xc ? ex[f] - (R)S[f] : ser[f];
-      if (argc > 3 && xc) /* diagnostics: series vs exact */
-        fprintf(stderr, "xi=%.3e f=%d series-exact=% .3Le\n", xi, f, ser[f] - (ex[f] - (R)S[f]));
+      if (argc > 3) /* diagnostics: series vs exact */
+        fprintf(stderr, "xi=%.3e f=%d series-exact=% .3Le node=%.19Le\n", xi, f,
+                xc ? ser[f] - (ex[f] - (R)S[f]) : 0.0L, node[f][j]);
     }
   }
   for (int f = 0; f < HF__JO_NFUNC; f++)

@@ -61,8 +61,8 @@ static void set_defaults(hf__scene_params *p) {
   p->stop_dend = 0.0;
   snprintf(p->mobility, sizeof p->mobility, "rp");
   snprintf(p->stepper, sizeof p->stepper, "dopri5");
-  p->rtol = 1e-6;
-  p->atol = 1e-8;
+  p->rtol = 1e-8;
+  p->atol = 1e-10;
   p->dt = 0.0;
   p->trajectory = 0;
 }

@@ -37,7 +37,7 @@ static int locate_event(hf_stepper *st, double t0, double t1, double g0, double 
     double err;
     int rc = st->ops->trial(st, t0, st->y, h, ynew_save, &err);
     if (rc != HF_OK) return rc;
-    memcpy(st->sys->x, ynew_save, st->n3 * sizeof(double));
+    hf__stepper_absolute(st, ynew_save, st->sys->x);
     g = min_end_distance(st->sys) - D;
     if (g > 0.0) {
       a = h;
@@ -54,8 +54,7 @@ static int locate_event(hf_stepper *st, double t0, double t1, double g0, double 
   }
   if (fabs(g) > tol && fabs(g) > 1e-9)
     return hf__fail(&st->err, HF_ENOCONV, "could not locate the stop event (|dend - D| = %.3g)", fabs(g));
-  memcpy(st->y, st->sys->x, st->n3 * sizeof(double));
-  st->have_k0 = 0;
+  hf__stepper_set_state(st, ynew_save);
   *t = t0 + h;
   return HF_OK;
 }

@@ -27,7 +27,7 @@ int hf_stepper_create(hf_stepper **out, const char *name, hf_system *sys, hf_mob
   st->mob = mob;
   st->n3 = 3 * sys->nbeads;
   /* one block: y, ynew, ytmp, force, k_last, k[0..6] */
-  double *buf = calloc((7 + HF__MAX_STAGES) * st->n3, sizeof *buf);
+  double *buf = calloc((9 + HF__MAX_STAGES) * st->n3, sizeof *buf);
   if (buf == NULL) {
     free(st);
     return HF_ENOMEM;
@@ -40,6 +40,8 @@ int hf_stepper_create(hf_stepper **out, const char *name, hf_system *sys, hf_mob
   for (int s = 0; s < HF__MAX_STAGES; s++) st->k[s] = buf + (5 + s) * st->n3;
   st->ev_y0 = buf + (5 + HF__MAX_STAGES) * st->n3;
   st->ev_k0 = st->ev_y0 + st->n3;
+  st->xabs = st->ev_k0 + st->n3;
+  st->xscratch = st->xabs + st->n3;
   st->dt = 0.01;
   st->rtol = 1e-6;
   st->atol = 1e-8;
@@ -110,6 +112,7 @@ int hf_stepper_set_stop_end_distance(hf_stepper *st, double dend) {
 int hf_stepper_reset(hf_stepper *st) {
   if (st == NULL) return HF_EINVAL;
   st->have_k0 = 0;
+  st->have_state = 0;
   st->h_next = 0.0;
   st->err_prev = 0.0;
   st->nsteps = st->nrejected = st->nforce = st->nmobility = 0;
@@ -131,7 +134,7 @@ int hf__is_recoverable(int status) {
 
 int hf__stepper_rhs(hf_stepper *st, double t, const double *y, double *dydt) {
   st->nforce++;
-  int rc = hf_system_forces(st->sys, t, y, st->force);
+  int rc = hf__system_forces_at(st->sys, t, y, st->origin, st->xscratch, st->force);
   if (rc != HF_OK) return hf__propagate(&st->err, &st->sys->err);
   st->nmobility++;
   rc = hf_mobility_apply(st->mob, st->sys->nbeads, y, st->force, dydt);
@@ -153,12 +156,38 @@ double hf__error_norm(const hf_stepper *st, const double *e, const double *y0, c
   return isfinite(r) ? r : INFINITY;
 }
 
-/* Make st->y the system's current state, and k[0] its derivative at t. */
+/* Write origin + y into the system (and remember what was written). */
+static void publish(hf_stepper *st) {
+  for (size_t i = 0; i < st->n3; i++) st->xabs[i] = st->origin[i % 3] + st->y[i];
+  memcpy(st->sys->x, st->xabs, st->n3 * sizeof(double));
+}
+
+/* Move the origin to the centroid of y (differences in y are unchanged up to
+ * rounding at the scale of the configuration, not of the distance fallen). */
+static void rebase(hf_stepper *st) {
+  const size_t n = st->n3 / 3;
+  double c[3] = {0, 0, 0};
+  for (size_t b = 0; b < n; b++)
+    for (int a = 0; a < 3; a++) c[a] += st->y[3 * b + a];
+  for (int a = 0; a < 3; a++) c[a] /= (double)n;
+  for (size_t b = 0; b < n; b++)
+    for (int a = 0; a < 3; a++) st->y[3 * b + a] -= c[a];
+  for (int a = 0; a < 3; a++) st->origin[a] += c[a];
+}
+
 int hf__stepper_sync(hf_stepper *st, double t) {
   if (st->sys->nbeads * 3 != st->n3)
     return hf__fail(&st->err, HF_EDIM, "the system's bead count changed after the stepper was made");
-  if (!st->have_k0 || st->t_k0 != t || memcmp(st->y, st->sys->x, st->n3 * sizeof(double)) != 0) {
+  if (!st->have_state || memcmp(st->xabs, st->sys->x, st->n3 * sizeof(double)) != 0) {
+    /* first use, or the positions were changed from outside: start afresh */
+    st->origin[0] = st->origin[1] = st->origin[2] = 0.0;
     memcpy(st->y, st->sys->x, st->n3 * sizeof(double));
+    rebase(st);
+    memcpy(st->xabs, st->sys->x, st->n3 * sizeof(double));
+    st->have_state = 1;
+    st->have_k0 = 0;
+  }
+  if (!st->have_k0 || st->t_k0 != t) {
     int rc = hf__stepper_rhs(st, t, st->y, st->k[0]);
     if (rc != HF_OK) return rc;
     st->have_k0 = 1;
@@ -170,7 +199,8 @@ int hf__stepper_sync(hf_stepper *st, double t) {
 /* Accept ynew at t_new: it becomes the system's state. */
 static void accept(hf_stepper *st, double t_new, double h) {
   memcpy(st->y, st->ynew, st->n3 * sizeof(double));
-  memcpy(st->sys->x, st->ynew, st->n3 * sizeof(double));
+  rebase(st); /* the derivatives are translation invariant: k_last stays valid */
+  publish(st);
   if (st->ops->fsal) {
     double *tmp = st->k[0];
     st->k[0] = st->k_last;
@@ -182,6 +212,16 @@ static void accept(hf_stepper *st, double t_new, double h) {
   }
   st->nsteps++;
   st->last_dt = h;
+}
+
+void hf__stepper_set_state(hf_stepper *st, const double *y) {
+  memcpy(st->y, y, st->n3 * sizeof(double));
+  publish(st);
+  st->have_k0 = 0;
+}
+
+void hf__stepper_absolute(const hf_stepper *st, const double *y, double *x) {
+  for (size_t i = 0; i < st->n3; i++) x[i] = st->origin[i % 3] + y[i];
 }
 
 /* Hairer's starting step for an adaptive method of order p. */

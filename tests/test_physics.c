@@ -1,0 +1,122 @@
+/* Physics checks: Stokes settling of one bead, S1's mirror symmetry under RP,
+ * a fiber's settling speed between the free-draining and rigid limits. */
+#include <string.h>
+
+#include "hydrofiber.h"
+#include "test_util.h"
+
+static void test_lone_bead_falls_at_stokes_speed(void **state) {
+  (void)state;
+  const double a = 0.37, eta = 2.1, mg = 0.8;
+  const char *models[2] = {"rp", "free"};
+  for (int m = 0; m < 2; m++) {
+    hf_system *sys;
+    hf_mobility *mob;
+    hf_stepper *st;
+    const double x[3] = {1, 2, 3}, g[3] = {0, 0, -mg};
+    hf_system_create(&sys);
+    hf_system_set_radius(sys, a);
+    hf_system_set_viscosity(sys, eta);
+    hf_system_add_fiber(sys, 1, x);
+    hf_system_add_constant_force(sys, g);
+    hf_mobility_create(&mob, models[m], a, eta);
+    hf_stepper_create(&st, "dopri5", sys, mob);
+    double t = 0.0;
+    assert_int_equal(hf_stepper_integrate(st, &t, 10.0, 0.0, NULL, NULL), HF_OK);
+    const double *p = hf_system_positions(sys);
+    assert_close(p[2], 3.0 - 10.0 * mg / (6 * T_PI * eta * a), 1e-10);
+    assert_close(p[0], 1.0, 1e-14);
+    hf_stepper_destroy(&st);
+    hf_mobility_destroy(&mob);
+    hf_system_destroy(&sys);
+  }
+}
+
+static void paper_material(hf_system *sys) {
+  const double g[3] = {0, 0, -0.25};
+  hf_system_add_fene(sys, 14.544, 1.01, 0.01);
+  hf_system_add_bending(sys, 0.91809, 1.01);
+  hf_system_add_constant_force(sys, g);
+}
+
+typedef struct sym_check {
+  double max_dz, max_dtheta;
+} sym_check;
+
+static int watch_symmetry(const hf_system *sys, double t, size_t k, void *ud) {
+  (void)t;
+  (void)k;
+  sym_check *c = ud;
+  double dZ, dth;
+  hf_pair_separation(sys, 0, 1, NULL, &dZ, &dth);
+  c->max_dz = fmax(c->max_dz, fabs(dZ));
+  c->max_dtheta = fmax(c->max_dtheta, fabs(dth));
+  return 0;
+}
+
+static void test_s1_mirror_symmetry_under_rp(void **state) {
+  (void)state;
+  hf_system *sys;
+  hf_mobility *mob;
+  hf_stepper *st;
+  const double c1[3] = {0, 0, 0}, c2[3] = {0, -4, 0}, th = 110 * T_PI / 180;
+  hf_system_create(&sys);
+  hf_system_add_straight_fiber(sys, c1, th, 0, 4, 1.01);
+  hf_system_add_straight_fiber(sys, c2, th, 0, 4, 1.01);
+  paper_material(sys);
+  hf_mobility_create(&mob, "rp", 0.5, 1 / T_PI);
+  hf_stepper_create(&st, "dopri5", sys, mob);
+  /* At rtol 1e-6 dopri5 runs at its stability limit set by the stiff FENE bonds
+   * (the step count hardly changes with the tolerance there), and round-off in the
+   * marginally damped bond modes leaks into the mirror-odd slow modes (~1e-7 in dZ).
+   * At rtol 1e-8 the steps are accuracy-limited and the symmetry holds to round-off. */
+  hf_stepper_set_tolerances(st, 1e-8, 1e-10);
+  sym_check c = {0, 0};
+  double t = 0.0;
+  assert_int_equal(hf_stepper_integrate(st, &t, 1000.0, 1.0, watch_symmetry, &c), HF_OK);
+  if (!(c.max_dz <= 1e-10 && c.max_dtheta <= 1e-10))
+    fail_msg("S1 symmetry broken: max |dZ| = %.3g, max |dtheta| = %.3g", c.max_dz, c.max_dtheta);
+  /* and the fibers did fall and tumble */
+  double cen[3];
+  hf_fiber_centre(sys, 0, cen);
+  assert_true(cen[2] < -100.0);
+  hf_stepper_destroy(&st);
+  hf_mobility_destroy(&mob);
+  hf_system_destroy(&sys);
+}
+
+/* A horizontal straight rod of N beads under RP falls faster than one bead
+ * (hydrodynamic cooperation) but slower than N beads' weight on one bead's drag;
+ * with free draining it falls exactly at one bead's speed. */
+static void test_rod_settling_bounds(void **state) {
+  (void)state;
+  const char *models[2] = {"free", "rp"};
+  double speed[2];
+  for (int m = 0; m < 2; m++) {
+    hf_system *sys;
+    hf_mobility *mob;
+    const double c[3] = {0, 0, 0};
+    hf_system_create(&sys);
+    hf_system_add_straight_fiber(sys, c, T_PI / 2, 0, 4, 1.01);
+    paper_material(sys);
+    hf_mobility_create(&mob, models[m], 0.5, 1 / T_PI);
+    double f[12], u[12];
+    hf_system_forces(sys, 0, NULL, f);
+    hf_mobility_apply(mob, 4, hf_system_positions(sys), f, u);
+    speed[m] = -(u[2] + u[5] + u[8] + u[11]) / 4;
+    hf_mobility_destroy(&mob);
+    hf_system_destroy(&sys);
+  }
+  const double one = 0.25 / (3 * T_PI * (1 / T_PI) * 1.0); /* m g/(3 pi eta d) = 1/12 */
+  assert_close(speed[0], one, 1e-14);
+  assert_true(speed[1] > 1.5 * one && speed[1] < 4 * one);
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_lone_bead_falls_at_stokes_speed),
+      cmocka_unit_test(test_s1_mirror_symmetry_under_rp),
+      cmocka_unit_test(test_rod_settling_bounds),
+  };
+  return cmocka_run_group_tests(tests, NULL, NULL);
+}
