@@ -99,6 +99,7 @@ file(WRITE ${HF_DEMO_SCENES_C}.tmp "${_hf_demo}")
 configure_file(${HF_DEMO_SCENES_C}.tmp ${HF_DEMO_SCENES_C} COPYONLY)
 
 add_library(hf_cli_support STATIC cli/options.c cli/positions.c)
+target_link_libraries(hf_cli_support PRIVATE hf_build_flags)
 set_target_properties(hf_cli_support PROPERTIES C_EXTENSIONS OFF)
 target_compile_features(hf_cli_support PUBLIC c_std_11)
 target_compile_definitions(hf_cli_support PUBLIC _POSIX_C_SOURCE=200809L)
@@ -106,7 +107,8 @@ target_include_directories(hf_cli_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli
 target_link_libraries(hf_cli_support PRIVATE hf_build_flags m)
 
 add_executable(hydrofiber_cli cli/main.c cli/cmd_mobility.c cli/cmd_run.c cli/cmd_demo.c ${HF_DEMO_SCENES_C})
-set_target_properties(hydrofiber_cli PROPERTIES OUTPUT_NAME hydrofiber C_EXTENSIONS OFF)
+set_target_properties(hydrofiber_cli PROPERTIES OUTPUT_NAME hydrofiber C_EXTENSIONS OFF
+                      RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 target_compile_features(hydrofiber_cli PRIVATE c_std_11)
 target_compile_definitions(hydrofiber_cli PRIVATE _POSIX_C_SOURCE=200809L)
 target_link_libraries(hydrofiber_cli PRIVATE hydrofiber::hydrofiber hf_cli_support hf_build_flags m)

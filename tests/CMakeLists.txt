@@ -19,13 +19,13 @@ function(hf_add_unit_test name)
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1" LABELS "unit;${T_LABELS}")
 endfunction()
 
-#hf_add_unit_test(errors test_errors.c)
+hf_add_unit_test(errors test_errors.c)
 hf_add_unit_test(potentials test_potentials.c)
 hf_add_unit_test(rpy test_rpy.c)
 hf_add_unit_test(steppers test_steppers.c)
 hf_add_unit_test(observables test_observables.c)
 hf_add_unit_test(physics test_physics.c)
-#hf_add_unit_test(scene test_scene.c)
+hf_add_unit_test(scene test_scene.c)
 
 # Multipole modules register their own tests (each file owns its list).
 include(${CMAKE_CURRENT_SOURCE_DIR}/jeffrey_onishi_tests.cmake OPTIONAL)

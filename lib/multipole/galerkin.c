@@ -41,7 +41,9 @@ void hf__mp_destroy(hf__mp *mp) {
   free(mp);
 }
 
-int hf__mp_create(hf__mp **out, int L) {
+int hf__mp_create(hf__mp **out, int L) { return hf__mp_create_nq(out, L, 0); }
+
+int hf__mp_create_nq(hf__mp **out, int L, int nqo) {
   if (!out) return HF_EINVAL;
   *out = NULL;
   if (L < 1 || L > HF__MP_LMAX) return HF_EINVAL;
@@ -54,6 +56,8 @@ int hf__mp_create(hf__mp **out, int L) {
   mp->nq[1] = L + 24; /* D >= 2.5 */
   mp->nq[2] = L + 18; /* D >= 4 */
   mp->nq[3] = L + 12; /* D >= 6 */
+  if (nqo > 0)
+    for (int k = 0; k < HF__MP_NSET; ++k) mp->nq[k] = nqo;
   mp->koff[0] = 0;
   for (int m = 0; m <= L; ++m) {
     mp->kdim[m] = 3 * (L - (m > 1 ? m : 1) + 1);

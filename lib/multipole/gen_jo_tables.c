@@ -28,58 +28,78 @@ typedef long double R;
 #define HF_PI_L 3.141592653589793238462643383279502884L
 
 static int K;
-static size_t ix(int n, int k) { return (size_t)n * (size_t)(K + 1) + (size_t)k; }
-static R get(const R *A, int n, int k) { return k < 0 ? 0.0L : A[ix(n, k)]; }
 
 enum { FAM_XA, FAM_Y, FAM_YC, FAM_XC };
+
+/* Arrays are stored by anti-diagonals: element (n, k) at row n + k + 2, column n, so that
+ * the inner sums over s (fixed n + k' = const) run over contiguous memory. Elements with
+ * negative k' are never written and stay 0, as the recurrences require. */
+static size_t W;
+#define AT(A, n, k) (A)[(size_t)((n) + (k) + 2) * W + (size_t)(n)]
+#define ROW(A, c) ((A) + (size_t)((c) + 2) * W)
 
 /* Fill a1[k] = S^P_{1,k} / 2^k and a2[k] = S^Q_{1,k} / 2^k (so f_k / 4^k = a1, and
  * f^YB_k / 4^k = 2 a2, f^YC_k / 4^k = a2). */
 static int recur(int fam, R *a1, R *a2)
 {
-  size_t sz = (size_t)(K + 3) * (size_t)(K + 1);
+  W = (size_t)K + 3;
+  size_t sz = (size_t)(2 * K + 6) * W;
   R *P = calloc(sz, sizeof(R)), *Q = calloc(sz, sizeof(R)), *V = calloc(sz, sizeof(R));
-  if (!P || !Q || !V) { free(P); free(Q); free(V); return -1; }
-  if (fam == FAM_XA || fam == FAM_Y || fam == FAM_XC) P[ix(1, 0)] = 1.0L;
-  if (fam == FAM_XA || fam == FAM_Y) V[ix(1, 0)] = 1.0L;
-  if (fam == FAM_YC) Q[ix(1, 0)] = 1.0L;
+  R *inv = malloc(sizeof(R) * (size_t)(4 * K + 12));
+  if (!P || !Q || !V || !inv) { free(P); free(Q); free(V); free(inv); return -1; }
+  inv[0] = 0;
+  for (int i = 1; i < 4 * K + 12; i++) inv[i] = 1.0L / (R)i;
+  if (fam == FAM_XA || fam == FAM_Y || fam == FAM_XC) AT(P, 1, 0) = 1.0L;
+  if (fam == FAM_XA || fam == FAM_Y) AT(V, 1, 0) = 1.0L;
+  if (fam == FAM_YC) AT(Q, 1, 0) = 1.0L;
   for (int k = 1; k <= K; k++) {
     for (int n = 1; n <= k + 1; n++) {
-      R nn = n, p = 0, q = 0, v = 0;
+      const R nn = n, in1 = inv[n + 1];
+      const R An = nn * (2 * nn + 1) / 2 * in1, Bn = nn * (2 * nn - 1) / 2 * in1;
+      const R Cn = nn * (4 * nn * nn - 1) / 2 * in1, Dn = (2 * nn + 1) / 2 * in1;
+      const R En = 2 * (4 * nn * nn - 1) / 3 * in1, Gn = 3 / (2 * nn) * in1;
+      /* rows of the operands: index sums k - n + 1, k - n - 1, k - n */
+      const R *P1 = ROW(P, k - n + 1), *P3 = ROW(P, k - n - 1), *V3 = ROW(V, k - n - 1);
+      const R *Q2 = ROW(Q, k - n), *P2 = ROW(P, k - n), *Q3 = ROW(Q, k - n - 1);
+      R p = 0, q = 0, v = 0;
       R c0 = 1.0L; /* C(n+s, n) built incrementally; C(n+s, n+1) = C(n+s, n) s/(n+1) */
-      for (int s = 1; s <= k - n + 1; s++) {
-        R ss = s;
-        c0 *= (nn + ss) / ss;
-        if (fam == FAM_XA) {
-          p += c0 * (nn * (2 * nn + 1) * (2 * nn * ss - nn - ss + 2) /
-                         (2 * (nn + 1) * (2 * ss - 1) * (nn + ss)) * get(P, s, k - n - s + 1)
-                     - nn * (2 * nn - 1) / (2 * (nn + 1)) * get(P, s, k - n - s - 1)
-                     - nn * (4 * nn * nn - 1) / (2 * (nn + 1) * (2 * ss + 1)) * get(V, s, k - n - s - 1));
-          v += c0 * get(P, s, k - n - s - 1);
-        } else if (fam == FAM_Y || fam == FAM_YC) {
-          R c1 = c0 * ss / (nn + 1);
-          p += c1 * ((2 * nn + 1) / (2 * (nn + 1)) * (3 * (nn + ss) - (nn * ss + 1) * (2 * nn * ss - ss - nn + 2)) /
-                         (ss * (nn + ss) * (2 * ss - 1)) * get(P, s, k - n - s + 1)
-                     + nn * (2 * nn - 1) / (2 * (nn + 1)) * get(P, s, k - n - s - 1)
-                     + nn * (4 * nn * nn - 1) / (2 * (nn + 1) * (2 * ss + 1)) * get(V, s, k - n - s - 1)
-                     - 2 * (4 * nn * nn - 1) / (3 * (nn + 1)) * get(Q, s, k - n - s));
-          q += c1 * (ss / (nn + 1) * get(Q, s, k - s - n - 1) - 3 / (2 * nn * ss * (nn + 1)) * get(P, s, k - s - n));
-          v += c1 * get(P, s, k - n - s - 1);
-        } else {
-          p += c0 * ss / (nn + 1) * get(P, s, k - s - n - 1);
+      const int smax = k - n + 1;
+      if (fam == FAM_XA) {
+        for (int s = 1; s <= smax; s++) {
+          const R ss = s;
+          c0 *= (nn + ss) * inv[s];
+          p += c0 * (An * (2 * nn * ss - nn - ss + 2) * inv[2 * s - 1] * inv[n + s] * P1[s]
+                     - Bn * P3[s] - Cn * inv[2 * s + 1] * V3[s]);
+          v += c0 * P3[s];
+        }
+      } else if (fam == FAM_Y || fam == FAM_YC) {
+        for (int s = 1; s <= smax; s++) {
+          const R ss = s;
+          c0 *= (nn + ss) * inv[s];
+          const R c1 = c0 * ss * in1;
+          p += c1 * (Dn * (3 * (nn + ss) - (nn * ss + 1) * (2 * nn * ss - ss - nn + 2)) * inv[s] * inv[n + s] *
+                         inv[2 * s - 1] * P1[s]
+                     + Bn * P3[s] + Cn * inv[2 * s + 1] * V3[s] - En * Q2[s]);
+          q += c1 * (ss * in1 * Q3[s] - Gn * inv[s] * P2[s]);
+          v += c1 * P3[s];
+        }
+      } else {
+        for (int s = 1; s <= smax; s++) {
+          c0 *= (nn + s) * inv[s];
+          p += c0 * (R)s * in1 * P3[s];
         }
       }
-      P[ix(n, k)] = p;
-      Q[ix(n, k)] = q;
-      V[ix(n, k)] = (fam == FAM_XA) ? p - 2 * nn / ((nn + 1) * (2 * nn + 3)) * v
-                                    : p + 2 * nn / ((nn + 1) * (2 * nn + 3)) * v;
+      AT(P, n, k) = p;
+      AT(Q, n, k) = q;
+      AT(V, n, k) = (fam == FAM_XA) ? p - 2 * nn * in1 * inv[2 * n + 3] * v
+                                    : p + 2 * nn * in1 * inv[2 * n + 3] * v;
     }
   }
   for (int k = 0; k <= K; k++) {
-    a1[k] = ldexpl(P[ix(1, k)], -k);
-    a2[k] = ldexpl(Q[ix(1, k)], -k);
+    a1[k] = ldexpl(AT(P, 1, k), -k);
+    a2[k] = ldexpl(AT(Q, 1, k), -k);
   }
-  free(P); free(Q); free(V);
+  free(P); free(Q); free(V); free(inv);
   return 0;
 }
 
@@ -203,7 +223,8 @@ int main(int argc, char **argv)
     R tl[2][2] = {{0, 0}, {0, 0}}; /* [parity][0: beyond K/2, 1: beyond K] */
     {
       R qq = 1.0L;
-      for (long m = 1; m < 8000000L; m++) {
+      const long mmax = 200000L;
+      for (long m = 1; m <= mmax; m++) {
         qq *= q;
         if (m > K / 2) {
           R v = qq / ((R)m * (R)m * (R)m);
@@ -212,6 +233,9 @@ int main(int argc, char **argv)
           if (qq < 1e-30L) break;
         }
       }
+      /* beyond mmax: sum over one parity of q^m / m^3 <= q^mmax / (4 mmax^2) (~1e-12 of T_K) */
+      R rest = qq / (4.0L * (R)mmax * (R)mmax);
+      for (int p = 0; p < 2; p++) { tl[p][0] += rest; tl[p][1] += rest; }
     }
     for (int f = 0; f < HF__JO_NFUNC; f++) ser[f] += cmean[f] * tl[hf__jo_parity(f)][1];
     double S[HF__JO_NFUNC];

@@ -72,7 +72,7 @@ void hf__jo_singular(double s, double out[HF__JO_NFUNC])
   /* xi = s - 2 is exact (Sterbenz) near contact; build t, 1/t, l1, l2 from it without
    * cancellation. */
   double xi = s - 2.0, q = 2.0 / s;
-  double t = xi * (s + 2.0) / (s * s);
+  double t = (s < 3.0) ? xi * (s + 2.0) / (s * s) : 1.0 - q * q;
   double l1 = (s < 3.0) ? log(t) : log1p(-q * q);
   double l2 = log1p(4.0 / xi);
   double B[NB];

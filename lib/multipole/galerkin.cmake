@@ -1,0 +1,5 @@
+# Galerkin multipole mobility (no lubrication): sources relative to lib/.
+list(APPEND HF_SOURCES
+  multipole/galerkin.c
+  multipole/galerkin_coax.c
+  multipole/galerkin_sph.c)

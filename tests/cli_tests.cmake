@@ -1,0 +1,6 @@
+# The command-line tool, driven as a user would (through a shell), and its
+# positions reader directly.
+hf_add_unit_test(cli test_cli.c)
+target_compile_definitions(test_cli PRIVATE HF_CLI="$<TARGET_FILE:hydrofiber_cli>")
+target_link_libraries(test_cli PRIVATE hf_cli_support)
+add_dependencies(test_cli hydrofiber_cli)
