@@ -77,9 +77,15 @@ install(FILES ${PROJECT_BINARY_DIR}/include/hydrofiber/version.h
 install(DIRECTORY examples/scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/hydrofiber/scenes
         FILES_MATCHING PATTERN "*.scene")
 
+# The .pc file finds its prefix from its own location, so that an install made
+# with `cmake --install --prefix P` (or moved) still works.
 if(IS_ABSOLUTE "${CMAKE_INSTALL_LIBDIR}")
+  set(HF_PC_PREFIX "${CMAKE_INSTALL_PREFIX}")
   set(HF_PC_LIBDIR "${CMAKE_INSTALL_LIBDIR}")
 else()
+  file(RELATIVE_PATH _hf_up "/x/${CMAKE_INSTALL_LIBDIR}/pkgconfig" "/x")
+  string(REGEX REPLACE "/$" "" _hf_up "${_hf_up}")
+  set(HF_PC_PREFIX "\${pcfiledir}/${_hf_up}")
   set(HF_PC_LIBDIR "\${prefix}/${CMAKE_INSTALL_LIBDIR}")
 endif()
 if(IS_ABSOLUTE "${CMAKE_INSTALL_INCLUDEDIR}")

@@ -39,3 +39,13 @@ set(HF_PUBLIC_HEADERS common.h system.h potential.h mobility.h stepper.h observa
 list(TRANSFORM HF_PUBLIC_HEADERS PREPEND ${PROJECT_SOURCE_DIR}/include/hydrofiber/)
 add_test(NAME api_doc COMMAND sh -c "awk -f '${PROJECT_SOURCE_DIR}/docs/gen_api.awk' \"$@\" > api.md.new && cmp api.md.new '${PROJECT_SOURCE_DIR}/docs/api.md' || { echo 'docs/api.md is stale: regenerate it with awk -f docs/gen_api.awk include/hydrofiber/{common,system,potential,mobility,stepper,observables,scene}.h > docs/api.md'; exit 1; }" sh ${HF_PUBLIC_HEADERS})
 set_tests_properties(api_doc PROPERTIES LABELS "docs")
+
+# An installed library used from outside: find_package and pkg-config, shared and static.
+add_test(NAME install_consumer COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.sh
+         ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_C_COMPILER})
+set_tests_properties(install_consumer PROPERTIES LABELS "install")
+
+# The examples run.
+add_test(NAME example_paper_scenes COMMAND example_paper_scenes)
+add_test(NAME example_single_fiber COMMAND example_single_fiber)
+set_tests_properties(example_paper_scenes example_single_fiber PROPERTIES LABELS "examples")

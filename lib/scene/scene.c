@@ -318,8 +318,9 @@ int hf_scene_parse_string(hf_scene *sc, const char *text, const char *name) {
       if (r != HF_OK) FAIL(HF_EPARSE, "%s", m);
       continue;
     }
-    char *tok[9];
+    char *tok[9] = {NULL};
     size_t nt = tokenize(ps.buf, tok, 8);
+    if (nt == 0 || tok[0] == NULL) continue; /* only blanks: cannot happen after trimming */
     if (strcmp(tok[0], "fiber") == 0) {
       if (nt != 7) FAIL(HF_EPARSE, "expected 'fiber N xc yc zc theta phi' (angles in degrees)");
       double v[6];
