@@ -49,3 +49,10 @@ set_tests_properties(install_consumer PROPERTIES LABELS "install")
 add_test(NAME example_paper_scenes COMMAND example_paper_scenes)
 add_test(NAME example_single_fiber COMMAND example_single_fiber)
 set_tests_properties(example_paper_scenes example_single_fiber PROPERTIES LABELS "examples")
+
+# Only hf_ symbols are exported; no mutable global state.
+if(HF_BUILD_SHARED AND HF_BUILD_STATIC)
+  add_test(NAME symbols COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.sh
+           $<TARGET_FILE:hydrofiber> $<TARGET_FILE:hydrofiber_static>)
+  set_tests_properties(symbols PROPERTIES LABELS "abi")
+endif()
