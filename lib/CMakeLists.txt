@@ -9,6 +9,7 @@ set(HF_SOURCES
   mobility/mobility.c
   mobility/rpy.c
   mobility/free_draining.c
+  mobility/multipole.c
   stepper/stepper.c
   stepper/explicit_rk.c
   stepper/driver.c

@@ -245,10 +245,12 @@ static void test_tables_c1_c2_c3(void **state)
     double tol = c1[i].s == 2.1 ? 2e-7 : 1.01e-7;
     for (int f = 0; f < NF; f++) ok &= close_to(m[f], c1[i].v[f], tol, 0, "C1 mobility", c1[i].s);
   }
-  /* Wilson's table differs from the exact functions by up to ~6e-8 (its own truncation) */
+  /* Wilson's table: agreement to 2.4e-9 for s >= 2.5; closer to contact its own truncation
+   * shows (6.6e-8 in x12a at s = 2.05, where the bispherical x-functions are exact) */
   for (size_t i = 0; i < sizeof c2w / sizeof c2w[0]; i++) {
     assert_int_equal(hf__jo_mobility(c2w[i].s, m), HF_OK);
-    for (int f = 0; f < NF; f++) ok &= close_to(m[f], c2w[i].v[f], 1e-7, 0, "C2 Wilson", c2w[i].s);
+    double tol = c2w[i].s >= 2.5 ? 5e-9 : 1e-7;
+    for (int f = 0; f < NF; f++) ok &= close_to(m[f], c2w[i].v[f], tol, 0, "C2 Wilson", c2w[i].s);
   }
   for (size_t i = 0; i < sizeof c3 / sizeof c3[0]; i++) {
     assert_int_equal(hf__jo_resistance(c3[i].s, r), HF_OK);
@@ -308,6 +310,16 @@ static void test_physical_c4(void **state)
     assert_int_equal(hf__jo_resistance(s, r), HF_OK);
     ok &= close_to(1.0 / (r[HF__JO_Y11A] + r[HF__JO_Y12A]), ya[i], i < 1 ? 1.01e-6 : 3e-6, 0, "1/(Y11A+Y12A)", s);
   }
+  /* [JO] rows of C4 for xi = 1e-1 ... 1e-5 (130-term series: good to ~3e-6 near contact) */
+  static const double yt[5] = {1.391738, 1.403395, 1.400280, 1.397068, 1.394652};
+  static const double yr[5] = {1.364013, 1.378317, 1.379789, 1.379936, 1.379951};
+  for (int i = 0; i < 5; i++) {
+    double s = 2.0 + pow(10.0, -1 - i);
+    assert_int_equal(hf__jo_mobility(s, m), HF_OK);
+    assert_int_equal(hf__jo_resistance(s, r), HF_OK);
+    ok &= close_to(m[HF__JO_Y11A] + m[HF__JO_Y12A], yt[i], 5e-6, 0, "y11a+y12a torque-free", s);
+    ok &= close_to(1.0 / (r[HF__JO_Y11A] + r[HF__JO_Y12A]), yr[i], 5e-6, 0, "1/(Y11A+Y12A)", s);
+  }
   assert_int_equal(hf__jo_resistance(2.0 + 1e-8, r), HF_OK);
   ok &= close_to(r[HF__JO_Y11A] + r[HF__JO_Y12A], 0.7247, 1e-4, 0, "Y11A+Y12A contact", 2.0);
   assert_true(ok);
@@ -337,6 +349,10 @@ static void test_continuity(void **state)
   assert_int_equal(hf__jo_resistance(nextafter(s0, 0.0), lo), HF_OK);
   assert_int_equal(hf__jo_resistance(nextafter(s0, 4.0), hi), HF_OK);
   for (int f = 0; f < NF; f++) ok &= close_to(lo[f], hi[f], 2e-9, 2e-9, fname[f], s0);
+  /* the singular parts switch their formula for t and ln t at s = 3 */
+  assert_int_equal(hf__jo_resistance(nextafter(3.0, 0.0), lo), HF_OK);
+  assert_int_equal(hf__jo_resistance(3.0, hi), HF_OK);
+  for (int f = 0; f < NF; f++) ok &= close_to(lo[f], hi[f], 1e-14, 1e-14, fname[f], 3.0);
   /* smoothness: third differences on a fine grid through the switch and near contact stay small */
   for (int pass = 0; pass < 2; pass++) {
     double c = pass == 0 ? s0 : 2.0 + 1e-3, h = pass == 0 ? 1e-3 : 1e-5;
@@ -451,6 +467,22 @@ static void test_pair_friction(void **state)
             v += Rm[a % 3][k] * Z[(a / 3 * 3 + k) * 12 + (b / 3 * 3 + l)] * Rm[b % 3][l];
         ok &= close_to(Z2[a * 12 + b], v, 1e-11 * zmax, 0, "rotation covariance", s);
       }
+  }
+  /* the 6.2 assembly, inverted by brute force, against the tables directly (signs of 6.2) */
+  {
+    const struct row *refs[2] = {&c1[0], &c2w[3]}; /* s = 2.01 corrected row, Wilson s = 3 */
+    const double tols[2] = {1.01e-7, 5e-9};
+    for (int i = 0; i < 2; i++) {
+      double r[NF], Z[144], M[144];
+      const double ez[3] = {0, 0, 1};
+      assert_int_equal(hf__jo_resistance(refs[i]->s, r), HF_OK);
+      hf__pair_friction_matrix(r, ez, Z);
+      assert_int_equal(invert(12, Z, M), 0);
+      double got[NF] = {6 * pi * M[2 * 12 + 2], 6 * pi * M[2 * 12 + 8], 6 * pi * M[0], 6 * pi * M[6],
+                        4 * pi * M[3 * 12 + 1], 4 * pi * M[3 * 12 + 7], 8 * pi * M[5 * 12 + 5],
+                        8 * pi * M[5 * 12 + 11], 8 * pi * M[3 * 12 + 3], 8 * pi * M[3 * 12 + 9]};
+      for (int f = 0; f < NF; f++) ok &= close_to(got[f], refs[i]->v[f], tols[i], 0, "inv(Z) vs table", refs[i]->s);
+    }
   }
   /* y12b sign (multipole.md 6.2): negative, -0.1159 at s = 2.1 */
   double mob[NF];

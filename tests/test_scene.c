@@ -32,7 +32,7 @@ static void test_parse_valid(void **state) {
   assert_int_equal(hf_scene_get(sc, "t_end", v, sizeof v), HF_OK);
   assert_string_equal(v, "5");
   assert_int_equal(hf_scene_get(sc, "mobility", v, sizeof v), HF_OK);
-  assert_string_equal(v, "rp");
+  assert_string_equal(v, "multipole");
   assert_int_equal(hf_scene_get(sc, "t_end", v, 1), HF_EDIM);
   assert_int_equal(hf_scene_get(sc, "nokey", v, sizeof v), HF_EINVAL);
   hf_system *sys;
@@ -68,7 +68,7 @@ static void test_parse_errors_name_the_line(void **state) {
       {"beads 2\n0 0 0\n", "t:2:", "end of input"},
       {"beads 2\n0 0 0\n1 1\n", "t:3:", "bead line"},
       {"beads x\n", "t:1:", "beads N"},
-      {"mobility = magic\n", "t:1:", "known: rp"},
+      {"mobility = magic\n", "t:1:", "known: multipole, rp"},
       {"stepper = leap\n", "t:1:", "unknown stepper"},
       {"trajectory = 2\n", "t:1:", "0 or 1"},
       {"wobble 3\n", "t:1:", "unknown statement"},
@@ -185,8 +185,10 @@ static void test_run_and_resume(void **state) {
   fclose(f);
   assert_non_null(strstr(buf, "library_version = "));
   assert_non_null(strstr(buf, "stepper_name = dopri5"));
-  assert_non_null(strstr(buf, "mobility_model = rp"));
+  assert_non_null(strstr(buf, "mobility_model = multipole"));
   assert_non_null(strstr(buf, "rtol"));
+  assert_non_null(strstr(buf, "multipole_order = 3"));
+  assert_non_null(strstr(buf, "lubrication_on = 1"));
   snprintf(path, sizeof path, "%s/trajectory.xyz", dir);
   f = fopen(path, "r");
   assert_non_null(f);

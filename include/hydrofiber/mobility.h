@@ -8,7 +8,12 @@
  *  - "rp" (alias "rpy"): Rotne–Prager–Yamakawa for equal spheres, with its
  *    overlap form for r < 2a. Never touches LAPACK.
  *  - "free": free draining, M = I/(6 pi eta a) (no interactions).
- * Further models (the multipole evaluator) plug in behind the same handle.
+ *  - "multipole": the multipole expansion of the Stokes equations for equal
+ *    spheres truncated at order L (3L(L+2) unknowns per sphere; Cichocki et
+ *    al. 1994), with the two-body lubrication correction built from the exact
+ *    Jeffrey–Onishi pair functions (on by default). Overlapping or touching
+ *    spheres are outside the method (::HF_EDOMAIN). Defaults: L = 3,
+ *    lubrication on, lubrication tolerance 1e-6.
  *
  * Thread safety: one evaluator must not be used by two threads at once
  * (it owns work buffers); separate evaluators are independent.
@@ -23,13 +28,16 @@
 extern "C" {
 #endif
 
+/** Largest multipole order L accepted by hf_mobility_set_order(). */
+#define HF_MULTIPOLE_MAX_ORDER 16
+
 /** Opaque mobility evaluator. */
 typedef struct hf_mobility hf_mobility;
 
 /**
  * @brief Create an evaluator by model name.
  * @param[out] out       the evaluator, NULL on failure
- * @param model          "rp", "rpy" or "free"
+ * @param model          "rp", "rpy", "free" or "multipole"
  * @param radius         bead radius a > 0 (length)
  * @param viscosity      fluid viscosity eta > 0
  * @return ::HF_OK, ::HF_EINVAL (NULL, unknown model, bad radius or
@@ -67,6 +75,52 @@ HF_API int hf_mobility_apply(hf_mobility *m, size_t n, const double *x, const do
  * @param mat output `double[9 n^2]`
  */
 HF_API int hf_mobility_matrix(hf_mobility *m, size_t n, const double *x, double *mat);
+
+/**
+ * @brief Dense 6n x 6n grand mobility (translation and rotation), row-major,
+ * ordered bead by bead: rows U_0, Omega_0, U_1, ... against columns F_0, T_0,
+ * F_1, ... (forces and torques exerted by the beads on the fluid).
+ * Units: U/F 1/(eta a), U/T and Omega/F 1/(eta a^2), Omega/T 1/(eta a^3).
+ * @param mat output `double[36 n^2]`
+ * @return ::HF_OK, ::HF_ENOTSUP for "rp" (translational model only), and the
+ *         statuses of hf_mobility_matrix()
+ */
+HF_API int hf_mobility_grand_matrix(hf_mobility *m, size_t n, const double *x, double *mat);
+
+/**
+ * @brief Multipole order L of a "multipole" evaluator (1..HF_MULTIPOLE_MAX_ORDER).
+ * Rebuilds the evaluator's tables (a few ms at L = 3, longer at high L).
+ * @return ::HF_OK, ::HF_EINVAL (out of range), ::HF_ENOTSUP (other models)
+ */
+HF_API int hf_mobility_set_order(hf_mobility *m, int order);
+
+/** @brief Multipole order of the evaluator; 0 for models without one. */
+HF_API int hf_mobility_order(const hf_mobility *m);
+
+/**
+ * @brief Switch the lubrication correction of a "multipole" evaluator on (1) or off (0).
+ * @return ::HF_OK, ::HF_EINVAL, ::HF_ENOTSUP (other models)
+ */
+HF_API int hf_mobility_set_lubrication(hf_mobility *m, int on);
+
+/** @brief 1 when the lubrication correction is on, else 0. */
+HF_API int hf_mobility_lubrication(const hf_mobility *m);
+
+/**
+ * @brief Tolerance of the lubrication correction, 0 < tol < 1 (default 1e-6).
+ *
+ * Pairs whose correction (every scalar of Z2_exact - Z2_L, in Jeffrey–Onishi
+ * units) stays below tol beyond a centre distance s_t skip the correction
+ * there; it is tapered to zero by a C2 step over [s_t, s_t + 0.5 a], so that it
+ * is continuous in distance. Smaller tolerances correct more pairs.
+ */
+HF_API int hf_mobility_set_lubrication_tolerance(hf_mobility *m, double tol);
+
+/**
+ * @brief Centre distance (in units of the radius a) beyond which no
+ * lubrication correction is applied; 0 when the correction is off.
+ */
+HF_API double hf_mobility_lubrication_cutoff(const hf_mobility *m);
 
 /** @brief Number of evaluations (apply or matrix) since creation. */
 HF_API size_t hf_mobility_num_evaluations(const hf_mobility *m);

@@ -19,14 +19,14 @@ static void help(FILE *f) {
           "\n"
           "Runs the paper's scenes S1-S4 (two fibers of 4 beads, the paper's material and\n"
           "initial conditions) to T = 1600 tau with the best mobility model the library has\n"
-          "(now: rp, Rotne-Prager-Yamakawa), writes DIR/S?/observables.csv (and run.txt,\n"
+          "(multipole order 3 with lubrication), writes DIR/S?/observables.csv (and run.txt,\n"
           "final.scene) and, when gnuplot is installed, the figures DIR/thetat.png (theta~_i\n"
           "of S1 and S2), DIR/dH.png and DIR/dZ.png (S1-S4) and DIR/S?/observables.png.\n"
           "Prints the time each scene needs to fall 250 d and the wall time.\n"
           "\n"
           "  --out DIR         output directory (default: hydrofiber-demo)\n"
           "  --t-end T         end time (default 1600)\n"
-          "  --mobility MODEL  rp or free (default rp)\n");
+          "  --mobility MODEL  multipole, rp or free (default multipole)\n");
 }
 
 static double wall(void) {
@@ -106,7 +106,7 @@ static int plot(const char *dir) {
 }
 
 int cmd_demo(int argc, char **argv) {
-  const char *outdir = "hydrofiber-demo", *t_end = "1600", *mobility = "rp";
+  const char *outdir = "hydrofiber-demo", *t_end = "1600", *mobility = "multipole";
   for (int i = 1; i < argc; i++) {
     const char *a = argv[i];
     if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {

@@ -1,4 +1,5 @@
 /* hydrofiber mobility: the dense translational mobility of given bead centres. */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -8,27 +9,38 @@
 
 static void help(FILE *f) {
   fprintf(f,
-          "usage: hydrofiber mobility [--model rp|free] [--radius A] [--viscosity ETA] [FILE]\n"
+          "usage: hydrofiber mobility [--model rp|free|multipole] [--order L] [--lubrication on|off]\n"
+          "                           [--grand] [--radius A] [--viscosity ETA] [FILE]\n"
           "\n"
           "Reads bead centres, one 'x y z' a line ('#' starts a comment), from FILE or\n"
           "standard input, and prints the 3M x 3M translational mobility of torque-free\n"
           "beads: one row a line, space-separated, %%.17g. Entry (3i+a, 3j+b) is velocity\n"
-          "component a of bead i per unit force component b on bead j.\n"
+          "component a of bead i per unit force component b on bead j. With --grand: the\n"
+          "6M x 6M grand mobility, bead by bead (U_i, Omega_i) against (F_i, T_i).\n"
           "\n"
-          "  --model M       rp (Rotne-Prager-Yamakawa, default) or free (free draining)\n"
+          "  --model M       rp (Rotne-Prager-Yamakawa, default), free (free draining) or\n"
+          "                  multipole (multipole expansion of order L)\n"
+          "  --order L       multipole order, 1..16 (default 3)\n"
+          "  --lubrication S on or off: lubrication correction of the multipole model (default on)\n"
+          "  --grand         print the grand mobility (translation and rotation)\n"
           "  --radius A      bead radius (default 0.5)\n"
           "  --viscosity E   fluid viscosity (default 0.3183098861837907 = 1/pi)\n");
 }
 
 int cmd_mobility(int argc, char **argv) {
   const char *model = "rp", *file = NULL;
-  double radius = 0.5, viscosity = 0.3183098861837907;
+  double radius = 0.5, viscosity = 0.3183098861837907, order = 3;
+  int lubrication = 1, grand = 0, order_set = 0, lub_set = 0;
   for (int i = 1; i < argc; i++) {
     const char *a = argv[i];
     const char *val = NULL;
     if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
       help(stdout);
       return 0;
+    }
+    if (strcmp(a, "--grand") == 0) {
+      grand = 1;
+      continue;
     }
     if (strncmp(a, "--", 2) == 0 && a[2]) {
       const char *eq = strchr(a, '=');
@@ -51,6 +63,23 @@ int cmd_mobility(int argc, char **argv) {
         if (!cli_real(name, val, &radius)) return 2;
       } else if (strcmp(name, "--viscosity") == 0) {
         if (!cli_real(name, val, &viscosity)) return 2;
+      } else if (strcmp(name, "--order") == 0) {
+        if (!cli_real(name, val, &order)) return 2;
+        if (order != floor(order) || order < 1 || order > HF_MULTIPOLE_MAX_ORDER) {
+          fprintf(stderr, "hydrofiber mobility: --order needs an integer in 1..%d\n", HF_MULTIPOLE_MAX_ORDER);
+          return 2;
+        }
+        order_set = 1;
+      } else if (strcmp(name, "--lubrication") == 0) {
+        if (strcmp(val, "on") == 0)
+          lubrication = 1;
+        else if (strcmp(val, "off") == 0)
+          lubrication = 0;
+        else {
+          fprintf(stderr, "hydrofiber mobility: --lubrication needs on or off, got '%s'\n", val);
+          return 2;
+        }
+        lub_set = 1;
       } else {
         fprintf(stderr, "hydrofiber mobility: unknown option %s (see --help)\n", name);
         return 2;
@@ -69,8 +98,22 @@ int cmd_mobility(int argc, char **argv) {
   hf_mobility *m = NULL;
   int rc = hf_mobility_create(&m, model, radius, viscosity);
   if (rc != HF_OK) {
-    fprintf(stderr, "hydrofiber mobility: cannot create model '%s': %s (known models: rp, free)\n",
+    fprintf(stderr, "hydrofiber mobility: cannot create model '%s': %s (known models: rp, free, multipole)\n",
             model, hf_strerror(rc));
+    return 2;
+  }
+  if (strcmp(hf_mobility_name(m), "multipole") == 0) {
+    if ((rc = hf_mobility_set_order(m, (int)order)) == HF_OK) rc = hf_mobility_set_lubrication(m, lubrication);
+    if (rc != HF_OK) {
+      const char *msg;
+      hf_mobility_last_error(m, &msg);
+      fprintf(stderr, "hydrofiber mobility: %s\n", msg);
+      hf_mobility_destroy(&m);
+      return 2;
+    }
+  } else if (order_set || lub_set) {
+    fprintf(stderr, "hydrofiber mobility: --order and --lubrication apply to --model multipole only\n");
+    hf_mobility_destroy(&m);
     return 2;
   }
   FILE *in = stdin;
@@ -92,21 +135,22 @@ int cmd_mobility(int argc, char **argv) {
     hf_mobility_destroy(&m);
     return 1;
   }
-  double *M = malloc(9 * n * n * sizeof *M);
+  const size_t dim = (grand ? 6 : 3) * n;
+  double *M = malloc(dim * dim * sizeof *M);
   if (M == NULL) {
     fprintf(stderr, "hydrofiber mobility: out of memory for %zu beads\n", n);
     free(x);
     hf_mobility_destroy(&m);
     return 1;
   }
-  rc = hf_mobility_matrix(m, n, x, M);
+  rc = grand ? hf_mobility_grand_matrix(m, n, x, M) : hf_mobility_matrix(m, n, x, M);
   if (rc != HF_OK) {
     const char *msg;
     hf_mobility_last_error(m, &msg);
     fprintf(stderr, "hydrofiber mobility: %s\n", msg);
   } else {
-    for (size_t i = 0; i < 3 * n; i++) {
-      for (size_t j = 0; j < 3 * n; j++) printf(j ? " %.17g" : "%.17g", M[i * 3 * n + j]);
+    for (size_t i = 0; i < dim; i++) {
+      for (size_t j = 0; j < dim; j++) printf(j ? " %.17g" : "%.17g", M[i * dim + j]);
       putchar('\n');
     }
   }

@@ -10,7 +10,7 @@
 static const char *const option_keys[][2] = {
     {"--t-end", "t_end"},   {"--mobility", "mobility"}, {"--stepper", "stepper"},
     {"--rtol", "rtol"},     {"--atol", "atol"},         {"--dt-out", "dt_out"},
-    {"--stop-dend", "stop_dend"}, {"--dt", "dt"},
+    {"--stop-dend", "stop_dend"}, {"--dt", "dt"}, {"--order", "order"}, {"--lubrication", "lubrication"},
 };
 #define NOPT (sizeof option_keys / sizeof option_keys[0])
 
@@ -32,7 +32,9 @@ static void help(FILE *f) {
           "\n"
           "  --out DIR          output directory (default: out)\n"
           "  --t-end T          end time (default %s)\n"
-          "  --mobility MODEL   rp or free (default %s)\n"
+          "  --mobility MODEL   multipole, rp or free (default %s)\n"
+          "  --order L          multipole order 1..16 (default %s)\n"
+          "  --lubrication S    on or off, for the multipole model (default %s)\n"
           "  --stepper NAME     euler, rk4 or dopri5 (default %s)\n"
           "  --rtol R           relative tolerance (default %s)\n"
           "  --atol A           absolute tolerance (default %s)\n"
@@ -41,7 +43,7 @@ static void help(FILE *f) {
           "  --stop-dend D      stop when the closest end beads are D apart (default %s = never)\n"
           "  --trajectory       also write trajectory.xyz\n"
           "  --set KEY=VALUE    set any scene key (see docs/scene-format.md)\n",
-          v[0], v[1], v[2], v[3], v[4], v[7], v[5], v[6]);
+          v[0], v[1], v[8], v[9], v[2], v[3], v[4], v[7], v[5], v[6]);
 }
 
 int cmd_run(int argc, char **argv) {

@@ -27,6 +27,14 @@ struct hf_mobility {
 
 extern const hf__mobility_ops hf__rpy_ops;
 extern const hf__mobility_ops hf__free_ops;
+extern const hf__mobility_ops hf__multipole_ops;
+
+/* The multipole evaluator's configuration (lib/mobility/multipole.c). */
+int hf__multipole_configure(hf_mobility *m, int L, int lubrication, double tol);
+int hf__multipole_order(const hf_mobility *m);
+int hf__multipole_lubrication(const hf_mobility *m);
+double hf__multipole_tolerance(const hf_mobility *m);
+double hf__multipole_cutoff(const hf_mobility *m);
 
 /* 3x3 RPY pair block for centre difference r (length units), written with
  * the given row stride into out; mu0 = 1/(6 pi eta a). */

@@ -20,7 +20,8 @@ typedef struct hf__mp hf__mp; /* per-handle workspace for one order L */
 
 /* 1 <= L <= HF__MP_LMAX. *out is NULL on failure. */
 int hf__mp_create(hf__mp **out, int L);
-/* As hf__mp_create, but every coaxial quadrature uses nq nodes (tests only; nq <= 0: default). */
+/* As hf__mp_create, but the coaxial blocks come directly from a quadrature with nq
+ * nodes instead of their fitted polynomial form (tests only; nq <= 0: default). */
 int hf__mp_create_nq(hf__mp **out, int L, int nq);
 void hf__mp_destroy(hf__mp *mp);
 int hf__mp_order(const hf__mp *mp);

@@ -20,6 +20,7 @@ typedef struct hf__scene_params {
   char stretching[HF__NAME_LEN];
   double t_start, t_end, dt_out, stop_dend;
   char mobility[HF__NAME_LEN], stepper[HF__NAME_LEN];
+  int order, lubrication;
   double rtol, atol, dt;
   int trajectory;
 } hf__scene_params;

@@ -19,4 +19,13 @@ static int free_matrix(hf_mobility *m, size_t n, const double *x, double *mat) {
   return HF_OK;
 }
 
-const hf__mobility_ops hf__free_ops = {"free", free_apply, free_matrix, NULL, NULL};
+static int free_grand(hf_mobility *m, size_t n, const double *x, double *mat) {
+  (void)x;
+  const double a = m->radius, eta = m->viscosity;
+  memset(mat, 0, 36 * n * n * sizeof *mat);
+  for (size_t i = 0; i < 6 * n; i++)
+    mat[i * 6 * n + i] = (i % 6) < 3 ? 1.0 / (6.0 * HF_PI * eta * a) : 1.0 / (8.0 * HF_PI * eta * a * a * a);
+  return HF_OK;
+}
+
+const hf__mobility_ops hf__free_ops = {"free", free_apply, free_matrix, free_grand, NULL};

@@ -16,6 +16,7 @@
 void hf__mp_chat(int n, double Ch[9]);
 void hf__mp_init_tables(hf__mp *mp, int set);
 void hf__mp_rotate_block(hf__mp *mp, const double *K, const double *D, double *G);
+int hf__mp_fit_coax(hf__mp *mp);
 
 /* U = dF * (S g)_F with g_F = dF F; Omega = dT (S g)_T with g_T = dT T.
  * dF = 1/(sqrt3 c), dT = -1/(sqrt2 c), c = sqrt(4 pi / 3). */
@@ -36,7 +37,7 @@ void hf__mp_destroy(hf__mp *mp) {
     free(mp->qx[k]); free(mp->qy[k]); free(mp->qw[k]); free(mp->test[k]);
   }
   free(mp->src); free(mp->leg);
-  free(mp->cache_K); free(mp->wu); free(mp->wy); free(mp->wr); free(mp->D); free(mp->Z);
+  free(mp->cache_K); free(mp->kpoly); free(mp->kbuf); free(mp->wu); free(mp->wy); free(mp->wr); free(mp->D); free(mp->Z);
   free(mp->P); free(mp->kind); free(mp->sub); free(mp->A); free(mp->vec);
   free(mp);
 }
@@ -52,10 +53,14 @@ int hf__mp_create_nq(hf__mp **out, int L, int nqo) {
   mp->L = L;
   mp->NL = hf__mp_nunk(L);
   const size_t NL = mp->NL, s2 = (size_t)(L + 1) * (L + 1);
-  mp->nq[0] = L + 40; /* exact to ~1e-13 down to contact (multipole.md 4.3) */
-  mp->nq[1] = L + 24; /* D >= 2.5 */
-  mp->nq[2] = L + 18; /* D >= 4 */
-  mp->nq[3] = L + 12; /* D >= 6 */
+  /* nodes per distance band, each <= 1e-14 relative to a 200-node reference at
+   * the band's lower edge for L = 3, 8, 12 (docs/multipole-core.md) */
+  mp->nq[0] = L + 30 + L / 2; /* 2 <= D < 2.5, down to contact */
+  mp->nq[1] = L + 20;         /* D >= 2.5 */
+  mp->nq[2] = L + 12;         /* D >= 4 */
+  mp->nq[3] = L + 8;          /* D >= 6 */
+  for (int k = 0; k < HF__MP_NSET; ++k)
+    if (mp->nq[k] < 16) mp->nq[k] = 16; /* low L: the analytic part needs the nodes */
   if (nqo > 0)
     for (int k = 0; k < HF__MP_NSET; ++k) mp->nq[k] = nqo;
   mp->koff[0] = 0;
@@ -77,8 +82,10 @@ int hf__mp_create_nq(hf__mp **out, int L, int nqo) {
     bad |= !mp->qx[k] || !mp->qy[k] || !mp->qw[k] || !mp->test[k];
   }
   mp->src = malloc(sizeof(double) * mp->toff[0][L + 1]);
-  mp->leg = malloc(sizeof(double) * 3 * s2);
+  mp->leg = malloc(sizeof(double) * (3 * s2 + 8) * mp->nq[0]);
   mp->cache_K = malloc(sizeof(double) * HF__MP_NCACHE * mp->koff[L + 1]);
+  mp->kpoly = malloc(sizeof(double) * 4 * mp->koff[L + 1]);
+  mp->kbuf = malloc(sizeof(double) * mp->koff[L + 1]);
   mp->wu = malloc(sizeof(double) * 3 * mp->nw);
   mp->wy = malloc(sizeof(double) * mp->nw * s2);
   mp->wr = malloc(sizeof(double) * mp->nw * s2);
@@ -87,7 +94,7 @@ int hf__mp_create_nq(hf__mp **out, int L, int nqo) {
   mp->P = malloc(sizeof(double) * NL * NL);
   mp->kind = malloc(sizeof(int) * NL);
   mp->sub = malloc(sizeof(int) * NL);
-  if (bad || !mp->src || !mp->leg || !mp->cache_K || !mp->wu ||
+  if (bad || !mp->src || !mp->kpoly || !mp->kbuf || !mp->leg || !mp->cache_K || !mp->wu ||
       !mp->wy || !mp->wr || !mp->D || !mp->Z || !mp->P || !mp->kind || !mp->sub) {
     hf__mp_destroy(mp);
     return HF_ENOMEM;
@@ -103,6 +110,14 @@ int hf__mp_create_nq(hf__mp **out, int L, int nqo) {
   }
   for (int k = 0; k < HF__MP_NSET; ++k) hf__mp_init_tables(mp, k);
   for (int c = 0; c < HF__MP_NCACHE; ++c) mp->cache_m[c] = -1;
+  if (nqo <= 0) { /* default: exact polynomial form of the coaxial blocks */
+    int st = hf__mp_fit_coax(mp);
+    if (st) {
+      hf__mp_destroy(mp);
+      return st;
+    }
+    mp->poly = 1;
+  }
   /* Wigner quadrature: Gauss-Legendre in cos(theta) x equispaced phi, exact for
    * the degree-2L polynomial integrands. */
   {
@@ -185,11 +200,16 @@ static int assemble(hf__mp *mp, size_t n, const double *x) {
   int st = reserve(mp, n);
   if (st) return st;
   double *A = mp->A;
-  /* self blocks; off-diagonal pair blocks overwrite every other entry */
+  const size_t nh = n * (NL - 6), H = NL - 6;
+  /* Local unknowns 9.. are h unknowns 3.. of the sphere, contiguous in A: runs
+   * of NL - 9 are copied, only the 9 entries of degree 1 are scattered. */
   for (size_t i = 0; i < n; ++i) {
-    for (size_t r = 0; r < NL; ++r) {
-      const size_t pr = gpos(mp, n, i, r);
-      for (size_t c = 0; c < NL; ++c) A[pr + gpos(mp, n, i, c) * nt] = 0.0;
+    size_t p9[9];
+    for (size_t k = 0; k < 9; ++k) p9[k] = gpos(mp, n, i, k);
+    for (size_t c = 0; c < NL; ++c) {
+      double *col = A + (c < 9 ? p9[c] : i * H + c - 6) * nt;
+      memset(col + i * H, 0, sizeof(double) * H);
+      for (size_t k = 0; k < 9; ++k) col[p9[k]] = 0.0;
     }
     for (int l = 1; l <= mp->L; ++l)
       for (int m = -l; m <= l; ++m)
@@ -197,25 +217,33 @@ static int assemble(hf__mp *mp, size_t n, const double *x) {
           for (int b = 0; b < 3; ++b)
             A[gpos(mp, n, i, hf__mp_idx(l, m, a)) + gpos(mp, n, i, hf__mp_idx(l, m, b)) * nt] = mp->self[l][3 * a + b];
   }
-  size_t pi[HF__MP_LMAX * (HF__MP_LMAX + 2) * 3], pj[HF__MP_LMAX * (HF__MP_LMAX + 2) * 3];
+  (void)nh;
   for (size_t i = 0; i < n; ++i)
     for (size_t j = i + 1; j < n; ++j) {
       double d[3] = {x[3 * i] - x[3 * j], x[3 * i + 1] - x[3 * j + 1], x[3 * i + 2] - x[3 * j + 2]};
       double r = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
       double e[3] = {d[0] / r, d[1] / r, d[2] / r};
       hf__mp_pair_block(mp, r, e, mp->P);
-      for (size_t k = 0; k < NL; ++k) {
+      size_t pi[9], pj[9];
+      for (size_t k = 0; k < 9; ++k) {
         pi[k] = gpos(mp, n, i, k);
         pj[k] = gpos(mp, n, j, k);
       }
       const double *G = mp->P;
+      const size_t hi = i * H, hj = j * H; /* position of local k >= 9 is h? + k - 6 */
+      /* block (j, i) = G^T: column pos_i(a) gets row a of G */
       for (size_t a = 0; a < NL; ++a) {
         const double *g = G + a * NL;
-        double *colj = A + pi[a] * nt; /* column pi[a]: entries (pj[b], pi[a]) = G[a][b] */
-        for (size_t b = 0; b < NL; ++b) {
-          A[pi[a] + pj[b] * nt] = g[b];
-          colj[pj[b]] = g[b];
-        }
+        double *col = A + (a < 9 ? pi[a] : hi + a - 6) * nt;
+        memcpy(col + hj + 3, g + 9, sizeof(double) * (NL - 9));
+        for (size_t b = 0; b < 9; ++b) col[pj[b]] = g[b];
+      }
+      /* block (i, j) = G: column pos_j(b) gets column b of G */
+      for (size_t b = 0; b < NL; ++b) {
+        double *col = A + (b < 9 ? pj[b] : hj + b - 6) * nt + hi - 6;
+        for (size_t a = 9; a < NL; ++a) col[a] = G[a * NL + b];
+        col -= hi - 6;
+        for (size_t a = 0; a < 9; ++a) col[pi[a]] = G[a * NL + b];
       }
     }
   return HF_OK;
@@ -336,12 +364,14 @@ int hf__mp_pair_resistance(hf__mp *mp, double s, double out[10]) {
       }
     /* g unknowns: n = 1 family 0 (force) and family 2 (torque) of both spheres */
     const int gi[4] = {0, 2, dm, dm + 2};
+    /* A is symmetric, so row- and column-major agree; column-major avoids the
+     * internal transposition (and allocation) of LAPACKE's row-major path */
     memset(B, 0, sizeof(double) * N * 4);
-    for (int k = 0; k < 4; ++k) B[gi[k] * 4 + k] = 1.0;
-    lapack_int info = LAPACKE_dposv_work(LAPACK_ROW_MAJOR, 'L', N, 4, A, N, B, 4);
+    for (int k = 0; k < 4; ++k) B[k * N + gi[k]] = 1.0;
+    lapack_int info = LAPACKE_dposv_work(LAPACK_COL_MAJOR, 'L', N, 4, A, N, B, N);
     if (info != 0) return fail(mp, info < 0 ? HF_ELAPACK : HF_ENUMERIC, "pair system not positive definite");
     for (int a = 0; a < 4; ++a)
-      for (int b = 0; b < 4; ++b) Zs[q][4 * a + b] = B[gi[a] * 4 + b];
+      for (int b = 0; b < 4; ++b) Zs[q][4 * a + b] = B[b * N + gi[a]];
   }
   /* physical friction entry = Zg / (d_a d_b); order (F1, T1, F2, T2) per sector:
    * m = 0: z components, m = 1 even set: F_x and T_y. */

@@ -38,7 +38,7 @@ int main(int argc, char **argv) {
   }
   double best[3] = {1e9, 1e9, 1e9};
   for (int r = 0; r < reps; ++r) {
-    x[0] += 1e-9; /* defeat the distance cache for the moving pair(s) */
+    for (size_t i = 0; i < 3 * n; ++i) x[i] *= 1.0 + 1e-12; /* new distances: no cache hits */
     double t0 = now();
     int st = hf__mp_apply(mp, n, x, f, u);
     double t1 = now();

@@ -8,7 +8,9 @@
  * coaxial operator is block diagonal (mirror y -> -y) and identical on E and O
  * (axial symmetry). So Gcoax restricted to order +-m is K_m on E and on O. */
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
+#include <lapacke.h>
 #include "galerkin_impl.h"
 
 #define PI_ 3.14159265358979323846
@@ -98,36 +100,95 @@ void hf__mp_init_tables(hf__mp *mp, int set) {
   }
 }
 
-static void coax_compute(hf__mp *mp, double D, int mmax, double *K) {
-  const int set = D < 2.5 ? 0 : (D < 4.0 ? 1 : (D < 6.0 ? 2 : 3));
+/* Legendre tables at all nq nodes at once (node index innermost, so that the
+ * recurrences vectorise): arrays [(n (L+1) + m) nq + k]. */
+static void legendre_nodes(const hf__mp_legtab *t, int nq, const double *x, const double *y, const double *iy,
+                           double *restrict P, double *restrict dP, double *restrict mP, double *restrict ym) {
+  const int L = t->L, s = L + 1;
+  for (int k = 0; k < nq; ++k) ym[k] = 1.0;
+  for (int m = 0; m <= L; ++m) {
+    const double pmm = t->pmm[m], p1 = t->p1[m];
+    double *restrict q0 = P + (size_t)(m * s + m) * nq;
+    for (int k = 0; k < nq; ++k) q0[k] = pmm;
+    if (m + 1 <= L) {
+      double *restrict q1 = P + (size_t)((m + 1) * s + m) * nq;
+      for (int k = 0; k < nq; ++k) q1[k] = p1 * x[k] * pmm;
+    }
+    for (int n = m + 2; n <= L; ++n) {
+      const double A = t->A[n * s + m], B = t->B[n * s + m];
+      double *restrict qn = P + (size_t)(n * s + m) * nq;
+      const double *q1 = P + (size_t)((n - 1) * s + m) * nq, *q2 = P + (size_t)((n - 2) * s + m) * nq;
+      for (int k = 0; k < nq; ++k) qn[k] = A * (x[k] * q1[k] - B * q2[k]);
+    }
+    /* P = y^m q, m P / y */
+    for (int n = m; n <= L; ++n) {
+      double *restrict pn = P + (size_t)(n * s + m) * nq, *restrict mn = mP + (size_t)(n * s + m) * nq;
+      for (int k = 0; k < nq; ++k) {
+        const double v = ym[k] * pn[k];
+        pn[k] = v;
+        mn[k] = m * v * iy[k];
+      }
+    }
+    for (int k = 0; k < nq; ++k) ym[k] *= y[k];
+  }
+  for (int n = 0; n <= L; ++n)
+    for (int m = 0; m <= n; ++m) {
+      double *restrict dn = dP + (size_t)(n * s + m) * nq;
+      const double *pn = P + (size_t)(n * s + m) * nq;
+      if (m < n) {
+        const double dc = t->dc[n * s + m];
+        const double *pu = P + (size_t)(n * s + m + 1) * nq;
+        for (int k = 0; k < nq; ++k) dn[k] = m * x[k] * iy[k] * pn[k] - dc * pu[k];
+      } else {
+        for (int k = 0; k < nq; ++k) dn[k] = m * x[k] * iy[k] * pn[k];
+      }
+    }
+}
+
+static void coax_compute(hf__mp *mp, double D, int mmax, double *K, int set) {
+  if (set < 0) set = D < 2.5 ? 0 : (D < 4.0 ? 1 : (D < 6.0 ? 2 : 3));
   const int L = mp->L, s = L + 1, nq = mp->nq[set];
   const double *qx = mp->qx[set], *qy = mp->qy[set];
   const size_t *toff = mp->toff[set];
-  double *P = mp->leg, *dP = P + s * s, *mP = dP + s * s;
+  const size_t s2 = (size_t)s * s * nq;
+  double *P = mp->leg, *dP = P + s2, *mP = dP + s2, *w = mP + s2;
+  double *xj = w, *yj = w + nq, *iy = w + 2 * nq, *cd = w + 3 * nq, *sd = w + 4 * nq, *ir = w + 5 * nq,
+         *rn = w + 6 * nq, *ym = w + 7 * nq;
+  /* source-centred coordinates of the test nodes (sphere j at 0, i at D e_z) */
   for (int k = 0; k < nq; ++k) {
-    const double xi = qx[k], yi = qy[k];
-    const double zz = D + xi, rho = sqrt(yi * yi + zz * zz);
-    const double xj = zz / rho, yj = yi / rho;
-    const double cd = xj * xi + yj * yi, sd = yj * xi - xj * yi; /* theta_j - theta_i */
-    hf__mp_legendre(&mp->lt, xj, yj, P, dP, mP);
-    for (int n = 1; n <= L; ++n) {
-      double ab[5];
-      hf__mp_lamb_radial(n, rho, ab);
-      const double *Ch = mp->Chat[n];
-      const int mtop = n < mmax ? n : mmax;
-      for (int m = 0; m <= mtop; ++m) {
-        const int nmin = m > 1 ? m : 1;
-        const double p = P[n * s + m], d = dP[n * s + m], q = mP[n * s + m];
-        const double u[3][3] = {{ab[0] * p, ab[1] * d, -ab[1] * q},
-                                {ab[2] * p, ab[3] * d, -ab[3] * q},
-                                {0, -ab[4] * q, ab[4] * d}};
-        double *o = mp->src + toff[m] + (size_t)(n - nmin) * 9 * nq + k; /* [col][c][k] */
-        for (int f = 0; f < 3; ++f) {
-          double v[3];
-          for (int c = 0; c < 3; ++c) v[c] = Ch[f] * u[0][c] + Ch[3 + f] * u[1][c] + Ch[6 + f] * u[2][c];
-          o[(3 * f) * nq] = v[0] * cd - v[1] * sd;
-          o[(3 * f + 1) * nq] = v[0] * sd + v[1] * cd;
-          o[(3 * f + 2) * nq] = v[2];
+    const double xi = qx[k], yi = qy[k], zz = D + xi;
+    const double rho = sqrt(yi * yi + zz * zz), r1 = 1.0 / rho;
+    xj[k] = zz * r1;
+    yj[k] = yi * r1;
+    iy[k] = rho / yi;
+    cd[k] = xj[k] * xi + yj[k] * yi; /* cos, sin of theta_j - theta_i */
+    sd[k] = yj[k] * xi - xj[k] * yi;
+    ir[k] = r1;
+    rn[k] = 1.0;
+  }
+  legendre_nodes(&mp->lt, nq, xj, yj, iy, P, dP, mP, ym);
+  for (int n = 1; n <= L; ++n) {
+    for (int k = 0; k < nq; ++k) rn[k] *= ir[k]; /* rho^-n */
+    const double dn = n, al = (dn + 1) / (2 * (2 * dn - 1)), be = (2 - dn) / (2 * dn * (2 * dn - 1));
+    const double *Ch = mp->Chat[n];
+    const int mtop = n < mmax ? n : mmax;
+    for (int m = 0; m <= mtop; ++m) {
+      const int nmin = m > 1 ? m : 1;
+      const double *p = P + (size_t)(n * s + m) * nq, *d = dP + (size_t)(n * s + m) * nq,
+                   *q = mP + (size_t)(n * s + m) * nq;
+      for (int f = 0; f < 3; ++f) {
+        /* weights of the P, D, R Lamb modes in the unit density f */
+        const double cP = Ch[f], cD = Ch[3 + f], cR = Ch[6 + f];
+        double *restrict o = mp->src + toff[m] + (size_t)(((n - nmin) * 3 + f) * 3) * nq; /* [col][c][k] */
+        for (int k = 0; k < nq; ++k) {
+          const double r2 = ir[k] * ir[k];
+          const double a = (cP * al - cD * (dn + 1) * r2) * rn[k]; /* radial profile */
+          const double b = (cP * be + cD * r2) * rn[k];            /* Psi profile */
+          const double c = -cR * rn[k] * ir[k];                    /* Phi profile */
+          const double vr = a * p[k], vt = b * d[k] - c * q[k], vp = -b * q[k] + c * d[k];
+          o[k] = vr * cd[k] - vt * sd[k];
+          o[nq + k] = vr * sd[k] + vt * cd[k];
+          o[2 * nq + k] = vp;
         }
       }
     }
@@ -157,13 +218,81 @@ static void coax_compute(hf__mp *mp, double D, int mmax, double *K) {
   }
 }
 
+/* Fit the polynomial representation (called once from create): for every power
+ * p = n + n' - 1, least squares on the absolute entries (rows u_j^p u_j^k), so
+ * that the small far-field samples are not amplified. */
+int hf__mp_fit_coax(hf__mp *mp);
+int hf__mp_fit_coax(hf__mp *mp) {
+  enum { NS = 8 };
+  const int L = mp->L;
+  const size_t KS = mp->koff[L + 1];
+  double *B = malloc(sizeof(double) * NS * KS), *W = malloc(sizeof(double) * NS * KS), A[NS * 4], u[NS];
+  size_t *idx = malloc(sizeof(size_t) * KS);
+  int st = HF_OK;
+  if (!B || !W || !idx) st = HF_ENOMEM;
+  for (int j = 0; j < NS && !st; ++j) {
+    /* Chebyshev points in u on [1/4, 1] (D from 2 to 8), most accurate nodes */
+    u[j] = 0.625 + 0.375 * cos(PI_ * (j + 0.5) / NS);
+    coax_compute(mp, 2.0 / u[j], L, B + (size_t)j * KS, 0);
+  }
+  for (int p = 1; p <= 2 * L - 1 && !st; ++p) {
+    size_t cnt = 0;
+    for (int m = 0; m <= L; ++m) {
+      const int dm = mp->kdim[m], nmin = m > 1 ? m : 1;
+      for (int r = 0; r < dm; ++r)
+        for (int c = 0; c < dm; ++c)
+          if (nmin + r / 3 + nmin + c / 3 - 1 == p) idx[cnt++] = mp->koff[m] + (size_t)r * dm + c;
+    }
+    if (!cnt) continue;
+    for (int j = 0; j < NS; ++j) {
+      const double up = pow(u[j], p);
+      for (int k = 0; k < 4; ++k) A[4 * j + k] = up * pow(u[j], k);
+      for (size_t e = 0; e < cnt; ++e) W[(size_t)j * cnt + e] = B[(size_t)j * KS + idx[e]];
+    }
+    lapack_int info = LAPACKE_dgels(LAPACK_ROW_MAJOR, 'N', NS, 4, (lapack_int)cnt, A, 4, W, (lapack_int)cnt);
+    if (info != 0) {
+      st = HF_ELAPACK;
+      break;
+    }
+    for (int k = 0; k < 4; ++k)
+      for (size_t e = 0; e < cnt; ++e) mp->kpoly[(size_t)k * KS + idx[e]] = W[(size_t)k * cnt + e];
+  }
+  free(B);
+  free(W);
+  free(idx);
+  return st;
+}
+
+static void coax_poly(const hf__mp *mp, double D, int mmax, double *K) {
+  const int L = mp->L;
+  const size_t KS = mp->koff[L + 1];
+  const double u = 2.0 / D;
+  double up[2 * HF__MP_LMAX + 1];
+  up[0] = 1.0;
+  for (int k = 1; k <= 2 * L; ++k) up[k] = up[k - 1] * u;
+  const double *c0 = mp->kpoly, *c1 = c0 + KS, *c2 = c1 + KS, *c3 = c2 + KS;
+  for (int m = 0; m <= mmax; ++m) {
+    const int dm = mp->kdim[m], nmin = m > 1 ? m : 1;
+    const size_t o = mp->koff[m];
+    for (int r = 0; r < dm; ++r)
+      for (int c = 0; c < dm; ++c) {
+        const size_t e = o + (size_t)r * dm + c;
+        K[e] = up[nmin + r / 3 + nmin + c / 3 - 1] * (c0[e] + u * (c1[e] + u * (c2[e] + u * c3[e])));
+      }
+  }
+}
+
 const double *hf__mp_coax(hf__mp *mp, double D, int mmax) {
+  if (mp->poly) {
+    coax_poly(mp, D, mmax, mp->kbuf);
+    return mp->kbuf;
+  }
   for (int c = 0; c < HF__MP_NCACHE; ++c)
     if (mp->cache_m[c] >= mmax && mp->cache_d[c] == D) return mp->cache_K + (size_t)c * mp->koff[mp->L + 1];
   const int c = mp->cache_next;
   mp->cache_next = (c + 1) % HF__MP_NCACHE;
   double *K = mp->cache_K + (size_t)c * mp->koff[mp->L + 1];
-  coax_compute(mp, D, mmax, K);
+  coax_compute(mp, D, mmax, K, -1);
   mp->cache_d[c] = D;
   mp->cache_m[c] = mmax;
   return K;
@@ -239,17 +368,19 @@ void hf__mp_rotate_block(hf__mp *mp, const double *K, const double *D, double *G
         }
       }
     }
-  /* G = Dbig^T Z, per (n', tau) row group */
+  /* G = Dbig^T Z, per (n', tau) row group (contiguous axpys over columns) */
   for (int np = 1; np <= L; ++np) {
     const int w = 2 * np + 1;
     const double *Dn = D + doff[np];
     for (int tau = 0; tau < 3; ++tau)
       for (int a = 0; a < w; ++a) {
-        double *g = G + hf__mp_idx(np, a - np, tau) * NL;
-        memset(g, 0, sizeof(double) * NL);
-        for (int b = 0; b < w; ++b) {
+        double *restrict g = G + hf__mp_idx(np, a - np, tau) * NL;
+        const double *restrict z0 = Z + hf__mp_idx(np, -np, tau) * NL;
+        const double c0 = Dn[a];
+        for (size_t col = 0; col < NL; ++col) g[col] = c0 * z0[col];
+        for (int b = 1; b < w; ++b) {
           const double c = Dn[(size_t)b * w + a];
-          const double *z = Z + hf__mp_idx(np, b - np, tau) * NL;
+          const double *restrict z = Z + hf__mp_idx(np, b - np, tau) * NL;
           for (size_t col = 0; col < NL; ++col) g[col] += c * z[col];
         }
       }

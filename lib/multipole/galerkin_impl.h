@@ -12,9 +12,9 @@ struct hf__mp {
   int L;
   size_t NL;          /* unknowns per sphere */
   char msg[256];
-  /* coaxial 1-D quadrature (multipole.md 4.3): node sets by distance, error
-   * ~1e-13 each: D < 2.5: L + 40 (down to contact), < 4: L + 24, < 6: L + 18,
-   * else L + 12 (the error decays like D^(-1.6 (nq - L)), checks C8) */
+  /* coaxial 1-D quadrature (multipole.md 4.3): node sets by distance band
+   * (D < 2.5, < 4, < 6, >= 6); the error decays geometrically in nq - L at a
+   * rate growing with D (Bernstein ellipse parameter = D) */
   int nq[HF__MP_NSET];
   double *qx[HF__MP_NSET], *qy[HF__MP_NSET], *qw[HF__MP_NSET];
   int kdim[HF__MP_LMAX + 1];      /* sector size of order m: 3 (L - max(1,m) + 1) */
@@ -22,11 +22,17 @@ struct hf__mp {
   double *test[HF__MP_NSET];                /* per m: (3 nq) x kdim[m] test amplitudes, weighted */
   size_t toff[HF__MP_NSET][HF__MP_LMAX + 2];
   double *src;                   /* (3 nq) x kdim max, per-distance workspace */
-  double *leg;                   /* 3 (L+1)^2 Legendre workspace */
+  double *leg;                   /* (3 (L+1)^2 + 8) nq Legendre/node workspace */
   hf__mp_legtab lt;
   double Chat[HF__MP_LMAX + 1][9]; /* Lamb coefficients of the unit f-basis densities */
   double self[HF__MP_LMAX + 1][9]; /* self block per degree */
-  /* cache of coaxial blocks */
+  /* exact representation of the coaxial blocks: entry (m; n', n) =
+   * u^(n + n' - 1) (c0 + c1 u + c2 u^2 + c3 u^3), u = 2/D (addition theorem:
+   * finite Laurent polynomials in D), fitted once from the quadrature */
+  int poly;                      /* 1: evaluate K from kpoly, 0: quadrature (tests) */
+  double *kpoly;                 /* 4 x koff[L+1] */
+  double *kbuf;                  /* koff[L+1] evaluation buffer */
+  /* cache of coaxial blocks (quadrature mode) */
   double cache_d[HF__MP_NCACHE];
   int cache_m[HF__MP_NCACHE];    /* highest order stored (-1: empty) */
   double *cache_K;               /* HF__MP_NCACHE x koff[L+1] */

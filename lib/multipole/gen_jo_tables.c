@@ -1,7 +1,8 @@
 /* Generator of lib/multipole/jo_tables.c: coefficient tables of the equal-sphere
  * Jeffrey-Onishi (1984) resistance functions. Build-time tool, not part of the library.
  *
- *   hf_gen_jo_tables OUT.c [K]      (K = number of series terms, default GEN_K)
+ *   hf_gen_jo_tables OUT.c [K [diag]]   (K = number of series terms, default GEN_K; a third
+ *                                        argument prints series-vs-exact diagnostics to stderr)
  *
  * 1. Recurrences of multipole.md 7.1. For lambda = 1 the coefficients of the three-index
  *    recurrences depend on (n, s) only, so the sums over p + q = k collapse exactly:
@@ -21,7 +22,7 @@
 #include "internal/jeffrey_onishi.h"
 
 #ifndef GEN_K
-#define GEN_K 1200
+#define GEN_K 1000
 #endif
 
 typedef long double R;
@@ -52,8 +53,11 @@ static int recur(int fam, R *a1, R *a2)
   if (fam == FAM_XA || fam == FAM_Y || fam == FAM_XC) AT(P, 1, 0) = 1.0L;
   if (fam == FAM_XA || fam == FAM_Y) AT(V, 1, 0) = 1.0L;
   if (fam == FAM_YC) AT(Q, 1, 0) = 1.0L;
+  /* (n, k) refers only to (n', k') with n' + k' <= k - n + 1, so f_K = 2^K S_{1,K} needs only
+   * n + k <= K + 1 */
   for (int k = 1; k <= K; k++) {
-    for (int n = 1; n <= k + 1; n++) {
+    const int nmax = (k + 1 < K + 1 - k) ? k + 1 : K + 1 - k;
+    for (int n = 1; n <= nmax; n++) {
       const R nn = n, in1 = inv[n + 1];
       const R An = nn * (2 * nn + 1) / 2 * in1, Bn = nn * (2 * nn - 1) / 2 * in1;
       const R Cn = nn * (4 * nn * nn - 1) / 2 * in1, Dn = (2 * nn + 1) / 2 * in1;
@@ -194,8 +198,8 @@ int main(int argc, char **argv)
     for (int i = 0; i < HF__JO_NRHO; i++)
       trho[f * HF__JO_NRHO + i] = (double)rho[(size_t)f * (K + 1) + hf__jo_parity(f) + 2 * i];
 
-  /* Chebyshev interpolation of R_f on [0, XI_SW] in xi */
-  /* mean of m^3 rho_m over (K/2, K]: the smooth part of the coefficients' decay */
+  /* Chebyshev interpolation of R_f on [0, XI_SW] in xi.
+   * Mean of m^3 rho_m over (K/2, K]: the smooth part of the coefficients' decay */
   R cmean[HF__JO_NFUNC];
   for (int f = 0; f < HF__JO_NFUNC; f++) {
     R sum = 0;
@@ -220,24 +224,23 @@ int main(int argc, char **argv)
     /* Tail beyond K: m^3 rho_m tends to a constant plus an oscillation of zero mean
      * (the log singular parts are removed); the tail is modelled as cmean * T_K(q),
      * T_K(q) = sum_{m > K} q^m / m^3 (m of the parity of f). */
-    R tl[2][2] = {{0, 0}, {0, 0}}; /* [parity][0: beyond K/2, 1: beyond K] */
+    R tl[2] = {0, 0}; /* T_K(q) for even and odd m */
     {
       R qq = 1.0L;
       const long mmax = 200000L;
       for (long m = 1; m <= mmax; m++) {
         qq *= q;
-        if (m > K / 2) {
-          R v = qq / ((R)m * (R)m * (R)m);
-          tl[m % 2][0] += v;
-          if (m > K) tl[m % 2][1] += v;
+        if (m > K) {
+          tl[m % 2] += qq / ((R)m * (R)m * (R)m);
           if (qq < 1e-30L) break;
         }
       }
       /* beyond mmax: sum over one parity of q^m / m^3 <= q^mmax / (4 mmax^2) (~1e-12 of T_K) */
       R rest = qq / (4.0L * (R)mmax * (R)mmax);
-      for (int p = 0; p < 2; p++) { tl[p][0] += rest; tl[p][1] += rest; }
+      tl[0] += rest;
+      tl[1] += rest;
     }
-    for (int f = 0; f < HF__JO_NFUNC; f++) ser[f] += cmean[f] * tl[hf__jo_parity(f)][1];
+    for (int f = 0; f < HF__JO_NFUNC; f++) ser[f] += cmean[f] * tl[hf__jo_parity(f)];
     double S[HF__JO_NFUNC];
     hf__jo_singular(s, S);
     R bx[4];

@@ -36,16 +36,15 @@ static void remainder_series(double s, double R[HF__JO_NFUNC])
 static void remainder_near(double xi, double R[HF__JO_NFUNC])
 {
   const double x = 2.0 * xi / HF__JO_XI_SW - 1.0, x2 = 2.0 * x;
-  for (int f = 0; f < HF__JO_NFUNC; f++) {
-    const double *c = hf__jo_cheb[f];
-    double b1 = 0.0, b2 = 0.0;
-    for (int k = HF__JO_NCHEB - 1; k >= 1; k--) {
-      double b0 = c[k] + x2 * b1 - b2;
-      b2 = b1;
-      b1 = b0;
+  double b1[HF__JO_NFUNC] = {0}, b2[HF__JO_NFUNC] = {0};
+  /* the ten recurrences are independent: run them side by side */
+  for (int k = HF__JO_NCHEB - 1; k >= 1; k--)
+    for (int f = 0; f < HF__JO_NFUNC; f++) {
+      double b0 = hf__jo_cheb[f][k] + x2 * b1[f] - b2[f];
+      b2[f] = b1[f];
+      b1[f] = b0;
     }
-    R[f] = c[0] + x * b1 - b2;
-  }
+  for (int f = 0; f < HF__JO_NFUNC; f++) R[f] = hf__jo_cheb[f][0] + x * b1[f] - b2[f];
 }
 
 int hf__jo_resistance_form(double s, int form, double out[HF__JO_NFUNC])

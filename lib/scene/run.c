@@ -198,6 +198,9 @@ int hf_scene_run(hf_scene *sc, const char *outdir, hf_progress_fn progress, void
     fprintf(info, "delta_resolved = %.17g\n", hf__scene_delta(sc));
     fprintf(info, "mobility_model = %s\nstepper_name = %s\nstepper_order = %d\n", hf_mobility_name(mob),
             hf_stepper_name(st), hf_stepper_order(st));
+    if (hf_mobility_order(mob) > 0)
+      fprintf(info, "multipole_order = %d\nlubrication_on = %d\nlubrication_cutoff_radii = %.6g\n",
+              hf_mobility_order(mob), hf_mobility_lubrication(mob), hf_mobility_lubrication_cutoff(mob));
     fprintf(info, "fibers = %zu\nbeads = %zu\n", hf_system_num_fibers(sys), hf_system_num_beads(sys));
     fprintf(info, "status = %d (%s)\nstop_reason = %s\nt_final = %.17g\n", rc, hf_strerror(rc),
             reasons[r >= 0 && r <= 3 ? r : 0], t);

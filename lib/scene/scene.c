@@ -11,7 +11,7 @@
 
 /* ---- the key table (const: the single description of every key) ---- */
 
-typedef enum { K_REAL, K_POSREAL, K_NONNEG, K_NAME, K_BOOL } key_type;
+typedef enum { K_REAL, K_POSREAL, K_NONNEG, K_NAME, K_BOOL, K_ORDER } key_type;
 
 typedef struct key_info {
   const char *name;
@@ -34,7 +34,9 @@ static const key_info keys[] = {
     {"t_end", K_REAL, OFF(t_end), "end time"},
     {"dt_out", K_POSREAL, OFF(dt_out), "output interval (rows at t = k dt_out)"},
     {"stop_dend", K_NONNEG, OFF(stop_dend), "stop when the closest end beads are this close (0: never)"},
-    {"mobility", K_NAME, OFF(mobility), "mobility model: rp or free"},
+    {"mobility", K_NAME, OFF(mobility), "mobility model: multipole, rp or free"},
+    {"order", K_ORDER, OFF(order), "multipole order L (1..16)"},
+    {"lubrication", K_BOOL, OFF(lubrication), "lubrication correction of the multipole model (on/off)"},
     {"stepper", K_NAME, OFF(stepper), "stepper: euler, rk4 or dopri5"},
     {"rtol", K_NONNEG, OFF(rtol), "relative tolerance (adaptive steppers)"},
     {"atol", K_NONNEG, OFF(atol), "absolute tolerance (adaptive steppers, length)"},
@@ -59,7 +61,9 @@ static void set_defaults(hf__scene_params *p) {
   p->t_end = 1600.0;
   p->dt_out = 1.0;
   p->stop_dend = 0.0;
-  snprintf(p->mobility, sizeof p->mobility, "rp");
+  snprintf(p->mobility, sizeof p->mobility, "multipole");
+  p->order = 3;
+  p->lubrication = 1;
   snprintf(p->stepper, sizeof p->stepper, "dopri5");
   p->rtol = 1e-8;
   p->atol = 1e-10;
@@ -74,7 +78,7 @@ static const key_info *find_key(const char *name) {
 }
 
 static const char *const stretchings[] = {"fene", "harmonic", NULL};
-static const char *const mobilities[] = {"rp", "rpy", "free", NULL};
+static const char *const mobilities[] = {"multipole", "rp", "rpy", "free", NULL};
 static const char *const steppers[] = {"euler", "rk4", "dopri5", NULL};
 
 static const char *const *allowed_names(const key_info *k) {
@@ -115,6 +119,15 @@ static int set_key(hf__scene_params *p, const key_info *k, const char *value, ch
     }
     memcpy(field, &v, sizeof v);
     return HF_OK;
+  case K_ORDER: {
+    if (!parse_real(value, &v) || v != floor(v) || v < 1 || v > HF_MULTIPOLE_MAX_ORDER) {
+      snprintf(msg, len, "'%s' needs an integer in 1..%d, got '%s'", k->name, HF_MULTIPOLE_MAX_ORDER, value);
+      return HF_EPARSE;
+    }
+    const int o = (int)v;
+    memcpy(field, &o, sizeof o);
+    return HF_OK;
+  }
   case K_BOOL: {
     int b;
     if (strcmp(value, "1") == 0 || strcmp(value, "yes") == 0 || strcmp(value, "on") == 0 ||
@@ -161,6 +174,10 @@ static void format_key(const hf__scene_params *p, const key_info *k, char *buf, 
     snprintf(buf, len, "%.17g", v);
     return;
   case K_BOOL:
+    memcpy(&b, field, sizeof b);
+    snprintf(buf, len, strcmp(k->name, "lubrication") == 0 ? (b ? "on" : "off") : "%d", b);
+    return;
+  case K_ORDER:
     memcpy(&b, field, sizeof b);
     snprintf(buf, len, "%d", b);
     return;
@@ -509,6 +526,17 @@ int hf_scene_build_mobility(hf_scene *sc, hf_mobility **out) {
   int rc = hf_mobility_create(out, sc->p.mobility, sc->p.radius, sc->p.viscosity);
   if (rc != HF_OK)
     return hf__fail(&sc->err, rc, "cannot create mobility '%s': %s", sc->p.mobility, hf_strerror(rc));
+  if (strcmp(sc->p.mobility, "multipole") == 0) {
+    if ((rc = hf_mobility_set_order(*out, sc->p.order)) == HF_OK)
+      rc = hf_mobility_set_lubrication(*out, sc->p.lubrication);
+    if (rc != HF_OK) {
+      const char *msg;
+      hf_mobility_last_error(*out, &msg);
+      rc = hf__fail(&sc->err, rc, "configuring the multipole mobility: %s", msg);
+      hf_mobility_destroy(out);
+      return rc;
+    }
+  }
   return HF_OK;
 }
 

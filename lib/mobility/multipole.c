@@ -1,0 +1,385 @@
+/* The multipole mobility evaluator of order L with the lubrication correction.
+ *
+ * Without lubrication: the Galerkin multipole mobility M_L (lib/multipole).
+ * With lubrication (Cichocki et al. 1994; superposition in friction space):
+ *   Z = M_L^-1 + sum_pairs w(s) [Z2_exact(s) - Z2_L(s)],   M = Z^-1,
+ * evaluated without forming M_L^-1 as (I + M_L Delta) M = M_L (multipole.md 6.1).
+ * Z2_exact comes from the exact Jeffrey–Onishi pair functions; Z2_L is the same
+ * pair computed by the multipole code at the same L, tabulated once per handle by
+ * a Chebyshev interpolant in s. Continuity: pairs beyond s_t, the distance past
+ * which every scalar of the correction stays below the tolerance, are skipped,
+ * and the correction is tapered to zero by a C2 step over [s_t, s_t + 0.5]; the
+ * correction is thus continuous in distance (no jump), and the taper changes it
+ * only where it is below the tolerance anyway. Units: internally a = 1, mu = 1. */
+#include <cblas.h>
+#include <lapacke.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "internal/jeffrey_onishi.h"
+#include "internal/mobility_impl.h"
+#include "internal/multipole.h"
+
+#define TAPER_WIDTH 0.5
+#define S_SCAN_MAX 20.0
+#define CHEB_MAX 256
+
+_Static_assert(HF_MULTIPOLE_MAX_ORDER <= HF__MP_LMAX, "public order limit exceeds the core's");
+
+typedef struct mp_impl {
+  hf__mp *mp;
+  int L, lubrication;
+  double tol;
+  double s_taper, s_max; /* correction: full below s_taper, zero beyond s_max */
+  int ncheb;
+  double cheb[HF__JO_NFUNC][CHEB_MAX]; /* Z2_L scalars on [2, s_max] */
+  /* work buffers, grown with n */
+  size_t cap;
+  double *xs, *M, *A, *b;
+  lapack_int *ipiv;
+  size_t pair_cap, npairs;
+  size_t *pi, *pj;
+  double *pdelta; /* 144 per close pair */
+} mp_impl;
+
+/* ---- Chebyshev table of the order-L pair scalars ---- */
+
+static double cheb_x(const mp_impl *p, double s) { return (2.0 * s - (2.0 + p->s_max)) / (p->s_max - 2.0); }
+
+static void cheb_eval(const mp_impl *p, double s, double out[HF__JO_NFUNC]) {
+  const double x = cheb_x(p, s);
+  for (int f = 0; f < HF__JO_NFUNC; f++) {
+    double b1 = 0.0, b2 = 0.0;
+    for (int k = p->ncheb - 1; k >= 1; k--) {
+      const double b0 = 2.0 * x * b1 - b2 + p->cheb[f][k];
+      b2 = b1;
+      b1 = b0;
+    }
+    out[f] = x * b1 - b2 + p->cheb[f][0];
+  }
+}
+
+/* Fit ncheb coefficients from values at the Chebyshev points of the first kind. */
+static int cheb_fit(mp_impl *p, int n) {
+  double *vals = malloc((size_t)n * HF__JO_NFUNC * sizeof *vals);
+  if (vals == NULL) return HF_ENOMEM;
+  for (int k = 0; k < n; k++) {
+    const double x = cos(HF_PI * (k + 0.5) / n);
+    const double s = 0.5 * ((p->s_max - 2.0) * x + (2.0 + p->s_max));
+    int rc = hf__mp_pair_resistance(p->mp, s, vals + (size_t)k * HF__JO_NFUNC);
+    if (rc != HF_OK) {
+      free(vals);
+      return rc;
+    }
+  }
+  for (int f = 0; f < HF__JO_NFUNC; f++)
+    for (int j = 0; j < n; j++) {
+      double c = 0.0;
+      for (int k = 0; k < n; k++) c += vals[(size_t)k * HF__JO_NFUNC + f] * cos(HF_PI * j * (k + 0.5) / n);
+      p->cheb[f][j] = (j == 0 ? 1.0 : 2.0) * c / n;
+    }
+  p->ncheb = n;
+  free(vals);
+  return HF_OK;
+}
+
+/* Largest scalar of the correction exact - L at s (JO normalisation). */
+static int correction_size(mp_impl *p, double s, double *size) {
+  double ex[HF__JO_NFUNC], ml[HF__JO_NFUNC];
+  int rc = hf__jo_resistance(s, ex);
+  if (rc == HF_OK) rc = hf__mp_pair_resistance(p->mp, s, ml);
+  if (rc != HF_OK) return rc;
+  double m = 0.0;
+  for (int f = 0; f < HF__JO_NFUNC; f++) m = fmax(m, fabs(ex[f] - ml[f]));
+  *size = m;
+  return HF_OK;
+}
+
+/* Choose the cut-off from the tolerance, then tabulate Z2_L on [2, s_max]. */
+static int prepare_lubrication(mp_impl *p, hf__error *err) {
+  /* scan inward from S_SCAN_MAX: s_t is where the correction first exceeds tol */
+  double s_t = 2.0;
+  for (double s = S_SCAN_MAX; s > 2.0; s -= 0.05) {
+    double size;
+    int rc = correction_size(p, s, &size);
+    if (rc != HF_OK) return hf__fail(err, rc, "lubrication table at s = %g: %s", s, hf__mp_message(p->mp));
+    if (size > p->tol) {
+      s_t = fmin(s + 0.05, S_SCAN_MAX);
+      break;
+    }
+  }
+  p->s_taper = s_t;
+  p->s_max = s_t + TAPER_WIDTH;
+  /* tabulate, doubling the nodes until midpoints agree to 1e-12 of the scale */
+  for (int n = 32; n <= CHEB_MAX; n *= 2) {
+    int rc = cheb_fit(p, n);
+    if (rc != HF_OK) return hf__fail(err, rc, "lubrication table: %s", hf__mp_message(p->mp));
+    double worst = 0.0;
+    for (int k = 0; k < 7; k++) {
+      const double s = 2.0 + (p->s_max - 2.0) * (k + 0.37) / 7.0;
+      double direct[HF__JO_NFUNC], fit[HF__JO_NFUNC];
+      hf__mp_pair_resistance(p->mp, s, direct);
+      cheb_eval(p, s, fit);
+      for (int f = 0; f < HF__JO_NFUNC; f++) worst = fmax(worst, fabs(direct[f] - fit[f]) / fmax(1.0, fabs(direct[f])));
+    }
+    if (worst < 1e-12) return HF_OK;
+  }
+  return HF_OK; /* CHEB_MAX nodes: the best we have (documented accuracy ~1e-12) */
+}
+
+/* C2 step weight of the correction at s. */
+static double taper(const mp_impl *p, double s) {
+  if (s <= p->s_taper) return 1.0;
+  if (s >= p->s_max) return 0.0;
+  const double x = (s - p->s_taper) / (p->s_max - p->s_taper);
+  return 1.0 - x * x * x * (10.0 - 15.0 * x + 6.0 * x * x);
+}
+
+/* ---- buffers ---- */
+
+static int grow(mp_impl *p, size_t n, hf__error *err) {
+  if (n <= p->cap) return HF_OK;
+  const size_t N6 = 6 * n;
+  double *xs = realloc(p->xs, 3 * n * sizeof *xs);
+  if (xs) p->xs = xs;
+  double *M = realloc(p->M, N6 * N6 * sizeof *M);
+  if (M) p->M = M;
+  double *A = realloc(p->A, N6 * N6 * sizeof *A);
+  if (A) p->A = A;
+  double *b = realloc(p->b, N6 * N6 * sizeof *b);
+  if (b) p->b = b;
+  lapack_int *ipiv = realloc(p->ipiv, N6 * sizeof *ipiv);
+  if (ipiv) p->ipiv = ipiv;
+  if (!xs || !M || !A || !b || !ipiv)
+    return hf__fail(err, HF_ENOMEM, "multipole: cannot allocate work space for %zu beads", n);
+  p->cap = n;
+  return HF_OK;
+}
+
+static int push_pair(mp_impl *p, size_t i, size_t j, hf__error *err) {
+  if (p->npairs == p->pair_cap) {
+    size_t cap = p->pair_cap ? 2 * p->pair_cap : 16;
+    size_t *pi = realloc(p->pi, cap * sizeof *pi);
+    if (pi) p->pi = pi;
+    size_t *pj = realloc(p->pj, cap * sizeof *pj);
+    if (pj) p->pj = pj;
+    double *pd = realloc(p->pdelta, cap * 144 * sizeof *pd);
+    if (pd) p->pdelta = pd;
+    if (!pi || !pj || !pd) return hf__fail(err, HF_ENOMEM, "multipole: cannot allocate the pair list");
+    p->pair_cap = cap;
+  }
+  p->pi[p->npairs] = i;
+  p->pj[p->npairs] = j;
+  p->npairs++;
+  return HF_OK;
+}
+
+/* Scale positions to a = 1, reject overlaps, and (with lubrication) list the
+ * close pairs with their 12x12 friction corrections. */
+static int prepare(hf_mobility *m, mp_impl *p, size_t n, const double *x) {
+  int rc = grow(p, n, &m->err);
+  if (rc != HF_OK) return rc;
+  const double a = m->radius;
+  for (size_t i = 0; i < 3 * n; i++) p->xs[i] = x[i] / a;
+  p->npairs = 0;
+  for (size_t i = 0; i < n; i++)
+    for (size_t j = i + 1; j < n; j++) {
+      const double *xi = p->xs + 3 * i, *xj = p->xs + 3 * j;
+      const double d[3] = {xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]};
+      const double s = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+      if (!(s > 2.0))
+        return hf__fail(&m->err, HF_EDOMAIN,
+                        "beads %zu and %zu overlap or touch (centre distance %.17g radii): "
+                        "the multipole method needs separate spheres",
+                        i, j, s);
+      if (!p->lubrication || s >= p->s_max) continue;
+      if ((rc = push_pair(p, i, j, &m->err)) != HF_OK) return rc;
+      double ex[HF__JO_NFUNC], ml[HF__JO_NFUNC], dl[HF__JO_NFUNC];
+      rc = hf__jo_resistance(s, ex);
+      if (rc != HF_OK) return hf__fail(&m->err, HF_EDOMAIN, "exact pair functions refused s = %.17g", s);
+      cheb_eval(p, s, ml);
+      const double w = taper(p, s);
+      for (int f = 0; f < HF__JO_NFUNC; f++) dl[f] = w * (ex[f] - ml[f]);
+      const double e[3] = {d[0] / s, d[1] / s, d[2] / s};
+      hf__pair_friction_matrix(dl, e, p->pdelta + 144 * (p->npairs - 1));
+    }
+  return HF_OK;
+}
+
+static int mp_fail(hf_mobility *m, mp_impl *p, int rc) {
+  return hf__fail(&m->err, rc, "multipole (L = %d): %s", p->L, hf__mp_message(p->mp));
+}
+
+/* Corrected grand mobility into p->b (internal units), from p->M = M_L:
+ * solve (I + M_L Delta) X = M_L. */
+static int corrected_grand(hf_mobility *m, mp_impl *p, size_t n) {
+  const size_t N6 = 6 * n;
+  double *A = p->A, *M = p->M;
+  memset(A, 0, N6 * N6 * sizeof *A);
+  for (size_t k = 0; k < N6; k++) A[k * N6 + k] = 1.0;
+  for (size_t q = 0; q < p->npairs; q++) {
+    const size_t bi = 6 * p->pi[q], bj = 6 * p->pj[q];
+    const double *D = p->pdelta + 144 * q; /* 12x12 row-major, blocks (i, j) */
+    const size_t blk[2] = {bi, bj};
+    for (int r = 0; r < 2; r++)   /* column block of M_L */
+      for (int c = 0; c < 2; c++) /* A[:, blk[c]] += M[:, blk[r]] D[r][c] */
+        cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)N6, 6, 6, 1.0, M + blk[r], (int)N6,
+                    D + 72 * r + 6 * c, 12, 1.0, A + blk[c], (int)N6);
+  }
+  memcpy(p->b, M, N6 * N6 * sizeof *M);
+  lapack_int info = LAPACKE_dgesv(LAPACK_ROW_MAJOR, (lapack_int)N6, (lapack_int)N6, A, (lapack_int)N6, p->ipiv,
+                                  p->b, (lapack_int)N6);
+  if (info != 0)
+    return hf__fail(&m->err, info < 0 ? HF_ELAPACK : HF_ENUMERIC,
+                    "multipole: lubrication-corrected system is singular (dgesv info %d)", (int)info);
+  /* the exact inverse is symmetric: remove the round-off asymmetry */
+  for (size_t r = 0; r < N6; r++)
+    for (size_t c = r + 1; c < N6; c++) {
+      const double v = 0.5 * (p->b[r * N6 + c] + p->b[c * N6 + r]);
+      p->b[r * N6 + c] = p->b[c * N6 + r] = v;
+    }
+  return HF_OK;
+}
+
+static int multipole_apply(hf_mobility *m, size_t n, const double *x, const double *f, double *u) {
+  mp_impl *p = m->impl;
+  int rc = prepare(m, p, n, x);
+  if (rc != HF_OK) return rc;
+  const double scale = 1.0 / (m->viscosity * m->radius);
+  if (p->npairs == 0) { /* no close pair: no lubrication work at all */
+    rc = hf__mp_apply(p->mp, n, p->xs, f, u);
+    if (rc != HF_OK) return mp_fail(m, p, rc);
+    for (size_t i = 0; i < 3 * n; i++) u[i] *= scale;
+    return HF_OK;
+  }
+  const size_t N6 = 6 * n;
+  rc = hf__mp_grand(p->mp, n, p->xs, p->M);
+  if (rc != HF_OK) return mp_fail(m, p, rc);
+  /* (I + M_L Delta) v = M_L (F, 0): one LU, no inverse */
+  double *A = p->A, *M = p->M, *v = p->b;
+  memset(A, 0, N6 * N6 * sizeof *A);
+  for (size_t k = 0; k < N6; k++) A[k * N6 + k] = 1.0;
+  for (size_t q = 0; q < p->npairs; q++) {
+    const size_t blk[2] = {6 * p->pi[q], 6 * p->pj[q]};
+    const double *D = p->pdelta + 144 * q;
+    for (int r = 0; r < 2; r++)
+      for (int c = 0; c < 2; c++)
+        cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)N6, 6, 6, 1.0, M + blk[r], (int)N6,
+                    D + 72 * r + 6 * c, 12, 1.0, A + blk[c], (int)N6);
+  }
+  for (size_t k = 0; k < N6; k++) {
+    double s = 0.0;
+    const double *row = M + k * N6;
+    for (size_t j = 0; j < n; j++) s += row[6 * j] * f[3 * j] + row[6 * j + 1] * f[3 * j + 1] + row[6 * j + 2] * f[3 * j + 2];
+    v[k] = s;
+  }
+  lapack_int info = LAPACKE_dgesv(LAPACK_ROW_MAJOR, (lapack_int)N6, 1, A, (lapack_int)N6, p->ipiv, v, 1);
+  if (info != 0)
+    return hf__fail(&m->err, info < 0 ? HF_ELAPACK : HF_ENUMERIC,
+                    "multipole: lubrication-corrected system is singular (dgesv info %d)", (int)info);
+  for (size_t j = 0; j < n; j++)
+    for (int a = 0; a < 3; a++) u[3 * j + a] = scale * v[6 * j + a];
+  return HF_OK;
+}
+
+/* Grand mobility in internal units into p->b (corrected if lubrication applies). */
+static int grand_internal(hf_mobility *m, mp_impl *p, size_t n, const double *x, const double **G) {
+  int rc = prepare(m, p, n, x);
+  if (rc != HF_OK) return rc;
+  rc = hf__mp_grand(p->mp, n, p->xs, p->M);
+  if (rc != HF_OK) return mp_fail(m, p, rc);
+  if (p->npairs == 0) {
+    *G = p->M;
+    return HF_OK;
+  }
+  rc = corrected_grand(m, p, n);
+  *G = p->b;
+  return rc;
+}
+
+static int multipole_grand(hf_mobility *m, size_t n, const double *x, double *mat) {
+  mp_impl *p = m->impl;
+  const double *G;
+  int rc = grand_internal(m, p, n, x, &G);
+  if (rc != HF_OK) return rc;
+  const double mu = m->viscosity, a = m->radius;
+  const size_t N6 = 6 * n;
+  /* U ~ F/(mu a), U ~ T/(mu a^2), Omega ~ F/(mu a^2), Omega ~ T/(mu a^3) */
+  const double sc[2][2] = {{1.0 / (mu * a), 1.0 / (mu * a * a)}, {1.0 / (mu * a * a), 1.0 / (mu * a * a * a)}};
+  for (size_t r = 0; r < N6; r++)
+    for (size_t c = 0; c < N6; c++) mat[r * N6 + c] = G[r * N6 + c] * sc[(r % 6) / 3][(c % 6) / 3];
+  return HF_OK;
+}
+
+static int multipole_matrix(hf_mobility *m, size_t n, const double *x, double *mat) {
+  mp_impl *p = m->impl;
+  const double scale = 1.0 / (m->viscosity * m->radius);
+  int rc = prepare(m, p, n, x);
+  if (rc != HF_OK) return rc;
+  if (p->npairs == 0) {
+    rc = hf__mp_translational(p->mp, n, p->xs, mat);
+    if (rc != HF_OK) return mp_fail(m, p, rc);
+    for (size_t i = 0; i < 9 * n * n; i++) mat[i] *= scale;
+    return HF_OK;
+  }
+  const double *G;
+  if ((rc = grand_internal(m, p, n, x, &G)) != HF_OK) return rc;
+  const size_t N6 = 6 * n, N3 = 3 * n;
+  for (size_t i = 0; i < n; i++)
+    for (size_t a = 0; a < 3; a++)
+      for (size_t j = 0; j < n; j++)
+        for (size_t b = 0; b < 3; b++) mat[(3 * i + a) * N3 + 3 * j + b] = scale * G[(6 * i + a) * N6 + 6 * j + b];
+  return HF_OK;
+}
+
+static void multipole_destroy(void *impl) {
+  mp_impl *p = impl;
+  if (p == NULL) return;
+  hf__mp_destroy(p->mp);
+  free(p->xs);
+  free(p->M);
+  free(p->A);
+  free(p->b);
+  free(p->ipiv);
+  free(p->pi);
+  free(p->pj);
+  free(p->pdelta);
+  free(p);
+}
+
+const hf__mobility_ops hf__multipole_ops = {"multipole", multipole_apply, multipole_matrix, multipole_grand,
+                                            multipole_destroy};
+
+/* (Re)build the evaluator for order L, lubrication flag and tolerance. */
+int hf__multipole_configure(hf_mobility *m, int L, int lubrication, double tol) {
+  if (L < 1 || L > HF_MULTIPOLE_MAX_ORDER)
+    return hf__fail(&m->err, HF_EINVAL, "multipole order must be in 1..%d (got %d)", HF_MULTIPOLE_MAX_ORDER, L);
+  if (!(isfinite(tol) && tol > 0.0 && tol < 1.0))
+    return hf__fail(&m->err, HF_EINVAL, "lubrication tolerance must be in (0, 1) (got %g)", tol);
+  mp_impl *p = calloc(1, sizeof *p);
+  if (p == NULL) return hf__fail(&m->err, HF_ENOMEM, "multipole: out of memory");
+  int rc = hf__mp_create(&p->mp, L);
+  if (rc != HF_OK) {
+    free(p);
+    return hf__fail(&m->err, rc, "multipole: cannot create the order-%d evaluator", L);
+  }
+  p->L = L;
+  p->lubrication = lubrication;
+  p->tol = tol;
+  if (lubrication && (rc = prepare_lubrication(p, &m->err)) != HF_OK) {
+    multipole_destroy(p);
+    return rc;
+  }
+  if (m->impl) multipole_destroy(m->impl);
+  m->impl = p;
+  return HF_OK;
+}
+
+int hf__multipole_order(const hf_mobility *m) { return ((const mp_impl *)m->impl)->L; }
+int hf__multipole_lubrication(const hf_mobility *m) { return ((const mp_impl *)m->impl)->lubrication; }
+double hf__multipole_tolerance(const hf_mobility *m) { return ((const mp_impl *)m->impl)->tol; }
+double hf__multipole_cutoff(const hf_mobility *m) {
+  const mp_impl *p = m->impl;
+  return p->lubrication ? p->s_max : 0.0;
+}
