@@ -58,6 +58,8 @@ configure_file(include/hydrofiber/version.h.in
                ${PROJECT_BINARY_DIR}/include/hydrofiber/version.h @ONLY)
 
 add_subdirectory(lib)
+# Language bindings (Fortran module; owns lib/fortran/).
+include(${PROJECT_SOURCE_DIR}/lib/fortran/fortran.cmake OPTIONAL)
 
 if(HF_BUILD_TESTS)
   include(CTest)

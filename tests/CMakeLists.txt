@@ -33,6 +33,11 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/jeffrey_onishi_tests.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/galerkin_tests.cmake OPTIONAL)
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/cli_tests.cmake OPTIONAL)
+# Consumers and hardening: header checks, C++, Fortran, fuzzers, API table (each file owns its list).
+include(${CMAKE_CURRENT_SOURCE_DIR}/bindings_tests.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/fuzz_tests.cmake OPTIONAL)
+# Stiff steppers, mobility reuse, checkpoints, stability suite.
+include(${CMAKE_CURRENT_SOURCE_DIR}/stepper_tests.cmake OPTIONAL)
 
 # docs/api.md is generated from the public headers: it must be current, and
 # every exported function must carry a doc comment.
