@@ -72,6 +72,33 @@ static void test_mobility_two_beads_rp_and_free(void **state) {
   unlink(path);
 }
 
+static void test_mobility_multipole(void **state) {
+  (void)state;
+  static char out[65536];
+  /* one bead, grand: Stokes drag and rotation; radius 2, viscosity 3 */
+  assert_int_equal(run("printf '1 2 3\\n' | " HF_CLI " mobility --model multipole --order 4 --lubrication off --grand --radius 2 --viscosity 3", out, sizeof out), 0);
+  double g[36];
+  char *e = out;
+  for (int i = 0; i < 36; i++) g[i] = strtod(e, &e);
+  assert_close(g[0], 1.0 / (6 * T_PI * 3 * 2), 1e-15);
+  assert_close(g[3 * 6 + 3], 1.0 / (8 * T_PI * 3 * 8), 1e-15);
+  assert_close(g[3], 0.0, 1e-17);
+  /* two beads at s = 2.01 (radius 1) with lubrication: the exact x11a, x12a of the
+   * corrected multipole-checks C1 row (0.7836863, 0.7649675) */
+  assert_int_equal(run("printf '0 0 0\\n0 0 2.01\\n' | " HF_CLI " mobility --model multipole --order 3 --lubrication on --radius 1 --viscosity 1", out, sizeof out), 0);
+  double m[36];
+  e = out;
+  for (int i = 0; i < 36; i++) m[i] = strtod(e, &e);
+  assert_close(6 * T_PI * m[2 * 6 + 2], 0.7836863, 1e-7);
+  assert_close(6 * T_PI * m[2 * 6 + 5], 0.7649675, 1e-7);
+  /* overlap: a clear error, no numbers */
+  assert_int_equal(run("printf '0 0 0\\n0 0 0.5\\n' | " HF_CLI " mobility --model multipole 2>&1", out, sizeof out), 1);
+  assert_non_null(strstr(out, "overlap"));
+  assert_int_equal(run("printf '0 0 0\\n' | " HF_CLI " mobility --model rp --order 3 2>&1", out, sizeof out), 2);
+  assert_int_equal(run("printf '0 0 0\\n' | " HF_CLI " mobility --model multipole --order 99 2>&1", out, sizeof out), 2);
+  assert_int_equal(run("printf '0 0 0\\n' | " HF_CLI " mobility --model rp --grand 2>&1", out, sizeof out), 1);
+}
+
 static void test_mobility_errors(void **state) {
   (void)state;
   char out[256];
@@ -182,6 +209,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_mobility_one_bead), cmocka_unit_test(test_mobility_two_beads_rp_and_free),
       cmocka_unit_test(test_mobility_errors),   cmocka_unit_test(test_help_everywhere),
+      cmocka_unit_test(test_mobility_multipole),
       cmocka_unit_test(test_run_options_and_stop), cmocka_unit_test(test_positions_parser),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
