@@ -9,6 +9,7 @@ int cmd_mobility(int argc, char **argv);
 int cmd_run(int argc, char **argv);
 int cmd_demo(int argc, char **argv);
 int cmd_bench(int argc, char **argv);
+int cmd_paper(int argc, char **argv);
 
 /* Parse a finite double; prints an error naming the option and returns 0 on failure. */
 int cli_real(const char *opt, const char *text, double *out);

@@ -13,6 +13,7 @@ static void usage(FILE *f) {
           "  mobility   print the 3M x 3M mobility matrix of bead centres read from a file\n"
           "  run        run a scene file and write observables, trajectory and final state\n"
           "  demo       run the paper's scenes S1-S4 and plot them\n"
+          "  paper      reproduce the paper's numerical section (runs, figures, tables)\n"
           "  bench      benchmarks: 'bench mobility' (error against run time, cost against N, L)\n"
           "  version    print the library version\n"
           "\n"
@@ -37,6 +38,7 @@ int main(int argc, char **argv) {
   if (strcmp(cmd, "run") == 0) return cmd_run(argc - 1, argv + 1);
   if (strcmp(cmd, "demo") == 0) return cmd_demo(argc - 1, argv + 1);
   if (strcmp(cmd, "bench") == 0) return cmd_bench(argc - 1, argv + 1);
+  if (strcmp(cmd, "paper") == 0) return cmd_paper(argc - 1, argv + 1);
   fprintf(stderr, "hydrofiber: unknown command '%s'\n", cmd);
   usage(stderr);
   return 2;

@@ -1,0 +1,617 @@
+/* hydrofiber paper: reproduce the paper's numerical section (model.md §6) with
+ * the library's own runs: short- and long-time runs of S1-S4, figures (gnuplot),
+ * the side-by-side table docs/paper/reproduction.md, convergence checks, and
+ * the error-against-run-time study of the mobility models. */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "cli.h"
+#include "hydrofiber.h"
+
+extern const char demo_scene_S1[], demo_scene_S2[], demo_scene_S3[], demo_scene_S4[];
+static const char *const scene_names[4] = {"S1", "S2", "S3", "S4"};
+
+static const char *scene_text(int s) {
+  const char *t[4] = {demo_scene_S1, demo_scene_S2, demo_scene_S3, demo_scene_S4};
+  return t[s];
+}
+
+static double wall(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* ---- a CSV read by column names ---- */
+#define MAXCOL 64
+typedef struct csv {
+  int ncol;
+  char name[MAXCOL][24];
+  size_t nrow, cap;
+  double *v; /* nrow x ncol */
+} csv;
+
+static int csv_read(csv *c, const char *path) {
+  memset(c, 0, sizeof *c);
+  FILE *f = fopen(path, "r");
+  if (f == NULL) return -1;
+  char line[8192];
+  if (!fgets(line, sizeof line, f)) {
+    fclose(f);
+    return -1;
+  }
+  for (char *s = NULL, *tok = strtok_r(line, ",\n", &s); tok && c->ncol < MAXCOL; tok = strtok_r(NULL, ",\n", &s))
+    snprintf(c->name[c->ncol++], 24, "%s", tok);
+  while (fgets(line, sizeof line, f)) {
+    if (c->nrow == c->cap) {
+      c->cap = c->cap ? 2 * c->cap : 1024;
+      double *nv = realloc(c->v, c->cap * MAXCOL * sizeof *nv);
+      if (!nv) {
+        fclose(f);
+        return -1;
+      }
+      c->v = nv;
+    }
+    int k = 0;
+    for (char *s = NULL, *tok = strtok_r(line, ",\n", &s); tok && k < c->ncol; tok = strtok_r(NULL, ",\n", &s))
+      c->v[c->nrow * MAXCOL + k++] = strtod(tok, NULL);
+    c->nrow++;
+  }
+  fclose(f);
+  return 0;
+}
+
+static int col(const csv *c, const char *name) {
+  for (int k = 0; k < c->ncol; k++)
+    if (strcmp(c->name[k], name) == 0) return k;
+  return -1;
+}
+
+static double at(const csv *c, size_t r, int k) { return c->v[r * MAXCOL + k]; }
+
+/* First time the mean centre height reaches -depth (linear interpolation). */
+static double fall_time(const csv *c, double depth) {
+  const int it = col(c, "t"), a = col(c, "zc1"), b = col(c, "zc2");
+  for (size_t r = 1; r < c->nrow; r++) {
+    const double z0 = 0.5 * (at(c, r - 1, a) + at(c, r - 1, b)), z1 = 0.5 * (at(c, r, a) + at(c, r, b));
+    if (z1 <= -depth) return at(c, r - 1, it) + (at(c, r, it) - at(c, r - 1, it)) * (-depth - z0) / (z1 - z0);
+  }
+  return NAN;
+}
+
+/* Maximum of |column| (or of the column if absval = 0) for t <= tmax, and its time. */
+static double col_max(const csv *c, const char *name, int absval, double tmax, double *tat) {
+  const int it = col(c, "t"), k = col(c, name);
+  double best = -INFINITY;
+  *tat = NAN;
+  for (size_t r = 0; r < c->nrow && at(c, r, it) <= tmax; r++) {
+    const double v = absval ? fabs(at(c, r, k)) : at(c, r, k);
+    if (v > best) {
+      best = v;
+      *tat = at(c, r, it);
+    }
+  }
+  return best;
+}
+
+/* Value of a column interpolated at time t. */
+static double col_at(const csv *c, const char *name, double t) {
+  const int it = col(c, "t"), k = col(c, name);
+  for (size_t r = 1; r < c->nrow; r++)
+    if (at(c, r, it) >= t) {
+      const double t0 = at(c, r - 1, it), t1 = at(c, r, it);
+      return at(c, r - 1, k) + (at(c, r, k) - at(c, r - 1, k)) * (t - t0) / (t1 - t0);
+    }
+  return c->nrow ? at(c, c->nrow - 1, k) : NAN;
+}
+
+/* ---- runs ---- */
+
+typedef struct run_result {
+  double t_final, wall;
+  int stop, status;
+} run_result;
+
+/* Run scene s with "key=value" overrides (NULL-terminated) into dir. */
+static run_result run_scene(int s, const char *const *kv, const char *dir) {
+  run_result rr = {NAN, 0, 0, -1};
+  hf_scene *sc = NULL;
+  if (hf_scene_create(&sc) != HF_OK) return rr;
+  const char *msg;
+  if (hf_scene_parse_string(sc, scene_text(s), scene_names[s]) != HF_OK) goto fail;
+  for (size_t i = 0; kv && kv[i]; i += 2)
+    if (hf_scene_set(sc, kv[i], kv[i + 1]) != HF_OK) goto fail;
+  const double w0 = wall();
+  rr.status = hf_scene_run(sc, dir, NULL, NULL, &rr.t_final, &rr.stop);
+  rr.wall = wall() - w0;
+  if (rr.status != HF_OK) {
+    hf_scene_last_error(sc, &msg);
+    fprintf(stderr, "paper: %s: %s\n", dir, msg);
+  }
+  hf_scene_destroy(&sc);
+  return rr;
+fail:
+  hf_scene_last_error(sc, &msg);
+  fprintf(stderr, "paper: %s: %s\n", scene_names[s], msg);
+  hf_scene_destroy(&sc);
+  return rr;
+}
+
+/* As run_scene, in a child process stopped after `budget` seconds of wall time:
+ * a run that grinds (S3's fibers get stuck with a gap shrinking exponentially,
+ * and an explicit stepper's steps shrink with the gap) must not hold the rest
+ * hostage. Returns status -2 when the budget ran out. */
+static run_result run_scene_budget(int s, const char *const *kv, const char *dir, unsigned budget) {
+  run_result rr = {NAN, 0, 0, -1};
+  const double w0 = wall();
+  fflush(NULL);
+  pid_t pid = fork();
+  if (pid < 0) return run_scene(s, kv, dir);
+  if (pid == 0) {
+    alarm(budget);
+    run_result r = run_scene(s, kv, dir);
+    _exit(r.status == HF_OK ? 0 : 1);
+  }
+  int st = 0;
+  while (waitpid(pid, &st, 0) < 0 && errno == EINTR) {
+  }
+  rr.wall = wall() - w0;
+  if (WIFSIGNALED(st))
+    rr.status = -2;
+  else
+    rr.status = WEXITSTATUS(st) == 0 ? HF_OK : -1;
+  return rr;
+}
+
+static void mkdirs(const char *d) {
+  char tmp[4096];
+  snprintf(tmp, sizeof tmp, "%s", d);
+  for (char *p = tmp + 1; *p; p++)
+    if (*p == '/') {
+      *p = '\0';
+      mkdir(tmp, 0777);
+      *p = '/';
+    }
+  mkdir(tmp, 0777);
+}
+
+static int gnuplot(const char *dir, const char *script_name, const char *script) {
+  char path[4096];
+  snprintf(path, sizeof path, "%s/%s", dir, script_name);
+  FILE *g = fopen(path, "w");
+  if (!g) return -1;
+  fputs(script, g);
+  fclose(g);
+  if (system("gnuplot --version >/dev/null 2>&1") != 0) return 1;
+  char cmd[8192];
+  snprintf(cmd, sizeof cmd, "cd '%s' && gnuplot '%s'", dir, script_name);
+  return system(cmd) == 0 ? 0 : -1;
+}
+
+static const char *plot_head =
+    "set datafile separator ','\nset datafile missing 'nan'\nset grid\nset key autotitle columnhead\n"
+    "set terminal pngcairo size 1400,450 noenhanced font ',11'\n";
+
+static void paper_figures(const char *out, const double fall[4], int have_long) {
+  char s[16384];
+  int n = snprintf(s, sizeof s, "%s", plot_head);
+  /* short time */
+  n += snprintf(s + n, sizeof s - n,
+                "set output 'short_thetat.png'\nset multiplot layout 1,2\nset xlabel 't / tau'\nset ylabel 'theta~ / deg'\n"
+                "set title 'S1'\nplot [0:%g] 'short/S1/observables.csv' u 't':'thetat1' w l t 'fiber 1', '' u 't':'thetat2' w l dt 2 t 'fiber 2'\n"
+                "set title 'S2'\nplot [0:%g] 'short/S2/observables.csv' u 't':'thetat1' w l t 'fiber 1', '' u 't':'thetat2' w l dt 2 t 'fiber 2'\n"
+                "unset multiplot\nset title ''\n"
+                "set output 'short_dH_dZ.png'\nset multiplot layout 1,2\n"
+                "set ylabel 'Delta H / d'\nplot 'short/S1/observables.csv' u 't':'dH' w l t 'S1', 'short/S2/observables.csv' u 't':'dH' w l t 'S2', 'short/S3/observables.csv' u 't':'dH' w l t 'S3', 'short/S4/observables.csv' u 't':'dH' w l t 'S4'\n"
+                "set ylabel 'Delta Z / d'\nplot 'short/S1/observables.csv' u 't':'dZ' w l t 'S1', 'short/S2/observables.csv' u 't':'dZ' w l t 'S2', 'short/S3/observables.csv' u 't':'dZ' w l t 'S3', 'short/S4/observables.csv' u 't':'dZ' w l t 'S4'\n"
+                "unset multiplot\n",
+                fall[0], fall[1]);
+  /* snapshots every 68 tau over the first 250 d: front (xz) and side (yz) views */
+  for (int k = 0; k < 4; k++)
+    n += snprintf(s + n, sizeof s - n,
+                  "set terminal pngcairo size 900,1100 noenhanced font ',11'\nset output 'snapshots_%s.png'\n"
+                  "set multiplot layout 1,2 title '%s: every 68 tau over the first 250 d (fiber 1 solid, fiber 2 dashed)'\n"
+                  "set size ratio -1\nunset key\n"
+                  "set xlabel 'x / d'\nset ylabel 'z / d'\nset title 'front (xz)'\n"
+                  "plot 'short/%s/snapshots.dat' u 2:4:(column(1)) w lp lc var pt 7 ps 0.4 dt 1\n"
+                  "set xlabel 'y / d'\nset title 'side (yz)'\n"
+                  "plot 'short/%s/snapshots.dat' u 3:4:(column(1)) w lp lc var pt 7 ps 0.4\n"
+                  "unset multiplot\nset size noratio\nset key\n"
+                  "set terminal pngcairo size 1400,450 noenhanced font ',11'\n",
+                  scene_names[k], scene_names[k], scene_names[k], scene_names[k]);
+  if (have_long)
+    n += snprintf(s + n, sizeof s - n,
+                  "set output 'long_dtheta_dH_dZ.png'\nset multiplot layout 1,3\nset xlabel 't / tau'\n"
+                  "set ylabel 'Delta theta / deg'\nplot for [c in 'S1 S2 S3 S4'] 'long/'.c.'/observables.csv' u 't':'dtheta' w l t c\n"
+                  "set ylabel 'Delta H / d'\nplot for [c in 'S1 S2 S3 S4'] 'long/'.c.'/observables.csv' u 't':'dH' w l t c\n"
+                  "set ylabel 'Delta Z / d'\nplot for [c in 'S1 S2 S3 S4'] 'long/'.c.'/observables.csv' u 't':'dZ' w l t c\n"
+                  "unset multiplot\n"
+                  "set terminal pngcairo size 1400,450 noenhanced font ',11'\nset output 'long_terminal.png'\n"
+                  "set multiplot layout 1,4 title 'terminal configurations, top view (xy), fiber 1 solid, fiber 2 dashed'\n"
+                  "set size ratio -1\nunset key\nset xlabel 'x - x_c / d'\nset ylabel 'y - y_c / d'\n"
+                  "do for [c in 'S1 S2 S3 S4'] {\n set title c\n plot 'long/'.c.'/terminal.dat' u 2:3:(column(1)) w lp lc var pt 7 ps 1.5\n}\n"
+                  "unset multiplot\n");
+  gnuplot(out, "figures.gp", s);
+}
+
+/* snapshots.dat from trajectory.xyz: fiber x y z per bead, blank line between fibers,
+ * frames at multiples of every (in tau) up to tmax; coordinates in d (radius 0.5). */
+static void write_snapshots(const char *dir, double every, double tmax) {
+  char in[4200], out[4200];
+  snprintf(in, sizeof in, "%s/trajectory.xyz", dir);
+  snprintf(out, sizeof out, "%s/snapshots.dat", dir);
+  FILE *f = fopen(in, "r"), *g = fopen(out, "w");
+  if (!f || !g) {
+    if (f) fclose(f);
+    if (g) fclose(g);
+    return;
+  }
+  char line[512];
+  while (fgets(line, sizeof line, f)) {
+    const size_t n = strtoul(line, NULL, 10);
+    if (!fgets(line, sizeof line, f)) break;
+    const double t = strtod(strstr(line, "Time=") ? strstr(line, "Time=") + 5 : line, NULL);
+    const double q = t / every;
+    const int take = fabs(q - nearbyint(q)) < 1e-9 && t <= tmax;
+    int last_fiber = -1;
+    for (size_t b = 0; b < n; b++) {
+      if (!fgets(line, sizeof line, f)) break;
+      double x, y, z;
+      int fib;
+      if (take && sscanf(line, "B %lf %lf %lf %d", &x, &y, &z, &fib) == 4) {
+        if (last_fiber >= 0 && fib != last_fiber) fprintf(g, "\n");
+        fprintf(g, "%d %.6g %.6g %.6g\n", fib, x, y, z);
+        last_fiber = fib;
+      }
+    }
+    if (take) fprintf(g, "\n");
+  }
+  fclose(f);
+  fclose(g);
+}
+
+/* terminal.dat from final.scene: fiber x y z relative to the pair centre. */
+static void write_terminal(const char *dir) {
+  char in[4200], out[4200];
+  snprintf(in, sizeof in, "%s/final.scene", dir);
+  snprintf(out, sizeof out, "%s/terminal.dat", dir);
+  FILE *f = fopen(in, "r"), *g = fopen(out, "w");
+  if (!f || !g) {
+    if (f) fclose(f);
+    if (g) fclose(g);
+    return;
+  }
+  double p[64][3];
+  int fib[64], n = 0, cur = 0;
+  char line[512];
+  while (fgets(line, sizeof line, f) && n < 64) {
+    if (strncmp(line, "beads", 5) == 0) {
+      cur++;
+      continue;
+    }
+    if (cur > 0 && sscanf(line, "%lf %lf %lf", &p[n][0], &p[n][1], &p[n][2]) == 3) fib[n++] = cur;
+  }
+  double c[3] = {0, 0, 0};
+  for (int i = 0; i < n; i++)
+    for (int a = 0; a < 3; a++) c[a] += p[i][a] / n;
+  for (int i = 0; i < n; i++) {
+    if (i > 0 && fib[i] != fib[i - 1]) fprintf(g, "\n");
+    fprintf(g, "%d %.6g %.6g %.6g\n", fib[i], p[i][0] - c[0], p[i][1] - c[1], p[i][2] - c[2]);
+  }
+  fclose(f);
+  fclose(g);
+}
+
+static void row(FILE *md, const char *what, const char *paper, double ours, const char *unit, double paper_v,
+                const char *note) {
+  char o[64], d[64];
+  if (isfinite(ours))
+    snprintf(o, sizeof o, "%.4g %s", ours, unit);
+  else
+    snprintf(o, sizeof o, "not reached");
+  if (isfinite(ours) && isfinite(paper_v))
+    snprintf(d, sizeof d, "%+.1f %%", 100.0 * (ours - paper_v) / fabs(paper_v));
+  else
+    snprintf(d, sizeof d, "-");
+  const int big = isfinite(ours) && isfinite(paper_v) && fabs(ours - paper_v) > 0.1 * fabs(paper_v);
+  fprintf(md, "| %s | %s | %s | %s | %s |\n", what, paper, o, d, big || !isfinite(ours) ? note : "");
+}
+
+/* Our own convergence: the short-time statements in L and in the tolerance, the
+ * contact time of S1 in the tolerance. */
+static void convergence(FILE *md, const char *out, unsigned budget) {
+  fprintf(md, "\n## Convergence of our numbers\n\n"
+              "Short time, in the multipole order L (lubrication on, rtol 1e-8) and in the tolerance (L = 3):\n\n"
+              "| run | S1 fall 250 d (tau) | S2 max abs(dZ) (d) | S3 max dH (d) | S4 max abs(dZ) (d) |\n|---|---|---|---|---|\n");
+  const char *const variants[][4] = {{"L = 2", "order", "2", NULL}, {"L = 3", "order", "3", NULL},
+                                     {"L = 4", "order", "4", NULL}, {"rtol 1e-7", "rtol", "1e-7", NULL},
+                                     {"rtol 1e-9", "rtol", "1e-9", NULL}};
+  for (size_t v = 0; v < sizeof variants / sizeof variants[0]; v++) {
+    double val[4] = {NAN, NAN, NAN, NAN};
+    for (int s = 0; s < 4; s++) {
+      char dir[4096], path[4200];
+      snprintf(dir, sizeof dir, "%s/convergence/%s_%s%s", out, scene_names[s], variants[v][1], variants[v][2]);
+      mkdirs(dir);
+      const char *kv[] = {"t_end", "1700", "dt_out", "4", variants[v][1], variants[v][2], NULL};
+      run_result r = run_scene(s, kv, dir);
+      csv c;
+      snprintf(path, sizeof path, "%s/observables.csv", dir);
+      if (r.status != HF_OK || csv_read(&c, path) != 0) continue;
+      const double fall = fall_time(&c, 250.0);
+      double t_at;
+      if (s == 0) val[0] = fall;
+      if (s == 1) val[1] = col_max(&c, "dZ", 1, fall, &t_at);
+      if (s == 2) val[2] = col_max(&c, "dH", 0, fall, &t_at);
+      if (s == 3) val[3] = col_max(&c, "dZ", 1, fall, &t_at);
+      free(c.v);
+    }
+    fprintf(md, "| %s | %.2f | %.4f | %.4f | %.4f |\n", variants[v][0], val[0], val[1], val[2], val[3]);
+    fprintf(stderr, "paper: convergence %s done\n", variants[v][0]);
+  }
+  fprintf(md, "\nLong time, S1's contact time in the tolerance (L = 3):\n\n| rtol | contact time (tau) | wall time (s) |\n|---|---|---|\n");
+  const char *tols[3] = {"1e-7", "1e-8", "1e-9"};
+  for (int k = 0; k < 3; k++) {
+    char dir[4096], path[4200];
+    snprintf(dir, sizeof dir, "%s/convergence/S1_long_rtol%s", out, tols[k]);
+    mkdirs(dir);
+    const char *kv[] = {"t_end", "40000", "dt_out", "10", "stop_dend", "1.005", "rtol", tols[k], NULL};
+    run_result r = run_scene_budget(0, kv, dir, budget);
+    csv c;
+    snprintf(path, sizeof path, "%s/observables.csv", dir);
+    double tc = NAN;
+    if (r.status == HF_OK && csv_read(&c, path) == 0) {
+      tc = at(&c, c.nrow - 1, col(&c, "t"));
+      free(c.v);
+    }
+    fprintf(md, "| %s | %.2f | %.1f |\n", tols[k], tc, r.wall);
+  }
+}
+
+/* Error against run time of the mobility models (the paper's question: how much
+ * precision buys): S2 and S3 to t = 1000 tau, reference L = 6 with lubrication. */
+static void precision(const char *out) {
+  typedef struct pm { const char *label, *mob, *order, *lub; } pm;
+  const pm models[] = {{"free", "free", "3", "off"},       {"rp", "rp", "3", "off"},
+                       {"L=1", "multipole", "1", "off"},   {"L=2", "multipole", "2", "off"},
+                       {"L=3", "multipole", "3", "off"},   {"L=4", "multipole", "4", "off"},
+                       {"L=1 lub", "multipole", "1", "on"}, {"L=2 lub", "multipole", "2", "on"},
+                       {"L=3 lub", "multipole", "3", "on"}, {"L=4 lub", "multipole", "4", "on"},
+                       {"L=6 lub (reference)", "multipole", "6", "on"}};
+  const int nm = (int)(sizeof models / sizeof models[0]);
+  const int sc[2] = {1, 2};
+  double q[2][16][4], tw[2][16];
+  for (int a = 0; a < 2; a++)
+    for (int m = 0; m < nm; m++) {
+      char dir[4096], path[4200];
+      snprintf(dir, sizeof dir, "%s/precision/%s_%d", out, scene_names[sc[a]], m);
+      mkdirs(dir);
+      const char *kv[] = {"t_end", "1000", "dt_out", "10", "mobility", models[m].mob, "order", models[m].order,
+                          "lubrication", models[m].lub, NULL};
+      run_result r = run_scene(sc[a], kv, dir);
+      tw[a][m] = r.wall;
+      csv c;
+      snprintf(path, sizeof path, "%s/observables.csv", dir);
+      for (int k = 0; k < 4; k++) q[a][m][k] = NAN;
+      if (r.status == HF_OK && csv_read(&c, path) == 0) {
+        q[a][m][0] = col_at(&c, "dH", 1000.0);
+        q[a][m][1] = col_at(&c, "dZ", 1000.0);
+        q[a][m][2] = col_at(&c, "theta1", 1000.0);
+        q[a][m][3] = col_at(&c, "theta2", 1000.0);
+        free(c.v);
+      }
+      fprintf(stderr, "paper: precision %s %s: %.1f s\n", scene_names[sc[a]], models[m].label, r.wall);
+    }
+  char path[4200];
+  snprintf(path, sizeof path, "%s/precision.md", out);
+  FILE *md = fopen(path, "w");
+  snprintf(path, sizeof path, "%s/precision.dat", out);
+  FILE *dat = fopen(path, "w");
+  if (!md || !dat) {
+    if (md) fclose(md);
+    if (dat) fclose(dat);
+    return;
+  }
+  fprintf(md,
+          "# How much precision buys: error against run time (S2, S3, t = 1000 tau)\n\n"
+          "Generated by `hydrofiber paper --parts precision` (libhydrofiber %s). Each run integrates the\n"
+          "scene to t = 1000 tau (dopri5, rtol 1e-8) with one mobility model; the reference is multipole\n"
+          "L = 6 with lubrication. Error: the largest of |dH - ref|/ref dH, |dZ - ref|/max(|ref dZ|, 1 d),\n"
+          "|theta_i - ref|/ref theta_i at t = 1000 tau. Wall time of the whole run on one core\n"
+          "(OPENBLAS_NUM_THREADS=1, shared machine).\n\n"
+          "| model | S2 dH (d) | S2 dZ (d) | S2 theta1, theta2 (deg) | S2 error | S2 wall (s) | S3 dH (d) | S3 dZ (d) | S3 theta1, theta2 (deg) | S3 error | S3 wall (s) |\n"
+          "|---|---|---|---|---|---|---|---|---|---|---|\n",
+          hf_version_string());
+  fprintf(dat, "# model err_S2 wall_S2 err_S3 wall_S3\n");
+  const int ref = nm - 1;
+  int best = -1;
+  for (int m = 0; m < nm; m++) {
+    double err[2];
+    for (int a = 0; a < 2; a++) {
+      const double *r = q[a][ref], *v = q[a][m];
+      err[a] = fmax(fmax(fabs(v[0] - r[0]) / fabs(r[0]), fabs(v[1] - r[1]) / fmax(fabs(r[1]), 1.0)),
+                    fmax(fabs(v[2] - r[2]) / fabs(r[2]), fabs(v[3] - r[3]) / fabs(r[3])));
+    }
+    fprintf(md, "| %s | %.4f | %.4f | %.3f, %.3f | %.2e | %.1f | %.4f | %.4f | %.3f, %.3f | %.2e | %.1f |\n",
+            models[m].label, q[0][m][0], q[0][m][1], q[0][m][2], q[0][m][3], err[0], tw[0][m], q[1][m][0],
+            q[1][m][1], q[1][m][2], q[1][m][3], err[1], tw[1][m]);
+    if (m != ref) {
+      fprintf(dat, "\"%s\" %.6e %.6e %.6e %.6e\n", models[m].label, fmax(err[0], 1e-16), tw[0][m], fmax(err[1], 1e-16), tw[1][m]);
+      if (err[0] <= 0.01 && err[1] <= 0.01 && (best < 0 || tw[0][m] + tw[1][m] < tw[0][best] + tw[1][best])) best = m;
+    }
+  }
+  if (best >= 0)
+    fprintf(md, "\nCheapest model within 1%% of the reference for both scenes: **%s**.\n", models[best].label);
+  else
+    fprintf(md, "\nNo model below L = 6 stays within 1%% of the reference for both scenes.\n");
+  fprintf(md, "\nPlot: precision.png (error against wall time, log-log).\n");
+  fclose(md);
+  fclose(dat);
+  char s[2048];
+  snprintf(s, sizeof s,
+           "set terminal pngcairo size 900,600 noenhanced\nset output 'precision.png'\nset logscale xy\nset grid\n"
+           "set xlabel 'wall time of the run (s)'\nset ylabel 'relative error at t = 1000 tau'\nset key outside\n"
+           "plot 'precision.dat' u 3:2:1 w labels point pt 7 offset 1,0 t 'S2', '' u 5:4 w p pt 5 t 'S3'\n");
+  gnuplot(out, "precision.gp", s);
+}
+
+static void help(FILE *f) {
+  fprintf(f,
+          "usage: hydrofiber paper [--out DIR] [--parts short,long,convergence,precision]\n"
+          "                        [--long-budget SECONDS]   (wall time per long run, default 900)\n"
+          "\n"
+          "Reproduces the paper's numerical section with the library's own runs (multipole\n"
+          "order 3 with lubrication, the paper's material): S1-S4 over the short time (fall\n"
+          "of 250 d) and the long time (until the closest end beads are 1.005 d apart),\n"
+          "figures (gnuplot), the side-by-side table DIR/reproduction.md, convergence checks\n"
+          "in L, tolerance, and the error against run time of the mobility models\n"
+          "(DIR/precision.md). Default DIR: docs/paper. Takes tens of minutes.\n");
+}
+
+int cmd_paper(int argc, char **argv) {
+  const char *out = "docs/paper", *parts = "short,long,convergence,precision";
+  double budget = 900;
+  for (int i = 1; i < argc; i++) {
+    if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
+      help(stdout);
+      return 0;
+    }
+    if (i + 1 >= argc) {
+      fprintf(stderr, "hydrofiber paper: %s needs a value\n", argv[i]);
+      return 2;
+    }
+    if (strcmp(argv[i], "--out") == 0)
+      out = argv[++i];
+    else if (strcmp(argv[i], "--parts") == 0)
+      parts = argv[++i];
+    else if (strcmp(argv[i], "--long-budget") == 0) {
+      if (!cli_real("--long-budget", argv[++i], &budget)) return 2;
+    }
+    else {
+      fprintf(stderr, "hydrofiber paper: unknown option %s\n", argv[i]);
+      return 2;
+    }
+  }
+  const unsigned long_budget = (unsigned)fmax(1.0, budget);
+  const int do_short = strstr(parts, "short") != NULL, do_long = strstr(parts, "long") != NULL;
+  const int do_conv = strstr(parts, "convergence") != NULL, do_prec = strstr(parts, "precision") != NULL;
+  mkdirs(out);
+  char dir[4096];
+  double fall[4] = {NAN, NAN, NAN, NAN};
+  run_result shortr[4], longr[4];
+  csv sh[4], lo[4];
+  memset(sh, 0, sizeof sh);
+  memset(lo, 0, sizeof lo);
+  for (int s = 0; s < 4; s++) {
+    snprintf(dir, sizeof dir, "%s/short/%s", out, scene_names[s]);
+    mkdirs(dir);
+    if (do_short) {
+      const char *kv[] = {"t_end", "1700", "dt_out", "4", "trajectory", "1", NULL};
+      shortr[s] = run_scene(s, kv, dir);
+      fprintf(stderr, "paper: short %s: %.1f s\n", scene_names[s], shortr[s].wall);
+    }
+    char path[4200];
+    snprintf(path, sizeof path, "%s/observables.csv", dir);
+    if (csv_read(&sh[s], path) == 0) {
+      fall[s] = fall_time(&sh[s], 250.0);
+      if (do_short) write_snapshots(dir, 68.0, isfinite(fall[s]) ? fall[s] : 1700.0);
+    }
+    snprintf(dir, sizeof dir, "%s/long/%s", out, scene_names[s]);
+    mkdirs(dir);
+    if (do_long) {
+      const char *kv[] = {"t_end", "40000", "dt_out", "10", "stop_dend", "1.005", NULL};
+      longr[s] = run_scene_budget(s, kv, dir, long_budget);
+      fprintf(stderr, "paper: long %s: %s, %.1f s\n", scene_names[s],
+              longr[s].status == -2 ? "wall-time budget exhausted" : "done", longr[s].wall);
+      write_terminal(dir);
+    }
+    snprintf(path, sizeof path, "%s/observables.csv", dir);
+    csv_read(&lo[s], path);
+  }
+  paper_figures(out, fall, lo[0].nrow > 0);
+  /* the side-by-side table */
+  char path[4200];
+  snprintf(path, sizeof path, "%s/reproduction.md", out);
+  FILE *md = fopen(path, "w");
+  if (!md) return 1;
+  fprintf(md,
+          "# Reproduction of the paper's numerical results\n\n"
+          "Generated by `hydrofiber paper` (libhydrofiber %s): every number below comes from runs of the\n"
+          "library in this folder (short/, long/), with the paper's settings: N = 4, A/(d^2 N m g) = 0.91809,\n"
+          "k/(N m g/d) = 14.544, l0 = 1.01 d, multipole order L = 3 with lubrication, dopri5 at rtol 1e-8,\n"
+          "atol 1e-10. The paper's values are read from its text (model.md §6), not from tables.\n\n"
+          "| statement | paper | ours | difference | note |\n|---|---|---|---|---|\n",
+          hf_version_string());
+  const double paper_fall[4] = {1400, 1350, 1550, 1550};
+  for (int s = 0; s < 4; s++) {
+    char what[64], pv[32];
+    snprintf(what, sizeof what, "%s: time to fall 250 d", scene_names[s]);
+    snprintf(pv, sizeof pv, "about %.0f tau", paper_fall[s]);
+    row(md, what, pv, fall[s], "tau", paper_fall[s], "");
+  }
+  if (sh[1].nrow) {
+    double t_at;
+    const double mz = col_max(&sh[1], "dZ", 1, fall[1], &t_at);
+    row(md, "S2: max abs(Delta Z) over the short time", "about 3 d", mz, "d", 3.0,
+        "S2 as printed shows no vertical excursion: see the S2 section below");
+    row(md, "S2: time of that maximum", "about 600 tau", t_at, "tau", 600, "see the S2 section below");
+  }
+  const double pdh[2] = {20, 22};
+  for (int s = 2; s < 4; s++)
+    if (sh[s].nrow) {
+      double t_at;
+      char what[64];
+      snprintf(what, sizeof what, "%s: max Delta H over the short time", scene_names[s]);
+      const double m = col_max(&sh[s], "dH", 0, fall[s], &t_at);
+      row(md, what, s == 2 ? "about 20 d" : "about 22 d", m, "d", pdh[s - 2], "");
+      snprintf(what, sizeof what, "%s: time of that maximum", scene_names[s]);
+      row(md, what, "near 1000 tau", t_at, "tau", 1000, "");
+    }
+  if (sh[3].nrow) {
+    double t_at;
+    const double m = col_max(&sh[3], "dZ", 1, fall[3], &t_at);
+    row(md, "S4: max abs(Delta Z) over the short time", "about 12 d", m, "d", 12, "");
+    row(md, "S4: time of that maximum", "near 1000 tau", t_at, "tau", 1000, "");
+  }
+  const double pcontact[4] = {20000, 13000, 9100, 11700};
+  for (int s = 0; s < 4; s++)
+    if (lo[s].nrow) {
+      const int it = col(&lo[s], "t"), idend = col(&lo[s], "dend");
+      const double tl = at(&lo[s], lo[s].nrow - 1, it), dl = at(&lo[s], lo[s].nrow - 1, idend);
+      const int reached = fabs(dl - 1.005) < 1e-6;
+      char what[64], pv[32];
+      snprintf(what, sizeof what, "%s: contact time (closest end beads 1.005 d)", scene_names[s]);
+      snprintf(pv, sizeof pv, "about %.0f tau", pcontact[s]);
+      row(md, what, pv, reached ? tl : NAN, "tau", pcontact[s],
+          reached ? "earlier than the paper: see the long-time section" : "the run did not reach contact: see the long-time section");
+      if (reached) {
+        const size_t r = lo[s].nrow - 1;
+        const double dx = at(&lo[s], r, col(&lo[s], "xc1")) - at(&lo[s], r, col(&lo[s], "xc2"));
+        const double dy = at(&lo[s], r, col(&lo[s], "yc1")) - at(&lo[s], r, col(&lo[s], "yc2"));
+        const double dz = at(&lo[s], r, col(&lo[s], "zc1")) - at(&lo[s], r, col(&lo[s], "zc2"));
+        snprintf(what, sizeof what, "%s: terminal abs(r_c1 - r_c2)", scene_names[s]);
+        row(md, what, "close to 1 d", sqrt(dx * dx + dy * dy + dz * dz), "d", 1.0, "");
+        fprintf(md, "| %s: aligned residuals (parallel, horizontal, perpendicular, level) | 0 (aligned) | %.1e, %.1e, %.1e, %.1e | | |\n",
+                scene_names[s], at(&lo[s], r, col(&lo[s], "res_parallel")), at(&lo[s], r, col(&lo[s], "res_horizontal")),
+                at(&lo[s], r, col(&lo[s], "res_perpendicular")), at(&lo[s], r, col(&lo[s], "res_level")));
+      }
+    }
+  fprintf(md, "\nFigures: short_thetat.png, short_dH_dZ.png, snapshots_S1..S4.png%s.\n",
+          lo[0].nrow ? ", long_dtheta_dH_dZ.png, long_terminal.png" : "");
+  if (do_conv) convergence(md, out, long_budget);
+  fclose(md);
+  if (do_prec) precision(out);
+  for (int s = 0; s < 4; s++) {
+    free(sh[s].v);
+    free(lo[s].v);
+  }
+  fprintf(stderr, "paper: wrote %s\n", path);
+  return 0;
+}
