@@ -219,6 +219,9 @@ static void test_run_and_resume(void **state) {
   char dir3[600];
   snprintf(dir3, sizeof dir3, "%s/full", dir);
   assert_int_equal(hf_scene_run(full, dir3, NULL, NULL, &tf, NULL), HF_OK);
+  /* output nobody asked for is not written */
+  snprintf(path, sizeof path, "%s/trajectory.xyz", dir3);
+  assert_null(fopen(path, "r"));
   snprintf(path, sizeof path, "%s/observables.csv", dir3);
   n = read_column(path, "zc1", z2, 16, header, sizeof header);
   assert_int_equal(n, 11);
@@ -228,6 +231,26 @@ static void test_run_and_resume(void **state) {
   hf_scene_destroy(&full);
   hf_scene_destroy(&sc);
   char cmd[700];
+  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+  assert_int_equal(system(cmd), 0);
+}
+
+/* One fiber: no pair columns. */
+static void test_single_fiber_columns(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hf_one_XXXXXX";
+  assert_non_null(mkdtemp(dir));
+  hf_scene *sc;
+  hf_scene_create(&sc);
+  hf_scene_parse_string(sc, "fiber 4 0 0 0 110 0\nt_end = 1\nmobility = rp\n", "s");
+  assert_int_equal(hf_scene_run(sc, dir, NULL, NULL, NULL, NULL), HF_OK);
+  char path[64], header[8192];
+  double t[4];
+  snprintf(path, sizeof path, "%s/observables.csv", dir);
+  read_column(path, "t", t, 4, header, sizeof header);
+  assert_string_equal(header, "t,xc1,yc1,zc1,theta1,phi1,thetat1\n");
+  hf_scene_destroy(&sc);
+  char cmd[64];
   snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
   assert_int_equal(system(cmd), 0);
 }
@@ -285,6 +308,7 @@ int main(void) {
       cmocka_unit_test(test_parse_valid),    cmocka_unit_test(test_parse_errors_name_the_line),
       cmocka_unit_test(test_load_file_errors), cmocka_unit_test(test_run_and_resume),
       cmocka_unit_test(test_run_failures),   cmocka_unit_test(test_shipped_scenes),
+      cmocka_unit_test(test_single_fiber_columns),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
