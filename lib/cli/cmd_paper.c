@@ -325,6 +325,61 @@ static void row(FILE *md, const char *what, const char *paper, double ours, cons
   fprintf(md, "| %s | %s | %s | %s | %s |\n", what, paper, o, d, big || !isfinite(ours) ? note : "");
 }
 
+/* S2 as printed vs other readings of its initial condition (sign and angle
+ * conventions): which reading shows the paper's vertical excursion? */
+static void s2_conventions(FILE *md, const char *out) {
+  typedef struct var { const char *label, *f1, *f2; } var;
+  const var vars[] = {
+      {"as printed (phi2 = -45)", "fiber 4 0 0 0 105 0", "fiber 4 0.6 3.3 0.05 119 -45"},
+      {"phi2 = +45 (sign of phi)", "fiber 4 0 0 0 105 0", "fiber 4 0.6 3.3 0.05 119 45"},
+      {"x and y of the offset swapped", "fiber 4 0 0 0 105 0", "fiber 4 3.3 0.6 0.05 119 -45"},
+      {"offset negated (fiber 1 minus fiber 2)", "fiber 4 0 0 0 105 0", "fiber 4 -0.6 -3.3 -0.05 119 -45"},
+      {"theta2 = 180 - 119", "fiber 4 0 0 0 105 0", "fiber 4 0.6 3.3 0.05 61 -45"},
+      {"phi measured from y (phi1 = 90, phi2 = 45)", "fiber 4 0 0 0 105 90", "fiber 4 0.6 3.3 0.05 119 45"},
+  };
+  /* the scene's material and settings without its fibers */
+  char base[4096];
+  size_t n = 0;
+  for (const char *p = demo_scene_S2; *p && n < sizeof base - 1;) {
+    const char *e = strchr(p, '\n');
+    const size_t l = e ? (size_t)(e - p + 1) : strlen(p);
+    if (strncmp(p, "fiber", 5) != 0 && n + l < sizeof base - 1) {
+      memcpy(base + n, p, l);
+      n += l;
+    }
+    p += l;
+  }
+  base[n] = '\0';
+  fprintf(md, "\n## S2: the printed initial condition and other readings of it\n\n"
+              "The paper says |Delta Z| of S2 rises to about 3 d at t ~ 600 tau and returns to about 0 at\n"
+              "~1100 tau. Short runs (multipole L = 3 with lubrication) of the printed condition and of\n"
+              "readings with another sign or angle convention:\n\n"
+              "| reading | max abs(dZ) (d) | at t (tau) | dZ(600) | dZ(1100) | fall 250 d (tau) |\n|---|---|---|---|---|---|\n");
+  for (size_t v = 0; v < sizeof vars / sizeof vars[0]; v++) {
+    char text[4600], dir[4096], path[4200];
+    snprintf(text, sizeof text, "%s%s\n%s\n", base, vars[v].f1, vars[v].f2);
+    snprintf(dir, sizeof dir, "%s/s2_readings/%zu", out, v);
+    mkdirs(dir);
+    hf_scene *sc = NULL;
+    if (hf_scene_create(&sc) != HF_OK) return;
+    int rc = hf_scene_parse_string(sc, text, "S2 reading");
+    if (rc == HF_OK) rc = hf_scene_set(sc, "t_end", "1700");
+    if (rc == HF_OK) rc = hf_scene_set(sc, "dt_out", "4");
+    if (rc == HF_OK) rc = hf_scene_run(sc, dir, NULL, NULL, NULL, NULL);
+    hf_scene_destroy(&sc);
+    csv c;
+    snprintf(path, sizeof path, "%s/observables.csv", dir);
+    if (rc != HF_OK || csv_read(&c, path) != 0) continue;
+    const double fall = fall_time(&c, 250.0);
+    double t_at;
+    const double m = col_max(&c, "dZ", 1, fall, &t_at);
+    fprintf(md, "| %s | %.2f | %.0f | %.2f | %.2f | %.0f |\n", vars[v].label, m, t_at, col_at(&c, "dZ", 600),
+            col_at(&c, "dZ", 1100), fall);
+    free(c.v);
+    fprintf(stderr, "paper: S2 reading %zu done\n", v);
+  }
+}
+
 /* Our own convergence: the short-time statements in L and in the tolerance, the
  * contact time of S1 in the tolerance. */
 static void convergence(FILE *md, const char *out, unsigned budget) {
@@ -464,7 +519,7 @@ static void precision(const char *out) {
 
 static void help(FILE *f) {
   fprintf(f,
-          "usage: hydrofiber paper [--out DIR] [--parts short,long,convergence,precision]\n"
+          "usage: hydrofiber paper [--out DIR] [--parts short,long,s2,convergence,precision]\n"
           "                        [--long-budget SECONDS]   (wall time per long run, default 900)\n"
           "\n"
           "Reproduces the paper's numerical section with the library's own runs (multipole\n"
@@ -476,7 +531,7 @@ static void help(FILE *f) {
 }
 
 int cmd_paper(int argc, char **argv) {
-  const char *out = "docs/paper", *parts = "short,long,convergence,precision";
+  const char *out = "docs/paper", *parts = "short,long,s2,convergence,precision";
   double budget = 900;
   for (int i = 1; i < argc; i++) {
     if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
@@ -605,6 +660,7 @@ int cmd_paper(int argc, char **argv) {
     }
   fprintf(md, "\nFigures: short_thetat.png, short_dH_dZ.png, snapshots_S1..S4.png%s.\n",
           lo[0].nrow ? ", long_dtheta_dH_dZ.png, long_terminal.png" : "");
+  if (strstr(parts, "s2") != NULL) s2_conventions(md, out);
   if (do_conv) convergence(md, out, long_budget);
   fclose(md);
   if (do_prec) precision(out);
