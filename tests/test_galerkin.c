@@ -13,6 +13,35 @@
 #include <stdlib.h>
 #include <string.h>
 #include <lapacke.h>
+/* Count heap calls in a window (glibc, no sanitizer): the executable's malloc
+ * family interposes the C library's for every caller, BLAS included. */
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(memory_sanitizer) || __has_feature(thread_sanitizer)
+#define HF_TEST_NO_INTERPOSE 1
+#endif
+#endif
+#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__) && !defined(HF_TEST_NO_INTERPOSE)
+#define HAVE_MALLOC_COUNT 1
+void *__libc_malloc(size_t);
+void *__libc_calloc(size_t, size_t);
+void *__libc_realloc(void *, size_t);
+void __libc_free(void *);
+static volatile int count_on = 0;
+static volatile long count_calls = 0;
+void *malloc(size_t n) {
+  if (count_on) ++count_calls;
+  return __libc_malloc(n);
+}
+void *calloc(size_t a, size_t b) {
+  if (count_on) ++count_calls;
+  return __libc_calloc(a, b);
+}
+void *realloc(void *p, size_t n) {
+  if (count_on) ++count_calls;
+  return __libc_realloc(p, n);
+}
+void free(void *p) { __libc_free(p); }
+#endif
 #include "internal/multipole.h"
 
 #define PI 3.14159265358979323846
@@ -144,7 +173,7 @@ static void test_rpy_l1(void **state) {
                            1 / (s * s * s), -1 / (2 * s * s * s)};
     const double got[5] = {v[1], v[3], v[5], v[7], v[9]};
     for (int k = 0; k < 5; ++k)
-      if (fabs(got[k] - ref[k]) > 1e-7) fail_msg("RPY s=%g k=%d %.10f vs %.10f", s, k, got[k], ref[k]);
+      if (fabs(got[k] - ref[k]) > 1e-13) fail_msg("RPY s=%g k=%d %.15f vs %.15f", s, k, got[k], ref[k]);
   }
   hf__mp_destroy(mp);
 }
@@ -361,24 +390,24 @@ static void test_pair_block_bruteforce(void **state) {
   hf__mp_destroy(mp);
 }
 
-/* ---------- quadrature node sets vs a 200-node reference (C8) ---------- */
+/* ---------- fitted polynomial coaxial blocks vs a 200-node quadrature (C8) ---------- */
 static void test_coax_nodes(void **state) {
   (void)state;
-  const int Ls[3] = {1, 4, 12};
-  for (int l = 0; l < 3; ++l) {
+  const int Ls[4] = {1, 4, 12, 16};
+  for (int l = 0; l < 4; ++l) {
     const int L = Ls[l];
     hf__mp *mp = make(L), *ref = NULL;
     assert_int_equal(hf__mp_create_nq(&ref, L, 200), HF_OK);
     const size_t NL = hf__mp_nunk(L);
     double *G = malloc(sizeof(double) * NL * NL), *R = malloc(sizeof(double) * NL * NL);
-    const double Ds[] = {2.0, 2.0 + 1e-6, 2.5, 4.0, 6.0, 9.0}; /* lower edges of the node bands */
+    const double Ds[] = {2.0, 2.0 + 1e-6, 2.5, 4.0, 6.0, 9.0, 40.0, 1e3};
     const double e[3] = {0.0, 0.6, 0.8};
-    for (int k = 0; k < 6; ++k) {
+    for (int k = 0; k < 8; ++k) {
       assert_int_equal(hf__mp_pair_block(mp, Ds[k], e, G), HF_OK);
       assert_int_equal(hf__mp_pair_block(ref, Ds[k], e, R), HF_OK);
       double d = 0;
       for (size_t i = 0; i < NL * NL; ++i) d = fmax(d, fabs(G[i] - R[i]));
-      if (d > 1e-13 * maxabs(R, NL * NL)) fail_msg("L=%d D=%.8g node error %.3e", L, Ds[k], d / maxabs(R, NL * NL));
+      if (d > 1e-14 * maxabs(R, NL * NL)) fail_msg("L=%d D=%.8g coaxial error %.3e", L, Ds[k], d / maxabs(R, NL * NL));
     }
     free(G); free(R);
     hf__mp_destroy(mp);
@@ -462,6 +491,27 @@ static void test_harmonics_rotations(void **state) {
         for (int l = 0; l < w; ++l) s += D[off + l * w + i] * Yv[n * n + l];
         assert_true(fabs(s - Yq[n * n + i]) < 1e-13);
       }
+      off += (size_t)w * w;
+    }
+    free(D);
+  }
+  hf__mp_destroy(mp);
+  /* Wigner matrices orthogonal at the highest order too */
+  mp = make(HF__MP_LMAX);
+  {
+    double Q[9], e[3] = {0.48, -0.6, 0.64};
+    hf__mp_frame(e, Q);
+    double *D = malloc(sizeof(double) * hf__mp_wigner_size(HF__MP_LMAX));
+    assert_int_equal(hf__mp_wigner(mp, Q, D), HF_OK);
+    size_t off = 0;
+    for (int n = 1; n <= HF__MP_LMAX; ++n) {
+      const int w = 2 * n + 1;
+      for (int i = 0; i < w; ++i)
+        for (int j = 0; j < w; ++j) {
+          double s = 0;
+          for (int l = 0; l < w; ++l) s += D[off + i * w + l] * D[off + j * w + l];
+          if (fabs(s - (i == j)) > 1e-12) fail_msg("Wigner n=%d not orthogonal: %.3e", n, fabs(s - (i == j)));
+        }
       off += (size_t)w * w;
     }
     free(D);
@@ -690,6 +740,38 @@ static void test_errors(void **state) {
   hf__mp_destroy(NULL);
 }
 
+/* ---------- no heap traffic per evaluation once the handle is warmed up ---------- */
+static void test_no_alloc(void **state) {
+  (void)state;
+#ifdef HAVE_MALLOC_COUNT
+  hf__mp *mp = make(3);
+  double x[12] = {0, 0, 0, 2.1, 0, 0, 4.0, 1.0, 0, 5.0, 2.9, 0.5}, f[12] = {1, 0, 0, 0, 1, 0, 0, 0, 1, 1, 1, 1};
+  double M[576], Mt[144], u[12], out[10];
+  for (int r = 0; r < 2; ++r) { /* warm-up: buffers, BLAS internals */
+    assert_int_equal(hf__mp_grand(mp, 4, x, M), HF_OK);
+    assert_int_equal(hf__mp_translational(mp, 4, x, Mt), HF_OK);
+    assert_int_equal(hf__mp_apply(mp, 4, x, f, u), HF_OK);
+    assert_int_equal(hf__mp_pair_resistance(mp, 2.3, out), HF_OK);
+  }
+  int st = 0;
+  count_calls = 0;
+  count_on = 1;
+  for (int r = 0; r < 3; ++r) {
+    x[0] += 1e-3;
+    st |= hf__mp_grand(mp, 4, x, M);
+    st |= hf__mp_translational(mp, 3, x, Mt); /* smaller n reuses the buffers */
+    st |= hf__mp_apply(mp, 4, x, f, u);
+    st |= hf__mp_pair_resistance(mp, 2.3 + r, out);
+  }
+  count_on = 0;
+  assert_int_equal(st, HF_OK);
+  if (count_calls != 0) fail_msg("%ld heap allocations in 12 warmed-up evaluations", (long)count_calls);
+  hf__mp_destroy(mp);
+#else
+  skip();
+#endif
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_one_sphere),
@@ -704,6 +786,7 @@ int main(void) {
     cmocka_unit_test(test_nbody_invariants),
     cmocka_unit_test(test_pair_resistance),
     cmocka_unit_test(test_errors),
+    cmocka_unit_test(test_no_alloc),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

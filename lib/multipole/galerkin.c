@@ -1,8 +1,9 @@
 /* Galerkin multipole mobility of N equal spheres (a = 1, mu = 1): handle,
  * assembly of the symmetric positive definite Galerkin matrix G (force-density
  * VSH unknowns, h = force/torque-free directions first, g = force and torque
- * directions last), and the Schur complement S = G_gg - G_gh G_hh^-1 G_hg,
- * which is the grand mobility up to a diagonal scaling (docs/multipole-core.md). */
+ * directions last; lower triangle only), and the Schur complement
+ * S = G_gg - G_gh G_hh^-1 G_hg, the grand mobility up to a diagonal scaling
+ * (docs/multipole-core.md), read off the Cholesky factor of G. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -13,10 +14,6 @@
 
 #define PI_ 3.14159265358979323846
 
-void hf__mp_chat(int n, double Ch[9]);
-void hf__mp_init_tables(hf__mp *mp, int set);
-void hf__mp_rotate_block(hf__mp *mp, const double *K, const double *D, double *G);
-int hf__mp_fit_coax(hf__mp *mp);
 
 /* U = dF * (S g)_F with g_F = dF F; Omega = dT (S g)_T with g_T = dT T.
  * dF = 1/(sqrt3 c), dT = -1/(sqrt2 c), c = sqrt(4 pi / 3). */
@@ -37,8 +34,8 @@ void hf__mp_destroy(hf__mp *mp) {
     free(mp->qx[k]); free(mp->qy[k]); free(mp->qw[k]); free(mp->test[k]);
   }
   free(mp->src); free(mp->leg);
-  free(mp->cache_K); free(mp->kpoly); free(mp->kbuf); free(mp->wu); free(mp->wy); free(mp->wr); free(mp->D); free(mp->Z);
-  free(mp->P); free(mp->kind); free(mp->sub); free(mp->A); free(mp->vec);
+  free(mp->cache_K); free(mp->kpoly); free(mp->kbuf); free(mp->wu); free(mp->wyi); free(mp->wr); free(mp->D); free(mp->Z);
+  free(mp->P); free(mp->kind); free(mp->sub); free(mp->A); free(mp->vec); free(mp->S);
   free(mp);
 }
 
@@ -53,16 +50,11 @@ int hf__mp_create_nq(hf__mp **out, int L, int nqo) {
   mp->L = L;
   mp->NL = hf__mp_nunk(L);
   const size_t NL = mp->NL, s2 = (size_t)(L + 1) * (L + 1);
-  /* nodes per distance band, each <= 1e-14 relative to a 200-node reference at
-   * the band's lower edge for L = 3, 8, 12 (docs/multipole-core.md) */
-  mp->nq[0] = L + 30 + L / 2; /* 2 <= D < 2.5, down to contact */
-  mp->nq[1] = L + 20;         /* D >= 2.5 */
-  mp->nq[2] = L + 12;         /* D >= 4 */
-  mp->nq[3] = L + 8;          /* D >= 6 */
-  for (int k = 0; k < HF__MP_NSET; ++k)
-    if (mp->nq[k] < 16) mp->nq[k] = 16; /* low L: the analytic part needs the nodes */
-  if (nqo > 0)
-    for (int k = 0; k < HF__MP_NSET; ++k) mp->nq[k] = nqo;
+  /* quadrature nodes of the coaxial blocks (used to fit their polynomial form,
+   * or directly in test mode): <= 1e-15 relative to a 200-node reference down to
+   * contact for L = 1..16 (the error decays like D^(-1.6 (nq - L))) */
+  mp->nq[0] = L + 30 + L / 2;
+  if (nqo > 0) mp->nq[0] = nqo;
   mp->koff[0] = 0;
   for (int m = 0; m <= L; ++m) {
     mp->kdim[m] = 3 * (L - (m > 1 ? m : 1) + 1);
@@ -72,7 +64,6 @@ int hf__mp_create_nq(hf__mp **out, int L, int nqo) {
     mp->toff[k][0] = 0;
     for (int m = 0; m <= L; ++m) mp->toff[k][m + 1] = mp->toff[k][m] + (size_t)3 * mp->nq[k] * mp->kdim[m];
   }
-  mp->nw = (L + 1) * (2 * L + 2);
   int bad = 0;
   for (int k = 0; k < HF__MP_NSET; ++k) {
     mp->qx[k] = malloc(sizeof(double) * mp->nq[k]);
@@ -86,16 +77,16 @@ int hf__mp_create_nq(hf__mp **out, int L, int nqo) {
   mp->cache_K = malloc(sizeof(double) * HF__MP_NCACHE * mp->koff[L + 1]);
   mp->kpoly = malloc(sizeof(double) * 4 * mp->koff[L + 1]);
   mp->kbuf = malloc(sizeof(double) * mp->koff[L + 1]);
-  mp->wu = malloc(sizeof(double) * 3 * mp->nw);
-  mp->wy = malloc(sizeof(double) * mp->nw * s2);
-  mp->wr = malloc(sizeof(double) * mp->nw * s2);
+  mp->wu = malloc(sizeof(double) * 3 * L * (L + 2));
+  mp->wyi = malloc(sizeof(double) * hf__mp_wigner_size(L));
+  mp->wr = malloc(sizeof(double) * (2 * L + 1) * (2 * L + 1 + s2));
   mp->D = malloc(sizeof(double) * hf__mp_wigner_size(L));
   mp->Z = malloc(sizeof(double) * NL * NL);
   mp->P = malloc(sizeof(double) * NL * NL);
   mp->kind = malloc(sizeof(int) * NL);
   mp->sub = malloc(sizeof(int) * NL);
   if (bad || !mp->src || !mp->kpoly || !mp->kbuf || !mp->leg || !mp->cache_K || !mp->wu ||
-      !mp->wy || !mp->wr || !mp->D || !mp->Z || !mp->P || !mp->kind || !mp->sub) {
+      !mp->wyi || !mp->wr || !mp->D || !mp->Z || !mp->P || !mp->kind || !mp->sub) {
     hf__mp_destroy(mp);
     return HF_ENOMEM;
   }
@@ -118,28 +109,12 @@ int hf__mp_create_nq(hf__mp **out, int L, int nqo) {
     }
     mp->poly = 1;
   }
-  /* Wigner quadrature: Gauss-Legendre in cos(theta) x equispaced phi, exact for
-   * the degree-2L polynomial integrands. */
-  {
-    const int nt = L + 1, np = 2 * L + 2;
-    double gx[HF__MP_LMAX + 1], gw[HF__MP_LMAX + 1];
-    hf__mp_gauss_legendre(nt, gx, gw);
-    int k = 0;
-    for (int a = 0; a < nt; ++a)
-      for (int b = 0; b < np; ++b, ++k) {
-        const double ph = 2 * PI_ * b / np, st = sqrt((1 - gx[a]) * (1 + gx[a]));
-        double *u = mp->wu + 3 * k;
-        u[0] = st * cos(ph);
-        u[1] = st * sin(ph);
-        u[2] = gx[a];
-        double *y = mp->wy + (size_t)k * s2;
-        hf__mp_ylm_real(&mp->lt, u, y);
-        for (size_t i = 0; i < s2; ++i) y[i] *= gw[a] * 2 * PI_ / np;
-      }
+  if (hf__mp_init_wigner(mp)) {
+    hf__mp_destroy(mp);
+    return HF_ENUMERIC;
   }
   /* index map: n = 1 family 0 -> force, family 2 -> torque (m = 1, -1, 0 -> x, y, z) */
   {
-    int h = 0;
     for (int n = 1; n <= L; ++n)
       for (int m = -n; m <= n; ++m)
         for (int f = 0; f < 3; ++f) {
@@ -147,9 +122,9 @@ int hf__mp_create_nq(hf__mp **out, int L, int nqo) {
           if (n == 1 && f != 1) {
             mp->kind[i] = f == 0 ? 1 : 2;
             mp->sub[i] = m == 1 ? 0 : (m == -1 ? 1 : 2);
-          } else {
+          } else { /* h numbers follow the column order of the raw pair blocks */
             mp->kind[i] = 0;
-            mp->sub[i] = h++;
+            mp->sub[i] = (int)hf__mp_cidx(n, m, f) - (n == 1 ? 3 : 6);
           }
         }
   }
@@ -160,6 +135,8 @@ int hf__mp_create_nq(hf__mp **out, int L, int nqo) {
 
 static int reserve(hf__mp *mp, size_t n) {
   if (n <= mp->cap_n) return HF_OK;
+  if (n > (size_t)46000 / mp->NL) /* BLAS/LAPACK take int dimensions; n^2 NL^2 doubles */
+    return fail(mp, HF_ENOMEM, "too many spheres for the dense Galerkin matrix");
   const size_t nt = n * mp->NL;
   double *A = realloc(mp->A, sizeof(double) * nt * nt);
   if (!A) return fail(mp, HF_ENOMEM, "out of memory for the Galerkin matrix");
@@ -167,6 +144,9 @@ static int reserve(hf__mp *mp, size_t n) {
   double *v = realloc(mp->vec, sizeof(double) * 2 * nt);
   if (!v) return fail(mp, HF_ENOMEM, "out of memory for the Galerkin matrix");
   mp->vec = v;
+  double *S = realloc(mp->S, sizeof(double) * 2 * 36 * n * n);
+  if (!S) return fail(mp, HF_ENOMEM, "out of memory for the Schur complement");
+  mp->S = S;
   mp->cap_n = n;
   return HF_OK;
 }
@@ -196,13 +176,16 @@ static int assemble(hf__mp *mp, size_t n, const double *x) {
         snprintf(mp->msg, sizeof mp->msg, "spheres %zu and %zu overlap (centre distance %.17g < 2 radii)", i, j, r);
         return HF_EDOMAIN;
       }
+      if (!isfinite(r)) {
+        snprintf(mp->msg, sizeof mp->msg, "distance of spheres %zu and %zu overflows", i, j);
+        return HF_EDOMAIN;
+      }
     }
   int st = reserve(mp, n);
   if (st) return st;
   double *A = mp->A;
-  const size_t nh = n * (NL - 6), H = NL - 6;
-  /* Local unknowns 9.. are h unknowns 3.. of the sphere, contiguous in A: runs
-   * of NL - 9 are copied, only the 9 entries of degree 1 are scattered. */
+  const size_t H = NL - 6; /* h unknowns per sphere, contiguous in A */
+  /* zero the diagonal blocks (all h rows of sphere i plus its 9 degree-1 rows) */
   for (size_t i = 0; i < n; ++i) {
     size_t p9[9];
     for (size_t k = 0; k < 9; ++k) p9[k] = gpos(mp, n, i, k);
@@ -217,54 +200,61 @@ static int assemble(hf__mp *mp, size_t n, const double *x) {
           for (int b = 0; b < 3; ++b)
             A[gpos(mp, n, i, hf__mp_idx(l, m, a)) + gpos(mp, n, i, hf__mp_idx(l, m, b)) * nt] = mp->self[l][3 * a + b];
   }
-  (void)nh;
   for (size_t i = 0; i < n; ++i)
     for (size_t j = i + 1; j < n; ++j) {
       double d[3] = {x[3 * i] - x[3 * j], x[3 * i + 1] - x[3 * j + 1], x[3 * i + 2] - x[3 * j + 2]};
       double r = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
       double e[3] = {d[0] / r, d[1] / r, d[2] / r};
-      hf__mp_pair_block(mp, r, e, mp->P);
-      size_t pi[9], pj[9];
-      for (size_t k = 0; k < 9; ++k) {
-        pi[k] = gpos(mp, n, i, k);
-        pj[k] = gpos(mp, n, j, k);
-      }
+      hf__mp_pair_block_raw(mp, r, e, mp->P);
+      /* rows of G: unknowns of i (hf__mp_idx order); columns: unknowns of j in
+       * hf__mp_cidx order, whose entries 9.. are the h unknowns 3.. of j */
+      size_t cj[9];
+      for (int f = 0; f < 3; ++f)
+        for (int m = -1; m <= 1; ++m) cj[hf__mp_cidx(1, m, f)] = gpos(mp, n, j, hf__mp_idx(1, m, f));
       const double *G = mp->P;
-      const size_t hi = i * H, hj = j * H; /* position of local k >= 9 is h? + k - 6 */
-      /* block (j, i) = G^T: column pos_i(a) gets row a of G */
+      const size_t hj = j * H;
+      /* Only the lower triangle is used: block (j, i) = G^T (column pos_i(a) gets
+       * row a of G); of block (i, j) only the 6 force/torque rows of i lie below
+       * the diagonal (the h rows of i precede all columns of j). */
       for (size_t a = 0; a < NL; ++a) {
         const double *g = G + a * NL;
-        double *col = A + (a < 9 ? pi[a] : hi + a - 6) * nt;
+        const size_t pa = gpos(mp, n, i, a);
+        double *col = A + pa * nt;
         memcpy(col + hj + 3, g + 9, sizeof(double) * (NL - 9));
-        for (size_t b = 0; b < 9; ++b) col[pj[b]] = g[b];
-      }
-      /* block (i, j) = G: column pos_j(b) gets column b of G */
-      for (size_t b = 0; b < NL; ++b) {
-        double *col = A + (b < 9 ? pj[b] : hj + b - 6) * nt + hi - 6;
-        for (size_t a = 9; a < NL; ++a) col[a] = G[a * NL + b];
-        col -= hi - 6;
-        for (size_t a = 0; a < 9; ++a) col[pi[a]] = G[a * NL + b];
+        for (size_t b = 0; b < 9; ++b) col[cj[b]] = g[b];
+        if (mp->kind[a] != 0) {
+          double *row = A + pa;
+          for (size_t b = 0; b < 9; ++b) row[cj[b] * nt] = g[b];
+          for (size_t b = 9; b < NL; ++b) row[(hj + b - 6) * nt] = g[b];
+        }
       }
     }
   return HF_OK;
 }
 
-static int factor_hh(hf__mp *mp, size_t n) {
+/* Cholesky of the leading k x k block of G (lower triangle). */
+static int factor(hf__mp *mp, size_t n, size_t k) {
   const size_t nt = n * mp->NL, nh = n * (mp->NL - 6);
-  lapack_int info = LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'L', (lapack_int)nh, mp->A, (lapack_int)nt);
+  lapack_int info = LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'L', (lapack_int)k, mp->A, (lapack_int)nt);
   if (info < 0) return fail(mp, HF_ELAPACK, "dpotrf: invalid argument");
-  if (info > 0) return fail(mp, HF_ENUMERIC, "Galerkin matrix not positive definite (dpotrf)");
+  if (info > 0) {
+    snprintf(mp->msg, sizeof mp->msg, "Galerkin matrix not positive definite (dpotrf pivot %d of %zu, %zu h unknowns)",
+             (int)info, k, nh);
+    return HF_ENUMERIC;
+  }
   return HF_OK;
 }
 
-/* S_gg (first ng g-columns) = G_gg - X^T X, X = L^-1 G_hg; lower triangle. */
+/* After factor(n, nh + ng): the trailing ng x ng factor L22 satisfies
+ * L22 L22^T = S (Schur complement onto the first ng g-directions). S (lower
+ * triangle, ng x ng column-major) goes to mp->S. */
 static void schur(hf__mp *mp, size_t n, size_t ng) {
   const size_t nt = n * mp->NL, nh = n * (mp->NL - 6);
-  double *A = mp->A;
-  cblas_dtrsm(CblasColMajor, CblasLeft, CblasLower, CblasNoTrans, CblasNonUnit, (int)nh, (int)ng, 1.0, A, (int)nt,
-              A + nh * nt, (int)nt);
-  cblas_dsyrk(CblasColMajor, CblasLower, CblasTrans, (int)ng, (int)nh, -1.0, A + nh * nt, (int)nt, 1.0,
-              A + nh + nh * nt, (int)nt);
+  const double *L22 = mp->A + nh + nh * nt;
+  double *T = mp->S + ng * ng;
+  for (size_t c = 0; c < ng; ++c)
+    for (size_t r = 0; r < ng; ++r) T[r + c * ng] = r >= c ? L22[r + c * nt] : 0.0;
+  cblas_dsyrk(CblasColMajor, CblasLower, CblasNoTrans, (int)ng, (int)ng, 1.0, T, (int)ng, 0.0, mp->S, (int)ng);
 }
 
 static int finite_or_fail(hf__mp *mp, const double *v, size_t len) {
@@ -279,10 +269,10 @@ int hf__mp_grand(hf__mp *mp, size_t n, const double *x, double *M) {
   if (!x || !M) return fail(mp, HF_EINVAL, "NULL argument");
   int st = assemble(mp, n, x);
   if (st) return st;
-  if ((st = factor_hh(mp, n))) return st;
-  schur(mp, n, 6 * n);
-  const size_t nt = n * mp->NL, nh = n * (mp->NL - 6), N6 = 6 * n;
-  const double *S = mp->A + nh + nh * nt;
+  const size_t N6 = 6 * n, nt = N6, nh = n * (mp->NL - 6);
+  if ((st = factor(mp, n, nh + N6))) return st;
+  schur(mp, n, N6);
+  const double *S = mp->S;
   for (size_t i = 0; i < n; ++i)
     for (size_t a = 0; a < 6; ++a) {
       const size_t gi = a < 3 ? 3 * i + a : 3 * n + 3 * i + a - 3;
@@ -291,7 +281,7 @@ int hf__mp_grand(hf__mp *mp, size_t n, const double *x, double *M) {
         for (size_t b = 0; b < 6; ++b) {
           const size_t gj = b < 3 ? 3 * j + b : 3 * n + 3 * j + b - 3;
           const double dj = b < 3 ? DF_ : DT_;
-          const double v = gi >= gj ? S[gi + gj * nt] : S[gj + gi * nt];
+          const double v = gi >= gj ? S[gi + gj * nt] : S[gj + gi * nt]; /* nt = ld of S here */
           M[(6 * i + a) * N6 + 6 * j + b] = di * dj * v;
         }
     }
@@ -304,12 +294,12 @@ int hf__mp_translational(hf__mp *mp, size_t n, const double *x, double *Mtt) {
   if (!x || !Mtt) return fail(mp, HF_EINVAL, "NULL argument");
   int st = assemble(mp, n, x);
   if (st) return st;
-  if ((st = factor_hh(mp, n))) return st;
-  schur(mp, n, 3 * n);
-  const size_t nt = n * mp->NL, nh = n * (mp->NL - 6), N3 = 3 * n;
-  const double *S = mp->A + nh + nh * nt;
+  const size_t N3 = 3 * n, nh = n * (mp->NL - 6);
+  if ((st = factor(mp, n, nh + N3))) return st;
+  schur(mp, n, N3);
+  const double *S = mp->S;
   for (size_t r = 0; r < N3; ++r)
-    for (size_t c = 0; c < N3; ++c) Mtt[r * N3 + c] = DF_ * DF_ * (r >= c ? S[r + c * nt] : S[c + r * nt]);
+    for (size_t c = 0; c < N3; ++c) Mtt[r * N3 + c] = DF_ * DF_ * (r >= c ? S[r + c * N3] : S[c + r * N3]);
   return finite_or_fail(mp, Mtt, N3 * N3);
 }
 
@@ -321,16 +311,16 @@ int hf__mp_apply(hf__mp *mp, size_t n, const double *x, const double *f, double 
     if (!isfinite(f[i])) return fail(mp, HF_EINVAL, "non-finite force");
   int st = assemble(mp, n, x);
   if (st) return st;
-  if ((st = factor_hh(mp, n))) return st;
   const size_t nt = n * mp->NL, nh = n * (mp->NL - 6), N3 = 3 * n;
+  if ((st = factor(mp, n, nh))) return st;
   double *A = mp->A, *g = mp->vec, *w = mp->vec + N3;
   for (size_t i = 0; i < N3; ++i) g[i] = DF_ * f[i];
-  /* w = G_hF g; w <- G_hh^-1 w; y = G_FF g - G_Fh w */
-  cblas_dgemv(CblasColMajor, CblasNoTrans, (int)nh, (int)N3, 1.0, A + nh * nt, (int)nt, g, 1, 0.0, w, 1);
+  /* w = G_Fh^T g; w <- G_hh^-1 w; u = dF (G_FF g - G_Fh w) (lower triangle only) */
+  cblas_dgemv(CblasColMajor, CblasTrans, (int)N3, (int)nh, 1.0, A + nh, (int)nt, g, 1, 0.0, w, 1);
   cblas_dtrsv(CblasColMajor, CblasLower, CblasNoTrans, CblasNonUnit, (int)nh, A, (int)nt, w, 1);
   cblas_dtrsv(CblasColMajor, CblasLower, CblasTrans, CblasNonUnit, (int)nh, A, (int)nt, w, 1);
-  cblas_dgemv(CblasColMajor, CblasNoTrans, (int)N3, (int)N3, DF_, A + nh + nh * nt, (int)nt, g, 1, 0.0, u, 1);
-  cblas_dgemv(CblasColMajor, CblasTrans, (int)nh, (int)N3, -DF_, A + nh * nt, (int)nt, w, 1, 1.0, u, 1);
+  cblas_dsymv(CblasColMajor, CblasLower, (int)N3, DF_, A + nh + nh * nt, (int)nt, g, 1, 0.0, u, 1);
+  cblas_dgemv(CblasColMajor, CblasNoTrans, (int)N3, (int)nh, -DF_, A + nh, (int)nt, w, 1, 1.0, u, 1);
   return finite_or_fail(mp, u, N3);
 }
 

@@ -1,6 +1,7 @@
-/* Pair blocks of the Galerkin matrix: coaxial blocks by 1-D Gauss-Legendre
- * quadrature over the test sphere (multipole.md 4.3, in real harmonics), real
- * Wigner matrices by exact quadrature (4.2), and G_ij = D^T Gcoax D.
+/* Pair blocks of the Galerkin matrix, G_ij = D^T Gcoax D: coaxial blocks by
+ * 1-D Gauss-Legendre quadrature over the test sphere (multipole.md 4.3, in real
+ * harmonics), fitted once per handle by their exact form u^(n+n'-1) x cubic(u),
+ * u = 2/D; real Wigner matrices D by interpolation (exact, equivalent to 4.2).
  *
  * Real-harmonic coaxial structure (why only one matrix per order m >= 1): with
  * the even set E = {Y^c, Psi^c, Phi^s} (meridional parts ~ cos m phi) and the odd
@@ -10,6 +11,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <cblas.h>
 #include <lapacke.h>
 #include "galerkin_impl.h"
 
@@ -54,7 +56,6 @@ void hf__mp_self_block(int n, double S[9]) {
 }
 
 /* Lamb coefficients (rows P, D, R) of the unit f-basis densities (columns). */
-void hf__mp_chat(int n, double Ch[9]);
 void hf__mp_chat(int n, double Ch[9]) {
   double C[9];
   const double sN = sqrt(n * (n + 1.0));
@@ -73,7 +74,6 @@ void hf__mp_chat(int n, double Ch[9]) {
 }
 
 /* Test-function amplitude tables (called once from create). */
-void hf__mp_init_tables(hf__mp *mp, int set);
 void hf__mp_init_tables(hf__mp *mp, int set) {
   const int L = mp->L, s = L + 1, nq = mp->nq[set];
   double *P = mp->leg, *dP = P + s * s, *mP = dP + s * s;
@@ -146,7 +146,7 @@ static void legendre_nodes(const hf__mp_legtab *t, int nq, const double *x, cons
 }
 
 static void coax_compute(hf__mp *mp, double D, int mmax, double *K, int set) {
-  if (set < 0) set = D < 2.5 ? 0 : (D < 4.0 ? 1 : (D < 6.0 ? 2 : 3));
+  if (set < 0) set = 0;
   const int L = mp->L, s = L + 1, nq = mp->nq[set];
   const double *qx = mp->qx[set], *qy = mp->qy[set];
   const size_t *toff = mp->toff[set];
@@ -221,7 +221,6 @@ static void coax_compute(hf__mp *mp, double D, int mmax, double *K, int set) {
 /* Fit the polynomial representation (called once from create): for every power
  * p = n + n' - 1, least squares on the absolute entries (rows u_j^p u_j^k), so
  * that the small far-field samples are not amplified. */
-int hf__mp_fit_coax(hf__mp *mp);
 int hf__mp_fit_coax(hf__mp *mp) {
   enum { NS = 8 };
   const int L = mp->L;
@@ -304,24 +303,84 @@ size_t hf__mp_wigner_size(int L) {
   return t;
 }
 
-int hf__mp_wigner(hf__mp *mp, const double Q[9], double *D) {
-  const int L = mp->L, nh = (L + 1) * (L + 1), nw = mp->nw;
-  for (int k = 0; k < nw; ++k) {
-    const double *u = mp->wu + 3 * k;
-    const double v[3] = {Q[0] * u[0] + Q[3] * u[1] + Q[6] * u[2], Q[1] * u[0] + Q[4] * u[1] + Q[7] * u[2],
-                         Q[2] * u[0] + Q[5] * u[1] + Q[8] * u[2]};
-    hf__mp_ylm_real(&mp->lt, v, mp->wr + (size_t)k * nh);
-  }
+/* Choose, for every degree n >= 2, 2n+1 well-spread points (best of a few
+ * deterministic candidate sets by the 1-norm condition number) and store the
+ * inverse of their harmonic matrix (called once from create). */
+int hf__mp_init_wigner(hf__mp *mp) {
+  const int L = mp->L;
+  double Y[(HF__MP_LMAX + 1) * (HF__MP_LMAX + 1)], A[33 * 33], B[33 * 33], pts[3 * 33];
+  lapack_int ip[33];
   size_t off = 0;
+  unsigned seed = 2463534242u;
   for (int n = 1; n <= L; ++n) {
     const int w = 2 * n + 1;
+    double best = 1e300;
+    for (int cand = 0; cand < 24 && n > 1; ++cand) {
+      for (int k = 0; k < w; ++k) { /* jittered Fibonacci points */
+        seed ^= seed << 13; seed ^= seed >> 17; seed ^= seed << 5;
+        const double jit = (seed & 0xffff) / 65536.0 - 0.5;
+        const double z = 1 - (2.0 * k + 1 + 0.5 * jit) / w, r = sqrt((1 - z) * (1 + z));
+        const double ph = k * 2.399963229728653 + cand * 0.37 + jit;
+        pts[3 * k] = r * cos(ph);
+        pts[3 * k + 1] = r * sin(ph);
+        pts[3 * k + 2] = z;
+        hf__mp_ylm_real_n(&mp->lt, n, pts + 3 * k, Y);
+        for (int m = 0; m < w; ++m) A[k * w + m] = Y[n * n + m];
+      }
+      double an = 0;
+      for (int c = 0; c < w; ++c) {
+        double sc = 0;
+        for (int r = 0; r < w; ++r) sc += fabs(A[r * w + c]);
+        an = an > sc ? an : sc;
+      }
+      memcpy(B, A, sizeof(double) * w * w);
+      if (LAPACKE_dgetrf_work(LAPACK_ROW_MAJOR, w, w, B, w, ip) != 0) continue;
+      if (LAPACKE_dgetri(LAPACK_ROW_MAJOR, w, B, w, ip) != 0) continue;
+      double bn = 0;
+      for (int c = 0; c < w; ++c) {
+        double sc = 0;
+        for (int r = 0; r < w; ++r) sc += fabs(B[r * w + c]);
+        bn = bn > sc ? bn : sc;
+      }
+      if (an * bn < best) {
+        best = an * bn;
+        memcpy(mp->wyi + off, B, sizeof(double) * w * w);
+        memcpy(mp->wu + 3 * (n * n - 1), pts, sizeof(double) * 3 * w);
+      }
+    }
+    if (n > 1 && !(best < 1e3)) return HF_ENUMERIC;
+    off += (size_t)w * w;
+  }
+  return HF_OK;
+}
+
+int hf__mp_wigner(hf__mp *mp, const double Q[9], double *D) {
+  const int L = mp->L, nh = (L + 1) * (L + 1);
+  /* n = 1: Y_1m ~ (y, z, x) for m = -1, 0, 1, so D_1[m][m'] = Q[c(m)][c(m')] */
+  static const int cm[3] = {1, 2, 0};
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) D[3 * a + b] = Q[3 * cm[a] + cm[b]];
+  /* n >= 2: Y_n(Q^T v_k) = Y_n(v_k) D_n, so D_n = Y_n(v)^-1 Y_n(Q^T v) */
+  size_t off = 9;
+  for (int n = 2; n <= L; ++n) {
+    const int w = 2 * n + 1;
+    double *Yq = mp->wr;
+    for (int k = 0; k < w; ++k) {
+      const double *u = mp->wu + 3 * (n * n - 1 + k);
+      const double v[3] = {Q[0] * u[0] + Q[3] * u[1] + Q[6] * u[2], Q[1] * u[0] + Q[4] * u[1] + Q[7] * u[2],
+                           Q[2] * u[0] + Q[5] * u[1] + Q[8] * u[2]};
+      hf__mp_ylm_real_n(&mp->lt, n, v, mp->wr + (size_t)(2 * L + 1) * w + (size_t)k * nh);
+      memcpy(Yq + (size_t)k * w, mp->wr + (size_t)(2 * L + 1) * w + (size_t)k * nh + n * n, sizeof(double) * w);
+    }
+    const double *Bi = mp->wyi + off;
     double *Dn = D + off;
-    memset(Dn, 0, sizeof(double) * w * w);
-    for (int k = 0; k < nw; ++k) {
-      const double *a = mp->wy + (size_t)k * nh + n * n, *b = mp->wr + (size_t)k * nh + n * n;
-      for (int i = 0; i < w; ++i) {
-        const double ai = a[i];
-        for (int j = 0; j < w; ++j) Dn[i * w + j] += ai * b[j];
+    for (int i = 0; i < w; ++i) {
+      double *restrict d = Dn + (size_t)i * w;
+      for (int j = 0; j < w; ++j) d[j] = 0.0;
+      for (int k = 0; k < w; ++k) {
+        const double c = Bi[(size_t)i * w + k];
+        const double *restrict y = Yq + (size_t)k * w;
+        for (int j = 0; j < w; ++j) d[j] += c * y[j];
       }
     }
     off += (size_t)w * w;
@@ -329,8 +388,8 @@ int hf__mp_wigner(hf__mp *mp, const double Q[9], double *D) {
   return HF_OK;
 }
 
-/* G = Dbig^T Gcoax(K) Dbig, N_L x N_L row-major (see the header comment). */
-void hf__mp_rotate_block(hf__mp *mp, const double *K, const double *D, double *G);
+/* G = Dbig^T Gcoax(K) Dbig, N_L x N_L row-major, rows in hf__mp_idx order and
+ * columns in hf__mp_cidx order (see the header comment). */
 void hf__mp_rotate_block(hf__mp *mp, const double *K, const double *D, double *G) {
   const int L = mp->L;
   const size_t NL = mp->NL;
@@ -362,37 +421,40 @@ void hf__mp_rotate_block(hf__mp *mp, const double *K, const double *D, double *G
               coef *= st * (sg < 2 ? 1.0 : -1.0);
             }
             const double *drow = Dn + (size_t)(mu + n) * w;
-            double *zc = z + hf__mp_idx(n, -n, sg);
-            for (int m = 0; m < w; ++m) zc[3 * m] = coef * drow[m];
+            double *zc = z + hf__mp_cidx(n, -n, sg);
+            for (int m = 0; m < w; ++m) zc[m] = coef * drow[m];
           }
         }
       }
     }
-  /* G = Dbig^T Z, per (n', tau) row group (contiguous axpys over columns) */
+  /* G = Dbig^T Z per degree n': the rows (n', m, tau) with m outer and tau inner
+   * are a w x 3NL row-major block, so G_block = D_n'^T Z_block, one dgemm each
+   * (BLAS kernels are dispatched for the running CPU; this file is compiled for
+   * the baseline ISA) */
   for (int np = 1; np <= L; ++np) {
-    const int w = 2 * np + 1;
-    const double *Dn = D + doff[np];
-    for (int tau = 0; tau < 3; ++tau)
-      for (int a = 0; a < w; ++a) {
-        double *restrict g = G + hf__mp_idx(np, a - np, tau) * NL;
-        const double *restrict z0 = Z + hf__mp_idx(np, -np, tau) * NL;
-        const double c0 = Dn[a];
-        for (size_t col = 0; col < NL; ++col) g[col] = c0 * z0[col];
-        for (int b = 1; b < w; ++b) {
-          const double c = Dn[(size_t)b * w + a];
-          const double *restrict z = Z + hf__mp_idx(np, b - np, tau) * NL;
-          for (size_t col = 0; col < NL; ++col) g[col] += c * z[col];
-        }
-      }
+    const int w = 2 * np + 1, len = (int)(3 * NL);
+    cblas_dgemm(CblasRowMajor, CblasTrans, CblasNoTrans, w, len, w, 1.0, D + doff[np], w,
+                Z + hf__mp_idx(np, -np, 0) * NL, len, 0.0, G + hf__mp_idx(np, -np, 0) * NL, len);
   }
 }
 
-int hf__mp_pair_block(hf__mp *mp, double dist, const double e[3], double *G) {
+void hf__mp_pair_block_raw(hf__mp *mp, double dist, const double e[3], double *G) {
   double Q[9];
-  if (!(dist >= 2.0) || !isfinite(dist)) return HF_EDOMAIN;
   hf__mp_frame(e, Q);
   const double *K = hf__mp_coax(mp, dist, mp->L);
   hf__mp_wigner(mp, Q, mp->D);
   hf__mp_rotate_block(mp, K, mp->D, G);
+}
+
+int hf__mp_pair_block(hf__mp *mp, double dist, const double e[3], double *G) {
+  if (!(dist >= 2.0) || !isfinite(dist)) return HF_EDOMAIN;
+  const size_t NL = mp->NL;
+  hf__mp_pair_block_raw(mp, dist, e, mp->P);
+  for (int n = 1; n <= mp->L; ++n) /* columns back to hf__mp_idx order */
+    for (int m = -n; m <= n; ++m)
+      for (int f = 0; f < 3; ++f) {
+        const size_t c = hf__mp_idx(n, m, f), cr = hf__mp_cidx(n, m, f);
+        for (size_t r = 0; r < NL; ++r) G[r * NL + c] = mp->P[r * NL + cr];
+      }
   return HF_OK;
 }

@@ -6,15 +6,13 @@
 #include "internal/multipole.h"
 
 #define HF__MP_NCACHE 8
-#define HF__MP_NSET 4 /* coaxial blocks kept, keyed by exact distance */
+#define HF__MP_NSET 1 /* coaxial blocks kept, keyed by exact distance */
 
 struct hf__mp {
   int L;
   size_t NL;          /* unknowns per sphere */
   char msg[256];
-  /* coaxial 1-D quadrature (multipole.md 4.3): node sets by distance band
-   * (D < 2.5, < 4, < 6, >= 6); the error decays geometrically in nq - L at a
-   * rate growing with D (Bernstein ellipse parameter = D) */
+  /* coaxial 1-D quadrature (multipole.md 4.3) */
   int nq[HF__MP_NSET];
   double *qx[HF__MP_NSET], *qy[HF__MP_NSET], *qw[HF__MP_NSET];
   int kdim[HF__MP_LMAX + 1];      /* sector size of order m: 3 (L - max(1,m) + 1) */
@@ -37,23 +35,39 @@ struct hf__mp {
   int cache_m[HF__MP_NCACHE];    /* highest order stored (-1: empty) */
   double *cache_K;               /* HF__MP_NCACHE x koff[L+1] */
   int cache_next;
-  /* exact quadrature for Wigner matrices (multipole.md 4.2) */
-  int nw;
-  double *wu;                    /* 3 x nw node directions */
-  double *wy;                    /* nw x (L+1)^2: w_k Y(u_k) */
-  double *wr;                    /* nw x (L+1)^2: Y(Q^T u_k), workspace */
+  /* Wigner matrices by interpolation: for degree n the 2n+1 points v_k (at
+   * offset n^2 - 1 of wu) and the inverse of Y_n(v_k) (at wigner offset) */
+  double *wu;                    /* 3 x L(L+2) point directions */
+  double *wyi;                   /* inverses, layout of the Wigner matrices */
+  double *wr;                    /* (2L+1) x (L+1)^2 workspace */
   double *D;                     /* Wigner matrices, hf__mp_wigner_size */
   double *Z, *P;                 /* NL x NL pair workspaces */
-  /* index map of local unknowns: kind 0 = h (sub = h number), 1 = force, 2 = torque (sub = xyz) */
+  /* index map of local unknowns (hf__mp_idx order): kind 0 = h (sub = h number,
+   * numbered in hf__mp_cidx order), 1 = force, 2 = torque (sub = xyz) */
   int *kind, *sub;
   /* N-body workspace, grown with n */
   size_t cap_n;
-  double *A;                     /* nt x nt column-major Galerkin matrix, h first then g */
+  double *A;                     /* nt x nt column-major Galerkin matrix (lower triangle), h first then g */
   double *vec;                   /* 2 nt */
+  double *S;                     /* 2 (6n)^2: Schur complement and its factor */
 };
 
 /* Coaxial sector blocks K_m (m = 0..mmax) for centre distance D into K (layout koff);
  * returns a pointer to cached storage valid until the next call. */
 const double *hf__mp_coax(hf__mp *mp, double D, int mmax);
+
+/* Set-up steps and kernels shared by galerkin.c and galerkin_coax.c. */
+void hf__mp_chat(int n, double Ch[9]);              /* Lamb coefficients of the unit densities */
+void hf__mp_init_tables(hf__mp *mp, int set);       /* test-function tables of a node set */
+int hf__mp_fit_coax(hf__mp *mp);                    /* polynomial form of the coaxial blocks */
+int hf__mp_init_wigner(hf__mp *mp);                 /* interpolation points of the Wigner matrices */
+void hf__mp_rotate_block(hf__mp *mp, const double *K, const double *D, double *G);
+
+/* Column order of the raw pair blocks: (n, f, m), contiguous in m. */
+static inline size_t hf__mp_cidx(int n, int m, int f) {
+  return (size_t)(3 * (n * n - 1) + f * (2 * n + 1) + (m + n));
+}
+/* Raw pair block: rows in hf__mp_idx order, columns in hf__mp_cidx order. */
+void hf__mp_pair_block_raw(hf__mp *mp, double dist, const double e[3], double *G);
 
 #endif

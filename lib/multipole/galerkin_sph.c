@@ -61,9 +61,10 @@ void hf__mp_legtab_init(hf__mp_legtab *t, int L) {
   }
 }
 
-/* Pt_n^m / y^m (real-harmonic normalisation, no CS phase): table q[n*(L+1)+m]. */
-static void legendre_q(const hf__mp_legtab *t, double x, double *q) {
-  const int L = t->L, s = L + 1;
+/* Pt_n^m / y^m (real-harmonic normalisation, no CS phase): table q[n*(L+1)+m],
+ * degrees n <= L (L <= t->L). */
+static void legendre_q(const hf__mp_legtab *t, int L, double x, double *q) {
+  const int s = t->L + 1;
   for (int m = 0; m <= L; ++m) {
     const double pmm = t->pmm[m];
     q[m * s + m] = pmm;
@@ -75,7 +76,7 @@ static void legendre_q(const hf__mp_legtab *t, double x, double *q) {
 
 void hf__mp_legendre(const hf__mp_legtab *t, double x, double y, double *P, double *dP, double *mPs) {
   const int L = t->L, s = L + 1;
-  legendre_q(t, x, P);
+  legendre_q(t, L, x, P);
   /* P <- y^m q ; mPs = m P / y */
   double ym = 1.0, iy = 1.0 / y, cot = x / y;
   for (int m = 0; m <= L; ++m) {
@@ -94,10 +95,12 @@ void hf__mp_legendre(const hf__mp_legtab *t, double x, double y, double *P, doub
   }
 }
 
-void hf__mp_ylm_real(const hf__mp_legtab *t, const double u[3], double *Y) {
+void hf__mp_ylm_real(const hf__mp_legtab *t, const double u[3], double *Y) { hf__mp_ylm_real_n(t, t->L, u, Y); }
+
+void hf__mp_ylm_real_n(const hf__mp_legtab *t, int L, const double u[3], double *Y) {
   double q[(HF__MP_LMAX + 1) * (HF__MP_LMAX + 1)];
-  const int L = t->L, s = L + 1;
-  legendre_q(t, u[2], q);
+  const int s = t->L + 1;
+  legendre_q(t, L, u[2], q);
   double cr = 1.0, ci = 0.0; /* (x + i y)^m */
   for (int m = 0; m <= L; ++m) {
     for (int n = m; n <= L; ++n) {
