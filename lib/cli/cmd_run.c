@@ -42,7 +42,7 @@ static void help(FILE *f) {
           "  --dt-out DT        output interval (default %s)\n"
           "  --stop-dend D      stop when the closest end beads are D apart (default %s = never)\n"
           "  --trajectory       also write trajectory.xyz\n"
-          "  --set KEY=VALUE    set any scene key (see docs/scene-format.md)\n",
+          "  --set KEY=VALUE    set any scene key (see docs/guide.md, section 5)\n",
           v[0], v[1], v[8], v[9], v[2], v[3], v[4], v[7], v[5], v[6]);
 }
 
