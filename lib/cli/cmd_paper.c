@@ -217,6 +217,7 @@ static void paper_figures(const char *out, const double fall[4], int have_long) 
   /* snapshots every 68 tau over the first 250 d: front (xz) and side (yz) views */
   for (int k = 0; k < 4; k++)
     n += snprintf(s + n, sizeof s - n,
+                  "set datafile separator whitespace\n"
                   "set terminal pngcairo size 900,1100 noenhanced font ',11'\nset output 'snapshots_%s.png'\n"
                   "set multiplot layout 1,2 title '%s: every 68 tau over the first 250 d (fiber 1 solid, fiber 2 dashed)'\n"
                   "set size ratio -1\nunset key\n"
@@ -224,7 +225,7 @@ static void paper_figures(const char *out, const double fall[4], int have_long) 
                   "plot 'short/%s/snapshots.dat' u 2:4:(column(1)) w lp lc var pt 7 ps 0.4 dt 1\n"
                   "set xlabel 'y / d'\nset title 'side (yz)'\n"
                   "plot 'short/%s/snapshots.dat' u 3:4:(column(1)) w lp lc var pt 7 ps 0.4\n"
-                  "unset multiplot\nset size noratio\nset key\n"
+                  "unset multiplot\nset size noratio\nset key\nset datafile separator ','\n"
                   "set terminal pngcairo size 1400,450 noenhanced font ',11'\n",
                   scene_names[k], scene_names[k], scene_names[k], scene_names[k]);
   if (have_long)
@@ -235,6 +236,7 @@ static void paper_figures(const char *out, const double fall[4], int have_long) 
                   "set ylabel 'Delta Z / d'\nplot for [c in 'S1 S2 S3 S4'] 'long/'.c.'/observables.csv' u 't':'dZ' w l t c\n"
                   "unset multiplot\n"
                   "set terminal pngcairo size 1400,450 noenhanced font ',11'\nset output 'long_terminal.png'\n"
+                  "set datafile separator whitespace\n"
                   "set multiplot layout 1,4 title 'terminal configurations, top view (xy), fiber 1 solid, fiber 2 dashed'\n"
                   "set size ratio -1\nunset key\nset xlabel 'x - x_c / d'\nset ylabel 'y - y_c / d'\n"
                   "do for [c in 'S1 S2 S3 S4'] {\n set title c\n plot 'long/'.c.'/terminal.dat' u 2:3:(column(1)) w lp lc var pt 7 ps 1.5\n}\n"
