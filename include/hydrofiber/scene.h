@@ -5,7 +5,7 @@
  * A scene holds every physical parameter (bead radius, viscosity, bead
  * weight, stretching and bending constants, fibers) and the run settings
  * (mobility model, stepper, tolerances, end time, output interval, stopping
- * distance). It is read from a scene file (format in docs/scene-format.md),
+ * distance). It is read from a scene file (format in docs/guide.md, section 5),
  * modified key by key (hf_scene_set(), as the CLI does for its options), and
  * run by hf_scene_run(), which writes the output files. The CLI, the examples
  * and the Fortran module share this one implementation.

@@ -8,6 +8,16 @@
  *  - "rk4": classical Runge–Kutta, fixed step, order 4;
  *  - "dopri5": Dormand–Prince 5(4) embedded pair, adaptive (rtol/atol, PI
  *    step-size control, FSAL), order 5.
+ *  - "ros34pw2": linearly implicit Rosenbrock-W method of Rang & Angermann
+ *    (2005), 4 stages, order 3 (embedded 2), L-stable and stiffly accurate,
+ *    adaptive like dopri5. It uses W = M(x0) dF/dx(x0) (the analytic Jacobian
+ *    of the potentials, hf_system_force_jacobian(); the mobility matrix frozen
+ *    over the step; the user force callback explicit) and one LU factorisation
+ *    of I - h gamma W (3M x 3M, LAPACK) per trial step, so that its step size is
+ *    set by accuracy, not by the stiffness of the springs. Its mobility matrix
+ *    is reused between steps while the configuration changes little
+ *    (hf_stepper_set_mobility_reuse(), docs/steppers.md). It allocates four
+ *    dense 3M x 3M matrices at creation (M beads): ::HF_ENOMEM if they do not fit.
  * A trial step whose force or mobility evaluation is refused (a bond leaves its
  * finite-extension window, overlapping beads for models that exclude them,
  * non-finite values, a callback returning > 0) is rejected: adaptive steppers
@@ -54,7 +64,7 @@ typedef enum hf_stop_reason {
 
 /**
  * @brief Create a stepper for @p sys moved by @p mob.
- * @param name "euler", "rk4" or "dopri5"
+ * @param name "euler", "rk4", "dopri5" or "ros34pw2"
  * Defaults: dt = 0.01 (fixed step; the adaptive stepper's first trial step is
  * chosen automatically), rtol = 1e-6, atol = 1e-8, dt_min = 1e-12, no dt_max,
  * max_steps unlimited, no stopping event.
@@ -129,6 +139,44 @@ HF_API size_t hf_stepper_num_force_evals(const hf_stepper *st);
 HF_API size_t hf_stepper_num_mobility_evals(const hf_stepper *st);
 /** @brief Size of the last accepted step (0 before the first). */
 HF_API double hf_stepper_last_dt(const hf_stepper *st);
+
+/**
+ * @brief Mobility reuse policy of implicit steppers ("ros34pw2"; on by default).
+ *
+ * On: the stepper keeps the dense mobility matrix of the last configuration
+ * where it evaluated it, and reuses it (a) for velocities, M F, at any
+ * configuration whose relative change from it is at most rtol, and (b) inside
+ * the approximate Jacobian W at any step start whose change is at most
+ * max(rtol, 1e-2), which changes only the step's stability, not its order
+ * (W-method). The relative change is the largest over bead pairs of the change
+ * of the pair direction and of the centre distance relative to
+ * min(distance, surface gap), so that near contact every gap must change
+ * little relative to itself. Either way the matrix, when evaluated at a step
+ * start, also gives the velocities there. Off: the matrix recomputed at every
+ * step start, all other velocities by hf_mobility_apply() (the reference to
+ * compare with).
+ * Call hf_stepper_reset() after changing the mobility evaluator's settings.
+ * @param st  the stepper
+ * @param on  1 (reuse) or 0 (off)
+ * @return ::HF_OK, ::HF_EINVAL (NULL, on not 0/1), ::HF_ENOTSUP (explicit steppers)
+ */
+HF_API int hf_stepper_set_mobility_reuse(hf_stepper *st, int on);
+
+/** @brief 1 when the mobility reuse policy is on, else 0 (always 0 for explicit steppers and NULL). */
+HF_API int hf_stepper_mobility_reuse(const hf_stepper *st);
+
+/** @brief Force Jacobian evaluations (implicit steppers) since creation or reset; 0 for NULL. */
+HF_API size_t hf_stepper_num_jacobian_evals(const hf_stepper *st);
+/** @brief Linear solves with the factorised I - h gamma W (one per stage) since creation or reset; 0 for NULL. */
+HF_API size_t hf_stepper_num_linear_solves(const hf_stepper *st);
+/**
+ * @brief Dense mobility matrix evaluations since creation or reset (included in
+ * hf_stepper_num_mobility_evals(), which also counts hf_mobility_apply() calls).
+ * @return the count; 0 for NULL
+ */
+HF_API size_t hf_stepper_num_mobility_matrices(const hf_stepper *st);
+/** @brief Velocities computed from the reused mobility matrix (no mobility evaluation) since creation or reset; 0 for NULL. */
+HF_API size_t hf_stepper_num_mobility_reuses(const hf_stepper *st);
 
 #ifdef __cplusplus
 }

@@ -138,6 +138,34 @@ HF_API int hf_system_forces(hf_system *sys, double t, const double *x, double *f
  */
 HF_API int hf_system_energy(hf_system *sys, const double *x, double *energy);
 
+/**
+ * @brief Analytic Jacobian of the potentials' forces, J = dF/dx = -d2U/dx2, dense.
+ *
+ * Covers every potential of potential.h: FENE-like and harmonic stretching,
+ * bending (exact and finite at beta = 0, where straight fibers start; beta^2 is
+ * not smooth at beta = pi, a fold-back outside any physical configuration) and
+ * constant forces (which contribute nothing). The user force callback has no
+ * Jacobian and is not included: implicit steppers treat it explicitly. J is
+ * symmetric (minus a Hessian); rigid translations are in its null space.
+ * @param sys  the system
+ * @param x    centres `double[3M]` (NULL: the system's own positions)
+ * @param J    output `double[9 M^2]`, row-major: J[(3i+a)*3M + 3j+b] = dF_{i,a}/dx_{j,b}
+ * @return ::HF_OK, ::HF_EINVAL (NULL arrays), ::HF_EDOMAIN (a bond outside its
+ *         window, coincident beads, non-finite positions); on failure J is unspecified
+ */
+HF_API int hf_system_force_jacobian(hf_system *sys, const double *x, double *J);
+
+/**
+ * @brief Jacobian-vector product of the potentials' forces, Jv = (dF/dx) v,
+ * without forming J (O(M) work). Same coverage as hf_system_force_jacobian().
+ * @param sys  the system
+ * @param x    centres `double[3M]` (NULL: the system's own positions)
+ * @param v    direction `double[3M]`, finite
+ * @param Jv   output `double[3M]` (must not alias v)
+ * @return ::HF_OK, ::HF_EINVAL (NULL or aliased arrays, non-finite v), ::HF_EDOMAIN
+ */
+HF_API int hf_system_force_jvp(hf_system *sys, const double *x, const double *v, double *Jv);
+
 #ifdef __cplusplus
 }
 #endif

@@ -35,7 +35,7 @@ static void help(FILE *f) {
           "  --mobility MODEL   multipole, rp or free (default %s)\n"
           "  --order L          multipole order 1..16 (default %s)\n"
           "  --lubrication S    on or off, for the multipole model (default %s)\n"
-          "  --stepper NAME     euler, rk4 or dopri5 (default %s)\n"
+          "  --stepper NAME     euler, rk4, dopri5 or ros34pw2 (default %s)\n"
           "  --rtol R           relative tolerance (default %s)\n"
           "  --atol A           absolute tolerance (default %s)\n"
           "  --dt DT            fixed step of euler/rk4; first step of dopri5 (default %s = auto)\n"

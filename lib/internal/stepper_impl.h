@@ -19,7 +19,25 @@ typedef struct hf__stepper_ops {
    * st->k[0], so that it can be repeated from the same start. */
   int (*trial)(hf_stepper *st, double t, const double *y, double h, double *ynew, double *err);
   int fsal;
+  /* 1 for linearly implicit steppers: they use the force Jacobian and the
+   * mobility matrix (lib/stepper/rosenbrock.c). */
+  int implicit;
 } hf__stepper_ops;
+
+/* Coefficients of an s-stage Rosenbrock-W method in the form
+ *   (I - h gamma W) K_i = h f(t + alpha_i h, y + sum_{j<i} a_ij K_j) + h W sum_{j<i} g_ij K_j,
+ *   y1 = y + sum b_i K_i,  error estimate sum (b_i - bhat_i) K_i,
+ * with alpha_i = sum_j a_ij and g_ii = gamma. */
+#define HF__ROS_MAX_STAGES 4
+typedef struct hf__ros_tableau {
+  int stages, order, order_embedded;
+  double gamma;
+  double a[HF__ROS_MAX_STAGES][HF__ROS_MAX_STAGES];
+  double g[HF__ROS_MAX_STAGES][HF__ROS_MAX_STAGES]; /* strictly lower part; diagonal = gamma */
+  double b[HF__ROS_MAX_STAGES], bhat[HF__ROS_MAX_STAGES];
+} hf__ros_tableau;
+
+extern const hf__ros_tableau hf__ros34pw2_tableau;
 
 struct hf_stepper {
   const hf__stepper_ops *ops;
@@ -46,8 +64,21 @@ struct hf_stepper {
   size_t max_steps;
   /* controller */
   double h_next, err_prev;
+  /* linearly implicit steppers (allocated on first use, n3 x n3 each) */
+  double *jac, *wmat, *lu, *w_y; /* dF/dx, W = M dF/dx, LU of I - h gamma W; y of W */
+  void *ipiv;                    /* lapack_int[n3] */
+  int have_w;                    /* W is valid for the configuration w_y */
+  /* Jacobian test hook: when set, W is computed from this instead of the
+   * analytic Jacobian (tests of the W-method property); never set by the API. */
+  int (*jac_override)(hf_stepper *st, const double *y, double *W, void *ctx);
+  void *jac_override_ctx;
+  /* the mobility cache: M(mob_y), reused while the configuration changes little */
+  double *mob_mat, *mob_y;
+  int have_mob;
+  int reuse;                     /* reuse policy on (1) or off (0) */
   /* statistics */
   size_t nsteps, nrejected, nforce, nmobility;
+  size_t njac, nlinsolve, nmatrix, nreuse;
   double last_dt;
   int stop_reason;
 };
@@ -70,6 +101,28 @@ int hf__is_recoverable(int status);
 /* Scaled RMS norm of e against tolerances at states y0, y1. */
 double hf__error_norm(const hf_stepper *st, const double *e, const double *y0, const double *y1);
 
-extern const hf__stepper_ops hf__euler_ops, hf__rk4_ops, hf__dopri5_ops;
+extern const hf__stepper_ops hf__euler_ops, hf__rk4_ops, hf__dopri5_ops, hf__ros34pw2_ops;
+
+/* ---- the mobility cache (lib/stepper/mobility_cache.c) ---- */
+
+/* Relative configuration change between y and the cached configuration c
+ * (both relative coordinates): the largest over bead pairs of
+ * max(|d - d_c| / s, |r/d - r_c/d_c|), with r the pair vector, d = |r| and
+ * s = min(d_c, gap_c) the distance scale (gap_c = d_c - 2a the surface gap; a
+ * for overlapping pairs). 0 for a single bead. */
+double hf__config_change(const hf_stepper *st, const double *y, const double *c);
+
+/* Thresholds of the reuse policy: velocities from the cached matrix while the
+ * change stays below hf__reuse_tol_rhs (= rtol), the matrix inside W below
+ * hf__reuse_tol_w (= max(rtol, 1e-2)); 0 when reuse is off. */
+double hf__reuse_tol_rhs(const hf_stepper *st);
+double hf__reuse_tol_w(const hf_stepper *st);
+
+/* Make the cached matrix valid for y within tol (recompute at y when the
+ * change exceeds tol, or always when tol < 0). */
+int hf__mobility_cache(hf_stepper *st, const double *y, double tol);
+
+/* Allocate the n3 x n3 work arrays of implicit steppers and the cache. */
+int hf__stepper_alloc_implicit(hf_stepper *st);
 
 #endif

@@ -44,6 +44,17 @@ int hf__potential_eval(const hf__potential *p, const hf_system *sys, const doubl
 int hf__system_forces_at(hf_system *sys, double t, const double *y, const double *origin,
                          double *xabs, double *f);
 
+/* Analytic Jacobian of one potential's forces dF/dx at x: adds into the dense
+ * row-major J (3M x 3M, may be NULL) and/or into Jv = (dF/dx) v (Jv and v may
+ * be NULL). Returns HF_OK or HF_EDOMAIN (message in err). lib/core/jacobian.c */
+int hf__potential_jacobian(const hf__potential *p, const hf_system *sys, const double *x,
+                           const double *v, double *J, double *Jv, hf__error *err);
+
+/* Jacobian of all potentials' forces (not the user callback) at x: J (dense,
+ * overwritten, may be NULL) and/or Jv = J v (overwritten, may be NULL). */
+int hf__system_jacobian_at(hf_system *sys, const double *x, const double *v, double *J,
+                           double *Jv);
+
 /* True when the potential cannot contribute (zero stiffness or force). */
 int hf__potential_is_inert(const hf__potential *p);
 

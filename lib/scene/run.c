@@ -205,9 +205,12 @@ int hf_scene_run(hf_scene *sc, const char *outdir, hf_progress_fn progress, void
     fprintf(info, "status = %d (%s)\nstop_reason = %s\nt_final = %.17g\n", rc, hf_strerror(rc),
             reasons[r >= 0 && r <= 3 ? r : 0], t);
     if (rc != HF_OK) fprintf(info, "message = %s\n", sc->err.msg);
-    fprintf(info, "steps = %zu\nrejected = %zu\nforce_evals = %zu\nmobility_evals = %zu\ncpu_seconds = %.3f\n",
+    fprintf(info,
+            "steps = %zu\nrejected = %zu\nforce_evals = %zu\nmobility_evals = %zu\nmobility_matrices = %zu\n"
+            "mobility_reuses = %zu\njacobian_evals = %zu\nlinear_solves = %zu\ncpu_seconds = %.3f\n",
             hf_stepper_num_steps(st), hf_stepper_num_rejected(st), hf_stepper_num_force_evals(st),
-            hf_stepper_num_mobility_evals(st), cpu);
+            hf_stepper_num_mobility_evals(st), hf_stepper_num_mobility_matrices(st), hf_stepper_num_mobility_reuses(st),
+            hf_stepper_num_jacobian_evals(st), hf_stepper_num_linear_solves(st), cpu);
     if (fclose(info) != 0 && rc == HF_OK) rc = hf__fail(&sc->err, HF_EIO, "write error in run.txt");
   } else if (rc == HF_OK) {
     rc = hf__fail(&sc->err, HF_EIO, "cannot write %s", path);

@@ -37,7 +37,7 @@ static const key_info keys[] = {
     {"mobility", K_NAME, OFF(mobility), "mobility model: multipole, rp or free"},
     {"order", K_ORDER, OFF(order), "multipole order L (1..16)"},
     {"lubrication", K_BOOL, OFF(lubrication), "lubrication correction of the multipole model (on/off)"},
-    {"stepper", K_NAME, OFF(stepper), "stepper: euler, rk4 or dopri5"},
+    {"stepper", K_NAME, OFF(stepper), "stepper: euler, rk4, dopri5 or ros34pw2"},
     {"rtol", K_NONNEG, OFF(rtol), "relative tolerance (adaptive steppers)"},
     {"atol", K_NONNEG, OFF(atol), "absolute tolerance (adaptive steppers, length)"},
     {"dt", K_NONNEG, OFF(dt), "fixed step, or first trial step of adaptive steppers (0: automatic)"},
@@ -79,7 +79,7 @@ static const key_info *find_key(const char *name) {
 
 static const char *const stretchings[] = {"fene", "harmonic", NULL};
 static const char *const mobilities[] = {"multipole", "rp", "rpy", "free", NULL};
-static const char *const steppers[] = {"euler", "rk4", "dopri5", NULL};
+static const char *const steppers[] = {"euler", "rk4", "dopri5", "ros34pw2", NULL};
 
 static const char *const *allowed_names(const key_info *k) {
   if (strcmp(k->name, "stretching") == 0) return stretchings;

@@ -73,6 +73,6 @@ static int dopri5_trial(hf_stepper *st, double t, const double *y, double h, dou
   return HF_OK;
 }
 
-const hf__stepper_ops hf__euler_ops = {"euler", 1, 0, euler_trial, 0};
-const hf__stepper_ops hf__rk4_ops = {"rk4", 4, 0, rk4_trial, 0};
-const hf__stepper_ops hf__dopri5_ops = {"dopri5", 5, 1, dopri5_trial, 1};
+const hf__stepper_ops hf__euler_ops = {"euler", 1, 0, euler_trial, 0, 0};
+const hf__stepper_ops hf__rk4_ops = {"rk4", 4, 0, rk4_trial, 0, 0};
+const hf__stepper_ops hf__dopri5_ops = {"dopri5", 5, 1, dopri5_trial, 1, 0};

@@ -3,6 +3,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <cblas.h>
+
 #include "internal/mobility_impl.h"
 #include "internal/stepper_impl.h"
 #include "internal/system_impl.h"
@@ -11,6 +13,7 @@ static const hf__stepper_ops *find_stepper(const char *name) {
   if (strcmp(name, "euler") == 0) return &hf__euler_ops;
   if (strcmp(name, "rk4") == 0) return &hf__rk4_ops;
   if (strcmp(name, "dopri5") == 0) return &hf__dopri5_ops;
+  if (strcmp(name, "ros34pw2") == 0) return &hf__ros34pw2_ops;
   return NULL;
 }
 
@@ -47,6 +50,12 @@ int hf_stepper_create(hf_stepper **out, const char *name, hf_system *sys, hf_mob
   st->atol = 1e-8;
   st->dt_min = 1e-12;
   st->dt_max = 0.0;
+  st->reuse = ops->implicit;
+  if (ops->implicit && hf__stepper_alloc_implicit(st) != HF_OK) {
+    free(buf);
+    free(st);
+    return HF_ENOMEM;
+  }
   *out = st;
   return HF_OK;
 }
@@ -54,6 +63,8 @@ int hf_stepper_create(hf_stepper **out, const char *name, hf_system *sys, hf_mob
 void hf_stepper_destroy(hf_stepper **st) {
   if (st == NULL || *st == NULL) return;
   free((*st)->y);
+  free((*st)->jac);
+  free((*st)->ipiv);
   free(*st);
   *st = NULL;
 }
@@ -116,6 +127,9 @@ int hf_stepper_reset(hf_stepper *st) {
   st->h_next = 0.0;
   st->err_prev = 0.0;
   st->nsteps = st->nrejected = st->nforce = st->nmobility = 0;
+  st->njac = st->nlinsolve = st->nmatrix = st->nreuse = 0;
+  st->have_w = 0;
+  st->have_mob = 0;
   st->last_dt = 0.0;
   st->stop_reason = HF_STOP_NONE;
   return HF_OK;
@@ -127,6 +141,23 @@ size_t hf_stepper_num_rejected(const hf_stepper *st) { return st ? st->nrejected
 size_t hf_stepper_num_force_evals(const hf_stepper *st) { return st ? st->nforce : 0; }
 size_t hf_stepper_num_mobility_evals(const hf_stepper *st) { return st ? st->nmobility : 0; }
 double hf_stepper_last_dt(const hf_stepper *st) { return st ? st->last_dt : 0.0; }
+size_t hf_stepper_num_jacobian_evals(const hf_stepper *st) { return st ? st->njac : 0; }
+size_t hf_stepper_num_linear_solves(const hf_stepper *st) { return st ? st->nlinsolve : 0; }
+size_t hf_stepper_num_mobility_matrices(const hf_stepper *st) { return st ? st->nmatrix : 0; }
+size_t hf_stepper_num_mobility_reuses(const hf_stepper *st) { return st ? st->nreuse : 0; }
+
+int hf_stepper_set_mobility_reuse(hf_stepper *st, int on) {
+  if (st == NULL) return HF_EINVAL;
+  if (on != 0 && on != 1) return hf__fail(&st->err, HF_EINVAL, "reuse must be 0 or 1 (got %d)", on);
+  if (!st->ops->implicit)
+    return hf__fail(&st->err, HF_ENOTSUP, "the %s stepper uses no mobility matrix", st->ops->name);
+  st->reuse = on;
+  st->have_mob = 0; /* start afresh either way */
+  st->have_w = 0;
+  return HF_OK;
+}
+
+int hf_stepper_mobility_reuse(const hf_stepper *st) { return st ? st->reuse : 0; }
 
 int hf__is_recoverable(int status) {
   return status == HF_EDOMAIN || status == HF_ESTEP || status == HF_ENUMERIC;
@@ -136,6 +167,19 @@ int hf__stepper_rhs(hf_stepper *st, double t, const double *y, double *dydt) {
   st->nforce++;
   int rc = hf__system_forces_at(st->sys, t, y, st->origin, st->xscratch, st->force);
   if (rc != HF_OK) return hf__propagate(&st->err, &st->sys->err);
+  if (st->ops->implicit && st->have_mob) {
+    /* velocities from the cached matrix: exact at its own configuration, and
+     * within the reuse tolerance when reuse is on */
+    const double ch = hf__config_change(st, y, st->mob_y);
+    if (ch == 0.0 || ch <= hf__reuse_tol_rhs(st)) {
+      st->nreuse++;
+      cblas_dgemv(CblasRowMajor, CblasNoTrans, (int)st->n3, (int)st->n3, 1.0, st->mob_mat,
+                  (int)st->n3, st->force, 1, 0.0, dydt, 1);
+      if (!hf__all_finite(dydt, st->n3))
+        return hf__fail(&st->err, HF_ENUMERIC, "velocities from the cached mobility are not finite");
+      return HF_OK;
+    }
+  }
   st->nmobility++;
   rc = hf_mobility_apply(st->mob, st->sys->nbeads, y, st->force, dydt);
   if (rc != HF_OK) {
@@ -188,6 +232,12 @@ int hf__stepper_sync(hf_stepper *st, double t) {
     st->have_k0 = 0;
   }
   if (!st->have_k0 || st->t_k0 != t) {
+    if (st->ops->implicit) {
+      /* the step needs the mobility matrix here (unless a nearby one is
+       * reused): evaluate it first, so that y' comes from it */
+      int rc = hf__mobility_cache(st, st->y, hf__reuse_tol_w(st));
+      if (rc != HF_OK) return rc;
+    }
     int rc = hf__stepper_rhs(st, t, st->y, st->k[0]);
     if (rc != HF_OK) return rc;
     st->have_k0 = 1;
@@ -257,12 +307,14 @@ int hf_stepper_step(hf_stepper *st, double *t, double t_max) {
   if (t == NULL || !isfinite(*t) || !isfinite(t_max))
     return hf__fail(&st->err, HF_EINVAL, "time and t_max must be finite");
   if (!(t_max > *t)) return hf__fail(&st->err, HF_EINVAL, "t_max (%.17g) must exceed t (%.17g)", t_max, *t);
+  /* messages that quote the previous one format from a copy (no aliasing) */
+  char prev[HF_ERRMSG_LEN];
   int rc = hf__stepper_sync(st, *t);
   if (rc != HF_OK) {
     /* a refused start state cannot be stepped from */
-    return hf__is_recoverable(rc) ? hf__fail(&st->err, rc, "cannot step from time %.17g: %s", *t,
-                                             st->err.msg)
-                                  : rc;
+    if (!hf__is_recoverable(rc)) return rc;
+    memcpy(prev, st->err.msg, sizeof prev);
+    return hf__fail(&st->err, rc, "cannot step from time %.17g: %s", *t, prev);
   }
   const double t0 = *t, span = t_max - t0;
   /* Land exactly on t_max when the step would reach it (or nearly). */
@@ -276,9 +328,10 @@ int hf_stepper_step(hf_stepper *st, double *t, double t_max) {
     double err;
     rc = st->ops->trial(st, t0, st->y, h, st->ynew, &err);
     if (rc != HF_OK) {
-      if (hf__is_recoverable(rc))
-        return hf__fail(&st->err, HF_ESTEP, "fixed step %.6g at t = %.17g refused: %s", h, t0,
-                        st->err.msg);
+      if (hf__is_recoverable(rc)) {
+        memcpy(prev, st->err.msg, sizeof prev);
+        return hf__fail(&st->err, HF_ESTEP, "fixed step %.6g at t = %.17g refused: %s", h, t0, prev);
+      }
       return rc;
     }
     if (!hf__all_finite(st->ynew, st->n3))
@@ -289,7 +342,7 @@ int hf_stepper_step(hf_stepper *st, double *t, double t_max) {
   }
   double h = st->h_next > 0.0 ? st->h_next : (st->dt > 0.0 ? st->dt : initial_step(st, t0, t_max));
   if (st->dt_max > 0.0) h = fmin(h, st->dt_max);
-  int rejected_before = 0;
+  int rejected_before = 0, refused = 0;
   for (size_t tries = 0;; tries++) {
     if (st->max_steps && tries >= st->max_steps)
       return hf__fail(&st->err, HF_ESTEP, "no acceptable step after %zu trials at t = %.17g", tries, t0);
@@ -299,13 +352,16 @@ int hf_stepper_step(hf_stepper *st, double *t, double t_max) {
       hh = span;
       last = 1;
     }
-    if (hh < st->dt_min && !last)
+    if (hh < st->dt_min && !last) {
+      memcpy(prev, st->err.msg, sizeof prev);
       return hf__fail(&st->err, HF_ESTEP, "step size %.3g fell below dt_min %.3g at t = %.17g%s%s",
-                      hh, st->dt_min, t0, st->err.msg[0] ? "; last refusal: " : "", st->err.msg);
+                      hh, st->dt_min, t0, refused ? "; last refusal: " : "", refused ? prev : "");
+    }
     double err = INFINITY;
     rc = st->ops->trial(st, t0, st->y, hh, st->ynew, &err);
     if (rc != HF_OK && !hf__is_recoverable(rc)) return rc;
     if (rc == HF_OK && !hf__all_finite(st->ynew, st->n3)) err = INFINITY;
+    if (rc != HF_OK) refused = 1;
     if (rc != HF_OK || !(err <= 1.0)) {
       st->nrejected++;
       rejected_before = 1;

@@ -1,0 +1,236 @@
+/* Analytic Jacobian of the potentials' forces, dF/dx = -d2U/dx2: dense
+ * (3M x 3M, row-major) and Jacobian-vector products.
+ *
+ * Stretching: U(l) per bond b = x_{n+1} - x_n, l = |b|, e = b/l. With
+ * phi = dU/dl and phi' = d2U/dl2 the Hessian with respect to b is
+ *   H_b = phi' e e^T + (phi / l) (I - e e^T),
+ * and the bond contributes -H_b to the diagonal blocks (n,n), (n+1,n+1) and
+ * +H_b to (n,n+1), (n+1,n). FENE: phi = k (l - l0)/(1 - eps^2),
+ * phi' = k (1 + eps^2)/(1 - eps^2)^2 with eps = (l - l0)/delta.
+ *
+ * Bending: U = C beta^2 at bead n, a = x_n - x_{n-1}, b = x_{n+1} - x_n,
+ * c = cos(beta). With g(c) = beta^2 (beta = arccos c):
+ *   g'(c) = -2 beta / sin(beta),  g''(c) = 2 (sin beta - beta cos beta) / sin^3 beta,
+ * both smooth at beta = 0 (limits -2 and 2/3; series below a threshold). With
+ * u_a = dc/da = (b^ - c a^)/|a| and u_b = dc/db = (a^ - c b^)/|b| (computed from
+ * cross products, accurate for nearly parallel bonds) the second derivatives of c are
+ *   c_aa = -(a^ u_a^T + u_a a^T + c P_a/|a|)/|a|,    P_a = I - a^ a^T,
+ *   c_ab = ((I - b^ b^T)/|b| - a^ u_b^T)/|a|,    c_ba = c_ab^T,
+ *   c_bb = -(b^ u_b^T + u_b b^T + c P_b/|b|)/|b|,
+ * and Hess(beta^2) over (a, b) is g'' (u u^T) + g' (c_xx). It is exact and
+ * finite at beta = 0; beta^2 has a conical point at beta = pi (not smooth). */
+#include <math.h>
+#include <string.h>
+
+#include "internal/system_impl.h"
+
+static inline double dot3(const double *a, const double *b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+static inline void cross3(const double *a, const double *b, double *out) {
+  out[0] = a[1] * b[2] - a[2] * b[1];
+  out[1] = a[2] * b[0] - a[0] * b[2];
+  out[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+/* 3x3 Hessian of a bond's energy with respect to its vector b (row-major). */
+static int bond_hessian(const hf__potential *p, const double *b, double *H, size_t fib,
+                        size_t n, hf__error *err) {
+  const int fene = p->kind == HF__POT_FENE;
+  const double k = p->p[0], l0 = p->p[1], delta = fene ? p->p[2] : 0.0;
+  const double l = sqrt(dot3(b, b));
+  double phi, dphi;
+  if (fene) {
+    const double e = (l - l0) / delta;
+    if (!(fabs(e) < 1.0))
+      return hf__fail(err, HF_EDOMAIN,
+                      "bond %zu-%zu of fiber %zu has length %.17g outside the "
+                      "finite-extension window (%.17g, %.17g)",
+                      n, n + 1, fib, l, l0 - delta, l0 + delta);
+    const double one_m = (1.0 - e) * (1.0 + e);
+    phi = k * (l - l0) / one_m;
+    dphi = k * (1.0 + e * e) / (one_m * one_m);
+  } else {
+    phi = k * (l - l0);
+    dphi = k;
+  }
+  if (!(l > 0.0)) return hf__fail(err, HF_EDOMAIN, "beads %zu and %zu of fiber %zu coincide", n, n + 1, fib);
+  const double e3[3] = {b[0] / l, b[1] / l, b[2] / l}, t = phi / l;
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++)
+      H[3 * i + j] = (dphi - t) * e3[i] * e3[j] + (i == j ? t : 0.0);
+  return HF_OK;
+}
+
+/* beta / sin(beta) and (sin beta - beta cos beta) / sin^3 beta, smooth at 0. */
+static void bend_factors(double beta, double s, double c, double *q, double *r) {
+  const double b2 = beta * beta;
+  *q = beta < 1e-4 ? 1.0 + b2 / 6.0 : beta / s;
+  /* series 1/3 + 2 b^2/15 + 2 b^4/63 (+ O(b^6)); the closed form cancels below 1e-2 */
+  *r = beta < 1e-2 ? 1.0 / 3.0 + b2 * (2.0 / 15.0 + b2 * (2.0 / 63.0)) : (s - beta * c) / (s * s * s);
+}
+
+/* 6x6 Hessian of beta^2 over (a, b) (row-major, a first). */
+static int bend_hessian(const double *a, const double *b, double *H, size_t fib, size_t n,
+                        hf__error *err) {
+  double w[3];
+  cross3(a, b, w);
+  const double la = sqrt(dot3(a, a)), lb = sqrt(dot3(b, b));
+  if (!(la > 0.0 && lb > 0.0))
+    return hf__fail(err, HF_EDOMAIN, "bead %zu of fiber %zu coincides with a neighbour", n, fib);
+  const double lalb = la * lb;
+  const double c = dot3(a, b) / lalb, s = sqrt(dot3(w, w)) / lalb;
+  const double beta = atan2(s, c);
+  double q, r;
+  bend_factors(beta, s, c, &q, &r);
+  const double g1 = -2.0 * q, g2 = 2.0 * r;
+  double ah[3], bh[3], wa[3], bw[3], ua[3], ub[3];
+  cross3(w, a, wa); /* (a x b) x a = b |a|^2 - a (a.b) */
+  cross3(b, w, bw); /* b x (a x b) = a |b|^2 - b (a.b) */
+  for (int i = 0; i < 3; i++) {
+    ah[i] = a[i] / la;
+    bh[i] = b[i] / lb;
+    ua[i] = wa[i] / (la * la * lalb); /* (b^ - c a^)/|a| */
+    ub[i] = bw[i] / (lb * lb * lalb); /* (a^ - c b^)/|b| */
+  }
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) {
+      const double id = i == j ? 1.0 : 0.0;
+      const double caa = -(ah[i] * ua[j] + ua[i] * ah[j] + c * (id - ah[i] * ah[j]) / la) / la;
+      const double cbb = -(bh[i] * ub[j] + ub[i] * bh[j] + c * (id - bh[i] * bh[j]) / lb) / lb;
+      const double cab = ((id - bh[i] * bh[j]) / lb - ah[i] * ub[j]) / la;
+      H[6 * i + j] = g2 * ua[i] * ua[j] + g1 * caa;
+      H[6 * (i + 3) + j + 3] = g2 * ub[i] * ub[j] + g1 * cbb;
+      H[6 * i + j + 3] = g2 * ua[i] * ub[j] + g1 * cab;
+      H[6 * (j + 3) + i] = H[6 * i + j + 3];
+    }
+  return HF_OK;
+}
+
+/* J[p, q] += s * B (3x3 block of bead p, bead q), ld = row stride. */
+static void add_block(double *J, size_t ld, size_t p, size_t q, double s, const double *B,
+                      size_t bstride) {
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) J[(3 * p + i) * ld + 3 * q + j] += s * B[i * bstride + j];
+}
+
+static void mat3_vec(const double *H, size_t stride, const double *v, double *out) {
+  for (int i = 0; i < 3; i++) out[i] = H[i * stride] * v[0] + H[i * stride + 1] * v[1] + H[i * stride + 2] * v[2];
+}
+
+/* One potential's contribution to J (dense, ld = 3M) and/or Jv (either may be NULL). */
+int hf__potential_jacobian(const hf__potential *p, const hf_system *sys, const double *x,
+                           const double *v, double *J, double *Jv, hf__error *err) {
+  if (hf__potential_is_inert(p)) return HF_OK;
+  const size_t ld = 3 * sys->nbeads;
+  switch (p->kind) {
+  case HF__POT_CONSTANT_FORCE:
+    return HF_OK; /* position-independent */
+  case HF__POT_FENE:
+  case HF__POT_HARMONIC:
+    for (size_t fib = 0; fib < sys->nfibers; fib++) {
+      const size_t first = sys->fiber_off[fib];
+      for (size_t n = first; n + 1 < sys->fiber_off[fib + 1]; n++) {
+        const double b[3] = {x[3 * n + 3] - x[3 * n], x[3 * n + 4] - x[3 * n + 1], x[3 * n + 5] - x[3 * n + 2]};
+        double H[9] = {0};
+        int rc = bond_hessian(p, b, H, fib, n - first, err);
+        if (rc != HF_OK) return rc;
+        if (J != NULL) {
+          add_block(J, ld, n, n, -1.0, H, 3);
+          add_block(J, ld, n + 1, n + 1, -1.0, H, 3);
+          add_block(J, ld, n, n + 1, 1.0, H, 3);
+          add_block(J, ld, n + 1, n, 1.0, H, 3);
+        }
+        if (Jv != NULL) {
+          const double d[3] = {v[3 * n + 3] - v[3 * n], v[3 * n + 4] - v[3 * n + 1], v[3 * n + 5] - v[3 * n + 2]};
+          double hd[3];
+          mat3_vec(H, 3, d, hd);
+          for (int i = 0; i < 3; i++) {
+            Jv[3 * n + i] += hd[i];
+            Jv[3 * n + 3 + i] -= hd[i];
+          }
+        }
+      }
+    }
+    return HF_OK;
+  case HF__POT_BENDING: {
+    const double C = p->p[0] / (2.0 * p->p[1]);
+    for (size_t fib = 0; fib < sys->nfibers; fib++) {
+      const size_t first = sys->fiber_off[fib], last = sys->fiber_off[fib + 1];
+      for (size_t n = first + 1; n + 1 < last; n++) {
+        double a[3], b[3], H[36] = {0};
+        for (int i = 0; i < 3; i++) {
+          a[i] = x[3 * n + i] - x[3 * (n - 1) + i];
+          b[i] = x[3 * (n + 1) + i] - x[3 * n + i];
+        }
+        int rc = bend_hessian(a, b, H, fib, n - first, err);
+        if (rc != HF_OK) return rc;
+        /* a = x_n - x_{n-1}, b = x_{n+1} - x_n: coefficients of beads n-1, n, n+1 */
+        static const double Da[3] = {-1.0, 1.0, 0.0}, Db[3] = {0.0, -1.0, 1.0};
+        if (J != NULL) {
+          for (int P = 0; P < 3; P++)
+            for (int Q = 0; Q < 3; Q++) {
+              double blk[9];
+              for (int i = 0; i < 3; i++)
+                for (int j = 0; j < 3; j++)
+                  blk[3 * i + j] = Da[P] * Da[Q] * H[6 * i + j] + Da[P] * Db[Q] * H[6 * i + j + 3] +
+                                   Db[P] * Da[Q] * H[6 * (i + 3) + j] +
+                                   Db[P] * Db[Q] * H[6 * (i + 3) + j + 3];
+              add_block(J, ld, n - 1 + (size_t)P, n - 1 + (size_t)Q, -C, blk, 3);
+            }
+        }
+        if (Jv != NULL) {
+          double da[3], db[3], ha[3], hb[3], t[3];
+          for (int i = 0; i < 3; i++) {
+            da[i] = v[3 * n + i] - v[3 * (n - 1) + i];
+            db[i] = v[3 * (n + 1) + i] - v[3 * n + i];
+          }
+          mat3_vec(H, 6, da, ha);
+          mat3_vec(H + 3, 6, db, t);
+          for (int i = 0; i < 3; i++) ha[i] += t[i];
+          mat3_vec(H + 18, 6, da, hb);
+          mat3_vec(H + 21, 6, db, t);
+          for (int i = 0; i < 3; i++) hb[i] += t[i];
+          for (int i = 0; i < 3; i++) {
+            Jv[3 * (n - 1) + i] -= -C * ha[i];
+            Jv[3 * n + i] -= C * (ha[i] - hb[i]);
+            Jv[3 * (n + 1) + i] -= C * hb[i];
+          }
+        }
+      }
+    }
+    return HF_OK;
+  }
+  }
+  return hf__fail(err, HF_EINVAL, "unknown potential kind %d", (int)p->kind);
+}
+
+int hf__system_jacobian_at(hf_system *sys, const double *x, const double *v, double *J,
+                           double *Jv) {
+  const size_t n3 = 3 * sys->nbeads;
+  if (n3 == 0) return HF_OK;
+  if (!hf__all_finite(x, n3)) return hf__fail(&sys->err, HF_EDOMAIN, "positions are not finite");
+  if (J != NULL) memset(J, 0, n3 * n3 * sizeof *J);
+  if (Jv != NULL) memset(Jv, 0, n3 * sizeof *Jv);
+  for (size_t i = 0; i < sys->npot; i++) {
+    int rc = hf__potential_jacobian(&sys->pot[i], sys, x, v, J, Jv, &sys->err);
+    if (rc != HF_OK) return rc;
+  }
+  if ((J != NULL && !hf__all_finite(J, n3 * n3)) || (Jv != NULL && !hf__all_finite(Jv, n3)))
+    return hf__fail(&sys->err, HF_EDOMAIN, "the force Jacobian is not finite");
+  return HF_OK;
+}
+
+int hf_system_force_jacobian(hf_system *sys, const double *x, double *J) {
+  if (sys == NULL) return HF_EINVAL;
+  if (J == NULL) return hf__fail(&sys->err, HF_EINVAL, "Jacobian array is NULL");
+  return hf__system_jacobian_at(sys, x ? x : sys->x, NULL, J, NULL);
+}
+
+int hf_system_force_jvp(hf_system *sys, const double *x, const double *v, double *Jv) {
+  if (sys == NULL) return HF_EINVAL;
+  if (v == NULL || Jv == NULL) return hf__fail(&sys->err, HF_EINVAL, "vector array is NULL");
+  if (v == Jv) return hf__fail(&sys->err, HF_EINVAL, "Jv must not alias v");
+  if (!hf__all_finite(v, 3 * sys->nbeads)) return hf__fail(&sys->err, HF_EINVAL, "v must be finite");
+  return hf__system_jacobian_at(sys, x ? x : sys->x, v, NULL, Jv);
+}

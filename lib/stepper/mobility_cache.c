@@ -1,0 +1,98 @@
+/* The mobility cache of implicit steppers: the dense mobility matrix at a
+ * configuration, reused while the configuration changes little (docs/steppers.md). */
+#include <limits.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <lapacke.h>
+
+#include "internal/mobility_impl.h"
+#include "internal/stepper_impl.h"
+#include "internal/system_impl.h"
+
+/* The W matrix tolerates a stale mobility (W-method): 1 % relative change. */
+#define HF__REUSE_W_FLOOR 1e-2
+
+int hf__stepper_alloc_implicit(hf_stepper *st) {
+  if (st->jac != NULL) return HF_OK;
+  const size_t n3 = st->n3;
+  /* 4 n3^2 + 2 n3 doubles; BLAS and LAPACK take int dimensions */
+  if (n3 > (size_t)INT_MAX || n3 > SIZE_MAX / sizeof(double) / 5 / n3)
+    return hf__fail(&st->err, HF_ENOMEM, "system too large for a dense Jacobian (%zu beads)", n3 / 3);
+  double *buf = malloc((4 * n3 * n3 + 2 * n3) * sizeof *buf);
+  lapack_int *ipiv = malloc(n3 * sizeof *ipiv);
+  if (buf == NULL || ipiv == NULL) {
+    free(buf);
+    free(ipiv);
+    return hf__fail(&st->err, HF_ENOMEM, "cannot allocate the %zu x %zu Jacobian work arrays", n3, n3);
+  }
+  st->jac = buf;
+  st->wmat = buf + n3 * n3;
+  st->lu = buf + 2 * n3 * n3;
+  st->mob_mat = buf + 3 * n3 * n3;
+  st->w_y = buf + 4 * n3 * n3;
+  st->mob_y = st->w_y + n3;
+  st->ipiv = ipiv;
+  st->have_w = 0;
+  st->have_mob = 0;
+  return HF_OK;
+}
+
+double hf__config_change(const hf_stepper *st, const double *y, const double *c) {
+  const size_t n = st->n3 / 3;
+  const double a = st->sys->radius;
+  double worst = 0.0;
+  for (size_t i = 0; i < n; i++)
+    for (size_t j = i + 1; j < n; j++) {
+      double r[3], rc[3];
+      for (int k = 0; k < 3; k++) {
+        r[k] = y[3 * i + k] - y[3 * j + k];
+        rc[k] = c[3 * i + k] - c[3 * j + k];
+      }
+      const double d = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+      const double dc = sqrt(rc[0] * rc[0] + rc[1] * rc[1] + rc[2] * rc[2]);
+      if (!(d > 0.0 && dc > 0.0)) {
+        if (d != dc) return INFINITY;
+        continue;
+      }
+      const double gap = dc - 2.0 * a;
+      double s = gap > 0.0 ? fmin(dc, gap) : a; /* overlapping pairs (rp): scale a */
+      s = fmax(s, 1e-12 * a);
+      double dir = 0.0;
+      for (int k = 0; k < 3; k++) {
+        const double q = r[k] / d - rc[k] / dc;
+        dir += q * q;
+      }
+      const double ch = fmax(fabs(d - dc) / s, sqrt(dir));
+      if (!(ch <= worst)) worst = ch; /* NaN propagates as "changed" */
+    }
+  return isnan(worst) ? INFINITY : worst;
+}
+
+double hf__reuse_tol_rhs(const hf_stepper *st) { return st->reuse ? st->rtol : 0.0; }
+double hf__reuse_tol_w(const hf_stepper *st) {
+  return st->reuse ? fmax(st->rtol, HF__REUSE_W_FLOOR) : 0.0;
+}
+
+int hf__mobility_cache(hf_stepper *st, const double *y, double tol) {
+  int rc = hf__stepper_alloc_implicit(st);
+  if (rc != HF_OK) return rc;
+  if (st->have_mob && tol >= 0.0) {
+    const double ch = hf__config_change(st, y, st->mob_y);
+    if (ch == 0.0 || ch <= tol) return HF_OK;
+  }
+  st->nmobility++;
+  st->nmatrix++;
+  rc = hf_mobility_matrix(st->mob, st->n3 / 3, y, st->mob_mat);
+  if (rc != HF_OK) {
+    st->have_mob = 0;
+    hf__propagate(&st->err, &st->mob->err);
+    return rc == HF_EINVAL ? hf__fail(&st->err, HF_EDOMAIN, "%s", st->mob->err.msg) : rc;
+  }
+  memcpy(st->mob_y, y, st->n3 * sizeof *y);
+  st->have_mob = 1;
+  st->have_w = 0;
+  return HF_OK;
+}

@@ -1,0 +1,6 @@
+# Sources of the stiff stepper and the force Jacobian (owned with lib/stepper).
+list(APPEND HF_SOURCES
+  core/jacobian.c
+  stepper/rosenbrock.c
+  stepper/mobility_cache.c
+)
