@@ -1,6 +1,7 @@
 /* The public multipole evaluator: Stokes limits, the exact two-sphere functions
  * with lubrication, the RPY limit at L = 1, the C1/C5 tables, touching doublets,
  * symmetry, positive definiteness, invariance, continuity at the cut-off, errors. */
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -280,6 +281,61 @@ static void test_continuity_at_cutoff(void **state) {
   hf_mobility_destroy(&m);
 }
 
+/* Invert an SPD matrix in place (Gauss-Jordan without pivoting is fine for SPD). */
+static void spd_inverse(double *A, int n) {
+  for (int k = 0; k < n; k++) {
+    const double p = A[k * n + k];
+    A[k * n + k] = 1.0;
+    for (int j = 0; j < n; j++) A[k * n + j] /= p;
+    for (int i = 0; i < n; i++)
+      if (i != k) {
+        const double f = A[i * n + k];
+        A[i * n + k] = 0.0;
+        for (int j = 0; j < n; j++) A[i * n + j] -= f * A[k * n + j];
+      }
+  }
+}
+
+/* multipole-checks C6: HYDROLIB's example, a rigid chain of 6 touching spheres at
+ * L = 3 with lubrication, rigid-body friction about the centre, eta = 1/(4 pi), a = 1.
+ * HYDROLIB corrects nearest neighbours only (r_c = 3a); we correct every pair
+ * within our tolerance-chosen cut-off (8.05 a at L = 3), so agreement is expected to
+ * the size of the correction beyond 3a (~1e-4 relative), not to round-off. */
+static void test_rigid_chain_hydrolib(void **state) {
+  (void)state;
+  hf_mobility *m = make(3, 1, 1.0, 1.0 / (4 * T_PI));
+  const int n = 6, N = 36;
+  double x[18] = {0}, G[36 * 36];
+  for (int i = 0; i < n; i++) x[3 * i] = i * (2.0 + 1e-6);
+  assert_int_equal(hf_mobility_grand_matrix(m, (size_t)n, x, G), HF_OK);
+  spd_inverse(G, N); /* grand friction */
+  const double c = 2.5 * (2.0 + 1e-6);
+  /* K: rigid (V, W) -> bead (U_i, Omega_i), U_i = V + W x (r_i - c) */
+  double K[36 * 6] = {0};
+  for (int i = 0; i < n; i++) {
+    const double r[3] = {x[3 * i] - c, 0, 0};
+    for (int a = 0; a < 3; a++) {
+      K[(6 * i + a) * 6 + a] = 1.0;
+      K[(6 * i + 3 + a) * 6 + 3 + a] = 1.0;
+    }
+    /* W x r: column 3+b of row a is eps_{a b k} r_k */
+    K[(6 * i + 1) * 6 + 5] = r[0];  /* (W x r)_y = W_z r_x */
+    K[(6 * i + 2) * 6 + 4] = -r[0]; /* (W x r)_z = -W_y r_x */
+  }
+  double R[36] = {0};
+  for (int p = 0; p < 6; p++)
+    for (int q = 0; q < 6; q++)
+      for (int i = 0; i < N; i++)
+        for (int j = 0; j < N; j++) R[p * 6 + q] += K[i * 6 + p] * G[i * N + j] * K[j * 6 + q];
+  const double hydrolib[4] = {3.288792419691321, 4.296910545080898, 9.912899454371797, 94.71505251108327};
+  const double ours[4] = {R[0], R[7], R[21], R[28]};
+  if (getenv("HF_TEST_VERBOSE")) printf("rigid chain: %.9g %.9g %.9g %.9g\n", ours[0], ours[1], ours[2], ours[3]);
+  for (int k = 0; k < 4; k++)
+    if (!(fabs(ours[k] - hydrolib[k]) <= 3e-4 * hydrolib[k]))
+      fail_msg("rigid chain entry %d: %.9g vs HYDROLIB %.9g", k, ours[k], hydrolib[k]);
+  hf_mobility_destroy(&m);
+}
+
 static void test_errors(void **state) {
   (void)state;
   hf_mobility *m = make(3, 1, 0.5, 1.0), *rp;
@@ -319,6 +375,7 @@ int main(void) {
       cmocka_unit_test(test_three_spheres_c5),
       cmocka_unit_test(test_symmetry_definiteness_invariance),
       cmocka_unit_test(test_continuity_at_cutoff),
+      cmocka_unit_test(test_rigid_chain_hydrolib),
       cmocka_unit_test(test_errors),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
