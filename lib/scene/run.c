@@ -165,6 +165,8 @@ int hf_scene_run(hf_scene *sc, const char *outdir, hf_progress_fn progress, void
     rc = hf__fail(&sc->err, HF_EIO, "cannot write %s: %s", path, strerror(errno));
     goto done;
   }
+  /* whole rows only: a run killed from outside keeps every row it wrote */
+  setvbuf(ctx.csv, NULL, _IOLBF, 0);
   write_header(ctx.csv, hf_system_num_fibers(sys));
   if (sc->p.trajectory) {
     ctx.xyz = open_in(outdir, "trajectory.xyz", path, sizeof path);
