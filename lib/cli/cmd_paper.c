@@ -337,7 +337,6 @@ static void s2_conventions(const char *out) {
       {"x and y of the offset swapped", "fiber 4 0 0 0 105 0", "fiber 4 3.3 0.6 0.05 119 -45"},
       {"offset negated (fiber 1 minus fiber 2)", "fiber 4 0 0 0 105 0", "fiber 4 -0.6 -3.3 -0.05 119 -45"},
       {"theta2 = 180 - 119", "fiber 4 0 0 0 105 0", "fiber 4 0.6 3.3 0.05 61 -45"},
-      {"phi measured from y (phi1 = 90, phi2 = 45)", "fiber 4 0 0 0 105 90", "fiber 4 0.6 3.3 0.05 119 45"},
   };
   /* the scene's material and settings without its fibers */
   char base[4096];
@@ -383,6 +382,7 @@ static void s2_conventions(const char *out) {
     fprintf(md, "| %s | %.2f | %.0f | %.2f | %.2f | %.0f |\n", vars[v].label, m, t_at, col_at(&c, "dZ", 600),
             col_at(&c, "dZ", 1100), fall);
     free(c.v);
+    fflush(md);
     fprintf(stderr, "paper: S2 reading %zu done\n", v);
   }
   fclose(md);
@@ -687,9 +687,9 @@ int cmd_paper(int argc, char **argv) {
             "**S2's vertical excursion** is not there as printed: max |dZ| = %.2f d, not about 3 d (the same\n"
             "happens under Rotne-Prager, and in an independent run with another multipole code). s2_readings.md\n"
             "runs S2 under other readings of the printed initial condition (sign of phi, swapped or negated\n"
-            "offsets, theta measured from -z): readings with phi2 = +45 deg or phi measured from y give\n"
-            "excursions of 2-3 d near t ~ 600 tau, so a sign or axis convention of phi in the printed table\n"
-            "is the likely cause; we keep the printed values as the scene and report both.\n\n"
+            "offsets, theta2 measured from -z): see that page for which reading shows an excursion of\n"
+            "2-3 d near t ~ 600 tau (a sign convention of phi being the suspect); we keep the printed\n"
+            "values as the scene and report both.\n\n"
             "**Contact times** of S1, S2 and S4 come out 10-19%% earlier than the paper's (S1: %.0f tau against\n"
             "about 20000), exactly as in the independent run with another multipole code quoted in the issue.\n"
             "They are converged in the tolerance to 1e-2 tau (convergence.md: rtol 1e-7 ... 1e-9). We cannot\n"
