@@ -361,6 +361,8 @@ static void s2_conventions(const char *out) {
               "~1100 tau. Short runs (multipole L = 3 with lubrication) of the printed condition and of\n"
               "readings with another sign or angle convention:\n\n"
               "| reading | max abs(dZ) (d) | at t (tau) | dZ(600) | dZ(1100) | fall 250 d (tau) |\n|---|---|---|---|---|---|\n");
+  int best = -1;
+  double best_score = INFINITY, best_m = NAN, best_t = NAN, best_z = NAN;
   for (size_t v = 0; v < sizeof vars / sizeof vars[0]; v++) {
     char text[4600], dir[4096], path[4200];
     snprintf(text, sizeof text, "%s%s\n%s\n", base, vars[v].f1, vars[v].f2);
@@ -379,12 +381,29 @@ static void s2_conventions(const char *out) {
     const double fall = fall_time(&c, 250.0);
     double t_at;
     const double m = col_max(&c, "dZ", 1, fall, &t_at);
+    const double z1100 = col_at(&c, "dZ", 1100);
     fprintf(md, "| %s | %.2f | %.0f | %.2f | %.2f | %.0f |\n", vars[v].label, m, t_at, col_at(&c, "dZ", 600),
-            col_at(&c, "dZ", 1100), fall);
+            z1100, fall);
+    /* the paper's description: a maximum of ~3 d near 600 tau, back to ~0 at 1100 tau */
+    const double score = fabs(t_at - 600.0) / 600.0 + fabs(z1100) / fmax(m, 1e-9) + fabs(m - 3.0) / 3.0;
+    if (score < best_score) {
+      best_score = score;
+      best = (int)v;
+      best_m = m;
+      best_t = t_at;
+      best_z = z1100;
+    }
     free(c.v);
     fflush(md);
     fprintf(stderr, "paper: S2 reading %zu done\n", v);
   }
+  if (best >= 0)
+    fprintf(md,
+            "\nThe reading closest to the paper's description (maximum near 600 tau, back to ~0 at 1100 tau, about\n"
+            "3 d) is **%s**: max |dZ| = %.2f d at t = %.0f tau, dZ(1100) = %.2f d. The printed condition\n"
+            "(first row) peaks early at about 1 d and does not return. We keep the printed values as the\n"
+            "scene S2 and report this as evidence that the printed table may carry a different convention.\n",
+            vars[best].label, best_m, best_t, best_z);
   fclose(md);
 }
 
