@@ -220,12 +220,12 @@ static void paper_figures(const char *out, const double fall[4], int have_long) 
                   "set datafile separator whitespace\n"
                   "set terminal pngcairo size 900,1100 noenhanced font ',11'\nset output 'snapshots_%s.png'\n"
                   "set multiplot layout 1,2 title '%s: every 68 tau over the first 250 d (the two fibers in two colours)'\n"
-                  "set size ratio -1\nunset key\n"
+                  "unset key\n"
                   "set xlabel 'x / d'\nset ylabel 'z / d'\nset title 'front (xz)'\n"
                   "plot 'short/%s/snapshots.dat' u 2:4:(column(1)) w lp lc var pt 7 ps 0.4 dt 1\n"
                   "set xlabel 'y / d'\nset title 'side (yz)'\n"
                   "plot 'short/%s/snapshots.dat' u 3:4:(column(1)) w lp lc var pt 7 ps 0.4\n"
-                  "unset multiplot\nset size noratio\nset key\nset datafile separator ','\n"
+                  "unset multiplot\nset key\nset title ''\nset datafile separator ','\n"
                   "set terminal pngcairo size 1400,450 noenhanced font ',11'\n",
                   scene_names[k], scene_names[k], scene_names[k], scene_names[k]);
   if (have_long)
