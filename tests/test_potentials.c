@@ -306,6 +306,64 @@ static void test_user_callback(void **state) {
   hf_system_destroy(&sys);
 }
 
+/* Contact repulsion between fibers: forces against finite differences of the
+ * energy, the force at contact, no force within a fiber, Jacobian against
+ * finite differences of the forces. */
+static void test_contact_repulsion(void **state) {
+  (void)state;
+  hf_system *sys;
+  hf_system_create(&sys); /* radius 0.5 */
+  const double c1[3] = {0, 0, 0}, c2[3] = {0.1, 0.3, 1.004};
+  hf_system_add_straight_fiber(sys, c1, 1.5, 0.2, 3, 1.01);
+  hf_system_add_straight_fiber(sys, c2, 1.6, -0.3, 3, 1.01);
+  assert_int_equal(hf_system_add_contact_repulsion(sys, 1.0, 0.01), HF_OK);
+  assert_int_equal(hf_system_add_contact_repulsion(sys, -1.0, 0.01), HF_EINVAL);
+  assert_int_equal(hf_system_add_contact_repulsion(sys, 1.0, 0.0), HF_EINVAL);
+  double x[18];
+  memcpy(x, hf_system_positions(sys), sizeof x);
+  double fm;
+  const double err = max_fd_error(sys, x, 1e-8, &fm);
+  assert_true(fm > 0.1);
+  if (!(err <= 1e-5 * fm)) fail_msg("repulsion: fd error %.3g, max force %.3g", err, fm);
+  /* Jacobian vs central differences of the forces */
+  double J[324], fp[18], fmn[18], xx[18];
+  assert_int_equal(hf_system_force_jacobian(sys, x, J), HF_OK);
+  double jerr = 0, jmax = 0;
+  for (int q = 0; q < 18; q++) {
+    memcpy(xx, x, sizeof xx);
+    xx[q] += 1e-7;
+    hf_system_forces(sys, 0, xx, fp);
+    xx[q] -= 2e-7;
+    hf_system_forces(sys, 0, xx, fmn);
+    for (int r = 0; r < 18; r++) {
+      const double fd = (fp[r] - fmn[r]) / 2e-7;
+      jerr = fmax(jerr, fabs(fd - J[r * 18 + q]));
+      jmax = fmax(jmax, fabs(fd));
+    }
+  }
+  if (!(jerr <= 1e-5 * jmax)) fail_msg("repulsion Jacobian: fd error %.3g of %.3g", jerr, jmax);
+  hf_system_destroy(&sys);
+  /* two single beads at contact + g: force F0 exp(-g/lambda) along the line */
+  hf_system_create(&sys);
+  const double a[3] = {0, 0, 0}, b[3] = {0, 0, 1.003};
+  hf_system_add_fiber(sys, 1, a);
+  hf_system_add_fiber(sys, 1, b);
+  hf_system_add_contact_repulsion(sys, 2.0, 0.01);
+  double f[6];
+  hf_system_forces(sys, 0, NULL, f);
+  assert_close(f[5], 2.0 * exp(-0.3), 1e-12);
+  assert_close(f[2], -2.0 * exp(-0.3), 1e-12);
+  hf_system_destroy(&sys);
+  /* beads of the same fiber do not repel */
+  hf_system_create(&sys);
+  const double chain[6] = {0, 0, 0, 0, 0, 1.001};
+  hf_system_add_fiber(sys, 2, chain);
+  hf_system_add_contact_repulsion(sys, 2.0, 0.01);
+  hf_system_forces(sys, 0, NULL, f);
+  for (int i = 0; i < 6; i++) assert_true(f[i] == 0.0);
+  hf_system_destroy(&sys);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_fene_forces_fd),        cmocka_unit_test(test_fene_is_harmonic_near_rest),
@@ -313,6 +371,7 @@ int main(void) {
       cmocka_unit_test(test_harmonic_forces_fd),    cmocka_unit_test(test_bending_forces_fd),
       cmocka_unit_test(test_bending_straight_chain), cmocka_unit_test(test_rigid_motion_invariance),
       cmocka_unit_test(test_constant_force_and_list), cmocka_unit_test(test_user_callback),
+      cmocka_unit_test(test_contact_repulsion),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

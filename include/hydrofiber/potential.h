@@ -53,6 +53,19 @@ HF_API int hf_system_add_bending(hf_system *sys, double A, double l0);
  */
 HF_API int hf_system_add_constant_force(hf_system *sys, const double *force);
 
+/**
+ * @brief Add a short-range repulsion between beads of DIFFERENT fibers:
+ *   U = F0 lambda sum exp(-(r - 2a)/lambda)   (r: centre distance, a: bead radius),
+ * i.e. a force F0 at contact decaying over the range lambda (pairs farther than
+ * 40 lambda from contact are skipped). Off unless added: the paper's model has
+ * none, and nothing but lubrication keeps beads of different fibers apart there.
+ * It keeps the gap of a fiber resting on another finite (about lambda ln(F0/F)
+ * under a load F), so long runs do not grind.
+ * @param force  F0 >= 0 (force), e.g. the weight of one fiber
+ * @param range  lambda > 0 (length), e.g. 0.01 d
+ */
+HF_API int hf_system_add_contact_repulsion(hf_system *sys, double force, double range);
+
 /** @brief Number of potentials in the system's list. */
 HF_API size_t hf_system_num_potentials(const hf_system *sys);
 

@@ -153,6 +153,43 @@ int hf__potential_jacobian(const hf__potential *p, const hf_system *sys, const d
       }
     }
     return HF_OK;
+  case HF__POT_REPULSION: {
+    /* pair potential U(r) = F0 lambda exp(-(r - 2a)/lambda): Hessian in d = x_i - x_j
+     * H = U'' rr + (U'/r)(I - rr), and J_ii = J_jj = -H, J_ij = J_ji = +H */
+    const double F0 = p->p[0], lam = p->p[1], dia = 2.0 * sys->radius;
+    const double reach = dia + HF__REPULSION_REACH * lam;
+    for (size_t fa = 0; fa < sys->nfibers; fa++)
+      for (size_t fb = fa + 1; fb < sys->nfibers; fb++)
+        for (size_t i = sys->fiber_off[fa]; i < sys->fiber_off[fa + 1]; i++)
+          for (size_t j = sys->fiber_off[fb]; j < sys->fiber_off[fb + 1]; j++) {
+            const double d[3] = {x[3 * i] - x[3 * j], x[3 * i + 1] - x[3 * j + 1], x[3 * i + 2] - x[3 * j + 2]};
+            const double r = sqrt(dot3(d, d));
+            if (r >= reach || !(r > 0.0)) continue;
+            const double e = exp(-(r - dia) / lam), u1 = -F0 * e, u2 = F0 * e / lam;
+            double H[9];
+            for (int a = 0; a < 3; a++)
+              for (int b = 0; b < 3; b++) {
+                const double rr = d[a] * d[b] / (r * r);
+                H[3 * a + b] = u2 * rr + (u1 / r) * ((a == b) - rr);
+              }
+            if (J != NULL) {
+              add_block(J, ld, i, i, -1.0, H, 3);
+              add_block(J, ld, j, j, -1.0, H, 3);
+              add_block(J, ld, i, j, 1.0, H, 3);
+              add_block(J, ld, j, i, 1.0, H, 3);
+            }
+            if (Jv != NULL) {
+              const double dv[3] = {v[3 * i] - v[3 * j], v[3 * i + 1] - v[3 * j + 1], v[3 * i + 2] - v[3 * j + 2]};
+              double hd[3];
+              mat3_vec(H, 3, dv, hd);
+              for (int a = 0; a < 3; a++) {
+                Jv[3 * i + a] -= hd[a];
+                Jv[3 * j + a] += hd[a];
+              }
+            }
+          }
+    return HF_OK;
+  }
   case HF__POT_BENDING: {
     const double C = p->p[0] / (2.0 * p->p[1]);
     for (size_t fib = 0; fib < sys->nfibers; fib++) {

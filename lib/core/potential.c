@@ -26,6 +26,8 @@ int hf__potential_is_inert(const hf__potential *p) {
     return p->p[0] == 0.0;
   case HF__POT_CONSTANT_FORCE:
     return p->p[0] == 0.0 && p->p[1] == 0.0 && p->p[2] == 0.0;
+  case HF__POT_REPULSION:
+    return p->p[0] == 0.0;
   }
   return 1;
 }
@@ -134,6 +136,34 @@ static int eval_constant(const hf__potential *p, const hf_system *sys, const dou
   return HF_OK;
 }
 
+/* Short-range repulsion between beads of different fibers:
+ * U = F0 lambda sum exp(-(r - 2a)/lambda) over pairs in different fibers, so
+ * the force at contact is F0 and it decays over lambda. */
+static int eval_repulsion(const hf__potential *p, const hf_system *sys, const double *x, double *f,
+                          double *U) {
+  const double F0 = p->p[0], lam = p->p[1], dia = 2.0 * sys->radius;
+  const double reach = dia + HF__REPULSION_REACH * lam;
+  double energy = 0.0;
+  for (size_t fa = 0; fa < sys->nfibers; fa++)
+    for (size_t fb = fa + 1; fb < sys->nfibers; fb++)
+      for (size_t i = sys->fiber_off[fa]; i < sys->fiber_off[fa + 1]; i++)
+        for (size_t j = sys->fiber_off[fb]; j < sys->fiber_off[fb + 1]; j++) {
+          double d[3];
+          sub3(x + 3 * i, x + 3 * j, d);
+          const double r2 = dot3(d, d);
+          if (r2 >= reach * reach) continue;
+          const double r = sqrt(r2), e = exp(-(r - dia) / lam);
+          energy += F0 * lam * e;
+          if (f != NULL && r > 0.0)
+            for (int a = 0; a < 3; a++) {
+              f[3 * i + a] += F0 * e * d[a] / r;
+              f[3 * j + a] -= F0 * e * d[a] / r;
+            }
+        }
+  if (U != NULL) *U += energy;
+  return HF_OK;
+}
+
 int hf__potential_eval(const hf__potential *p, const hf_system *sys, const double *x,
                        double *f, double *U, hf__error *err) {
   if (hf__potential_is_inert(p)) return HF_OK;
@@ -145,6 +175,8 @@ int hf__potential_eval(const hf__potential *p, const hf_system *sys, const doubl
     return eval_bending(p, sys, x, f, U, err);
   case HF__POT_CONSTANT_FORCE:
     return eval_constant(p, sys, x, f, U);
+  case HF__POT_REPULSION:
+    return eval_repulsion(p, sys, x, f, U);
   }
   return hf__fail(err, HF_EINVAL, "unknown potential kind %d", (int)p->kind);
 }

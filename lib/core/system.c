@@ -264,6 +264,14 @@ int hf_system_add_constant_force(hf_system *sys, const double *force) {
   return push_potential(sys, (hf__potential){HF__POT_CONSTANT_FORCE, {force[0], force[1], force[2]}});
 }
 
+int hf_system_add_contact_repulsion(hf_system *sys, double force, double range) {
+  if (sys == NULL) return HF_EINVAL;
+  int rc;
+  if ((rc = check_stiffness(sys, "repulsion force", force)) || (rc = check_length(sys, "repulsion range", range)))
+    return rc;
+  return push_potential(sys, (hf__potential){HF__POT_REPULSION, {force, range, 0.0}});
+}
+
 size_t hf_system_num_potentials(const hf_system *sys) { return sys ? sys->npot : 0; }
 
 int hf_system_clear_potentials(hf_system *sys) {

@@ -23,6 +23,7 @@ typedef struct hf__scene_params {
   int order, lubrication;
   double rtol, atol, dt;
   int trajectory;
+  double repulsion_force, repulsion_range;
 } hf__scene_params;
 
 struct hf_scene {

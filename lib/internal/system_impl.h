@@ -9,10 +9,16 @@ typedef enum hf__potential_kind {
   HF__POT_FENE,
   HF__POT_HARMONIC,
   HF__POT_BENDING,
-  HF__POT_CONSTANT_FORCE
+  HF__POT_CONSTANT_FORCE,
+  HF__POT_REPULSION
 } hf__potential_kind;
 
-/* One entry of a system's potential list. Parameters by kind:
+/* Contact repulsion between beads of different fibers beyond this many ranges is
+ * not evaluated (exp(-40) < 5e-18 of the contact force). */
+#define HF__REPULSION_REACH 40.0
+
+/* One entry of a system's potential list. Parameters by kind (REPULSION:
+ * p[0] = force at contact F0, p[1] = range lambda):
  * FENE: p[0] = k, p[1] = l0, p[2] = delta; HARMONIC: k, l0;
  * BENDING: p[0] = A, p[1] = l0; CONSTANT_FORCE: p[0..2] = force. */
 typedef struct hf__potential {

@@ -42,6 +42,8 @@ static const key_info keys[] = {
     {"atol", K_NONNEG, OFF(atol), "absolute tolerance (adaptive steppers, length)"},
     {"dt", K_NONNEG, OFF(dt), "fixed step, or first trial step of adaptive steppers (0: automatic)"},
     {"trajectory", K_BOOL, OFF(trajectory), "write trajectory.xyz (0 or 1)"},
+    {"repulsion_force", K_NONNEG, OFF(repulsion_force), "contact repulsion between fibers, force at contact (0: off, the paper's model)"},
+    {"repulsion_range", K_POSREAL, OFF(repulsion_range), "range of the contact repulsion (length)"},
 };
 #undef OFF
 #define NKEYS (sizeof keys / sizeof keys[0])
@@ -69,6 +71,8 @@ static void set_defaults(hf__scene_params *p) {
   p->atol = 1e-10;
   p->dt = 0.0;
   p->trajectory = 0;
+  p->repulsion_force = 0.0;
+  p->repulsion_range = 0.01;
 }
 
 static const key_info *find_key(const char *name) {
@@ -510,6 +514,8 @@ int hf_scene_build_system(hf_scene *sc, hf_system **out) {
   if ((rc = hf_system_add_bending(sys, p->A, p->l0))) goto fail;
   const double g[3] = {0.0, 0.0, -p->bead_weight};
   if ((rc = hf_system_add_constant_force(sys, g))) goto fail;
+  if (p->repulsion_force > 0.0 && (rc = hf_system_add_contact_repulsion(sys, p->repulsion_force, p->repulsion_range)))
+    goto fail;
   *out = sys;
   return HF_OK;
 fail:
