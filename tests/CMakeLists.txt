@@ -47,9 +47,12 @@ add_test(NAME api_doc COMMAND sh -c "awk -f '${PROJECT_SOURCE_DIR}/docs/gen_api.
 set_tests_properties(api_doc PROPERTIES LABELS "docs")
 
 # An installed library used from outside: find_package and pkg-config, shared and static.
-add_test(NAME install_consumer COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.sh
-         ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_C_COMPILER})
-set_tests_properties(install_consumer PROPERTIES LABELS "install")
+# (Not in sanitizer builds: an outside program would need the sanitizer runtime too.)
+if(NOT HF_SANITIZE)
+  add_test(NAME install_consumer COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.sh
+           ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_C_COMPILER})
+  set_tests_properties(install_consumer PROPERTIES LABELS "install")
+endif()
 
 # The examples run.
 add_test(NAME example_paper_scenes COMMAND example_paper_scenes)
