@@ -551,7 +551,7 @@ static void precision(const char *out) {
 
 static void help(FILE *f) {
   fprintf(f,
-          "usage: hydrofiber paper [--out DIR] [--parts short,long,s2,convergence,precision]\n"
+          "usage: hydrofiber paper [--out DIR] [--parts short,long,repulsion,s2,convergence,precision]\n"
           "                        [--long-budget SECONDS]   (wall time per long run, default 900)\n"
           "\n"
           "Reproduces the paper's numerical section with the library's own runs (multipole\n"
@@ -563,7 +563,7 @@ static void help(FILE *f) {
 }
 
 int cmd_paper(int argc, char **argv) {
-  const char *out = "docs/paper", *parts = "short,long,s2,convergence,precision";
+  const char *out = "docs/paper", *parts = "short,long,repulsion,s2,convergence,precision";
   double budget = 900;
   for (int i = 1; i < argc; i++) {
     if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
@@ -621,6 +621,23 @@ int cmd_paper(int argc, char **argv) {
     }
     snprintf(path, sizeof path, "%s/observables.csv", dir);
     csv_read(&lo[s], path);
+  }
+  /* S3's long run with the optional contact repulsion (not the paper's model) */
+  csv rep;
+  memset(&rep, 0, sizeof rep);
+  {
+    snprintf(dir, sizeof dir, "%s/long/S3_repulsion", out);
+    mkdirs(dir);
+    if (strstr(parts, "repulsion") != NULL) {
+      const char *kv[] = {"t_end", "40000", "dt_out", "10", "stop_dend", "1.005", "repulsion_force", "1",
+                          "repulsion_range", "0.01", NULL};
+      run_result r = run_scene_budget(2, kv, dir, long_budget);
+      fprintf(stderr, "paper: long S3 with repulsion: %s, %.1f s\n", r.status == -2 ? "budget exhausted" : "done", r.wall);
+      write_terminal(dir);
+    }
+    char p2[4200];
+    snprintf(p2, sizeof p2, "%s/observables.csv", dir);
+    csv_read(&rep, p2);
   }
   paper_figures(out, fall, lo[0].nrow > 0);
   /* the side-by-side table */
@@ -690,6 +707,23 @@ int cmd_paper(int argc, char **argv) {
                 at(&lo[s], r, col(&lo[s], "res_perpendicular")), at(&lo[s], r, col(&lo[s], "res_level")));
       }
     }
+  if (rep.nrow) {
+    const size_t r = rep.nrow - 1;
+    const double tl = at(&rep, r, col(&rep, "t")), dl = at(&rep, r, col(&rep, "dend"));
+    const int reached = fabs(dl - 1.005) < 1e-6;
+    row(md, "S3 with contact repulsion (F0 = N m g, lambda = 0.01 d): contact time", "about 9100 tau",
+        reached ? tl : NAN, "tau", 9100, reached ? "not the paper's model: see the long-time section" : "did not reach contact");
+    if (reached) {
+      const double dx = at(&rep, r, col(&rep, "xc1")) - at(&rep, r, col(&rep, "xc2"));
+      const double dy = at(&rep, r, col(&rep, "yc1")) - at(&rep, r, col(&rep, "yc2"));
+      const double dz = at(&rep, r, col(&rep, "zc1")) - at(&rep, r, col(&rep, "zc2"));
+      row(md, "S3 with repulsion: terminal abs(r_c1 - r_c2)", "close to 1 d", sqrt(dx * dx + dy * dy + dz * dz), "d", 1.0, "");
+      fprintf(md, "| S3 with repulsion: aligned residuals | 0 (aligned) | %.1e, %.1e, %.1e, %.1e | | |\n",
+              at(&rep, r, col(&rep, "res_parallel")), at(&rep, r, col(&rep, "res_horizontal")),
+              at(&rep, r, col(&rep, "res_perpendicular")), at(&rep, r, col(&rep, "res_level")));
+    }
+  }
+  free(rep.v);
   fprintf(md, "\nFigures: short_thetat.png, short_dH_dZ.png, snapshots_S1..S4.png%s.\n",
           lo[0].nrow ? ", long_dtheta_dH_dZ.png, long_terminal.png" : "");
   /* discussion: the numbers it cites are read from the runs above */
@@ -717,8 +751,10 @@ int cmd_paper(int argc, char **argv) {
             "**S3's long run** does not reach contact: one fiber comes to stand on the other near t ~ 3400 tau,\n"
             "the gap between two beads shrinks without bound (nothing but lubrication keeps beads of different\n"
             "fibers apart) and the explicit stepper's steps shrink with it; the run used up its wall-time\n"
-            "budget. Reaching the paper's end state needs a short-range repulsion between beads of different\n"
-            "fibers and a stepper that does not grind at small gaps (open work).\n\n"
+            "budget. With the optional contact repulsion between beads of different fibers\n"
+            "(`repulsion_force = 1`, `repulsion_range = 0.01`: a force of one fiber's weight at contact,\n"
+            "decaying over 0.01 d; not the paper's model) the gap stays finite and the run completes (row\n"
+            "'S3 with contact repulsion' above, when that part was run).\n\n"
             "**Terminal configurations**: S1 ends aligned to 1e-8 (parallel, horizontal, side by side, level,\n"
             "|r_c1 - r_c2| = 1.01 d). S2 and S4 end with |r_c1 - r_c2| close to 1 d but residuals of 1e-3 to\n"
             "1e-1: at the moment the end beads reach 1.005 d they are still turning into the aligned state.\n",
