@@ -630,7 +630,7 @@ int cmd_paper(int argc, char **argv) {
     mkdirs(dir);
     if (strstr(parts, "repulsion") != NULL) {
       const char *kv[] = {"t_end", "40000", "dt_out", "10", "stop_dend", "1.005", "repulsion_force", "1",
-                          "repulsion_range", "0.01", NULL};
+                          "repulsion_range", "0.0005", NULL};
       run_result r = run_scene_budget(2, kv, dir, long_budget);
       fprintf(stderr, "paper: long S3 with repulsion: %s, %.1f s\n", r.status == -2 ? "budget exhausted" : "done", r.wall);
       write_terminal(dir);
@@ -711,7 +711,7 @@ int cmd_paper(int argc, char **argv) {
     const size_t r = rep.nrow - 1;
     const double tl = at(&rep, r, col(&rep, "t")), dl = at(&rep, r, col(&rep, "dend"));
     const int reached = fabs(dl - 1.005) < 1e-6;
-    row(md, "S3 with contact repulsion (F0 = N m g, lambda = 0.01 d): contact time", "about 9100 tau",
+    row(md, "S3 with contact repulsion (F0 = N m g, lambda = 5e-4 d): contact time", "about 9100 tau",
         reached ? tl : NAN, "tau", 9100, reached ? "not the paper's model: see the long-time section" : "did not reach contact");
     if (reached) {
       const double dx = at(&rep, r, col(&rep, "xc1")) - at(&rep, r, col(&rep, "xc2"));
@@ -752,9 +752,11 @@ int cmd_paper(int argc, char **argv) {
             "the gap between two beads shrinks without bound (nothing but lubrication keeps beads of different\n"
             "fibers apart) and the explicit stepper's steps shrink with it; the run used up its wall-time\n"
             "budget. With the optional contact repulsion between beads of different fibers\n"
-            "(`repulsion_force = 1`, `repulsion_range = 0.01`: a force of one fiber's weight at contact,\n"
-            "decaying over 0.01 d; not the paper's model) the gap stays finite and the run completes (row\n"
-            "'S3 with contact repulsion' above, when that part was run).\n\n"
+            "(`repulsion_force = 1`, `repulsion_range = 0.0005`: a force of one fiber's weight at contact,\n"
+            "decaying over 5e-4 d; not the paper's model) the gap stays finite (about 1e-3 d under one\n"
+            "fiber's weight) and the run completes (row 'S3 with contact repulsion' above, when that part was\n"
+            "run). The range must be short against the 0.005 d gap of the stopping criterion: with 0.01 d the\n"
+            "weakly attracting, aligned pair settles at an end-bead distance of about 1.07 d and never stops.\n\n"
             "**Terminal configurations**: S1 ends aligned to 1e-8 (parallel, horizontal, side by side, level,\n"
             "|r_c1 - r_c2| = 1.01 d). S2 and S4 end with |r_c1 - r_c2| close to 1 d but residuals of 1e-3 to\n"
             "1e-1: at the moment the end beads reach 1.005 d they are still turning into the aligned state.\n",
