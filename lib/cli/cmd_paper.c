@@ -231,15 +231,15 @@ static void paper_figures(const char *out, const double fall[4], int have_long) 
   if (have_long)
     n += snprintf(s + n, sizeof s - n,
                   "set output 'long_dtheta_dH_dZ.png'\nset multiplot layout 1,3\nset xlabel 't / tau'\n"
-                  "set ylabel 'Delta theta / deg'\nplot for [c in 'S1 S2 S3 S4'] 'long/'.c.'/observables.csv' u 't':'dtheta' w l t c\n"
-                  "set ylabel 'Delta H / d'\nplot for [c in 'S1 S2 S3 S4'] 'long/'.c.'/observables.csv' u 't':'dH' w l t c\n"
-                  "set ylabel 'Delta Z / d'\nplot for [c in 'S1 S2 S3 S4'] 'long/'.c.'/observables.csv' u 't':'dZ' w l t c\n"
+                  "set ylabel 'Delta theta / deg'\nplot for [c in 'S1 S2 S3 S4 S3_repulsion'] 'long/'.c.'/observables.csv' u 't':'dtheta' w l t c\n"
+                  "set ylabel 'Delta H / d'\nplot for [c in 'S1 S2 S3 S4 S3_repulsion'] 'long/'.c.'/observables.csv' u 't':'dH' w l t c\n"
+                  "set ylabel 'Delta Z / d'\nplot for [c in 'S1 S2 S3 S4 S3_repulsion'] 'long/'.c.'/observables.csv' u 't':'dZ' w l t c\n"
                   "unset multiplot\n"
                   "set terminal pngcairo size 1400,450 noenhanced font ',11'\nset output 'long_terminal.png'\n"
                   "set datafile separator whitespace\n"
-                  "set multiplot layout 1,4 title 'terminal configurations, top view (xy), the two fibers in two colours'\n"
+                  "set multiplot layout 1,4 title 'terminal configurations, top view (xy), the two fibers in two colours (S3: with repulsion)'\n"
                   "set size ratio -1\nunset key\nset xlabel 'x - x_c / d'\nset ylabel 'y - y_c / d'\n"
-                  "do for [c in 'S1 S2 S3 S4'] {\n set title c\n plot 'long/'.c.'/terminal.dat' u 2:3:(column(1)) w lp lc var pt 7 ps 1.5\n}\n"
+                  "do for [c in 'S1 S2 S3_repulsion S4'] {\n set title c\n plot 'long/'.c.'/terminal.dat' u 2:3:(column(1)) w lp lc var pt 7 ps 1.5\n}\n"
                   "unset multiplot\n");
   gnuplot(out, "figures.gp", s);
 }
