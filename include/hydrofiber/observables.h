@@ -4,7 +4,8 @@
  *
  * Fibers are numbered from 0. Angles are in radians. All functions read the
  * system's current positions and never return a non-finite number: where a
- * quantity is undefined they return ::HF_EUNDEFINED and leave the output alone.
+ * quantity is undefined they return ::HF_EUNDEFINED, where it overflows (beads
+ * near +-DBL_MAX) ::HF_EDOMAIN, and leave the output alone.
  */
 #ifndef HYDROFIBER_OBSERVABLES_H
 #define HYDROFIBER_OBSERVABLES_H

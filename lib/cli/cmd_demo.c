@@ -26,7 +26,8 @@ static void help(FILE *f) {
           "\n"
           "  --out DIR         output directory (default: hydrofiber-demo)\n"
           "  --t-end T         end time (default 1600)\n"
-          "  --mobility MODEL  multipole, rp or free (default multipole)\n");
+          "  --mobility MODEL  multipole, rp or free (default multipole)\n"
+          "  --paper [...]     the paper's full reproduction instead (= hydrofiber paper [...])\n");
 }
 
 static double wall(void) {
@@ -113,6 +114,8 @@ int cmd_demo(int argc, char **argv) {
       help(stdout);
       return 0;
     }
+    if (strcmp(a, "--paper") == 0) /* the full reproduction: hydrofiber paper */
+      return cmd_paper(argc - i, argv + i);
     const char *val = i + 1 < argc ? argv[i + 1] : NULL;
     if (val == NULL) {
       fprintf(stderr, "hydrofiber demo: unknown argument or missing value: %s\n", a);

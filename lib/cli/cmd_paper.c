@@ -442,6 +442,24 @@ static void convergence(const char *out, unsigned budget) {
     fprintf(md, "| %s | %.2f | %.4f | %.4f | %.4f |\n", variants[v][0], val[0], val[1], val[2], val[3]);
     fprintf(stderr, "paper: convergence %s done\n", variants[v][0]);
   }
+  fprintf(md, "\nLong time, S1's contact time in the multipole order (rtol 1e-8):\n\n| L | contact time (tau) | wall time (s) |\n|---|---|---|\n");
+  const char *orders[3] = {"2", "3", "4"};
+  for (int k = 0; k < 3; k++) {
+    char dir[4096], path[4200];
+    snprintf(dir, sizeof dir, "%s/convergence/S1_long_L%s", out, orders[k]);
+    mkdirs(dir);
+    const char *kv[] = {"t_end", "40000", "dt_out", "10", "stop_dend", "1.005", "order", orders[k], NULL};
+    run_result r = run_scene_budget(0, kv, dir, budget);
+    csv c;
+    snprintf(path, sizeof path, "%s/observables.csv", dir);
+    double tc = NAN;
+    if (r.status == HF_OK && csv_read(&c, path) == 0) {
+      tc = at(&c, c.nrow - 1, col(&c, "t"));
+      free(c.v);
+    }
+    fprintf(md, "| %s | %.2f | %.1f |\n", orders[k], tc, r.wall);
+    fflush(md);
+  }
   fprintf(md, "\nLong time, S1's contact time in the tolerance (L = 3):\n\n| rtol | contact time (tau) | wall time (s) |\n|---|---|---|\n");
   const char *tols[3] = {"1e-7", "1e-8", "1e-9"};
   for (int k = 0; k < 3; k++) {

@@ -12,7 +12,7 @@ int cli_real(const char *opt, const char *text, double *out) {
   char *end;
   errno = 0;
   double v = text ? strtod(text, &end) : 0.0;
-  if (text == NULL || end == text || *end != '\0' || errno == ERANGE || !isfinite(v)) {
+  if (text == NULL || end == text || *end != '\0' || (errno == ERANGE && fabs(v) >= 1.0) || !isfinite(v)) {
     fprintf(stderr, "hydrofiber: %s needs a finite number, got '%s'\n", opt, text ? text : "");
     return 0;
   }

@@ -45,7 +45,7 @@ int cli_parse_positions(const char *text, size_t len, double **out, size_t *nout
       char *e;
       errno = 0;
       v[k] = strtod(s, &e);
-      if (e == s || errno == ERANGE || !isfinite(v[k]) || (*e && !isspace((unsigned char)*e))) {
+      if (e == s || (errno == ERANGE && fabs(v[k]) >= 1.0) || !isfinite(v[k]) || (*e && !isspace((unsigned char)*e))) {
         snprintf(err, errlen, "line %zu: expected three finite numbers 'x y z'", line);
         free(x);
         return -1;

@@ -15,7 +15,10 @@ int hf_fiber_centre(const hf_system *sys, size_t k, double *centre) {
   double c[3] = {0, 0, 0};
   for (size_t n = a; n < b; n++)
     for (int d = 0; d < 3; d++) c[d] += sys->x[3 * n + d];
-  for (int d = 0; d < 3; d++) centre[d] = c[d] / (double)(b - a);
+  double r[3];
+  for (int d = 0; d < 3; d++) r[d] = c[d] / (double)(b - a);
+  if (!hf__all_finite(r, 3)) return HF_EDOMAIN; /* coordinates near +-DBL_MAX overflow */
+  for (int d = 0; d < 3; d++) centre[d] = r[d];
   return HF_OK;
 }
 
@@ -23,7 +26,10 @@ int hf_fiber_end_to_end(const hf_system *sys, size_t k, double *v) {
   if (sys == NULL || v == NULL) return HF_EINVAL;
   if (!fiber_ok(sys, k)) return HF_EDIM;
   const size_t a = sys->fiber_off[k], b = sys->fiber_off[k + 1] - 1;
-  for (int d = 0; d < 3; d++) v[d] = sys->x[3 * b + d] - sys->x[3 * a + d];
+  double r[3];
+  for (int d = 0; d < 3; d++) r[d] = sys->x[3 * b + d] - sys->x[3 * a + d];
+  if (!hf__all_finite(r, 3)) return HF_EDOMAIN;
+  for (int d = 0; d < 3; d++) v[d] = r[d];
   return HF_OK;
 }
 
@@ -60,16 +66,17 @@ int hf_pair_separation(const hf_system *sys, size_t i, size_t j, double *dH, dou
   if (sys == NULL) return HF_EINVAL;
   if (!fiber_ok(sys, i) || !fiber_ok(sys, j)) return HF_EDIM;
   double ci[3], cj[3];
-  hf_fiber_centre(sys, i, ci);
-  hf_fiber_centre(sys, j, cj);
+  if (hf_fiber_centre(sys, i, ci) != HF_OK || hf_fiber_centre(sys, j, cj) != HF_OK) return HF_EDOMAIN;
+  const double h = hypot(ci[0] - cj[0], ci[1] - cj[1]), z = ci[2] - cj[2];
+  if (!isfinite(h) || !isfinite(z)) return HF_EDOMAIN;
   if (dtheta) {
     double ti, tj;
     if (hf_fiber_angles(sys, i, &ti, NULL) != HF_OK || hf_fiber_angles(sys, j, &tj, NULL) != HF_OK)
       return HF_EUNDEFINED;
     *dtheta = ti - tj;
   }
-  if (dH) *dH = hypot(ci[0] - cj[0], ci[1] - cj[1]);
-  if (dZ) *dZ = ci[2] - cj[2];
+  if (dH) *dH = h;
+  if (dZ) *dZ = z;
   return HF_OK;
 }
 
@@ -86,6 +93,7 @@ int hf_pair_end_distance(const hf_system *sys, size_t i, size_t j, double *dend)
                             (p[2] - q[2]) * (p[2] - q[2]));
       if (d < best) best = d;
     }
+  if (!isfinite(best)) return HF_EDOMAIN;
   *dend = best;
   return HF_OK;
 }
@@ -96,12 +104,12 @@ int hf_pair_aligned_residuals(const hf_system *sys, size_t i, size_t j, double *
   if (sys == NULL || r == NULL) return HF_EINVAL;
   if (!fiber_ok(sys, i) || !fiber_ok(sys, j)) return HF_EDIM;
   double vi[3], vj[3], ci[3], cj[3], d[3];
-  hf_fiber_end_to_end(sys, i, vi);
-  hf_fiber_end_to_end(sys, j, vj);
-  hf_fiber_centre(sys, i, ci);
-  hf_fiber_centre(sys, j, cj);
+  if (hf_fiber_end_to_end(sys, i, vi) != HF_OK || hf_fiber_end_to_end(sys, j, vj) != HF_OK ||
+      hf_fiber_centre(sys, i, ci) != HF_OK || hf_fiber_centre(sys, j, cj) != HF_OK)
+    return HF_EDOMAIN;
   for (int a = 0; a < 3; a++) d[a] = ci[a] - cj[a];
   const double ni = norm3(vi), nj = norm3(vj), nd = norm3(d);
+  if (!isfinite(ni) || !isfinite(nj) || !isfinite(nd)) return HF_EDOMAIN;
   if (ni == 0.0 || nj == 0.0 || nd == 0.0) return HF_EUNDEFINED;
   const double x[3] = {vi[1] * vj[2] - vi[2] * vj[1], vi[2] * vj[0] - vi[0] * vj[2],
                        vi[0] * vj[1] - vi[1] * vj[0]};

@@ -118,6 +118,9 @@ int hf_system_add_straight_fiber(hf_system *sys, const double *centre, double th
     const double off = ((double)n - 0.5 * ((double)nbeads + 1.0)) * bond_length;
     for (int a = 0; a < 3; a++) x[3 * (n - 1) + a] = centre[a] + off * u[a];
   }
+  /* huge centres or lengths overflow: nothing is added then */
+  if (!hf__all_finite(x, 3 * nbeads))
+    return hf__fail(&sys->err, HF_EINVAL, "the fiber's beads would not be finite (centre or bond length too large)");
   sys->nbeads += nbeads;
   sys->nfibers++;
   sys->fiber_off[sys->nfibers] = sys->nbeads;

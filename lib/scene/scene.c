@@ -96,7 +96,9 @@ static int parse_real(const char *s, double *out) {
   char *end;
   errno = 0;
   double v = strtod(s, &end);
-  if (end == s || *end != '\0' || errno == ERANGE || !isfinite(v)) return 0;
+  /* ERANGE on underflow still gives the (subnormal or zero) value: accept it, so
+   * that every value written by hf_scene_get reads back; refuse only overflow */
+  if (end == s || *end != '\0' || !isfinite(v) || (errno == ERANGE && fabs(v) >= 1.0)) return 0;
   *out = v;
   return 1;
 }
