@@ -211,28 +211,37 @@ static int mp_fail(hf_mobility *m, mp_impl *p, int rc) {
   return hf__fail(&m->err, rc, "multipole (L = %d): %s", p->L, hf__mp_message(p->mp));
 }
 
-/* Corrected grand mobility into p->b (internal units), from p->M = M_L:
- * solve (I + M_L Delta) X = M_L. */
-static int corrected_grand(hf_mobility *m, mp_impl *p, size_t n) {
+/* Solve (I + M_L Delta) X = B for nrhs right-hand sides in B (overwritten with X),
+ * with M_L in p->M and Delta the close pairs' 12x12 corrections: one LU, no inverse
+ * (multipole.md 6.1). */
+static int solve_corrected(hf_mobility *m, mp_impl *p, size_t n, double *B, size_t nrhs) {
   const size_t N6 = 6 * n;
   double *A = p->A, *M = p->M;
   memset(A, 0, N6 * N6 * sizeof *A);
   for (size_t k = 0; k < N6; k++) A[k * N6 + k] = 1.0;
   for (size_t q = 0; q < p->npairs; q++) {
-    const size_t bi = 6 * p->pi[q], bj = 6 * p->pj[q];
+    const size_t blk[2] = {6 * p->pi[q], 6 * p->pj[q]};
     const double *D = p->pdelta + 144 * q; /* 12x12 row-major, blocks (i, j) */
-    const size_t blk[2] = {bi, bj};
     for (int r = 0; r < 2; r++)   /* column block of M_L */
       for (int c = 0; c < 2; c++) /* A[:, blk[c]] += M[:, blk[r]] D[r][c] */
         cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)N6, 6, 6, 1.0, M + blk[r], (int)N6,
                     D + 72 * r + 6 * c, 12, 1.0, A + blk[c], (int)N6);
   }
-  memcpy(p->b, M, N6 * N6 * sizeof *M);
-  lapack_int info = LAPACKE_dgesv(LAPACK_ROW_MAJOR, (lapack_int)N6, (lapack_int)N6, A, (lapack_int)N6, p->ipiv,
-                                  p->b, (lapack_int)N6);
+  lapack_int info = LAPACKE_dgesv(LAPACK_ROW_MAJOR, (lapack_int)N6, (lapack_int)nrhs, A, (lapack_int)N6, p->ipiv,
+                                  B, (lapack_int)nrhs);
   if (info != 0)
     return hf__fail(&m->err, info < 0 ? HF_ELAPACK : HF_ENUMERIC,
                     "multipole: lubrication-corrected system is singular (dgesv info %d)", (int)info);
+  return HF_OK;
+}
+
+/* Corrected grand mobility into p->b (internal units), from p->M = M_L:
+ * solve (I + M_L Delta) X = M_L. */
+static int corrected_grand(hf_mobility *m, mp_impl *p, size_t n) {
+  const size_t N6 = 6 * n;
+  memcpy(p->b, p->M, N6 * N6 * sizeof *p->b);
+  int rc = solve_corrected(m, p, n, p->b, N6);
+  if (rc != HF_OK) return rc;
   /* the exact inverse is symmetric: remove the round-off asymmetry */
   for (size_t r = 0; r < N6; r++)
     for (size_t c = r + 1; c < N6; c++) {
@@ -256,28 +265,15 @@ static int multipole_apply(hf_mobility *m, size_t n, const double *x, const doub
   const size_t N6 = 6 * n;
   rc = hf__mp_grand(p->mp, n, p->xs, p->M);
   if (rc != HF_OK) return mp_fail(m, p, rc);
-  /* (I + M_L Delta) v = M_L (F, 0): one LU, no inverse */
-  double *A = p->A, *M = p->M, *v = p->b;
-  memset(A, 0, N6 * N6 * sizeof *A);
-  for (size_t k = 0; k < N6; k++) A[k * N6 + k] = 1.0;
-  for (size_t q = 0; q < p->npairs; q++) {
-    const size_t blk[2] = {6 * p->pi[q], 6 * p->pj[q]};
-    const double *D = p->pdelta + 144 * q;
-    for (int r = 0; r < 2; r++)
-      for (int c = 0; c < 2; c++)
-        cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)N6, 6, 6, 1.0, M + blk[r], (int)N6,
-                    D + 72 * r + 6 * c, 12, 1.0, A + blk[c], (int)N6);
-  }
+  /* (I + M_L Delta) v = M_L (F, 0) */
+  double *v = p->b;
   for (size_t k = 0; k < N6; k++) {
     double s = 0.0;
-    const double *row = M + k * N6;
+    const double *row = p->M + k * N6;
     for (size_t j = 0; j < n; j++) s += row[6 * j] * f[3 * j] + row[6 * j + 1] * f[3 * j + 1] + row[6 * j + 2] * f[3 * j + 2];
     v[k] = s;
   }
-  lapack_int info = LAPACKE_dgesv(LAPACK_ROW_MAJOR, (lapack_int)N6, 1, A, (lapack_int)N6, p->ipiv, v, 1);
-  if (info != 0)
-    return hf__fail(&m->err, info < 0 ? HF_ELAPACK : HF_ENUMERIC,
-                    "multipole: lubrication-corrected system is singular (dgesv info %d)", (int)info);
+  if ((rc = solve_corrected(m, p, n, v, 1)) != HF_OK) return rc;
   for (size_t j = 0; j < n; j++)
     for (int a = 0; a < 3; a++) u[3 * j + a] = scale * v[6 * j + a];
   return HF_OK;
