@@ -407,6 +407,26 @@ static void s2_conventions(const char *out) {
   fclose(md);
 }
 
+/* One row of the long-time convergence table: S1 run to contact with scene key
+ * `key` set to `value`, in DIR/convergence/S1_long_<tag><value>. */
+static void s1_contact_row(FILE *md, const char *out, const char *key, const char *value, const char *tag,
+                           unsigned budget) {
+  char dir[4096], path[4200];
+  snprintf(dir, sizeof dir, "%s/convergence/S1_long_%s%s", out, tag, value);
+  mkdirs(dir);
+  const char *kv[] = {"t_end", "40000", "dt_out", "10", "stop_dend", "1.005", key, value, NULL};
+  run_result r = run_scene_budget(0, kv, dir, budget);
+  csv c;
+  snprintf(path, sizeof path, "%s/observables.csv", dir);
+  double tc = NAN;
+  if (r.status == HF_OK && csv_read(&c, path) == 0) {
+    tc = at(&c, c.nrow - 1, col(&c, "t"));
+    free(c.v);
+  }
+  fprintf(md, "| %s | %.2f | %.1f |\n", value, tc, r.wall);
+  fflush(md);
+}
+
 /* Our own convergence: the short-time statements in L and in the tolerance, the
  * contact time of S1 in the tolerance. */
 static void convergence(const char *out, unsigned budget) {
@@ -444,39 +464,10 @@ static void convergence(const char *out, unsigned budget) {
   }
   fprintf(md, "\nLong time, S1's contact time in the multipole order (rtol 1e-8):\n\n| L | contact time (tau) | wall time (s) |\n|---|---|---|\n");
   const char *orders[3] = {"2", "3", "4"};
-  for (int k = 0; k < 3; k++) {
-    char dir[4096], path[4200];
-    snprintf(dir, sizeof dir, "%s/convergence/S1_long_L%s", out, orders[k]);
-    mkdirs(dir);
-    const char *kv[] = {"t_end", "40000", "dt_out", "10", "stop_dend", "1.005", "order", orders[k], NULL};
-    run_result r = run_scene_budget(0, kv, dir, budget);
-    csv c;
-    snprintf(path, sizeof path, "%s/observables.csv", dir);
-    double tc = NAN;
-    if (r.status == HF_OK && csv_read(&c, path) == 0) {
-      tc = at(&c, c.nrow - 1, col(&c, "t"));
-      free(c.v);
-    }
-    fprintf(md, "| %s | %.2f | %.1f |\n", orders[k], tc, r.wall);
-    fflush(md);
-  }
+  for (int k = 0; k < 3; k++) s1_contact_row(md, out, "order", orders[k], "L", budget);
   fprintf(md, "\nLong time, S1's contact time in the tolerance (L = 3):\n\n| rtol | contact time (tau) | wall time (s) |\n|---|---|---|\n");
   const char *tols[3] = {"1e-7", "1e-8", "1e-9"};
-  for (int k = 0; k < 3; k++) {
-    char dir[4096], path[4200];
-    snprintf(dir, sizeof dir, "%s/convergence/S1_long_rtol%s", out, tols[k]);
-    mkdirs(dir);
-    const char *kv[] = {"t_end", "40000", "dt_out", "10", "stop_dend", "1.005", "rtol", tols[k], NULL};
-    run_result r = run_scene_budget(0, kv, dir, budget);
-    csv c;
-    snprintf(path, sizeof path, "%s/observables.csv", dir);
-    double tc = NAN;
-    if (r.status == HF_OK && csv_read(&c, path) == 0) {
-      tc = at(&c, c.nrow - 1, col(&c, "t"));
-      free(c.v);
-    }
-    fprintf(md, "| %s | %.2f | %.1f |\n", tols[k], tc, r.wall);
-  }
+  for (int k = 0; k < 3; k++) s1_contact_row(md, out, "rtol", tols[k], "rtol", budget);
   fclose(md);
 }
 
