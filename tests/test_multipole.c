@@ -166,22 +166,6 @@ static void test_three_spheres_c5(void **state) {
   hf_mobility_destroy(&m);
 }
 
-static int cholesky_ok(double *A, size_t n) {
-  for (size_t j = 0; j < n; j++) {
-    double d = A[j * n + j];
-    for (size_t k = 0; k < j; k++) d -= A[j * n + k] * A[j * n + k];
-    if (!(d > 0.0)) return 0;
-    d = sqrt(d);
-    A[j * n + j] = d;
-    for (size_t i = j + 1; i < n; i++) {
-      double s = A[i * n + j];
-      for (size_t k = 0; k < j; k++) s -= A[i * n + k] * A[j * n + k];
-      A[i * n + j] = s / d;
-    }
-  }
-  return 1;
-}
-
 /* Random non-overlapping configuration of n spheres (radius a), some close. */
 static void random_config(uint64_t *seed, size_t n, double a, double *x) {
   for (size_t i = 0; i < n; i++) {
@@ -249,7 +233,7 @@ static void test_symmetry_definiteness_invariance(void **state) {
         for (size_t j = 0; j < 15; j++) v += Mt[i * 15 + j] * f[j];
         assert_close(u[i], v, 1e-12 * fabs(G[0]) * 10);
       }
-      if (!cholesky_ok(G, N)) fail_msg("L = %d: grand mobility not positive definite", L);
+      if (!t_cholesky(G, N)) fail_msg("L = %d: grand mobility not positive definite", L);
     }
     hf_mobility_destroy(&m);
   }

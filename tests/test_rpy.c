@@ -6,23 +6,6 @@
 #include "hydrofiber.h"
 #include "test_util.h"
 
-/* Cholesky in place (lower); returns 0 if the matrix is not positive definite. */
-static int cholesky(double *A, size_t n) {
-  for (size_t j = 0; j < n; j++) {
-    double d = A[j * n + j];
-    for (size_t k = 0; k < j; k++) d -= A[j * n + k] * A[j * n + k];
-    if (!(d > 0.0)) return 0;
-    d = sqrt(d);
-    A[j * n + j] = d;
-    for (size_t i = j + 1; i < n; i++) {
-      double s = A[i * n + j];
-      for (size_t k = 0; k < j; k++) s -= A[i * n + k] * A[j * n + k];
-      A[i * n + j] = s / d;
-    }
-  }
-  return 1;
-}
-
 static void pair_matrix(hf_mobility *m, double r, const double *dir, double *M) {
   const double x[6] = {0, 0, 0, r * dir[0], r * dir[1], r * dir[2]};
   assert_int_equal(hf_mobility_matrix(m, 2, x, M), HF_OK);
@@ -93,7 +76,7 @@ static void test_rpy_symmetric_positive_definite(void **state) {
       for (size_t j = 0; j < N; j++) s += M[i * N + j] * f[j];
       assert_close(u[i], s, 1e-14);
     }
-    if (!cholesky(M, N)) fail_msg("RPY matrix not positive definite (n = %zu, box %g)", n, box);
+    if (!t_cholesky(M, N)) fail_msg("RPY matrix not positive definite (n = %zu, box %g)", n, box);
     free(x);
     free(M);
     free(f);
