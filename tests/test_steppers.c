@@ -140,6 +140,31 @@ static void test_rejected_steps_are_retried(void **state) {
   rig_free(&r);
 }
 
+/* max_steps bounds the trials of one accepted step: a far too large first
+ * step needs several rejections, so a budget of 2 gives up, unchanged. */
+static void test_max_steps_per_step(void **state) {
+  (void)state;
+  rig r;
+  stiff_rig(&r, "dopri5");
+  hf_stepper_set_dt(r.st, 50.0);
+  hf_stepper_set_tolerances(r.st, 1e-3, 1e-3);
+  assert_int_equal(hf_stepper_set_max_steps(r.st, 2), HF_OK);
+  double before[12], t = 0.0;
+  memcpy(before, hf_system_positions(r.sys), sizeof before);
+  assert_int_equal(hf_stepper_step(r.st, &t, 100.0), HF_ESTEP);
+  assert_true(t == 0.0);
+  assert_int_equal(hf_stepper_num_rejected(r.st), 2);
+  assert_memory_equal(before, hf_system_positions(r.sys), sizeof before);
+  /* unlimited again: the same step succeeds, and a whole run is not bounded
+   * by the per-step budget */
+  assert_int_equal(hf_stepper_set_max_steps(r.st, 0), HF_OK);
+  assert_int_equal(hf_stepper_step(r.st, &t, 100.0), HF_OK);
+  assert_int_equal(hf_stepper_set_max_steps(r.st, 20), HF_OK);
+  assert_int_equal(hf_stepper_integrate(r.st, &t, 100.0, 0.0, NULL, NULL), HF_OK);
+  assert_true(hf_stepper_num_steps(r.st) > 20);
+  rig_free(&r);
+}
+
 static void test_fixed_step_refused(void **state) {
   (void)state;
   rig r;
@@ -274,6 +299,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_orders),          cmocka_unit_test(test_adaptive_error_scales_with_tolerance),
       cmocka_unit_test(test_rejected_steps_are_retried), cmocka_unit_test(test_fixed_step_refused),
+      cmocka_unit_test(test_max_steps_per_step),
       cmocka_unit_test(test_output_times),    cmocka_unit_test(test_stop_event),
       cmocka_unit_test(test_stepper_errors),
   };

@@ -29,6 +29,8 @@ typedef struct opts {
   int ns;
   const char *mobility;
   int order;
+  const char *stepper; /* stepper name and its relative tolerance (atol = rtol * 1e-4) */
+  double rtol;
   double depth;        /* fall depth of the window, d */
 } opts;
 
@@ -81,8 +83,8 @@ static result one_run(const opts *o, int nb, double scale, long idx) {
   if (!rc) rc = hf_system_add_constant_force(sys, g);
   if (!rc) rc = hf_mobility_create(&mob, o->mobility, 0.5, 1.0 / PI);
   if (!rc && strcmp(o->mobility, "multipole") == 0) rc = hf_mobility_set_order(mob, o->order);
-  if (!rc) rc = hf_stepper_create(&st, "dopri5", sys, mob);
-  if (!rc) rc = hf_stepper_set_tolerances(st, 1e-8, 1e-10);
+  if (!rc) rc = hf_stepper_create(&st, o->stepper, sys, mob);
+  if (!rc) rc = hf_stepper_set_tolerances(st, o->rtol, 1e-4 * o->rtol);
   if (!rc) hf_pair_separation(sys, 0, 1, &r.dH0, NULL, NULL);
   double t = 0.0;
   double depth = o->depth;
@@ -107,6 +109,8 @@ static int parse(int argc, char **argv, opts *o) {
   o->scales[0] = 1.0, o->scales[1] = 0.5, o->scales[2] = 2.0;
   o->mobility = "multipole";
   o->order = 3;
+  o->stepper = "ros34pw2";
+  o->rtol = 1e-6;
   o->depth = 250.0;
   for (int i = 1; i < argc; i++) {
     const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -121,6 +125,10 @@ static int parse(int argc, char **argv, opts *o) {
       o->mobility = v;
     else if (strcmp(a, "--order") == 0)
       o->order = atoi(v);
+    else if (strcmp(a, "--stepper") == 0)
+      o->stepper = v;
+    else if (strcmp(a, "--rtol") == 0)
+      o->rtol = atof(v);
     else if (strcmp(a, "--depth") == 0)
       o->depth = atof(v);
     else if (strcmp(a, "--beads") == 0 || strcmp(a, "--scales") == 0) {
@@ -140,7 +148,7 @@ static int parse(int argc, char **argv, opts *o) {
     } else
       return -1;
   }
-  if (o->runs < 1 || o->nn < 1 || o->ns < 1 || !(o->depth > 0)) return -1;
+  if (o->runs < 1 || o->nn < 1 || o->ns < 1 || !(o->depth > 0) || !(o->rtol > 0)) return -1;
   for (int k = 0; k < o->nn; k++)
     if (o->nlist[k] < 2 || o->nlist[k] > 64) return -1;
   return 0;
@@ -160,6 +168,7 @@ int main(int argc, char **argv) {
       fprintf(p > 0 ? stdout : stderr,
               "usage: hydrofiber-sweep [--runs R] [--beads 3,4,5,6] [--scales 1,0.5,2] [--seed S]\n"
               "                        [--mobility multipole|rp|free] [--order L] [--depth D]\n"
+              "                        [--stepper ros34pw2|dopri5|...] [--rtol R]\n"
               "Runs R pairs per bead count and deviation scale (theta = 90 +- 15 deg, phi +- 15 deg,\n"
               "centres +- 0.5 d per axis, all times the scale), classifies each over a fall of D = 250 d.\n"
               "With MPI: mpirun -n P hydrofiber-sweep ...; the table does not depend on P.\n");
@@ -182,8 +191,11 @@ int main(int argc, char **argv) {
   memcpy(all, res, (size_t)total * 5 * sizeof *res);
 #endif
   if (rank == 0) {
-    printf("# hydrofiber-sweep (libhydrofiber %s): seed %llu, %d runs per cell, mobility %s%s, fall %g d\n",
-           hf_version_string(), o.seed, o.runs, o.mobility, strcmp(o.mobility, "multipole") == 0 ? " L=3 lub" : "", o.depth);
+    char model[64] = "";
+    if (strcmp(o.mobility, "multipole") == 0) snprintf(model, sizeof model, " L=%d lubrication", o.order);
+    printf("# hydrofiber-sweep (libhydrofiber %s): seed %llu, %d runs per cell, mobility %s%s, "
+           "stepper %s rtol %g, fall %g d\n",
+           hf_version_string(), o.seed, o.runs, o.mobility, model, o.stepper, o.rtol, o.depth);
     printf("| N | deviation scale | together | apart horizontally | both | apart vertically | failed |\n|---|---|---|---|---|---|---|\n");
     for (int k = 0; k < o.nn; k++)
       for (int q = 0; q < o.ns; q++) {
