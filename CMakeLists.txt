@@ -16,6 +16,7 @@ option(HF_BUILD_STATIC   "Build the static library"             ON)
 option(HF_BUILD_TESTS    "Build the cmocka test suite"          ${HF_TOP_LEVEL})
 option(HF_BUILD_EXAMPLES "Build the example programs"           ${HF_TOP_LEVEL})
 option(HF_WERROR         "Treat compiler warnings as errors"    ON)
+option(HF_LONG_TESTS     "Register the full-length stability tests (ctest label stability-long)" OFF)
 set(HF_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address;undefined")
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)

@@ -109,7 +109,7 @@ target_compile_definitions(hf_cli_support PUBLIC _POSIX_C_SOURCE=200809L)
 target_include_directories(hf_cli_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli)
 target_link_libraries(hf_cli_support PRIVATE hf_build_flags m)
 
-add_executable(hydrofiber_cli cli/main.c cli/cmd_mobility.c cli/cmd_run.c cli/cmd_demo.c cli/cmd_bench.c cli/cmd_paper.c ${HF_DEMO_SCENES_C})
+add_executable(hydrofiber_cli cli/main.c cli/cmd_mobility.c cli/cmd_run.c cli/cmd_demo.c cli/cmd_bench.c cli/cmd_bench_long.c cli/cmd_paper.c ${HF_DEMO_SCENES_C})
 set_target_properties(hydrofiber_cli PROPERTIES OUTPUT_NAME hydrofiber C_EXTENSIONS OFF
                       RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 target_compile_features(hydrofiber_cli PRIVATE c_std_11)

@@ -6,3 +6,29 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_stability.c)
   hf_add_unit_test(stability test_stability.c LABELS stability)
 endif()
 hf_add_unit_test(stability_far test_stability_far.c LABELS stability)
+# Checkpoints: bit-identical resume, bad files, the scene run's resume.
+hf_add_unit_test(checkpoint test_checkpoint.c)
+# The gap floor of the driver (stop reason HF_STOP_GAP_FLOOR), and the stability
+# cases with the multipole mobility (6, 8, 9, 12): short versions in CI, the
+# full-length ones (label stability-long) only with -DHF_LONG_TESTS=ON.
+hf_add_unit_test(gap_floor test_gap_floor.c)
+# One ctest entry per case (a cmocka filter), so that each stays short: the
+# executable is built as hf_add_unit_test() builds one, without its single entry.
+add_executable(test_stability_contact test_stability_contact.c)
+set_target_properties(test_stability_contact PROPERTIES C_EXTENSIONS OFF)
+target_compile_features(test_stability_contact PRIVATE c_std_11)
+target_compile_definitions(test_stability_contact PRIVATE _POSIX_C_SOURCE=200809L HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_include_directories(test_stability_contact PRIVATE ${PROJECT_SOURCE_DIR}/lib ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(test_stability_contact PRIVATE ${HF_TEST_LIB} PkgConfig::HF_CMOCKA hf_build_flags m)
+foreach(c 6 8 9 12_gap_floor 12_repulsion)
+  add_test(NAME stability_contact_${c} COMMAND test_stability_contact "*case${c}*")
+  set_tests_properties(stability_contact_${c} PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1" LABELS "unit;stability")
+  if(HF_LONG_TESTS)
+    add_test(NAME stability_contact_${c}_long COMMAND test_stability_contact --long "*case${c}*")
+    set_tests_properties(stability_contact_${c}_long PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1"
+                         LABELS "stability-long" TIMEOUT 7200)
+  endif()
+endforeach()
+# hydrofiber run stops at the gap floor with exit status 3 and says why.
+add_test(NAME cli_gap_floor COMMAND sh -c "rm -rf cli-gap-floor && printf 'mobility = rp\\nt_end = 50\\ngap_floor = 1e-3\\nbeads 4\\n0 0 0\\n1.01 0 0\\n2.02 0 0\\n3.03 0 0\\nbeads 1\\n1.01 0 1.05\\n' > cli-gap-floor.scene && \"$0\" run cli-gap-floor.scene --out cli-gap-floor 2> cli-gap-floor.err; s=$?; cat cli-gap-floor.err; test $s -eq 3 && grep -q 'stopped at the gap floor at t = .*fiber 1 bead 2 and fiber 2 bead 1' cli-gap-floor.err && grep -q '^stop_reason = gap_floor$' cli-gap-floor/run.txt && grep -q '^gap_pair = 1 4$' cli-gap-floor/run.txt" $<TARGET_FILE:hydrofiber_cli>)
+set_tests_properties(cli_gap_floor PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1" LABELS "cli")

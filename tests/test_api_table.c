@@ -240,6 +240,11 @@ static void test_null_handles(void **state) {
   assert_int_equal(hf_stepper_num_linear_solves(NULL), 0);
   assert_int_equal(hf_stepper_num_mobility_matrices(NULL), 0);
   assert_int_equal(hf_stepper_num_mobility_reuses(NULL), 0);
+  EXPECT_NULL_EINVAL(hf_stepper_save_checkpoint(NULL, 0.0, "ck"));
+  EXPECT_NULL_EINVAL(hf_stepper_load_checkpoint(NULL, &d, "ck"));
+  EXPECT_NULL_EINVAL(hf_stepper_set_gap_floor(NULL, 1e-10));
+  assert_true(hf_stepper_gap_floor(NULL) == 0.0);
+  EXPECT_NULL_EINVAL(hf_stepper_gap_stop(NULL, NULL, NULL, NULL, NULL, NULL));
   /* scene.h */
   EXPECT_NULL_EINVAL(hf_scene_load_file(NULL, "x.scene"));
   EXPECT_NULL_EINVAL(hf_scene_parse_string(NULL, "k = 1", "x"));
@@ -256,6 +261,7 @@ static void test_null_handles(void **state) {
   EXPECT_NULL_EINVAL(hf_scene_build_stepper(NULL, F->sys, F->rp, &st));
   assert_null(st);
   EXPECT_NULL_EINVAL(hf_scene_run(NULL, "out", progress_noop, NULL, &d, NULL));
+  EXPECT_NULL_EINVAL(hf_scene_resume(NULL, "out", progress_noop, NULL, &d, NULL));
   EXPECT_NULL_EINVAL(hf_scene_write_file(NULL, "x.scene"));
 }
 
@@ -310,6 +316,15 @@ static void test_null_arguments(void **state) {
   assert_null(st);
   EXPECT_ERR(stepper, F->rk4, HF_EINVAL, hf_stepper_step(F->rk4, NULL, 1));
   EXPECT_ERR(stepper, F->rk4, HF_EINVAL, hf_stepper_integrate(F->rk4, NULL, 1, 1, NULL, NULL));
+  EXPECT_ERR(stepper, F->rk4, HF_EINVAL, hf_stepper_save_checkpoint(F->rk4, 0.0, NULL));
+  EXPECT_ERR(stepper, F->rk4, HF_EINVAL, hf_stepper_load_checkpoint(F->rk4, NULL, "ck"));
+  EXPECT_ERR(stepper, F->rk4, HF_EINVAL, hf_stepper_load_checkpoint(F->rk4, &d, NULL));
+  EXPECT_ERR(stepper, F->rk4, HF_EINVAL, hf_stepper_set_gap_floor(F->rk4, -1e-10));
+  /* no gap-floor stop yet: undefined, the outputs untouched (const handle: nothing recorded) */
+  size_t gi = 7;
+  assert_int_equal(hf_stepper_gap_stop(F->rk4, &gi, NULL, NULL, NULL, NULL), HF_EUNDEFINED);
+  assert_int_equal(gi, 7);
+  assert_true(hf_stepper_gap_floor(F->rk4) > 0.0);
   /* scene */
   EXPECT_ERR(scene, F->sc, HF_EINVAL, hf_scene_load_file(F->sc, NULL));
   EXPECT_ERR(scene, F->sc, HF_EINVAL, hf_scene_parse_string(F->sc, NULL, "x"));
@@ -327,6 +342,7 @@ static void test_null_arguments(void **state) {
   EXPECT_ERR(scene, F->sc, HF_EINVAL, hf_scene_build_stepper(F->sc, sys, NULL, &st));
   assert_null(st);
   EXPECT_ERR(scene, F->sc, HF_EINVAL, hf_scene_run(F->sc, NULL, NULL, NULL, NULL, NULL));
+  EXPECT_ERR(scene, F->sc, HF_EINVAL, hf_scene_resume(F->sc, NULL, NULL, NULL, NULL, NULL));
   EXPECT_ERR(scene, F->sc, HF_EINVAL, hf_scene_write_file(F->sc, NULL));
   /* nothing changed */
   assert_int_equal(hf_system_num_beads(sys), 8);
@@ -487,6 +503,8 @@ static void test_nonfinite(void **state) {
     EXPECT_ERR(stepper, F->dopri, HF_EINVAL, hf_stepper_set_dt_limits(F->dopri, b, 0));
     EXPECT_ERR(stepper, F->dopri, HF_EINVAL, hf_stepper_set_dt_limits(F->dopri, 1e-12, b == INFINITY ? NAN : b));
     EXPECT_ERR(stepper, F->dopri, HF_EINVAL, hf_stepper_set_stop_end_distance(F->dopri, b));
+    EXPECT_ERR(stepper, F->dopri, HF_EINVAL, hf_stepper_set_gap_floor(F->dopri, b));
+    assert_finite(hf_stepper_gap_floor(F->dopri));
     double t = b;
     EXPECT_ERR(stepper, F->rk4, HF_EINVAL, hf_stepper_step(F->rk4, &t, 1));
     t = 0;
@@ -572,6 +590,16 @@ static void test_negative(void **state) {
   EXPECT_ERR(scene, F->sc, HF_EIO, hf_scene_load_file(F->sc, "/nonexistent/dir/x.scene"));
   EXPECT_ERR(scene, F->sc, HF_EIO, hf_scene_write_file(F->sc, "/nonexistent/dir/x.scene"));
   EXPECT_ERR(scene, F->sc, HF_EIO, hf_scene_run(F->sc, "/proc/hydrofiber-cannot-write-here", NULL, NULL, NULL, NULL));
+  EXPECT_ERR(scene, F->sc, HF_EIO, hf_scene_resume(F->sc, "/proc/hydrofiber-cannot-write-here", NULL, NULL, NULL, NULL));
+  /* checkpoints: bad times and paths; a failed load changes nothing */
+  double tck = 0.0;
+  EXPECT_ERR(stepper, F->dopri, HF_EINVAL, hf_stepper_save_checkpoint(F->dopri, NAN, "ck"));
+  EXPECT_ERR(stepper, F->dopri, HF_EINVAL, hf_stepper_save_checkpoint(F->dopri, INFINITY, "ck"));
+  EXPECT_ERR(stepper, F->dopri, HF_EINVAL, hf_stepper_save_checkpoint(F->dopri, 0.0, ""));
+  EXPECT_ERR(stepper, F->dopri, HF_EIO, hf_stepper_save_checkpoint(F->dopri, 0.0, "/nonexistent/dir/ck"));
+  EXPECT_ERR(stepper, F->dopri, HF_EIO, hf_stepper_load_checkpoint(F->dopri, &tck, "/nonexistent/dir/ck"));
+  EXPECT_ERR(stepper, F->dopri, HF_EINVAL, hf_stepper_load_checkpoint(F->dopri, &tck, ""));
+  assert_true(tck == 0.0);
   /* everything as it was */
   assert_true(hf_system_radius(sys) == 0.5);
   assert_int_equal(hf_system_num_potentials(sys), 3);

@@ -184,7 +184,7 @@ static void test_run_and_resume(void **state) {
   buf[len] = '\0';
   fclose(f);
   assert_non_null(strstr(buf, "library_version = "));
-  assert_non_null(strstr(buf, "stepper_name = dopri5"));
+  assert_non_null(strstr(buf, "stepper_name = ros34pw2"));
   assert_non_null(strstr(buf, "mobility_model = multipole"));
   assert_non_null(strstr(buf, "rtol"));
   assert_non_null(strstr(buf, "multipole_order = 3"));

@@ -81,8 +81,10 @@ HF_API int hf_scene_build_stepper(hf_scene *sc, hf_system *sys, hf_mobility *mob
  * @brief Run the scene and write its outputs into directory @p outdir
  * (created if missing): observables.csv (every dt_out and at the stop),
  * run.txt (resolved parameters, library version, models, tolerances,
- * statistics), final.scene (a scene file that continues the run), and with
- * key trajectory = 1 also trajectory.xyz (extended XYZ).
+ * statistics), final.scene (a scene file that continues the run), with
+ * key trajectory = 1 also trajectory.xyz (extended XYZ), and with key
+ * checkpoint_every > 0 also checkpoint (see hf_scene_resume()); a checkpoint
+ * left in @p outdir by an earlier run is deleted first.
  * @param progress   optional progress callback (NULL: none)
  * @param t_final    optional output: the time reached
  * @param stop       optional output: ::hf_stop_reason
@@ -91,6 +93,29 @@ HF_API int hf_scene_build_stepper(hf_scene *sc, hf_system *sys, hf_mobility *mob
  */
 HF_API int hf_scene_run(hf_scene *sc, const char *outdir, hf_progress_fn progress,
                         void *user_data, double *t_final, int *stop);
+
+/**
+ * @brief Continue the run of hf_scene_run() in @p outdir from its last
+ * checkpoint, outdir/checkpoint.
+ *
+ * With key checkpoint_every = T > 0, hf_scene_run() writes outdir/checkpoint
+ * (hf_stepper_save_checkpoint(), atomically) at the first output time at or
+ * after every multiple of T, with the lengths of observables.csv and
+ * trajectory.xyz at that moment. This function loads it, cuts those files back
+ * to the recorded lengths and continues appending, so that observables.csv,
+ * trajectory.xyz, final.scene and run.txt (its statistics are cumulative) are
+ * byte-identical to those of an uninterrupted run, except the cpu_seconds line
+ * of run.txt. @p sc must describe the same run: every key but t_end and
+ * checkpoint_every, and the fibers, as when the checkpoint was written.
+ * Parameters and outputs as hf_scene_run().
+ * @return ::HF_OK; ::HF_EIO (no checkpoint, output files shorter than recorded),
+ *         ::HF_EPARSE (corrupt checkpoint, or one not written by a scene run),
+ *         ::HF_EINVAL (another scene or other settings, t_end before the
+ *         checkpoint time), or a failure of the continued run. A resume that
+ *         fails before integrating leaves run.txt and final.scene untouched.
+ */
+HF_API int hf_scene_resume(hf_scene *sc, const char *outdir, hf_progress_fn progress,
+                           void *user_data, double *t_final, int *stop);
 
 /**
  * @brief Write the scene (all keys with their current values and all fibers)

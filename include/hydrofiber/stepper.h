@@ -59,8 +59,17 @@ typedef enum hf_stop_reason {
   HF_STOP_NONE = 0,     /**< not stopped yet / failure */
   HF_STOP_TEND = 1,     /**< reached t_end */
   HF_STOP_EVENT = 2,    /**< the closest end-bead distance reached its threshold */
-  HF_STOP_OBSERVER = 3  /**< the observer returned > 0 */
+  HF_STOP_OBSERVER = 3, /**< the observer returned > 0 */
+  HF_STOP_GAP_FLOOR = 4 /**< a surface gap between non-bonded beads fell below the gap floor */
 } hf_stop_reason;
+
+/**
+ * Default gap floor of hf_stepper_set_gap_floor(), in bead diameters 2a: far
+ * above the resolution of gaps (~1e-15 d: the state is kept relative to the
+ * bead centroid) and far below any physical gap (roughness, the paper's stop
+ * distance 1.005 d, the 0.01 d gaps of bonded beads, which the floor ignores).
+ */
+#define HF_GAP_FLOOR_DEFAULT 1e-10
 
 /**
  * @brief Create a stepper for @p sys moved by @p mob.
@@ -91,7 +100,12 @@ HF_API int hf_stepper_set_dt(hf_stepper *st, double dt);
 HF_API int hf_stepper_set_tolerances(hf_stepper *st, double rtol, double atol);
 /** @brief Smallest allowed step (below it: ::HF_ESTEP) and largest (0 = none). */
 HF_API int hf_stepper_set_dt_limits(hf_stepper *st, double dt_min, double dt_max);
-/** @brief Maximum number of trial steps per integrate/evolve call (0 = unlimited). */
+/**
+ * @brief Maximum number of trial steps spent on one accepted step (0 = unlimited).
+ * Applies to every step of hf_stepper_step() and hf_stepper_integrate(); when
+ * an adaptive stepper has rejected this many trials in a row it gives up with
+ * ::HF_ESTEP (state unchanged), instead of shrinking the step further.
+ */
 HF_API int hf_stepper_set_max_steps(hf_stepper *st, size_t max_steps);
 /**
  * @brief Stop integration when the closest end-bead distance between any two
@@ -99,6 +113,51 @@ HF_API int hf_stepper_set_max_steps(hf_stepper *st, size_t max_steps);
  * distance is within 1e-9 (length units) of dend.
  */
 HF_API int hf_stepper_set_stop_end_distance(hf_stepper *st, double dend);
+
+/**
+ * @brief Stop hf_stepper_integrate() when a surface gap |r_i - r_j| - 2a
+ * between two beads that are not bonded neighbours (beads of different
+ * fibers, and beads of one fiber that are not adjacent in it) falls below
+ * @p gap_floor (length; 0 disables the check).
+ *
+ * In the paper's model nothing but lubrication keeps beads of different fibers
+ * apart: a fiber resting on another squeezes the gap between two beads
+ * exponentially in time, the steps shrink with it, and the gap eventually
+ * passes the resolution of the positions. The floor turns that into a clean
+ * stop: after an accepted step whose smallest such gap is below the floor,
+ * the driver calls the observer at that time (if it was not an output time
+ * already) and returns ::HF_OK with stop reason ::HF_STOP_GAP_FLOOR, the system
+ * at that accepted state; hf_stepper_gap_stop() names the pair. The check runs
+ * after every accepted step of hf_stepper_integrate() (and on its starting
+ * state), O(M^2) in the number of beads M and skipped when the floor is 0; it
+ * is not applied by hf_stepper_step(). Bonded neighbours (gaps ~ l0 - 2a) are
+ * kept apart by their bond and are not checked.
+ * Default: ::HF_GAP_FLOOR_DEFAULT x 2a (1e-10 d; a is the system's radius when the check runs).
+ * @param st         the stepper
+ * @param gap_floor  the floor, finite and >= 0 (length units)
+ * @return ::HF_OK, ::HF_EINVAL (NULL, negative or non-finite floor)
+ */
+HF_API int hf_stepper_set_gap_floor(hf_stepper *st, double gap_floor);
+
+/** @brief The gap floor in effect (length; the default is ::HF_GAP_FLOOR_DEFAULT x 2a); 0 for NULL. */
+HF_API double hf_stepper_gap_floor(const hf_stepper *st);
+
+/**
+ * @brief The pair of beads that stopped the last hf_stepper_integrate() at the gap floor.
+ * @param st      the stepper
+ * @param bead_i  receives the smaller bead index (system-wide, from 0), may be NULL
+ * @param bead_j  receives the larger bead index, may be NULL
+ * @param gap     receives their surface gap |r_i - r_j| - 2a, may be NULL
+ * @param t_stop  receives the time of the stop, may be NULL
+ * @param msg     receives a one-line message naming the pair (fibers and beads
+ *                counted from 1), its gap, the floor and the time; valid until
+ *                the next integrate or reset of @p st; may be NULL
+ * @return ::HF_OK when the last integrate stopped with ::HF_STOP_GAP_FLOOR,
+ *         ::HF_EUNDEFINED otherwise (outputs untouched, nothing recorded),
+ *         ::HF_EINVAL for NULL
+ */
+HF_API int hf_stepper_gap_stop(const hf_stepper *st, size_t *bead_i, size_t *bead_j, double *gap,
+                               double *t_stop, const char **msg);
 
 /** @brief Forget the step-size history and cached stages (after outside changes). */
 HF_API int hf_stepper_reset(hf_stepper *st);
@@ -119,7 +178,9 @@ HF_API int hf_stepper_step(hf_stepper *st, double *t, double t_max);
  * dt_out (k = t/dt_out), then at every later k * dt_out <= t_end (computed as
  * k*dt_out, never accumulated), landing steps exactly on them; and once more at
  * the stop time when the run stops between output times. dt_out <= 0 means
- * only the start and the stop are observed.
+ * only the start and the stop are observed. Stops early at the stop distance
+ * (hf_stepper_set_stop_end_distance()) and at the gap floor
+ * (hf_stepper_set_gap_floor(), on by default).
  * @return ::HF_OK (see hf_stepper_stop_reason()), or the failure status; on
  *         failure the system holds the last accepted state and *t its time.
  */
@@ -177,6 +238,50 @@ HF_API size_t hf_stepper_num_linear_solves(const hf_stepper *st);
 HF_API size_t hf_stepper_num_mobility_matrices(const hf_stepper *st);
 /** @brief Velocities computed from the reused mobility matrix (no mobility evaluation) since creation or reset; 0 for NULL. */
 HF_API size_t hf_stepper_num_mobility_reuses(const hf_stepper *st);
+
+/* ---- checkpoints ---- */
+
+/**
+ * @brief Save the whole state of the stepper at time @p t to the file @p path.
+ *
+ * The checkpoint holds the system's positions, the stepper's state (origin,
+ * stages, FSAL derivative, step-size controller history), its statistics, its
+ * settings, and for implicit steppers the cached mobility matrix and W with
+ * the configurations they belong to, so that a stepper loaded from it
+ * continues bit-identically to one that was never interrupted (same library
+ * build, same system and mobility settings). Written atomically: to
+ * "PATH.tmp", flushed to disk (fsync), renamed to @p path, and the directory
+ * synced; @p path always holds a complete checkpoint. Binary, in the byte order
+ * of the machine (format in docs/steppers.md), with a checksum.
+ * @param st   the stepper (its failure is recorded here)
+ * @param t    the time of the state (normally the time hf_stepper_step() or
+ *             hf_stepper_integrate() reached; returned by the load)
+ * @param path file to write
+ * @return ::HF_OK, ::HF_EINVAL (NULL, empty path, non-finite t), ::HF_EDIM (the
+ *         system's bead count changed), ::HF_EIO (with the reason), ::HF_ENOMEM
+ */
+HF_API int hf_stepper_save_checkpoint(hf_stepper *st, double t, const char *path);
+
+/**
+ * @brief Load a checkpoint written by hf_stepper_save_checkpoint() into @p st
+ * and set the positions of its system and *t to the saved ones.
+ *
+ * @p st must be a stepper of the same name for a system with the same fibers,
+ * radius, viscosity and potentials (the positions come from the file), moved
+ * by a mobility of the same model and settings. The stepper's state,
+ * statistics and settings (dt, tolerances, dt limits, maximum steps, stop
+ * distance, gap floor, mobility reuse) become the saved ones; settings changed after the
+ * load take effect as usual (hf_stepper_set_dt() forgets the next step size).
+ * On failure the stepper, its system and *t are unchanged.
+ * @param st   the stepper
+ * @param t    receives the saved time
+ * @param path file to read
+ * @return ::HF_OK; ::HF_EINVAL (NULL, another stepper name, another mobility or
+ *         system); ::HF_EDIM (another bead count); ::HF_EIO (cannot open,
+ *         truncated); ::HF_EPARSE (not a checkpoint, unknown format version,
+ *         other byte order, checksum mismatch, invalid values); ::HF_ENOMEM
+ */
+HF_API int hf_stepper_load_checkpoint(hf_stepper *st, double *t, const char *path);
 
 #ifdef __cplusplus
 }

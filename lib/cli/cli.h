@@ -9,6 +9,8 @@ int cmd_mobility(int argc, char **argv);
 int cmd_run(int argc, char **argv);
 int cmd_demo(int argc, char **argv);
 int cmd_bench(int argc, char **argv);
+/* `bench long`: arguments after "bench long" (lib/cli/cmd_bench_long.c). */
+int cmd_bench_long(int argc, char **argv);
 int cmd_paper(int argc, char **argv);
 
 /* Parse a finite double; prints an error naming the option and returns 0 on failure. */

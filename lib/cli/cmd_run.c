@@ -11,6 +11,8 @@ static const char *const option_keys[][2] = {
     {"--t-end", "t_end"},   {"--mobility", "mobility"}, {"--stepper", "stepper"},
     {"--rtol", "rtol"},     {"--atol", "atol"},         {"--dt-out", "dt_out"},
     {"--stop-dend", "stop_dend"}, {"--dt", "dt"}, {"--order", "order"}, {"--lubrication", "lubrication"},
+    {"--checkpoint-every", "checkpoint_every"},
+    {"--gap-floor", "gap_floor"},
 };
 #define NOPT (sizeof option_keys / sizeof option_keys[0])
 
@@ -41,9 +43,22 @@ static void help(FILE *f) {
           "  --dt DT            fixed step of euler/rk4; first step of dopri5 (default %s = auto)\n"
           "  --dt-out DT        output interval (default %s)\n"
           "  --stop-dend D      stop when the closest end beads are D apart (default %s = never)\n"
+          "  --gap-floor G      stop (exit status 3) when a surface gap between beads that\n"
+          "                     are not bonded neighbours falls below G (default %s; 0 = never)\n"
           "  --trajectory       also write trajectory.xyz\n"
-          "  --set KEY=VALUE    set any scene key (see docs/guide.md, section 5)\n",
-          v[0], v[1], v[8], v[9], v[2], v[3], v[4], v[7], v[5], v[6]);
+          "  --checkpoint-every T  write DIR/checkpoint (atomically) at the first output\n"
+          "                     time after every multiple of T (default %s = never)\n"
+          "  --resume           continue the run in DIR from DIR/checkpoint: give the same\n"
+          "                     scene and options (t_end and --checkpoint-every may change);\n"
+          "                     the outputs are as if the run had never stopped (a\n"
+          "                     refused resume, e.g. another scene, changes no file)\n"
+          "  --set KEY=VALUE    set any scene key (see docs/guide.md, section 5)\n"
+          "\n"
+          "Exit status: 0 when the run reached t_end or the stop distance; 1 when it\n"
+          "failed (message on stderr, run.txt and final.scene written); 2 for a usage\n"
+          "error; 3 when it stopped at the gap floor (the pair, its gap and the time on\n"
+          "stderr and in run.txt; final.scene holds the last accepted state).\n",
+          v[0], v[1], v[8], v[9], v[2], v[3], v[4], v[7], v[5], v[6], v[11], v[10]);
 }
 
 int cmd_run(int argc, char **argv) {
@@ -52,7 +67,7 @@ int cmd_run(int argc, char **argv) {
   const char **ok = calloc((size_t)argc + 1, sizeof *ok), **ov = calloc((size_t)argc + 1, sizeof *ov);
   char(*keybuf)[64] = calloc((size_t)argc + 1, sizeof *keybuf);
   size_t nov = 0;
-  int status = 2;
+  int status = 2, resume = 0;
   if (!ok || !ov || !keybuf) {
     fprintf(stderr, "hydrofiber run: out of memory\n");
     goto out;
@@ -63,6 +78,10 @@ int cmd_run(int argc, char **argv) {
       help(stdout);
       status = 0;
       goto out;
+    }
+    if (strcmp(a, "--resume") == 0) {
+      resume = 1;
+      continue;
     }
     if (strcmp(a, "--trajectory") == 0) {
       ok[nov] = "trajectory";
@@ -143,12 +162,24 @@ int cmd_run(int argc, char **argv) {
   cli_progress_init(&prog, scene_path);
   double tf = 0.0;
   int stop = 0;
-  int rc = hf_scene_run(sc, outdir, cli_progress_cb, &prog, &tf, &stop);
+  int rc = resume ? hf_scene_resume(sc, outdir, cli_progress_cb, &prog, &tf, &stop)
+                  : hf_scene_run(sc, outdir, cli_progress_cb, &prog, &tf, &stop);
   cli_progress_done(&prog);
   if (rc != HF_OK) {
     hf_scene_last_error(sc, &msg);
     fprintf(stderr, "hydrofiber run: %s\n", msg);
     status = 1;
+  } else if (stop == HF_STOP_GAP_FLOOR) {
+    /* the message naming the pair is the record's (run.txt) */
+    char line[1024] = "", path[4096];
+    snprintf(path, sizeof path, "%s/run.txt", outdir);
+    FILE *info = fopen(path, "r");
+    while (info && fgets(line, sizeof line, info) && strncmp(line, "message = surface gap", 21) != 0) line[0] = '\0';
+    if (info) fclose(info);
+    line[strcspn(line, "\n")] = '\0';
+    fprintf(stderr, "hydrofiber run: %s: stopped at the gap floor at t = %.10g: %s; outputs in %s/\n", scene_path,
+            tf, line[0] ? line + 10 : "see run.txt", outdir);
+    status = 3;
   } else {
     fprintf(stderr, "hydrofiber run: %s: reached t = %.10g (%s); outputs in %s/\n", scene_path, tf,
             stop == HF_STOP_EVENT ? "stop distance reached" : "t_end", outdir);

@@ -14,7 +14,8 @@ static void usage(FILE *f) {
           "  run        run a scene file and write observables, trajectory and final state\n"
           "  demo       run the paper's scenes S1-S4 and plot them\n"
           "  paper      reproduce the paper's numerical section (runs, figures, tables)\n"
-          "  bench      benchmarks: 'bench mobility' (error against run time, cost against N, L)\n"
+          "  bench      benchmarks: 'bench mobility' (error against run time, cost against N, L),\n"
+          "             'bench steppers' (error against run time of the steppers on S2)\n"
           "  version    print the library version\n"
           "\n"
           "'hydrofiber COMMAND --help' describes each command.\n");

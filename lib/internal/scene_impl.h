@@ -2,6 +2,8 @@
 #ifndef HF_SCENE_IMPL_H
 #define HF_SCENE_IMPL_H
 
+#include <stdint.h>
+
 #include "hydrofiber/scene.h"
 #include "internal/hf_internal.h"
 
@@ -24,6 +26,8 @@ typedef struct hf__scene_params {
   double rtol, atol, dt;
   int trajectory;
   double repulsion_force, repulsion_range;
+  double gap_floor; /* stop when a non-bonded surface gap falls below this (0: off) */
+  double checkpoint_every; /* checkpoint interval T of hf_scene_run() (0: none) */
 } hf__scene_params;
 
 struct hf_scene {
@@ -38,5 +42,10 @@ double hf__scene_delta(const hf_scene *sc);
 
 /* Write all keys "key = value" lines to f (a FILE *), for run.txt and final.scene. */
 int hf__scene_write_keys(const hf_scene *sc, void *file);
+
+/* FNV-1a 64 of everything that decides a run's trajectory and outputs: every
+ * key but t_end and checkpoint_every, and the fibers. A checkpoint records it,
+ * so that --resume refuses another scene. */
+uint64_t hf__scene_fingerprint(const hf_scene *sc);
 
 #endif

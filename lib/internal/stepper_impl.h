@@ -2,6 +2,8 @@
 #ifndef HF_STEPPER_IMPL_H
 #define HF_STEPPER_IMPL_H
 
+#include <stdint.h>
+
 #include "hydrofiber/stepper.h"
 #include "internal/hf_internal.h"
 
@@ -61,6 +63,9 @@ struct hf_stepper {
   double t_k0;
   /* settings */
   double dt, rtol, atol, dt_min, dt_max, stop_dend;
+  /* stop when a non-bonded surface gap falls below this (0: off; < 0: the
+   * default, 1e-10 bead diameters, read at the check) */
+  double gap_floor;
   size_t max_steps;
   /* controller */
   double h_next, err_prev;
@@ -81,6 +86,10 @@ struct hf_stepper {
   size_t njac, nlinsolve, nmatrix, nreuse;
   double last_dt;
   int stop_reason;
+  /* the pair, gap and time of the last HF_STOP_GAP_FLOOR, and its message */
+  size_t gap_i, gap_j;
+  double gap_value, gap_t;
+  char gap_msg[HF_ERRMSG_LEN];
 };
 
 /* y' = M(y) F(t, y) into dydt; counts evaluations. */
@@ -124,5 +133,20 @@ int hf__mobility_cache(hf_stepper *st, const double *y, double tol);
 
 /* Allocate the n3 x n3 work arrays of implicit steppers and the cache. */
 int hf__stepper_alloc_implicit(hf_stepper *st);
+
+/* ---- checkpoints (lib/stepper/checkpoint.c) ---- */
+
+/* FNV-1a 64 of n bytes continuing from h (0: start a new hash). */
+uint64_t hf__fnv1a(uint64_t h, const void *p, size_t n);
+
+/* hf_stepper_save_checkpoint() with nextra bytes of the caller stored after
+ * the stepper state (covered by the checksum). */
+int hf__stepper_checkpoint_save(hf_stepper *st, double t, const char *path, const void *extra,
+                                size_t nextra);
+
+/* hf_stepper_load_checkpoint(); if extra != NULL, *extra receives a malloc'd
+ * copy of the caller's bytes (NULL when there are none) and *nextra their count. */
+int hf__stepper_checkpoint_load(hf_stepper *st, double *t, const char *path, void **extra,
+                                size_t *nextra);
 
 #endif

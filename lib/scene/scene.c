@@ -8,6 +8,7 @@
 
 #include "hydrofiber/potential.h"
 #include "internal/scene_impl.h"
+#include "internal/stepper_impl.h"
 
 /* ---- the key table (const: the single description of every key) ---- */
 
@@ -42,8 +43,10 @@ static const key_info keys[] = {
     {"atol", K_NONNEG, OFF(atol), "absolute tolerance (adaptive steppers, length)"},
     {"dt", K_NONNEG, OFF(dt), "fixed step, or first trial step of adaptive steppers (0: automatic)"},
     {"trajectory", K_BOOL, OFF(trajectory), "write trajectory.xyz (0 or 1)"},
+    {"checkpoint_every", K_NONNEG, OFF(checkpoint_every), "write DIR/checkpoint at the first output time after every multiple of this time (0: never)"},
     {"repulsion_force", K_NONNEG, OFF(repulsion_force), "contact repulsion between fibers, force at contact (0: off, the paper's model)"},
     {"repulsion_range", K_POSREAL, OFF(repulsion_range), "range of the contact repulsion (length)"},
+    {"gap_floor", K_NONNEG, OFF(gap_floor), "stop when a gap between beads not bonded falls below this (length; 0: never)"},
 };
 #undef OFF
 #define NKEYS (sizeof keys / sizeof keys[0])
@@ -66,13 +69,17 @@ static void set_defaults(hf__scene_params *p) {
   snprintf(p->mobility, sizeof p->mobility, "multipole");
   p->order = 3;
   p->lubrication = 1;
-  snprintf(p->stepper, sizeof p->stepper, "dopri5");
-  p->rtol = 1e-8;
-  p->atol = 1e-10;
+  /* chosen from docs/accuracy-steppers.md: over the paper's long runs dopri5
+   * is held at ~3 tau steps by the bond modes, ros34pw2 is not */
+  snprintf(p->stepper, sizeof p->stepper, "ros34pw2");
+  p->rtol = 1e-6;
+  p->atol = 1e-8;
   p->dt = 0.0;
   p->trajectory = 0;
   p->repulsion_force = 0.0;
   p->repulsion_range = 0.01;
+  p->gap_floor = HF_GAP_FLOOR_DEFAULT; /* 1e-10 d in the paper's units (d = 1) */
+  p->checkpoint_every = 0.0;
 }
 
 static const key_info *find_key(const char *name) {
@@ -479,6 +486,30 @@ int hf_scene_write_file(const hf_scene *sc, const char *path) {
   return rc;
 }
 
+uint64_t hf__scene_fingerprint(const hf_scene *sc) {
+  uint64_t h = 0;
+  for (size_t i = 0; i < NKEYS; i++) {
+    if (strcmp(keys[i].name, "t_end") == 0 || strcmp(keys[i].name, "checkpoint_every") == 0) continue;
+    char v[64];
+    format_key(&sc->p, &keys[i], v, sizeof v);
+    h = hf__fnv1a(h, keys[i].name, strlen(keys[i].name) + 1);
+    h = hf__fnv1a(h, v, strlen(v) + 1);
+  }
+  for (size_t i = 0; i < sc->nfib; i++) {
+    const hf__fiber_spec *f = &sc->fib[i];
+    const uint64_t nb = f->nbeads, ex = (uint64_t)f->explicit_beads;
+    h = hf__fnv1a(h, &nb, sizeof nb);
+    h = hf__fnv1a(h, &ex, sizeof ex);
+    if (f->explicit_beads) {
+      h = hf__fnv1a(h, f->x, 3 * f->nbeads * sizeof *f->x);
+    } else {
+      const double g[5] = {f->c[0], f->c[1], f->c[2], f->theta_deg, f->phi_deg};
+      h = hf__fnv1a(h, g, sizeof g);
+    }
+  }
+  return h;
+}
+
 /* ---- building ---- */
 
 int hf_scene_build_system(hf_scene *sc, hf_system **out) {
@@ -564,7 +595,8 @@ int hf_scene_build_stepper(hf_scene *sc, hf_system *sys, hf_mobility *mob, hf_st
   }
   if ((rc = hf_stepper_set_dt(*out, sc->p.dt)) ||
       (adaptive && (rc = hf_stepper_set_tolerances(*out, sc->p.rtol, sc->p.atol))) ||
-      (rc = hf_stepper_set_stop_end_distance(*out, sc->p.stop_dend))) {
+      (rc = hf_stepper_set_stop_end_distance(*out, sc->p.stop_dend)) ||
+      (rc = hf_stepper_set_gap_floor(*out, sc->p.gap_floor))) {
     hf_stepper_last_error(*out, &msg);
     rc = hf__fail(&sc->err, rc, "configuring the stepper: %s", msg);
     hf_stepper_destroy(out);

@@ -1,5 +1,7 @@
-/* The integration driver: output times, the closest-end-bead stopping event. */
+/* The integration driver: output times, the closest-end-bead stopping event,
+ * the gap floor. */
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "hydrofiber/observables.h"
@@ -16,6 +18,52 @@ static double min_end_distance(const hf_system *sys) {
       if (d < best) best = d;
     }
   return best;
+}
+
+/* Is a surface gap between beads that are not bonded neighbours below gfloor
+ * at positions x (relative or absolute)? Then 1, with the pair of the smallest
+ * such gap. Squared distances first: pairs clear of the floor need no sqrt. */
+static int below_gap_floor(const hf_system *sys, const double *x, double gfloor, size_t *bi, size_t *bj,
+                           double *gap) {
+  const double dia = 2.0 * sys->radius, lim = (dia + gfloor) * (dia + gfloor);
+  double best = INFINITY;
+  for (size_t f = 0; f < sys->nfibers; f++)
+    for (size_t i = sys->fiber_off[f]; i < sys->fiber_off[f + 1]; i++)
+      for (size_t j = i + 1; j < sys->nbeads; j++) {
+        if (j == i + 1 && j < sys->fiber_off[f + 1]) continue; /* bonded: its bond keeps it apart */
+        const double dx = x[3 * i] - x[3 * j], dy = x[3 * i + 1] - x[3 * j + 1], dz = x[3 * i + 2] - x[3 * j + 2];
+        const double d2 = dx * dx + dy * dy + dz * dz;
+        if (!(d2 < lim)) continue;
+        const double g = sqrt(d2) - dia;
+        if (g < best) {
+          best = g;
+          *bi = i;
+          *bj = j;
+        }
+      }
+  *gap = best;
+  return best < gfloor;
+}
+
+/* Fiber of bead b. */
+static size_t fiber_of(const hf_system *sys, size_t b) {
+  size_t f = 0;
+  while (f + 1 < sys->nfibers && sys->fiber_off[f + 1] <= b) f++;
+  return f;
+}
+
+/* Record a gap-floor stop at time t: pair, gap and message. */
+static void record_gap_stop(hf_stepper *st, size_t i, size_t j, double gap, double gfloor, double t) {
+  const size_t fi = fiber_of(st->sys, i), fj = fiber_of(st->sys, j);
+  st->gap_i = i;
+  st->gap_j = j;
+  st->gap_value = gap;
+  st->gap_t = t;
+  snprintf(st->gap_msg, sizeof st->gap_msg,
+           "surface gap %.4g between fiber %zu bead %zu and fiber %zu bead %zu (beads %zu and %zu from 0) "
+           "fell below the gap floor %.3g at t = %.10g",
+           gap, fi + 1, i - st->sys->fiber_off[fi] + 1, fj + 1, j - st->sys->fiber_off[fj] + 1, i, j, gfloor, t);
+  st->stop_reason = HF_STOP_GAP_FLOOR;
 }
 
 /* The step from (t0, st->y) just taken to (t1, sys->x) crossed the stop
@@ -97,6 +145,13 @@ int hf_stepper_integrate(hf_stepper *st, double *t, double t_end, double dt_out,
     st->stop_reason = HF_STOP_EVENT;
     return HF_OK;
   }
+  const double gfloor = hf_stepper_gap_floor(st);
+  size_t gi = 0, gj = 0;
+  double gap = INFINITY;
+  if (gfloor > 0.0 && below_gap_floor(st->sys, st->sys->x, gfloor, &gi, &gj, &gap)) {
+    record_gap_stop(st, gi, gj, gap, gfloor, *t);
+    return HF_OK;
+  }
   while (*t < t_end) {
     const double t_out = have_out ? (double)k * dt_out : t_end;
     const double t_max = fmin(t_out, t_end);
@@ -126,13 +181,20 @@ int hf_stepper_integrate(hf_stepper *st, double *t, double t_end, double dt_out,
       }
     }
     const int at_out = have_out && *t == t_out;
-    if (at_out || *t == t_end) {
+    /* gaps from the relative state: resolved to round-off of the configuration,
+     * not of the distance fallen */
+    const int floored = gfloor > 0.0 && below_gap_floor(st->sys, st->y, gfloor, &gi, &gj, &gap);
+    if (at_out || *t == t_end || floored) {
       if (obs) {
         int orc = obs(st->sys, *t, k, user_data);
         if (orc < 0) return hf__fail(&st->err, HF_EUSER, "observer asked to stop (%d)", orc);
-        if (orc > 0) { st->stop_reason = HF_STOP_OBSERVER; return HF_OK; }
+        if (orc > 0 && !floored) { st->stop_reason = HF_STOP_OBSERVER; return HF_OK; }
       }
       if (at_out) k++;
+    }
+    if (floored) {
+      record_gap_stop(st, gi, gj, gap, gfloor, *t);
+      return HF_OK;
     }
   }
   st->stop_reason = HF_STOP_TEND;

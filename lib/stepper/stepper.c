@@ -50,6 +50,7 @@ int hf_stepper_create(hf_stepper **out, const char *name, hf_system *sys, hf_mob
   st->atol = 1e-8;
   st->dt_min = 1e-12;
   st->dt_max = 0.0;
+  st->gap_floor = -1.0; /* the default, relative to the bead diameter */
   st->reuse = ops->implicit;
   if (ops->implicit && hf__stepper_alloc_implicit(st) != HF_OK) {
     free(buf);
@@ -117,6 +118,31 @@ int hf_stepper_set_stop_end_distance(hf_stepper *st, double dend) {
   if (!(isfinite(dend) && dend >= 0.0))
     return hf__fail(&st->err, HF_EINVAL, "stop distance must be finite and >= 0 (got %g)", dend);
   st->stop_dend = dend;
+  return HF_OK;
+}
+
+int hf_stepper_set_gap_floor(hf_stepper *st, double gap_floor) {
+  if (st == NULL) return HF_EINVAL;
+  if (!(isfinite(gap_floor) && gap_floor >= 0.0))
+    return hf__fail(&st->err, HF_EINVAL, "gap floor must be finite and >= 0 (got %g)", gap_floor);
+  st->gap_floor = gap_floor;
+  return HF_OK;
+}
+
+double hf_stepper_gap_floor(const hf_stepper *st) {
+  if (st == NULL) return 0.0;
+  return st->gap_floor < 0.0 ? HF_GAP_FLOOR_DEFAULT * 2.0 * st->sys->radius : st->gap_floor;
+}
+
+int hf_stepper_gap_stop(const hf_stepper *st, size_t *bead_i, size_t *bead_j, double *gap,
+                        double *t_stop, const char **msg) {
+  if (st == NULL) return HF_EINVAL;
+  if (st->stop_reason != HF_STOP_GAP_FLOOR) return HF_EUNDEFINED;
+  if (bead_i) *bead_i = st->gap_i;
+  if (bead_j) *bead_j = st->gap_j;
+  if (gap) *gap = st->gap_value;
+  if (t_stop) *t_stop = st->gap_t;
+  if (msg) *msg = st->gap_msg;
   return HF_OK;
 }
 

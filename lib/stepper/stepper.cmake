@@ -4,3 +4,5 @@ list(APPEND HF_SOURCES
   stepper/rosenbrock.c
   stepper/mobility_cache.c
 )
+# Checkpoints of the stepper state (save, load).
+list(APPEND HF_SOURCES stepper/checkpoint.c)
