@@ -11,6 +11,15 @@ int cmd_demo(int argc, char **argv);
 int cmd_bench(int argc, char **argv);
 /* `bench long`: arguments after "bench long" (lib/cli/cmd_bench_long.c). */
 int cmd_bench_long(int argc, char **argv);
+/* One run of a scene text with key/value overrides kv to t_end or the end-bead
+ * distance dend (0: none), steps landing on multiples of dt_out (0: none). */
+typedef struct bench_long_result {
+  int status, stop;
+  double t, wall, cpu;
+  size_t steps, rejected, mobility, matrices;
+} bench_long_result;
+int bench_long_run(const char *scene_text, const char *const *kv, double t_end, double dend, double dt_out,
+                   bench_long_result *out);
 int cmd_paper(int argc, char **argv);
 
 /* Parse a finite double; prints an error naming the option and returns 0 on failure. */

@@ -481,6 +481,7 @@ typedef struct sb_opts {
   int quick, mob_mask; /* bit 0: rp, bit 1: multipole */
   double t_end, dt_out, max_cpu; /* dt_out > 0: also the cases with output times */
   int plot;
+  int long_run; /* also the S1 long runs (sb_long) */
 } sb_opts;
 
 static const char *sb_stepper(int curve) {
@@ -909,13 +910,17 @@ static void sb_help(FILE *f) {
   fprintf(f,
           "usage: hydrofiber bench steppers [--out DIR] [--quick] [--mobility rp|multipole|both]\n"
           "                                 [--t-end T] [--dt-out DT] [--max-run-cpu S] [--no-plot]\n"
+          "                                 [--no-long]\n"
           "\n"
           "Work against precision of the steppers on scene S2: rk4 at several fixed steps, dopri5\n"
           "at rtol 1e-4..1e-10 and ros34pw2 at rtol 1e-3..1e-8 with mobility reuse on and off\n"
           "(atol = 1e-2 rtol), under Rotne-Prager and multipole L = 3 with lubrication. Error:\n"
           "the largest bead position distance (d) at t_end from a dopri5 reference at rtol 1e-13,\n"
           "itself checked against dopri5 at 1e-12. Writes DIR/accuracy-steppers.md, .dat and .png\n"
-          "(gnuplot). Run it with OPENBLAS_NUM_THREADS=1; about 7 min of CPU in full.\n"
+          "(gnuplot). With the multipole mobility it also runs S1's long run to contact (the paper's\n"
+          "long runs) with dopri5 and ros34pw2 at several tolerances: the part of the work the S2\n"
+          "window does not show, and the reason for the CLI's defaults. Run it with\n"
+          "OPENBLAS_NUM_THREADS=1; about 9 min of CPU in full.\n"
           "\n"
           "  --out DIR          output directory (default docs)\n"
           "  --quick            a few cheap runs under rp to t_end = 50 (a test of the program)\n"
@@ -925,13 +930,14 @@ static void sb_help(FILE *f) {
           "                     DT, as 'hydrofiber run' does for its outputs (default 1; 0: no such\n"
           "                     table; --quick: 0)\n"
           "  --max-run-cpu S    stop (and report) a run after S seconds of CPU (default 300)\n"
-          "  --no-plot          do not call gnuplot\n");
+          "  --no-plot          do not call gnuplot\n"
+          "  --no-long          leave out the S1 long runs\n");
 }
 
 static int sb_main(const sb_opts *op, sb_run *const runs[SB_NCASE], int argc, char **argv);
 
 static int bench_steppers(int argc, char **argv) {
-  sb_opts o = {"docs", 0, 3, NAN, NAN, 300.0, 1};
+  sb_opts o = {"docs", 0, 3, NAN, NAN, 300.0, 1, 1};
   int mob_set = 0;
   for (int i = 2; i < argc; i++) {
     const char *a = argv[i];
@@ -945,6 +951,10 @@ static int bench_steppers(int argc, char **argv) {
     }
     if (strcmp(a, "--no-plot") == 0) {
       o.plot = 0;
+      continue;
+    }
+    if (strcmp(a, "--no-long") == 0) {
+      o.long_run = 0;
       continue;
     }
     if (i + 1 >= argc) {
@@ -999,6 +1009,62 @@ static int bench_steppers(int argc, char **argv) {
 /* Cases: k = 2 m + q, mobility m (rp, multipole), q = 0 steps land only on
  * t_end, q = 1 also on every multiple of dt_out (the reference of q = 0 serves
  * both, since they approximate the same solution). */
+/* The paper's long run (S1 to contact, multipole L = 3 + lubrication, steps
+ * landing every 10 tau like `hydrofiber paper`'s long runs): the part of the
+ * work the S2 window above does not show, and what the CLI defaults are for. */
+static void sb_long(FILE *md, const sb_run *mp, size_t nmp) {
+  extern const char demo_scene_S1[];
+  typedef struct lsetting { const char *stepper, *rtol, *atol; } lsetting;
+  static const lsetting set[] = {{"dopri5", "1e-6", "1e-8"},  {"dopri5", "1e-8", "1e-10"}, {"ros34pw2", "1e-5", "1e-7"},
+                                 {"ros34pw2", "1e-6", "1e-8"}, {"ros34pw2", "1e-7", "1e-9"}};
+  enum { NL = sizeof set / sizeof set[0] };
+  bench_long_result r[NL];
+  for (int i = 0; i < NL; i++) {
+    const char *kv[] = {"stepper", set[i].stepper, "rtol", set[i].rtol, "atol", set[i].atol, NULL};
+    bench_long_run(demo_scene_S1, kv, 40000.0, 1.005, 10.0, &r[i]);
+    fprintf(stderr, "bench: S1 long run %s %s: t = %.3f, %.3g s CPU, %zu steps\n", set[i].stepper, set[i].rtol, r[i].t,
+            r[i].cpu, r[i].steps);
+  }
+  fprintf(md, "\n## The paper's long run (why the defaults)\n\n"
+              "Scene S1 from t = 0 until the closest end beads are 1.005 d apart (the paper's long runs, about\n"
+              "18 000 tau), multipole L = 3 with lubrication, steps landing every 10 tau (the output interval of\n"
+              "`hydrofiber paper`'s long runs), one run each:\n\n"
+              "| stepper | rtol, atol | contact time (tau) | CPU (s) | wall (s) | steps | rejected | mobility evals | of which matrices |\n"
+              "|---|---|---|---|---|---|---|---|---|\n");
+  int best = -1;
+  for (int i = 0; i < NL; i++) {
+    fprintf(md, "| %s | %s, %s | %s%.3f | %.2f | %.2f | %zu | %zu | %zu | %zu |\n", set[i].stepper, set[i].rtol,
+            set[i].atol, r[i].status == HF_OK && r[i].stop == HF_STOP_EVENT ? "" : "not reached, t = ", r[i].t, r[i].cpu,
+            r[i].wall, r[i].steps, r[i].rejected, r[i].mobility, r[i].matrices);
+  }
+  /* S2's error at t_end of ros34pw2 (reuse on) at rtol 1e-5 and 1e-6, from the multipole table */
+  double e5 = NAN, e6 = NAN;
+  for (size_t i = 0; i < nmp; i++)
+    if (mp[i].curve == SB_ROS_ON && mp[i].role == 0) {
+      if (fabs(mp[i].par / 1e-5 - 1.0) < 1e-9) e5 = mp[i].err;
+      if (fabs(mp[i].par / 1e-6 - 1.0) < 1e-9) e6 = mp[i].err;
+    }
+  const double tref = r[1].t;
+  for (int i = 0; i < NL; i++)
+    if (r[i].status == HF_OK && r[i].stop == HF_STOP_EVENT && fabs(r[i].t - tref) <= 0.1 &&
+        (best < 0 || r[i].cpu < r[best].cpu))
+      best = i;
+  if (best >= 0 && r[1].status == HF_OK)
+    fprintf(md,
+            "\nThe cheapest setting whose contact time is within 0.1 tau of dopri5 at rtol 1e-8 is **%s at rtol %s**\n"
+            "(%.2f s CPU, %.1f x faster than dopri5 at 1e-8, %.1f x faster than dopri5 at 1e-6). dopri5 takes about\n"
+            "the same number of steps at rtol 1e-6 and 1e-8 (%zu and %zu): over the slow approach its step is held at\n"
+            "~3 tau by the stability of the bond modes, whatever the tolerance, while ros34pw2 (L-stable, linearly\n"
+            "implicit) takes steps set by accuracy. The scene files and the CLI default to **ros34pw2 at\n"
+            "rtol 1e-6, atol 1e-8**: on S2 at t = 1500 (multipole table above) its error is %.1e d at rtol 1e-6\n"
+            "and %.1e d at rtol 1e-5 (ros34pw2's error is 100-300 x its rtol), so 1e-6 is the loosest tolerance\n"
+            "that meets the 1e-3 d requirement with a 10x margin. Over the short window alone dopri5 at rtol\n"
+            "1e-5 is cheaper (recommendations above): choose it for runs of a few hundred tau, and for hundreds\n"
+            "of beads under rp, where ros34pw2's dense 3M x 3M factorisation per step dominates.\n",
+            set[best].stepper, set[best].rtol, r[best].cpu, r[1].cpu / r[best].cpu, r[0].cpu / r[best].cpu, r[0].steps,
+            r[1].steps, e6, e5);
+}
+
 static int sb_main(const sb_opts *op, sb_run *const runs[SB_NCASE], int argc, char **argv) {
   const sb_opts o = *op;
   const char *const mobs[2] = {"rp", "multipole"};
@@ -1118,6 +1184,7 @@ static int sb_main(const sb_opts *op, sb_run *const runs[SB_NCASE], int argc, ch
   for (int m = 0; m < SB_NCASE; m++)
     if (nrun[m]) sb_recommend(md, runs[m], nrun[m], tp[m], ref_err[m], o.t_end);
   sb_defaults(md, runs, nrun, tp);
+  if (!o.quick && (o.mob_mask & 2) && o.long_run) sb_long(md, runs[2], nrun[2]);
   fclose(md);
   if (o.plot) sb_plot(o.outdir, tp, nrun, blk);
   fprintf(stderr, "bench: wrote %s (%.0f s CPU)\n", path, c_total);

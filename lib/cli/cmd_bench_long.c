@@ -30,8 +30,9 @@ typedef struct lr_run {
 } lr_run;
 
 /* Run scene text `text` with the key/value pairs kv (NULL-terminated) to
- * t_end, stopping at end-bead distance `dend` (0: never). */
-static int run_one(const char *text, const char *const *kv, double t_end, double dend, lr_run *r) {
+ * t_end, stopping at end-bead distance `dend` (0: never), with steps landing
+ * on every multiple of dt_out (0: only on t_end), as hydrofiber run does. */
+static int run_one(const char *text, const char *const *kv, double t_end, double dend, double dt_out, lr_run *r) {
   memset(r, 0, sizeof *r);
   r->status = HF_EINVAL;
   hf_scene *sc = NULL;
@@ -57,7 +58,7 @@ static int run_one(const char *text, const char *const *kv, double t_end, double
   if (rc == HF_OK) {
     double t = 0.0;
     const double w0 = clock_s(CLOCK_MONOTONIC), c0 = clock_s(CLOCK_PROCESS_CPUTIME_ID);
-    rc = hf_stepper_integrate(st, &t, t_end, 0.0, NULL, NULL);
+    rc = hf_stepper_integrate(st, &t, t_end, dt_out, NULL, NULL);
     r->wall = clock_s(CLOCK_MONOTONIC) - w0;
     r->cpu = clock_s(CLOCK_PROCESS_CPUTIME_ID) - c0;
     if (rc != HF_OK) {
@@ -111,20 +112,22 @@ static void print_row(const char *label, const lr_run *r) {
 static void usage(FILE *f) {
   fprintf(f,
           "usage: hydrofiber bench long [--scene S1|S2|S3|S4] [--baseline STEPPER:RTOL] [--t-check T]\n"
-          "                             [--t-end T] [--set KEY=VALUE]...\n\n"
+          "                             [--t-end T] [--dt-out T] [--set KEY=VALUE]...\n\n"
           "Runs the scene's long run to the closest end-bead distance 1.005 d with the scene's own\n"
           "settings (the CLI defaults: what `hydrofiber run SCENE --stop-dend 1.005` does), then\n"
           "the same with the baseline stepper and tolerance (default dopri5:1e-8), and prints wall\n"
           "and CPU time, counts and their ratio. Then runs both settings to t = T_CHECK (default\n"
           "1500) and a reference (dopri5, rtol 1e-11, atol 1e-13) and prints the largest bead\n"
-          "position distance from it. --set changes a scene key for every run (e.g.\n"
+          "position distance from it. Steps land on every multiple of --dt-out (default 10, the\n"
+          "output interval of the paper's long runs; 0: only on the end). --set changes a scene key\n"
+          "for every run (e.g.\n"
           "--set rtol=1e-5 to try another default). Run with OPENBLAS_NUM_THREADS=1 for\n"
           "one-core numbers.\n");
 }
 
 int cmd_bench_long(int argc, char **argv) {
   const char *scene = "S1", *baseline = "dopri5:1e-8";
-  double t_check = 1500.0, t_end = 40000.0;
+  double t_check = 1500.0, t_end = 40000.0, dt_out = 10.0;
   const char *sets[32];
   size_t nsets = 0;
   char setbuf[16][256];
@@ -143,14 +146,15 @@ int cmd_bench_long(int argc, char **argv) {
       scene = v;
     else if (strcmp(a, "--baseline") == 0)
       baseline = v;
-    else if (strcmp(a, "--t-check") == 0 || strcmp(a, "--t-end") == 0) {
+    else if (strcmp(a, "--t-check") == 0 || strcmp(a, "--t-end") == 0 || strcmp(a, "--dt-out") == 0) {
       char *end;
       const double x = strtod(v, &end);
-      if (*end != '\0' || !(x > 0.0) || !isfinite(x)) {
+      const int is_out = strcmp(a, "--dt-out") == 0;
+      if (*end != '\0' || !isfinite(x) || !(x > 0.0 || (is_out && x == 0.0))) {
         fprintf(stderr, "bench long: %s needs a positive time (got '%s')\n", a, v);
         return 2;
       }
-      *(strcmp(a, "--t-check") == 0 ? &t_check : &t_end) = x;
+      *(is_out ? &dt_out : strcmp(a, "--t-check") == 0 ? &t_check : &t_end) = x;
     } else if (strcmp(a, "--set") == 0) {
       const char *eq = strchr(v, '=');
       if (eq == NULL || nsets / 2 >= 16 || strlen(v) >= sizeof setbuf[0]) {
@@ -193,24 +197,25 @@ int cmd_bench_long(int argc, char **argv) {
   for (size_t j = 0; ref_extra[j]; j++) kv_ref[k + j] = ref_extra[j];
   kv_ref[k + 6] = NULL;
 
-  printf("# hydrofiber bench long (libhydrofiber %s): scene %s, long run to dend = 1.005 d (t <= %g)\n\n",
-         hf_version_string(), scene, t_end);
+  printf("# hydrofiber bench long (libhydrofiber %s): scene %s, long run to dend = 1.005 d (t <= %g), "
+         "steps landing every %g tau\n\n",
+         hf_version_string(), scene, t_end, dt_out);
   printf("| run | stepper rtol | stop | t (tau) | wall (s) | cpu (s) | steps | rejected | mobility evals | matrices | reuses |\n");
   printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
   lr_run def, base, def_c, base_c, ref_c;
-  run_one(text, kv_def, t_end, 1.005, &def);
+  run_one(text, kv_def, t_end, 1.005, dt_out, &def);
   print_row("default, long", &def);
   fflush(stdout);
-  run_one(text, kv_base, t_end, 1.005, &base);
+  run_one(text, kv_base, t_end, 1.005, dt_out, &base);
   print_row("baseline, long", &base);
   fflush(stdout);
-  run_one(text, kv_def, t_check, 0.0, &def_c);
+  run_one(text, kv_def, t_check, 0.0, dt_out, &def_c);
   print_row("default, check", &def_c);
   fflush(stdout);
-  run_one(text, kv_base, t_check, 0.0, &base_c);
+  run_one(text, kv_base, t_check, 0.0, dt_out, &base_c);
   print_row("baseline, check", &base_c);
   fflush(stdout);
-  run_one(text, kv_ref, t_check, 0.0, &ref_c);
+  run_one(text, kv_ref, t_check, 0.0, dt_out, &ref_c);
   print_row("reference, check", &ref_c);
   printf("\nlong run: default %.2f s CPU (%.2f s wall), baseline %.2f s CPU: ratio baseline/default %.2f (CPU), "
          "%.2f (mobility evaluations)\n",
@@ -227,4 +232,21 @@ int cmd_bench_long(int argc, char **argv) {
   free(base_c.x);
   free(ref_c.x);
   return ok ? 0 : 1;
+}
+
+int bench_long_run(const char *scene_text, const char *const *kv, double t_end, double dend, double dt_out,
+                   bench_long_result *out) {
+  lr_run r;
+  const int rc = run_one(scene_text, kv, t_end, dend, dt_out, &r);
+  out->status = rc;
+  out->stop = r.stop;
+  out->t = r.t;
+  out->wall = r.wall;
+  out->cpu = r.cpu;
+  out->steps = r.steps;
+  out->rejected = r.rejected;
+  out->mobility = r.mobility;
+  out->matrices = r.matrices;
+  free(r.x);
+  return rc;
 }
