@@ -417,6 +417,49 @@ static void test_reuse_at_rest(void **state) {
   hf_system_destroy(&sys);
 }
 
+/* A mobility that does not depend on the configuration ("free") is evaluated
+ * once as a matrix, whatever the reuse policy, and gives the same result as an
+ * apply at every stage would (dopri5 on the same problem). */
+static void test_constant_mobility_once(void **state) {
+  (void)state;
+  double xs[3][12];
+  size_t nmat[2], napply[2];
+  for (int v = 0; v < 3; v++) {
+    hf_system *sys;
+    hf_mobility *mob;
+    hf_stepper *st;
+    const double c[3] = {0, 0, 0}, g[3] = {0, 0, -0.25};
+    hf_system_create(&sys);
+    hf_system_add_straight_fiber(sys, c, 110 * T_PI / 180, 0.3, 4, 1.01);
+    hf_system_add_fene(sys, 14.544, 1.01, 0.01);
+    hf_system_add_bending(sys, 0.91809, 1.01);
+    hf_system_add_constant_force(sys, g);
+    hf_mobility_create(&mob, "free", 0.5, 1 / T_PI);
+    assert_int_equal(hf_stepper_create(&st, v == 2 ? "dopri5" : "ros34pw2", sys, mob), HF_OK);
+    hf_stepper_set_tolerances(st, v == 2 ? 1e-11 : 1e-7, v == 2 ? 1e-13 : 1e-9);
+    if (v < 2) assert_int_equal(hf_stepper_set_mobility_reuse(st, v), HF_OK);
+    double t = 0.0;
+    assert_int_equal(hf_stepper_integrate(st, &t, 50.0, 5.0, NULL, NULL), HF_OK);
+    if (v < 2) {
+      nmat[v] = hf_stepper_num_mobility_matrices(st);
+      napply[v] = hf_stepper_num_mobility_evals(st) - nmat[v];
+      assert_true(hf_stepper_num_steps(st) > 10);
+    }
+    memcpy(xs[v], hf_system_positions(sys), sizeof xs[v]);
+    hf_stepper_destroy(&st);
+    hf_mobility_destroy(&mob);
+    hf_system_destroy(&sys);
+  }
+  print_message("free mobility, ros34pw2: %zu matrices, %zu applies (reuse off), %zu, %zu (on); vs dopri5 %.3g\n",
+                nmat[0], napply[0], nmat[1], napply[1], max_diff(xs[1], xs[2]));
+  assert_int_equal(nmat[0], 1);
+  assert_int_equal(napply[0], 0);
+  assert_int_equal(nmat[1], 1);
+  assert_int_equal(napply[1], 0);
+  assert_true(max_diff(xs[0], xs[1]) == 0.0);
+  assert_true(max_diff(xs[1], xs[2]) < 1e-5);
+}
+
 /* Relative change near contact: the gap, not the absolute displacement. */
 static void test_config_change(void **state) {
   (void)state;
@@ -641,6 +684,7 @@ int main(void) {
       cmocka_unit_test(test_converges_with_tolerance),
       cmocka_unit_test(test_mobility_reuse),
       cmocka_unit_test(test_reuse_at_rest),
+      cmocka_unit_test(test_constant_mobility_once),
       cmocka_unit_test(test_config_change),
       cmocka_unit_test(test_driver),
       cmocka_unit_test(test_refused_trials_retried),

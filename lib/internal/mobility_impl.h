@@ -15,6 +15,9 @@ typedef struct hf__mobility_ops {
   int (*grand)(hf_mobility *m, size_t n, const double *x, double *mat);
   /* Optional: release impl. */
   void (*destroy)(void *impl);
+  /* 1 when M does not depend on the configuration ("free"): steppers that keep
+   * the matrix never recompute it. */
+  int constant;
 } hf__mobility_ops;
 
 struct hf_mobility {

@@ -28,4 +28,4 @@ static int free_grand(hf_mobility *m, size_t n, const double *x, double *mat) {
   return HF_OK;
 }
 
-const hf__mobility_ops hf__free_ops = {"free", free_apply, free_matrix, free_grand, NULL};
+const hf__mobility_ops hf__free_ops = {"free", free_apply, free_matrix, free_grand, NULL, 1};

@@ -345,7 +345,7 @@ static void multipole_destroy(void *impl) {
 }
 
 const hf__mobility_ops hf__multipole_ops = {"multipole", multipole_apply, multipole_matrix, multipole_grand,
-                                            multipole_destroy};
+                                            multipole_destroy, 0};
 
 /* (Re)build the evaluator for order L, lubrication flag and tolerance. */
 int hf__multipole_configure(hf_mobility *m, int L, int lubrication, double tol) {

@@ -63,4 +63,4 @@ static int rpy_matrix(hf_mobility *m, size_t n, const double *x, double *mat) {
   return HF_OK;
 }
 
-const hf__mobility_ops hf__rpy_ops = {"rp", rpy_apply, rpy_matrix, NULL, NULL};
+const hf__mobility_ops hf__rpy_ops = {"rp", rpy_apply, rpy_matrix, NULL, NULL, 0};

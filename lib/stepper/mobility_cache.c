@@ -79,6 +79,7 @@ double hf__reuse_tol_w(const hf_stepper *st) {
 int hf__mobility_cache(hf_stepper *st, const double *y, double tol) {
   int rc = hf__stepper_alloc_implicit(st);
   if (rc != HF_OK) return rc;
+  if (st->have_mob && st->mob->ops->constant) return HF_OK; /* "free": nothing to recompute */
   if (st->have_mob && tol >= 0.0) {
     const double ch = hf__config_change(st, y, st->mob_y);
     if (ch == 0.0 || ch <= tol) return HF_OK;

@@ -196,7 +196,7 @@ int hf__stepper_rhs(hf_stepper *st, double t, const double *y, double *dydt) {
   if (st->ops->implicit && st->have_mob) {
     /* velocities from the cached matrix: exact at its own configuration, and
      * within the reuse tolerance when reuse is on */
-    const double ch = hf__config_change(st, y, st->mob_y);
+    const double ch = st->mob->ops->constant ? 0.0 : hf__config_change(st, y, st->mob_y);
     if (ch == 0.0 || ch <= hf__reuse_tol_rhs(st)) {
       st->nreuse++;
       cblas_dgemv(CblasRowMajor, CblasNoTrans, (int)st->n3, (int)st->n3, 1.0, st->mob_mat,
