@@ -243,6 +243,8 @@ static void test_null_handles(void **state) {
   EXPECT_NULL_EINVAL(hf_stepper_save_checkpoint(NULL, 0.0, "ck"));
   EXPECT_NULL_EINVAL(hf_stepper_load_checkpoint(NULL, &d, "ck"));
   EXPECT_NULL_EINVAL(hf_stepper_set_gap_floor(NULL, 1e-10));
+  EXPECT_NULL_EINVAL(hf_stepper_set_dense_output(NULL, 1));
+  assert_int_equal(hf_stepper_dense_output(NULL), 0);
   assert_true(hf_stepper_gap_floor(NULL) == 0.0);
   EXPECT_NULL_EINVAL(hf_stepper_gap_stop(NULL, NULL, NULL, NULL, NULL, NULL));
   /* scene.h */
@@ -320,6 +322,15 @@ static void test_null_arguments(void **state) {
   EXPECT_ERR(stepper, F->rk4, HF_EINVAL, hf_stepper_load_checkpoint(F->rk4, NULL, "ck"));
   EXPECT_ERR(stepper, F->rk4, HF_EINVAL, hf_stepper_load_checkpoint(F->rk4, &d, NULL));
   EXPECT_ERR(stepper, F->rk4, HF_EINVAL, hf_stepper_set_gap_floor(F->rk4, -1e-10));
+  /* dense output: fixed-step steppers land on their outputs; 0/1 only */
+  EXPECT_ERR(stepper, F->rk4, HF_ENOTSUP, hf_stepper_set_dense_output(F->rk4, 1));
+  assert_int_equal(hf_stepper_dense_output(F->rk4), 0);
+  EXPECT_ERR(stepper, F->dopri, HF_EINVAL, hf_stepper_set_dense_output(F->dopri, 2));
+  assert_int_equal(hf_stepper_dense_output(F->dopri), 1);
+  assert_int_equal(hf_stepper_set_dense_output(F->dopri, 0), HF_OK);
+  assert_int_equal(hf_stepper_dense_output(F->dopri), 0);
+  assert_int_equal(hf_stepper_set_dense_output(F->dopri, 1), HF_OK);
+  assert_int_equal(hf_stepper_set_dense_output(F->rk4, 0), HF_OK);
   /* no gap-floor stop yet: undefined, the outputs untouched (const handle: nothing recorded) */
   size_t gi = 7;
   assert_int_equal(hf_stepper_gap_stop(F->rk4, &gi, NULL, NULL, NULL, NULL), HF_EUNDEFINED);

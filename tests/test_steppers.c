@@ -1,6 +1,7 @@
 /* Steppers: observed orders on an ODE with a known solution, adaptive error
  * against tolerance, rejected steps, output times, the stopping event. */
 #include <stdlib.h>
+#include <math.h>
 #include <string.h>
 
 #include "hydrofiber.h"
@@ -198,6 +199,68 @@ static int record(const hf_system *sys, double t, size_t k, void *ud) {
   return 0;
 }
 
+/* Positions of the observer calls (4 beads: 12 numbers each). */
+typedef struct traj {
+  size_t n;
+  double t[128], x[128][12];
+} traj;
+
+static int record_x(const hf_system *sys, double t, size_t k, void *ud) {
+  (void)k;
+  traj *o = ud;
+  if (o->n < 128) {
+    o->t[o->n] = t;
+    memcpy(o->x[o->n], hf_system_positions(sys), sizeof o->x[0]);
+  }
+  o->n++;
+  return 0;
+}
+
+/* Dense output: the output interval does not shorten the steps (the same steps
+ * as without outputs), and the interpolated positions agree with those of a run
+ * that lands on every output time to the tolerance's level. */
+static void test_dense_output(void **state) {
+  (void)state;
+  const char *names[2] = {"dopri5", "ros34pw2"};
+  for (int s = 0; s < 2; s++) {
+    traj dense = {0}, landed = {0};
+    size_t steps[3];
+    for (int v = 0; v < 3; v++) {
+      rig r;
+      stiff_rig(&r, names[s]);
+      hf_stepper_set_tolerances(r.st, 1e-8, 1e-10);
+      assert_int_equal(hf_stepper_dense_output(r.st), 1); /* the default */
+      if (v == 1) assert_int_equal(hf_stepper_set_dense_output(r.st, 0), HF_OK);
+      double t = 0.0;
+      traj *o = v == 0 ? &dense : &landed;
+      assert_int_equal(hf_stepper_integrate(r.st, &t, 60.0, v == 2 ? 0.0 : 0.5, v == 2 ? NULL : record_x, o),
+                       HF_OK);
+      assert_true(t == 60.0);
+      steps[v] = hf_stepper_num_steps(r.st);
+      rig_free(&r);
+    }
+    assert_int_equal(dense.n, 121);
+    assert_int_equal(landed.n, 121);
+    double worst = 0.0;
+    for (size_t i = 0; i < dense.n; i++) {
+      assert_true(dense.t[i] == landed.t[i]);
+      assert_true(dense.t[i] == 0.5 * (double)i);
+      for (int c = 0; c < 12; c++) worst = fmax(worst, fabs(dense.x[i][c] - landed.x[i][c]));
+    }
+    print_message("%s: %zu steps with dense output, %zu landing on every 0.5, %zu without outputs; "
+                  "interpolated vs landed positions %.3g\n", names[s], steps[0], steps[1], steps[2], worst);
+    assert_int_equal(steps[0], steps[2]); /* the outputs do not touch the steps */
+    assert_true(steps[1] > steps[0]);
+    assert_true(worst < 1e-5);
+  }
+  /* fixed-step steppers land on their outputs */
+  rig r;
+  stiff_rig(&r, "rk4");
+  assert_int_equal(hf_stepper_dense_output(r.st), 0);
+  assert_int_equal(hf_stepper_set_dense_output(r.st, 1), HF_ENOTSUP);
+  rig_free(&r);
+}
+
 static void test_output_times(void **state) {
   (void)state;
   const char *names[3] = {"euler", "rk4", "dopri5"};
@@ -252,6 +315,11 @@ static void test_stop_event(void **state) {
     hf_pair_end_distance(sys, 0, 1, &d);
     assert_close(d, 2.005, 1e-9);
     assert_close(t, 5.0 - 2.005, 1e-9);
+    /* absolute positions at the stop: bead 0 never moved, bead 1 at x = 2.005
+     * (the centroid moves, so a stop state published in the frame of the
+     * overshooting step's end would be shifted) */
+    assert_close(hf_system_positions(sys)[0], 0.0, 1e-9);
+    assert_close(hf_system_positions(sys)[3], 2.005, 1e-9);
     assert_true(o.t[o.n - 1] == t); /* the last row is the stop time */
     assert_int_equal(o.k[o.n - 1], 3);
     hf_stepper_destroy(&st);
@@ -300,6 +368,7 @@ int main(void) {
       cmocka_unit_test(test_orders),          cmocka_unit_test(test_adaptive_error_scales_with_tolerance),
       cmocka_unit_test(test_rejected_steps_are_retried), cmocka_unit_test(test_fixed_step_refused),
       cmocka_unit_test(test_max_steps_per_step),
+      cmocka_unit_test(test_dense_output),
       cmocka_unit_test(test_output_times),    cmocka_unit_test(test_stop_event),
       cmocka_unit_test(test_stepper_errors),
   };

@@ -443,7 +443,7 @@ static void test_constant_mobility_once(void **state) {
     if (v < 2) {
       nmat[v] = hf_stepper_num_mobility_matrices(st);
       napply[v] = hf_stepper_num_mobility_evals(st) - nmat[v];
-      assert_true(hf_stepper_num_steps(st) > 10);
+      assert_true(hf_stepper_num_steps(st) > 3);
     }
     memcpy(xs[v], hf_system_positions(sys), sizeof xs[v]);
     hf_stepper_destroy(&st);

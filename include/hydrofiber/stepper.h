@@ -115,6 +115,24 @@ HF_API int hf_stepper_set_max_steps(hf_stepper *st, size_t max_steps);
 HF_API int hf_stepper_set_stop_end_distance(hf_stepper *st, double dend);
 
 /**
+ * @brief Dense output of hf_stepper_integrate() (adaptive steppers; on by default).
+ *
+ * On: steps are not shortened to land on the output times; the positions the
+ * observer sees at an output time inside a step come from the cubic Hermite
+ * interpolant of the step (its end points and their velocities; local error
+ * O(h^4), below the step's own error for dopri5 and ros34pw2), while the
+ * stepper's state stays at the step's end. So the output interval does not
+ * limit the step size (the paper's long runs take steps of 10 tau and more).
+ * Off: every output time is the end of a step (exact positions, more steps).
+ * The stop time, t_end and the gap-floor stop are always ends of steps.
+ * @param on 1 or 0
+ * @return ::HF_OK, ::HF_EINVAL (NULL, on not 0/1), ::HF_ENOTSUP (on for a fixed-step stepper)
+ */
+HF_API int hf_stepper_set_dense_output(hf_stepper *st, int on);
+/** @brief 1 when dense output is on, else 0 (0 for NULL and fixed-step steppers). */
+HF_API int hf_stepper_dense_output(const hf_stepper *st);
+
+/**
  * @brief Stop hf_stepper_integrate() when a surface gap |r_i - r_j| - 2a
  * between two beads that are not bonded neighbours (beads of different
  * fibers, and beads of one fiber that are not adjacent in it) falls below
@@ -176,7 +194,9 @@ HF_API int hf_stepper_step(hf_stepper *st, double *t, double t_max);
  *
  * Calls obs (if not NULL) at the starting time when it is a multiple of
  * dt_out (k = t/dt_out), then at every later k * dt_out <= t_end (computed as
- * k*dt_out, never accumulated), landing steps exactly on them; and once more at
+ * k*dt_out, never accumulated) — interpolated within the steps when dense
+ * output is on (adaptive steppers, hf_stepper_set_dense_output()), else with
+ * steps landing exactly on them; and once more at
  * the stop time when the run stops between output times. dt_out <= 0 means
  * only the start and the stop are observed. Stops early at the stop distance
  * (hf_stepper_set_stop_end_distance()) and at the gap floor

@@ -927,7 +927,7 @@ static void sb_help(FILE *f) {
           "  --mobility M       rp, multipole or both (default both; --quick: rp)\n"
           "  --t-end T          end time in tau (default 1500; --quick: 50)\n"
           "  --dt-out DT        second table per mobility with steps landing on every multiple of\n"
-          "                     DT, as 'hydrofiber run' does for its outputs (default 1; 0: no such\n"
+          "                     DT, as 'hydrofiber run' does with dense output off (default 1; 0: no such\n"
           "                     table; --quick: 0)\n"
           "  --max-run-cpu S    stop (and report) a run after S seconds of CPU (default 300)\n"
           "  --no-plot          do not call gnuplot\n"
@@ -1027,8 +1027,8 @@ static void sb_long(FILE *md, const sb_run *mp, size_t nmp) {
   }
   fprintf(md, "\n## The paper's long run (why the defaults)\n\n"
               "Scene S1 from t = 0 until the closest end beads are 1.005 d apart (the paper's long runs, about\n"
-              "18 000 tau), multipole L = 3 with lubrication, steps landing every 10 tau (the output interval of\n"
-              "`hydrofiber paper`'s long runs), one run each:\n\n"
+              "18 000 tau), multipole L = 3 with lubrication, as `hydrofiber run` does it (dense output: the\n"
+              "output times do not shorten the steps), one run each:\n\n"
               "| stepper | rtol, atol | contact time (tau) | CPU (s) | wall (s) | steps | rejected | mobility evals | of which matrices |\n"
               "|---|---|---|---|---|---|---|---|---|\n");
   int best = -1;
@@ -1160,11 +1160,13 @@ static int sb_main(const sb_opts *op, sb_run *const runs[SB_NCASE], int argc, ch
           "evaluation counts are exact. The whole bench took %.0f s of CPU (%.0f s wall).\n",
           o.t_end, nb,
           o.dt_out > 0.0 ? "Each mobility has two tables: steps landing only on t_end (the steppers' own\n"
-                           "work against precision), and steps also landing on every output time, as `hydrofiber run`\n"
-                           "does (dt_out = 1 tau in the scenes; the interval is in the table's title), which caps\n"
-                           "steps longer than dt_out and is what a CLI run costs; the second uses the first's reference."
-                         : "Steps land only on t_end (no output times): `hydrofiber run` also lands them on every "
-                           "output time (dt_out = 1 tau in the scenes), which caps steps longer than that.",
+                           "work against precision, and what `hydrofiber run` costs: with dense output, the default\n"
+                           "of the adaptive steppers, output times are interpolated and do not shorten the steps), and\n"
+                           "steps also landing on every output time (dense output off, `hf_stepper_set_dense_output`;\n"
+                           "the interval is in the table's title), which caps steps longer than it; the second uses\n"
+                           "the first's reference."
+                         : "Steps land only on t_end, as in `hydrofiber run` with dense output (the default of the\n"
+                           "adaptive steppers: output times are interpolated).",
           c_total, w_total);
   for (int m = 0; m < SB_NCASE; m++) {
     if (nrun[m] == 0) continue;

@@ -525,8 +525,8 @@ static void convergence(const char *out, unsigned budget) {
               "about 1e-2 tau; the maxima are over the same rows.\n");
   fprintf(md, "\nLong time, S1's contact time in the multipole order (scene's stepper and tolerance):\n\n"
               "| L | contact time (tau) | wall time (s) |\n|---|---|---|\n");
-  const char *orders[3] = {"2", "3", "4"};
-  for (int k = 0; k < 3; k++) s1_contact_row(md, out, "order", orders[k], "L", NULL, NULL, budget);
+  const char *orders[5] = {"2", "3", "4", "5", "6"};
+  for (int k = 0; k < 5; k++) s1_contact_row(md, out, "order", orders[k], "L", NULL, NULL, budget);
   fprintf(md, "\nLong time, S1's contact time in the tolerance (L = 3):\n\n"
               "| stepper | rtol | contact time (tau) | wall time (s) |\n|---|---|---|---|\n");
   const char *tols[3] = {"1e-5", "1e-6", "1e-7"};
@@ -810,9 +810,10 @@ int cmd_paper(int argc, char **argv) {
   /* discussion: the numbers it cites are read from the runs above */
   {
     /* S1's contact time in L, when the convergence part has run */
-    char lsens[512] = "";
-    double tl[3] = {NAN, NAN, NAN};
-    for (int k = 0; k < 3; k++) {
+    char lsens[1024] = "";
+    double tl[5] = {NAN, NAN, NAN, NAN, NAN};
+    int nl = 0; /* contact times found for L = 2, 3, ... in a row */
+    for (int k = 0; k < 5; k++) {
       char p3[4200];
       csv c;
       snprintf(p3, sizeof p3, "%s/convergence/S1_long_L%d/observables.csv", out, k + 2);
@@ -820,14 +821,20 @@ int cmd_paper(int argc, char **argv) {
         if (fabs(at(&c, c.nrow - 1, col(&c, "dend")) - 1.005) < 1e-6) tl[k] = at(&c, c.nrow - 1, col(&c, "t"));
         free(c.v);
       }
+      if (isfinite(tl[k]) && nl == k) nl++;
     }
-    if (isfinite(tl[0]) && isfinite(tl[1]) && isfinite(tl[2]))
+    if (nl >= 3) {
+      char list[256] = "";
+      for (int k = 0; k < nl; k++)
+        snprintf(list + strlen(list), sizeof list - strlen(list), "%s%.0f", k ? (k == nl - 1 ? " and " : ", ") : "",
+                 tl[k]);
       snprintf(lsens, sizeof lsens,
-               "The contact time is, however, sensitive to the multipole order: S1 reaches contact at %.0f,\n"
-               "%.0f and %.0f tau for L = 2, 3 and 4 (convergence.md): the slow final approach is driven by weak\n"
-               "hydrodynamic interactions that the truncation changes by several per cent, as large as our\n"
-               "difference to the paper.\n\n",
-               tl[0], tl[1], tl[2]);
+               "The contact time is, however, sensitive to the multipole order: S1 reaches contact at %s tau\n"
+               "for L = 2 ... %d (convergence.md): the slow final approach is driven by weak hydrodynamic\n"
+               "interactions that the truncation changes by several per cent, as much as our difference to the\n"
+               "paper; the last two orders differ by %.1f %%.\n\n",
+               list, nl + 1, 100.0 * fabs(tl[nl - 1] - tl[nl - 2]) / tl[nl - 1]);
+    }
     /* S3 in the paper's model: how its long run ended (run.txt of long/S3) */
     char s3text[1024], reason[64], tfin[64], gap[64], pair[64], d3[4096];
     snprintf(d3, sizeof d3, "%s/long/S3", out);

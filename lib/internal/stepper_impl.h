@@ -59,6 +59,9 @@ struct hf_stepper {
   double *k[HF__MAX_STAGES]; /* stage derivatives; k[0] = y'(t, y) */
   double *k_last;            /* FSAL: y'(t+h, ynew) of the last trial */
   double *ev_y0, *ev_k0;     /* start of the last step, kept for event location */
+  double *dense_y1, *dense_f1; /* end of the last step and y' there, for the interpolant */
+  int dense;                 /* outputs by interpolation (adaptive steppers) */
+  double land_at;            /* an extra time steps land on (0: none; hf__stepper_set_landing) */
   int have_k0;               /* k[0] is valid for y at t_k0 */
   double t_k0;
   /* settings */
@@ -91,6 +94,10 @@ struct hf_stepper {
   double gap_value, gap_t;
   char gap_msg[HF_ERRMSG_LEN];
 };
+
+/* Make steps of hf_stepper_integrate() also land on t_land (0: none), so that
+ * the state there is a step's end, not an interpolation (checkpoints). */
+void hf__stepper_set_landing(hf_stepper *st, double t_land);
 
 /* y' = M(y) F(t, y) into dydt; counts evaluations. */
 int hf__stepper_rhs(hf_stepper *st, double t, const double *y, double *dydt);

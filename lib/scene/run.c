@@ -37,6 +37,7 @@ typedef struct run_ctx {
   hf_stepper *st;
   const char *ck_path;
   double ck_every, ck_next, dt_out;
+  double ck_land; /* the output time of the next checkpoint, where steps land */
   int ck_error;
   int ck_status;
   char ck_msg[HF_ERRMSG_LEN];
@@ -121,6 +122,16 @@ static double ck_next_after(const run_ctx *rc, double t) {
   return (floor((t + 1e-9 * rc->dt_out) / rc->ck_every) + 1.0) * rc->ck_every;
 }
 
+/* The next checkpoint's output time (the first k dt_out with k dt_out + slack >=
+ * ck_next), made the end of a step: with dense output the state there is then
+ * the integrator's own, not an interpolation. */
+static void plan_checkpoint(run_ctx *rc, double t) {
+  rc->ck_next = ck_next_after(rc, t);
+  const double kk = ceil(rc->ck_next / rc->dt_out - 1e-9);
+  rc->ck_land = kk * rc->dt_out;
+  hf__stepper_set_landing(rc->st, rc->ck_land);
+}
+
 /* Flush and sync a file, and give its length (what the checkpoint records). */
 static int sync_len(FILE *f, int64_t *len) {
   if (fflush(f) != 0 || fsync(fileno(f)) != 0) return -1;
@@ -150,7 +161,7 @@ static int write_checkpoint(run_ctx *rc, double t) {
     rc->ck_error = 1;
     return -1;
   }
-  rc->ck_next = ck_next_after(rc, t);
+  plan_checkpoint(rc, t);
   return 0;
 }
 
@@ -169,7 +180,7 @@ static int observe(const hf_system *sys, double t, size_t k, void *ud) {
   /* regular output times only (the driver lands on k dt_out exactly), so that
    * a resumed driver observes its start as the uninterrupted one did */
   if (rc->ck_every > 0.0 && t == (double)k * rc->dt_out && t + 1e-9 * rc->dt_out >= rc->ck_next &&
-      write_checkpoint(rc, t) != 0)
+      t == rc->ck_land && write_checkpoint(rc, t) != 0)
     return -1;
   if (rc->progress && rc->progress(t, rc->t_end, rc->user_data) != 0) return -2;
   return 0;
@@ -329,7 +340,7 @@ static int run_scene(hf_scene *sc, const char *outdir, hf_progress_fn progress, 
     }
   }
 integrate:
-  if (ctx.ck_every > 0.0) ctx.ck_next = ck_next_after(&ctx, t);
+  if (ctx.ck_every > 0.0 && ctx.dt_out > 0.0) plan_checkpoint(&ctx, t);
   ctx.c0 = clock();
   rc = hf_stepper_integrate(st, &t, sc->p.t_end, sc->p.dt_out, observe, &ctx);
   /* cumulative over the resumed runs (the time lost after the last checkpoint is not counted) */

@@ -119,8 +119,8 @@ static double get_f64(ck_buf *r) {
 static size_t payload_size(const hf_stepper *st) {
   const size_t n3 = st->n3;
   /* t, origin, x/y/xabs, flags and t_k0, stages, controller, counters,
-   * stop reason, settings (7 doubles, max_steps, reuse) */
-  size_t words = 1 + 3 + 3 * n3 + 3 + (HF__MAX_STAGES + 3) * n3 + 3 + 8 + 1 + 9;
+   * stop reason, settings (7 doubles, max_steps, reuse, dense) */
+  size_t words = 1 + 3 + 3 * n3 + 3 + (HF__MAX_STAGES + 3) * n3 + 3 + 8 + 1 + 10;
   if (st->ops->implicit) words += 2 + 2 * n3 + 2 * n3 * n3;
   return words * 8;
 }
@@ -151,6 +151,7 @@ static void put_state(const hf_stepper *st, double t, ck_buf *w) {
   put_vec(w, set, 7);
   put_u64(w, (uint64_t)st->max_steps);
   put_u64(w, (uint64_t)st->reuse);
+  put_u64(w, (uint64_t)st->dense);
   if (st->ops->implicit) {
     put_u64(w, (uint64_t)st->have_mob);
     put_u64(w, (uint64_t)st->have_w);
@@ -406,7 +407,7 @@ int hf__stepper_checkpoint_load(hf_stepper *st, double *t, const char *path, voi
   const int64_t stop_reason = (int64_t)get_u64(&p);
   double set[7];
   get(&p, set, sizeof set);
-  const uint64_t max_steps = get_u64(&p), reuse = get_u64(&p);
+  const uint64_t max_steps = get_u64(&p), reuse = get_u64(&p), dense = get_u64(&p);
   uint64_t have_mob = 0, have_w = 0;
   size_t o_imp = 0;
   if (st->ops->implicit) {
@@ -423,7 +424,8 @@ int hf__stepper_checkpoint_load(hf_stepper *st, double *t, const char *path, voi
     vec_ok = isfinite(v);
   }
   const int flags_ok = have_state <= 1 && have_k0 <= 1 && reuse <= 1 && have_mob <= 1 && have_w <= 1 &&
-                       stop_reason >= 0 && stop_reason <= 255 && (reuse == 0 || st->ops->implicit);
+                       stop_reason >= 0 && stop_reason <= 255 && (reuse == 0 || st->ops->implicit) &&
+                       dense <= 1 && (dense == 0 || st->ops->adaptive);
   const int set_ok = isfinite(t0) && hf__all_finite(origin, 3) && isfinite(t_k0) && isfinite(h_next) &&
                      isfinite(err_prev) && isfinite(last_dt) && hf__all_finite(set, 7) && set[0] >= 0.0 &&
                      set[1] >= 0.0 && set[2] >= 0.0 && set[1] + set[2] > 0.0 && set[3] > 0.0 &&
@@ -475,6 +477,7 @@ int hf__stepper_checkpoint_load(hf_stepper *st, double *t, const char *path, voi
   st->gap_floor = set[6];
   st->max_steps = (size_t)max_steps;
   st->reuse = (int)reuse;
+  st->dense = (int)dense;
   if (st->ops->implicit) {
     st->have_mob = (int)have_mob;
     st->have_w = (int)have_w;

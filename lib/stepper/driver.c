@@ -70,8 +70,10 @@ static void record_gap_stop(hf_stepper *st, size_t i, size_t j, double gap, doub
  * distance. Re-take it from the start with the step size that lands on the
  * distance (Illinois regula falsi on the step size) and accept that state. */
 static int locate_event(hf_stepper *st, double t0, double t1, double g0, double g1, double *t,
-                        const double *y0, const double *k0) {
+                        const double *y0, const double *k0, const double *origin0) {
   const double D = st->stop_dend, tol = 1e-10 * fmax(1.0, D);
+  /* y0 is relative to the origin at the step's start (accept() moved it) */
+  memcpy(st->origin, origin0, sizeof st->origin);
   double a = 0.0, b = t1 - t0, ga = g0, gb = g1;
   int side = 0;
   double h = b, g = gb;
@@ -105,6 +107,35 @@ static int locate_event(hf_stepper *st, double t0, double t1, double g0, double 
   hf__stepper_set_state(st, ynew_save);
   *t = t0 + h;
   return HF_OK;
+}
+
+/* Positions at time tq inside the step from (t0, ev_y0, ev_k0) (y0 relative to
+ * origin0) to (t1, dense_y1, dense_f1) (relative to origin1) by the cubic
+ * Hermite interpolant, relative to origin1, into y. */
+static void interpolate(const hf_stepper *st, double t0, double t1, const double *origin0, const double *origin1,
+                        double tq, double *y) {
+  const double h = t1 - t0, th = (tq - t0) / h;
+  const double h00 = (1.0 + 2.0 * th) * (1.0 - th) * (1.0 - th), h10 = th * (1.0 - th) * (1.0 - th);
+  const double h01 = th * th * (3.0 - 2.0 * th), h11 = th * th * (th - 1.0);
+  const double *y0 = st->ev_y0, *f0 = st->ev_k0, *y1 = st->dense_y1, *f1 = st->dense_f1;
+  for (size_t i = 0; i < st->n3; i++) {
+    const int a = (int)(i % 3);
+    /* y0 in origin1's frame: the differences stay small */
+    const double y0c = y0[i] + (origin0[a] - origin1[a]);
+    y[i] = h00 * y0c + h01 * y1[i] + h * (h10 * f0[i] + h11 * f1[i]);
+  }
+}
+
+/* The observer at an interpolated time tq: the positions written into the
+ * system for the call, the stepper's published state restored after it. */
+static int observe_interpolated(hf_stepper *st, double t0, double t1, const double *origin0, const double *origin1,
+                                double tq, size_t k, hf_observer_fn obs, void *user_data) {
+  double *y = st->xscratch;
+  interpolate(st, t0, t1, origin0, origin1, tq, y);
+  for (size_t i = 0; i < st->n3; i++) st->sys->x[i] = origin1[i % 3] + y[i];
+  const int orc = obs(st->sys, tq, k, user_data);
+  memcpy(st->sys->x, st->xabs, st->n3 * sizeof(double));
+  return orc;
 }
 
 int hf_stepper_integrate(hf_stepper *st, double *t, double t_end, double dt_out,
@@ -152,26 +183,45 @@ int hf_stepper_integrate(hf_stepper *st, double *t, double t_end, double dt_out,
     record_gap_stop(st, gi, gj, gap, gfloor, *t);
     return HF_OK;
   }
+  /* dense output: steps run free of the output times (adaptive steppers) */
+  const int dense = st->dense && st->ops->adaptive && have_out;
   while (*t < t_end) {
     const double t_out = have_out ? (double)k * dt_out : t_end;
-    const double t_max = fmin(t_out, t_end);
+    double t_max = dense ? t_end : fmin(t_out, t_end);
+    if (dense && st->land_at > *t && st->land_at < t_max) t_max = st->land_at;
     const double t0 = *t;
-    double g0 = 1.0;
-    if (event) {
+    double g0 = 1.0, origin0[3] = {st->origin[0], st->origin[1], st->origin[2]};
+    if (event || dense) {
       int rc = hf__stepper_sync(st, t0);
       if (rc != HF_OK) return rc;
       memcpy(st->ev_y0, st->y, st->n3 * sizeof(double));
       memcpy(st->ev_k0, st->k[0], st->n3 * sizeof(double));
-      g0 = min_end_distance(st->sys) - st->stop_dend;
+      memcpy(origin0, st->origin, sizeof origin0);
+      if (event) g0 = min_end_distance(st->sys) - st->stop_dend;
     }
     int rc = hf_stepper_step(st, t, t_max);
     if (rc != HF_OK) return rc;
+    const double t1 = *t;
+    /* the interpolant needs y' at the step's end: the next step's first
+     * derivative, computed now (FSAL steppers have it already) */
+    const int inside = dense && obs && (double)k * dt_out <= t1;
+    if (inside) {
+      rc = hf__stepper_sync(st, t1);
+      if (rc != HF_OK) return rc;
+      memcpy(st->dense_y1, st->y, st->n3 * sizeof(double));
+      memcpy(st->dense_f1, st->k[0], st->n3 * sizeof(double));
+    }
     if (event) {
       const double g1 = min_end_distance(st->sys) - st->stop_dend;
       if (g1 <= 0.0) {
-        const double t1 = *t;
-        rc = locate_event(st, t0, t1, g0, g1, t, st->ev_y0, st->ev_k0);
+        const double o1[3] = {st->origin[0], st->origin[1], st->origin[2]};
+        rc = locate_event(st, t0, t1, g0, g1, t, st->ev_y0, st->ev_k0, origin0);
         if (rc != HF_OK) return rc;
+        /* outputs before the event: this step's interpolant (dense_y1 keeps its end) */
+        for (; inside && (double)k * dt_out < *t; k++) {
+          const int orc = observe_interpolated(st, t0, t1, origin0, o1, (double)k * dt_out, k, obs, user_data);
+          if (orc < 0) return hf__fail(&st->err, HF_EUSER, "observer asked to stop (%d)", orc);
+        }
         st->stop_reason = HF_STOP_EVENT;
         if (obs) {
           int orc = obs(st->sys, *t, k, user_data);
@@ -180,11 +230,31 @@ int hf_stepper_integrate(hf_stepper *st, double *t, double t_end, double dt_out,
         return HF_OK;
       }
     }
-    const int at_out = have_out && *t == t_out;
     /* gaps from the relative state: resolved to round-off of the configuration,
      * not of the distance fallen */
     const int floored = gfloor > 0.0 && below_gap_floor(st->sys, st->y, gfloor, &gi, &gj, &gap);
-    if (at_out || *t == t_end || floored) {
+    int observed_t1 = 0;
+    if (inside) {
+      for (; (double)k * dt_out <= t1 && (double)k * dt_out <= t_end; k++) {
+        const double tq = (double)k * dt_out;
+        const int orc = tq == t1 ? obs(st->sys, tq, k, user_data)
+                                 : observe_interpolated(st, t0, t1, origin0, st->origin, tq, k, obs, user_data);
+        if (tq == t1) observed_t1 = 1;
+        if (orc < 0) return hf__fail(&st->err, HF_EUSER, "observer asked to stop (%d)", orc);
+        if (orc > 0 && !floored) {
+          /* stopped at an interpolated time: that becomes the state */
+          if (tq != t1) {
+            interpolate(st, t0, t1, origin0, st->origin, tq, st->ytmp);
+            hf__stepper_set_state(st, st->ytmp);
+            *t = tq;
+          }
+          st->stop_reason = HF_STOP_OBSERVER;
+          return HF_OK;
+        }
+      }
+    }
+    const int at_out = !dense && have_out && *t == t_out;
+    if (!observed_t1 && (at_out || *t == t_end || floored)) {
       if (obs) {
         int orc = obs(st->sys, *t, k, user_data);
         if (orc < 0) return hf__fail(&st->err, HF_EUSER, "observer asked to stop (%d)", orc);

@@ -30,7 +30,7 @@ int hf_stepper_create(hf_stepper **out, const char *name, hf_system *sys, hf_mob
   st->mob = mob;
   st->n3 = 3 * sys->nbeads;
   /* one block: y, ynew, ytmp, force, k_last, k[0..6] */
-  double *buf = calloc((9 + HF__MAX_STAGES) * st->n3, sizeof *buf);
+  double *buf = calloc((11 + HF__MAX_STAGES) * st->n3, sizeof *buf);
   if (buf == NULL) {
     free(st);
     return HF_ENOMEM;
@@ -45,6 +45,9 @@ int hf_stepper_create(hf_stepper **out, const char *name, hf_system *sys, hf_mob
   st->ev_k0 = st->ev_y0 + st->n3;
   st->xabs = st->ev_k0 + st->n3;
   st->xscratch = st->xabs + st->n3;
+  st->dense_y1 = st->xscratch + st->n3;
+  st->dense_f1 = st->dense_y1 + st->n3;
+  st->dense = ops->adaptive; /* outputs interpolated, not landed on */
   st->dt = 0.01;
   st->rtol = 1e-6;
   st->atol = 1e-8;
@@ -112,6 +115,19 @@ int hf_stepper_set_max_steps(hf_stepper *st, size_t max_steps) {
   st->max_steps = max_steps;
   return HF_OK;
 }
+
+int hf_stepper_set_dense_output(hf_stepper *st, int on) {
+  if (st == NULL) return HF_EINVAL;
+  if (on != 0 && on != 1) return hf__fail(&st->err, HF_EINVAL, "dense output must be 0 or 1 (got %d)", on);
+  if (on && !st->ops->adaptive)
+    return hf__fail(&st->err, HF_ENOTSUP, "the fixed-step %s stepper lands on its output times", st->ops->name);
+  st->dense = on;
+  return HF_OK;
+}
+
+int hf_stepper_dense_output(const hf_stepper *st) { return st ? st->dense : 0; }
+
+void hf__stepper_set_landing(hf_stepper *st, double t_land) { st->land_at = t_land; }
 
 int hf_stepper_set_stop_end_distance(hf_stepper *st, double dend) {
   if (st == NULL) return HF_EINVAL;
