@@ -714,6 +714,11 @@ int cmd_paper(int argc, char **argv) {
     csv_read(&rep, p2);
   }
   paper_figures(out, fall, lo[0].nrow > 0);
+  /* the pages the discussion below quotes (S2 readings, convergence in L and
+   * tolerance, precision) first, so that one run of this command writes it whole */
+  if (strstr(parts, "s2") != NULL) s2_conventions(out);
+  if (do_conv) convergence(out, long_budget);
+  if (do_prec) precision(out);
   /* the side-by-side table */
   char path[4200], stepper_text[128];
   scene_stepper_text(stepper_text, sizeof stepper_text);
@@ -909,9 +914,6 @@ int cmd_paper(int argc, char **argv) {
               "its initial condition), convergence.md (our numbers in L, tolerance), precision.md (error\n"
               "against run time of the mobility models).\n");
   fclose(md);
-  if (strstr(parts, "s2") != NULL) s2_conventions(out);
-  if (do_conv) convergence(out, long_budget);
-  if (do_prec) precision(out);
   for (int s = 0; s < 4; s++) {
     free(sh[s].v);
     free(lo[s].v);
