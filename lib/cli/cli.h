@@ -18,6 +18,8 @@ typedef struct bench_long_result {
   double t, wall, cpu;
   size_t steps, rejected, mobility, matrices;
 } bench_long_result;
+/* Largest distance between corresponding beads of two position arrays (3 nb). */
+double bench_max_bead_distance(const double *a, const double *b, size_t nb);
 int bench_long_run(const char *scene_text, const char *const *kv, double t_end, double dend, double dt_out,
                    bench_long_result *out);
 int cmd_paper(int argc, char **argv);

@@ -644,16 +644,6 @@ setup_fail:
   hf_scene_destroy(&sc);
 }
 
-/* Largest distance between corresponding beads (length unit d). */
-static double sb_distance(const double *a, const double *b, size_t nb) {
-  double e = 0.0;
-  for (size_t i = 0; i < nb; i++) {
-    const double dx = a[3 * i] - b[3 * i], dy = a[3 * i + 1] - b[3 * i + 1], dz = a[3 * i + 2] - b[3 * i + 2];
-    e = fmax(e, sqrt(dx * dx + dy * dy + dz * dz));
-  }
-  return e;
-}
-
 static void sb_param(const sb_run *r, char *buf, size_t len) {
   if (r->curve == SB_RK4)
     snprintf(buf, len, "dt = %g", r->par);
@@ -1100,9 +1090,9 @@ static int sb_main(const sb_opts *op, sb_run *const runs[SB_NCASE], int argc, ch
     for (size_t i = 0; i < nrun[m]; i++) {
       sb_execute(&r[i], &o);
       if (r[i].status == HF_OK && r[i].role == 2)
-        r[i].err = ref_err[m] = sb_distance(r[i].x, ref->x, nb);
+        r[i].err = ref_err[m] = bench_max_bead_distance(r[i].x, ref->x, nb);
       else if (r[i].status == HF_OK && r[i].role == 0)
-        r[i].err = sb_distance(r[i].x, ref->x, nb);
+        r[i].err = bench_max_bead_distance(r[i].x, ref->x, nb);
       char p[64];
       sb_param(&r[i], p, sizeof p);
       fprintf(stderr, "bench: %s %s %s: error %.2e, %.3g s CPU, %zu steps%s%s\n", tp[m], sb_curve_label[r[i].curve],

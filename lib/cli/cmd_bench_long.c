@@ -89,18 +89,22 @@ static int run_one(const char *text, const char *const *kv, double t_end, double
   return rc;
 }
 
-static double max_distance(const lr_run *a, const lr_run *b) {
-  if (a->x == NULL || b->x == NULL || a->n != b->n) return NAN;
+double bench_max_bead_distance(const double *a, const double *b, size_t nb) {
   double worst = 0.0;
-  for (size_t i = 0; i < a->n; i++) {
+  for (size_t i = 0; i < nb; i++) {
     double d2 = 0.0;
     for (int k = 0; k < 3; k++) {
-      const double q = a->x[3 * i + k] - b->x[3 * i + k];
+      const double q = a[3 * i + k] - b[3 * i + k];
       d2 += q * q;
     }
     worst = fmax(worst, sqrt(d2));
   }
   return worst;
+}
+
+static double max_distance(const lr_run *a, const lr_run *b) {
+  if (a->x == NULL || b->x == NULL || a->n != b->n) return NAN;
+  return bench_max_bead_distance(a->x, b->x, a->n);
 }
 
 static void print_row(const char *label, const lr_run *r) {
