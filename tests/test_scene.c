@@ -22,6 +22,31 @@ static const char *good =
     "  0 -4 1.01\n"
     "t_end = 5\n";
 
+/* reals come back as the shortest decimal that reads back exactly */
+static void test_get_shortest_real(void **state) {
+  (void)state;
+  hf_scene *sc;
+  assert_int_equal(hf_scene_create(&sc), HF_OK);
+  char v[64];
+  assert_int_equal(hf_scene_get(sc, "rtol", v, sizeof v), HF_OK);
+  assert_string_equal(v, "1e-06");
+  assert_int_equal(hf_scene_set(sc, "A", "0.91809"), HF_OK);
+  assert_int_equal(hf_scene_get(sc, "A", v, sizeof v), HF_OK);
+  assert_string_equal(v, "0.91809");
+  assert_int_equal(hf_scene_get(sc, "t_end", v, sizeof v), HF_OK);
+  assert_string_equal(v, "1600");
+  assert_int_equal(hf_scene_set(sc, "t_end", "2.5e20"), HF_OK);
+  assert_int_equal(hf_scene_get(sc, "t_end", v, sizeof v), HF_OK);
+  assert_string_equal(v, "2.5e+20");
+  const double third = 1.0 / 3.0;
+  char set[64];
+  snprintf(set, sizeof set, "%.17g", third);
+  assert_int_equal(hf_scene_set(sc, "k", set), HF_OK);
+  assert_int_equal(hf_scene_get(sc, "k", v, sizeof v), HF_OK);
+  assert_true(strtod(v, NULL) == third);
+  hf_scene_destroy(&sc);
+}
+
 static void test_parse_valid(void **state) {
   (void)state;
   hf_scene *sc;
@@ -305,7 +330,8 @@ static void test_shipped_scenes(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_parse_valid),    cmocka_unit_test(test_parse_errors_name_the_line),
+      cmocka_unit_test(test_parse_valid),
+      cmocka_unit_test(test_get_shortest_real),    cmocka_unit_test(test_parse_errors_name_the_line),
       cmocka_unit_test(test_load_file_errors), cmocka_unit_test(test_run_and_resume),
       cmocka_unit_test(test_run_failures),   cmocka_unit_test(test_shipped_scenes),
       cmocka_unit_test(test_single_fiber_columns),

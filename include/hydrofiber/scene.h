@@ -61,7 +61,8 @@ HF_API int hf_scene_set(hf_scene *sc, const char *key, const char *value);
 
 /**
  * @brief The current value of a key as text (as it would be written in a
- * scene file) into buf[len]. ::HF_EINVAL for an unknown key, ::HF_EDIM if
+ * scene file) into buf[len]; real values as the shortest decimal that reads
+ * back to the same double. ::HF_EINVAL for an unknown key, ::HF_EDIM if
  * buf is too small.
  */
 HF_API int hf_scene_get(const hf_scene *sc, const char *key, char *buf, size_t len);

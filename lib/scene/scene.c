@@ -175,6 +175,22 @@ static int set_key(hf__scene_params *p, const key_info *k, const char *value, ch
   return HF_EINVAL;
 }
 
+/* The shortest decimal that reads back to the same double: scene files and
+ * run.txt stay exact (a resumed or re-read scene is bit-identical) and say
+ * 1e-06 rather than 9.9999999999999995e-07. */
+static void format_real(double v, char *buf, size_t len) {
+  int prec = 1;
+  while (prec < 17) {
+    snprintf(buf, len, "%.*g", prec, v);
+    if (strtod(buf, NULL) == v) break;
+    prec++;
+  }
+  /* whole numbers below 1e15 without an exponent: 1600, not 1.6e+03 */
+  const double e = v != 0.0 && isfinite(v) ? floor(log10(fabs(v))) : -1.0;
+  if (e >= 0.0 && e < 15.0 && prec <= (int)e) prec = (int)e + 1;
+  snprintf(buf, len, "%.*g", prec, v);
+}
+
 static void format_key(const hf__scene_params *p, const key_info *k, char *buf, size_t len) {
   const char *field = (const char *)p + k->offset;
   double v;
@@ -184,7 +200,7 @@ static void format_key(const hf__scene_params *p, const key_info *k, char *buf, 
   case K_POSREAL:
   case K_NONNEG:
     memcpy(&v, field, sizeof v);
-    snprintf(buf, len, "%.17g", v);
+    format_real(v, buf, len);
     return;
   case K_BOOL:
     memcpy(&b, field, sizeof b);
