@@ -23,15 +23,7 @@
 #include <string.h>
 
 #include "internal/system_impl.h"
-
-static inline double dot3(const double *a, const double *b) {
-  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-static inline void cross3(const double *a, const double *b, double *out) {
-  out[0] = a[1] * b[2] - a[2] * b[1];
-  out[1] = a[2] * b[0] - a[0] * b[2];
-  out[2] = a[0] * b[1] - a[1] * b[0];
-}
+#include "internal/vec3.h"
 
 /* 3x3 Hessian of a bond's energy with respect to its vector b (row-major). */
 static int bond_hessian(const hf__potential *p, const double *b, double *H, size_t fib,

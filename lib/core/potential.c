@@ -3,20 +3,7 @@
 #include <string.h>
 
 #include "internal/system_impl.h"
-
-static inline void sub3(const double *a, const double *b, double *out) {
-  out[0] = a[0] - b[0];
-  out[1] = a[1] - b[1];
-  out[2] = a[2] - b[2];
-}
-static inline double dot3(const double *a, const double *b) {
-  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-static inline void cross3(const double *a, const double *b, double *out) {
-  out[0] = a[1] * b[2] - a[2] * b[1];
-  out[1] = a[2] * b[0] - a[0] * b[2];
-  out[2] = a[0] * b[1] - a[1] * b[0];
-}
+#include "internal/vec3.h"
 
 int hf__potential_is_inert(const hf__potential *p) {
   switch (p->kind) {
