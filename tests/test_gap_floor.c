@@ -13,15 +13,13 @@
  * fiber 2: one bead above its bead 2, surface gap g, dragged down onto it by the fiber's flow. */
 static hf_system *catch_up(double g) {
   hf_system *sys;
-  const double c1[3] = {0, 0, 0}, x2[3] = {0, 0, 1.0 + g}, w[3] = {0, 0, -0.25};
+  const double c1[3] = {0, 0, 0}, x2[3] = {0, 0, 1.0 + g};
   assert_int_equal(hf_system_create(&sys), HF_OK);
   /* centre at x = 0.505: the fiber's bead 2 at x = 0, right below the lone bead */
   const double c1s[3] = {c1[0] + 0.505, c1[1], c1[2]};
   assert_int_equal(hf_system_add_straight_fiber(sys, c1s, T_PI / 2, 0, 4, 1.01), HF_OK);
   assert_int_equal(hf_system_add_fiber(sys, 1, x2), HF_OK);
-  assert_int_equal(hf_system_add_fene(sys, 14.544, 1.01, 0.01), HF_OK);
-  assert_int_equal(hf_system_add_bending(sys, 0.91809, 1.01), HF_OK);
-  assert_int_equal(hf_system_add_constant_force(sys, w), HF_OK);
+  t_paper_material(sys);
   return sys;
 }
 

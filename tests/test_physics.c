@@ -32,13 +32,6 @@ static void test_lone_bead_falls_at_stokes_speed(void **state) {
   }
 }
 
-static void paper_material(hf_system *sys) {
-  const double g[3] = {0, 0, -0.25};
-  hf_system_add_fene(sys, 14.544, 1.01, 0.01);
-  hf_system_add_bending(sys, 0.91809, 1.01);
-  hf_system_add_constant_force(sys, g);
-}
-
 typedef struct sym_check {
   double max_dz, max_dtheta;
 } sym_check;
@@ -63,7 +56,7 @@ static void test_s1_mirror_symmetry_under_rp(void **state) {
   hf_system_create(&sys);
   hf_system_add_straight_fiber(sys, c1, th, 0, 4, 1.01);
   hf_system_add_straight_fiber(sys, c2, th, 0, 4, 1.01);
-  paper_material(sys);
+  t_paper_material(sys);
   hf_mobility_create(&mob, "rp", 0.5, 1 / T_PI);
   hf_stepper_create(&st, "dopri5", sys, mob);
   /* At rtol 1e-6 dopri5 runs at its stability limit set by the stiff FENE bonds
@@ -98,7 +91,7 @@ static void test_rod_settling_bounds(void **state) {
     const double c[3] = {0, 0, 0};
     hf_system_create(&sys);
     hf_system_add_straight_fiber(sys, c, T_PI / 2, 0, 4, 1.01);
-    paper_material(sys);
+    t_paper_material(sys);
     hf_mobility_create(&mob, models[m], 0.5, 1 / T_PI);
     double f[12], u[12];
     hf_system_forces(sys, 0, NULL, f);

@@ -79,13 +79,6 @@ static hf_mobility *multipole(void) {
   return mob;
 }
 
-static void paper_potentials(hf_system *sys) {
-  const double g[3] = {0, 0, -0.25};
-  assert_int_equal(hf_system_add_fene(sys, 14.544, L0, DELTA), HF_OK);
-  assert_int_equal(hf_system_add_bending(sys, 0.91809, L0), HF_OK);
-  assert_int_equal(hf_system_add_constant_force(sys, g), HF_OK);
-}
-
 /* Errors e1, e2 (looser, tighter tolerance) against a reference: they must fall. */
 static void check_falls(const char *what, double e1, double e2) {
   if (!(e2 < 0.3 * e1)) fail_msg("%s: no convergence with the tolerance (%.3g then %.3g)", what, e1, e2);
@@ -116,7 +109,7 @@ static hf_system *touching_ends(double gap) {
   for (int b = 0; b < 4; b++)
     for (int a = 0; a < 3; a++) x2[3 * b + a] = x1[9 + a] + (1.0 + gap) * n[a] + b * L0 * u[a];
   assert_int_equal(hf_system_add_fiber(sys, 4, x2), HF_OK);
-  paper_potentials(sys);
+  t_paper_material(sys);
   return sys;
 }
 
@@ -174,16 +167,6 @@ static void test_case6_touching_ends(void **state) {
 
 /* ---- case 8: S1's mirror symmetry ---- */
 
-static hf_system *paper_pair(double dy, double theta_deg) {
-  hf_system *sys;
-  const double c1[3] = {0, 0, 0}, c2[3] = {0, dy, 0};
-  assert_int_equal(hf_system_create(&sys), HF_OK);
-  assert_int_equal(hf_system_add_straight_fiber(sys, c1, theta_deg * T_PI / 180, 0, 4, L0), HF_OK);
-  if (dy != 0.0) assert_int_equal(hf_system_add_straight_fiber(sys, c2, theta_deg * T_PI / 180, 0, 4, L0), HF_OK);
-  paper_potentials(sys);
-  return sys;
-}
-
 typedef struct sym {
   double dz, dth, bond;
 } sym;
@@ -207,7 +190,7 @@ static void test_case8_s1_symmetry(void **state) {
   const double tol[3] = {1e-6, 1e-8, 1e-10};
   double x[3][3 * MAXB];
   for (int i = 0; i < 3; i++) {
-    hf_system *sys = paper_pair(-4.0, 110.0);
+    hf_system *sys = t_paper_pair(-4.0, 110.0);
     hf_mobility *mob = multipole();
     hf_stepper *st;
     assert_int_equal(hf_stepper_create(&st, "dopri5", sys, mob), HF_OK);
@@ -240,7 +223,7 @@ static void test_case8_s1_symmetry(void **state) {
 /* ---- case 9: fibers 1000 d apart ---- */
 
 static double fall_of_fiber1(double dy, double T, double rtol, size_t *steps) {
-  hf_system *sys = paper_pair(dy, 110.0);
+  hf_system *sys = t_paper_pair(dy, 110.0);
   hf_mobility *mob = multipole();
   hf_stepper *st;
   assert_int_equal(hf_stepper_create(&st, "dopri5", sys, mob), HF_OK);

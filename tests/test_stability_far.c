@@ -6,18 +6,6 @@
 #include "hydrofiber.h"
 #include "test_util.h"
 
-static hf_system *paper_pair(double dy, double theta_deg) {
-  hf_system *sys;
-  const double c1[3] = {0, 0, 0}, c2[3] = {0, dy, 0}, g[3] = {0, 0, -0.25};
-  hf_system_create(&sys);
-  hf_system_add_straight_fiber(sys, c1, theta_deg * T_PI / 180, 0, 4, 1.01);
-  if (dy != 0.0) hf_system_add_straight_fiber(sys, c2, theta_deg * T_PI / 180, 0, 4, 1.01);
-  hf_system_add_fene(sys, 14.544, 1.01, 0.01);
-  hf_system_add_bending(sys, 0.91809, 1.01);
-  hf_system_add_constant_force(sys, g);
-  return sys;
-}
-
 typedef struct sym {
   double dz, dth;
 } sym;
@@ -37,7 +25,7 @@ static int watch(const hf_system *sys, double t, size_t k, void *ud) {
 /* Case 8: S1 keeps its mirror symmetry (dZ = 0, theta1 = theta2) to 1e-9. */
 static void test_s1_symmetry_long(void **state) {
   (void)state;
-  hf_system *sys = paper_pair(-4.0, 110.0);
+  hf_system *sys = t_paper_pair(-4.0, 110.0);
   hf_mobility *mob;
   hf_stepper *st;
   hf_mobility_create(&mob, "rp", 0.5, 1 / T_PI);
@@ -60,7 +48,7 @@ static void test_far_apart(void **state) {
   const double T = 1500.0;
   double z_pair, z_alone;
   for (int pass = 0; pass < 2; pass++) {
-    hf_system *sys = paper_pair(pass == 0 ? 1000.0 : 0.0, 110.0);
+    hf_system *sys = t_paper_pair(pass == 0 ? 1000.0 : 0.0, 110.0);
     hf_mobility *mob;
     hf_stepper *st;
     hf_mobility_create(&mob, "rp", 0.5, 1 / T_PI);

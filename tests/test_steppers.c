@@ -12,16 +12,7 @@
 #define W 1.3
 #define LAM 0.7
 
-static int linear_field(double t, size_t n, const double *x, double *f, void *ud) {
-  (void)t;
-  (void)ud;
-  for (size_t i = 0; i < n; i++) {
-    f[3 * i] += -W * x[3 * i + 1];
-    f[3 * i + 1] += W * x[3 * i];
-    f[3 * i + 2] += -LAM * x[3 * i + 2];
-  }
-  return 0;
-}
+static t_spin spin = {W, LAM};
 
 static const double x0[6] = {1.0, 0.2, 0.5, -0.4, 0.8, -1.0};
 
@@ -45,7 +36,7 @@ static void rig_make(rig *r, const char *stepper) {
   hf_system_set_radius(r->sys, 1.0);
   hf_system_set_viscosity(r->sys, 1.0 / (6 * T_PI));
   assert_int_equal(hf_system_add_fiber(r->sys, 2, x0), HF_OK);
-  hf_system_set_force_fn(r->sys, linear_field, NULL);
+  hf_system_set_force_fn(r->sys, t_spin_field, &spin);
   assert_int_equal(hf_mobility_create(&r->mob, "free", 1.0, 1.0 / (6 * T_PI)), HF_OK);
   assert_int_equal(hf_stepper_create(&r->st, stepper, r->sys, r->mob), HF_OK);
 }

@@ -200,16 +200,7 @@ static double observed_order(double k, double h, double T, jac_kind kind, double
  * rate w, heights decaying as exp(-lam t), the spring never loaded. */
 #define DW 1.3
 #define DLAM 0.7
-static int dimer_field(double t, size_t n, const double *x, double *f, void *ud) {
-  (void)t;
-  (void)ud;
-  for (size_t i = 0; i < n; i++) {
-    f[3 * i] += -DW * x[3 * i + 1];
-    f[3 * i + 1] += DW * x[3 * i];
-    f[3 * i + 2] += -DLAM * x[3 * i + 2];
-  }
-  return 0;
-}
+static t_spin dimer_spin = {DW, DLAM};
 
 static double dimer_error(double k, double h, double T, double jscale) {
   hf_system *sys;
@@ -221,7 +212,7 @@ static double dimer_error(double k, double h, double T, double jscale) {
   hf_system_set_viscosity(sys, 4.0 / (6 * T_PI));
   hf_system_add_fiber(sys, 2, x0);
   hf_system_add_harmonic(sys, k, 1.0);
-  hf_system_set_force_fn(sys, dimer_field, NULL);
+  hf_system_set_force_fn(sys, t_spin_field, &dimer_spin);
   hf_mobility_create(&mob, "free", 1.0 / 4, 4.0 / (6 * T_PI));
   hf_stepper_create(&st, "ros34pw2", sys, mob);
   double scale = jscale;

@@ -9,6 +9,8 @@
 #include <stdint.h>
 #include <cmocka.h>
 
+#include "hydrofiber.h"
+
 #define T_PI 3.14159265358979323846
 
 /* Deterministic uniform numbers in [0, 1) (xorshift64*). */
@@ -43,5 +45,45 @@ static inline int t_cholesky(double *A, size_t n) {
     if (!(fabs(_a - _b) <= _t))                                                               \
       fail_msg("%s = %.17g, %s = %.17g, |diff| = %.3g > %.3g", #a, _a, #b, _b, fabs(_a - _b), _t); \
   } while (0)
+
+/* The paper's material in its units (d = 1; N m g = 1 for fibers of N = 4
+ * beads): FENE bonds k = 14.544, l0 = 1.01, window 0.01; bending A = 0.91809;
+ * gravity 1/4 per bead along -z. */
+static inline void t_paper_material(hf_system *sys) {
+  const double g[3] = {0, 0, -0.25};
+  assert_int_equal(hf_system_add_fene(sys, 14.544, 1.01, 0.01), HF_OK);
+  assert_int_equal(hf_system_add_bending(sys, 0.91809, 1.01), HF_OK);
+  assert_int_equal(hf_system_add_constant_force(sys, g), HF_OK);
+}
+
+/* Straight fibers of the paper's material (4 beads, bonds 1.01, polar angle
+ * theta_deg from z, phi = 0), centred at the origin and, unless dy = 0, at
+ * (0, dy, 0). */
+static inline hf_system *t_paper_pair(double dy, double theta_deg) {
+  hf_system *sys;
+  const double c1[3] = {0, 0, 0}, c2[3] = {0, dy, 0}, th = theta_deg * T_PI / 180;
+  assert_int_equal(hf_system_create(&sys), HF_OK);
+  assert_int_equal(hf_system_add_straight_fiber(sys, c1, th, 0, 4, 1.01), HF_OK);
+  if (dy != 0.0) assert_int_equal(hf_system_add_straight_fiber(sys, c2, th, 0, 4, 1.01), HF_OK);
+  t_paper_material(sys);
+  return sys;
+}
+
+/* A force field with a known motion under the identity mobility (free
+ * draining, a = 1, eta = 1/(6 pi); or any a with eta = 1/(6 pi a)): rotation
+ * about z at rate w and decay of z at rate lam. ud points to a t_spin. */
+typedef struct t_spin {
+  double w, lam;
+} t_spin;
+static inline int t_spin_field(double t, size_t n, const double *x, double *f, void *ud) {
+  (void)t;
+  const t_spin *s = ud;
+  for (size_t i = 0; i < n; i++) {
+    f[3 * i] += -s->w * x[3 * i + 1];
+    f[3 * i + 1] += s->w * x[3 * i];
+    f[3 * i + 2] += -s->lam * x[3 * i + 2];
+  }
+  return 0;
+}
 
 #endif
