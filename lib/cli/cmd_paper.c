@@ -441,16 +441,25 @@ static void s2_conventions(const char *out) {
   fclose(md);
 }
 
-/* One row of the long-time convergence table: S1 run to contact with scene key
- * `key` set to `value` (and key2 to value2 when not NULL), in
- * DIR/convergence/S1_long_<tag><value>. The row starts with value2 when given. */
-static void s1_contact_row(FILE *md, const char *out, const char *key, const char *value, const char *tag,
-                           const char *key2, const char *value2, unsigned budget) {
+/* The contact repulsion of issue 6 case 12 (not the paper's model), as scene keys. */
+#define REPULSION_KV "repulsion_force", "1", "repulsion_range", "0.0005"
+
+/* One row of a long-time convergence table: scene s run to contact with the
+ * scene keys `extra` (NULL-terminated pairs) set, in DIR/convergence/<name>;
+ * the row's first cells are `cells` ("ros34pw2 | 1e-6"). */
+static void contact_row(FILE *md, const char *out, int s, const char *name, const char *cells,
+                        const char *const *extra, unsigned budget) {
   char dir[4096], path[4200];
-  snprintf(dir, sizeof dir, "%s/convergence/S1_long_%s%s", out, tag, value);
+  snprintf(dir, sizeof dir, "%s/convergence/%s", out, name);
   mkdirs(dir);
-  const char *kv[] = {"t_end", "40000", "dt_out", "10", "stop_dend", "1.005", key, value, key2, value2, NULL};
-  run_result r = run_scene_budget(0, kv, dir, budget);
+  const char *kv[24] = {"t_end", "40000", "dt_out", "10", "stop_dend", "1.005"};
+  size_t n = 6;
+  for (size_t i = 0; extra[i] && n + 2 < sizeof kv / sizeof kv[0]; i += 2) {
+    kv[n++] = extra[i];
+    kv[n++] = extra[i + 1];
+  }
+  kv[n] = NULL;
+  run_result r = run_scene_budget(s, kv, dir, budget);
   csv c;
   snprintf(path, sizeof path, "%s/observables.csv", dir);
   double tc = NAN;
@@ -458,9 +467,22 @@ static void s1_contact_row(FILE *md, const char *out, const char *key, const cha
     tc = at(&c, c.nrow - 1, col(&c, "t"));
     free(c.v);
   }
-  if (value2) fprintf(md, "| %s ", value2);
-  fprintf(md, "| %s | %.3f | %.1f |\n", value, tc, r.wall);
+  fprintf(md, "| %s | %.3f | %.1f |\n", cells, tc, r.wall);
   fflush(md);
+}
+
+/* The contact time of a convergence row's run (NAN when it did not reach the
+ * stop distance or did not run). */
+static double contact_time(const char *out, const char *subdir) {
+  char path[4200];
+  csv c;
+  double t = NAN;
+  snprintf(path, sizeof path, "%s/convergence/%s/observables.csv", out, subdir);
+  if (csv_read(&c, path) == 0) {
+    if (c.nrow && fabs(at(&c, c.nrow - 1, col(&c, "dend")) - 1.005) < 1e-6) t = at(&c, c.nrow - 1, col(&c, "t"));
+    free(c.v);
+  }
+  return t;
 }
 
 /* Our own convergence: the short-time statements in L, in the tolerance of the
@@ -526,13 +548,42 @@ static void convergence(const char *out, unsigned budget) {
   fprintf(md, "\nLong time, S1's contact time in the multipole order (scene's stepper and tolerance):\n\n"
               "| L | contact time (tau) | wall time (s) |\n|---|---|---|\n");
   const char *orders[5] = {"2", "3", "4", "5", "6"};
-  for (int k = 0; k < 5; k++) s1_contact_row(md, out, "order", orders[k], "L", NULL, NULL, budget);
-  fprintf(md, "\nLong time, S1's contact time in the tolerance (L = 3):\n\n"
+  for (int k = 0; k < 5; k++) {
+    char name[64];
+    snprintf(name, sizeof name, "S1_long_L%s", orders[k]);
+    const char *extra[] = {"order", orders[k], NULL};
+    contact_row(md, out, 0, name, orders[k], extra, budget);
+  }
+  fprintf(md, "\nLong time, S1's contact time in the tolerance (L = 3; rtol as given, atol as in the scene files):\n\n"
               "| stepper | rtol | contact time (tau) | wall time (s) |\n|---|---|---|---|\n");
-  const char *tols[3] = {"1e-5", "1e-6", "1e-7"};
-  for (int k = 0; k < 3; k++) s1_contact_row(md, out, "rtol", tols[k], "ros_rtol", "stepper", "ros34pw2", budget);
-  const char *dtols[2] = {"1e-7", "1e-8"};
-  for (int k = 0; k < 2; k++) s1_contact_row(md, out, "rtol", dtols[k], "dopri5_rtol", "stepper", "dopri5", budget);
+  typedef struct tol_row { const char *stepper, *rtol, *atol; } tol_row;
+  const tol_row s1_rows[] = {{"ros34pw2", "1e-5", NULL}, {"ros34pw2", "1e-6", NULL}, {"ros34pw2", "1e-7", NULL},
+                             {"dopri5", "1e-7", NULL},   {"dopri5", "1e-8", NULL}};
+  for (size_t k = 0; k < sizeof s1_rows / sizeof s1_rows[0]; k++) {
+    char name[64], cells[64];
+    snprintf(name, sizeof name, "S1_long_%s_rtol%s", strcmp(s1_rows[k].stepper, "dopri5") ? "ros" : "dopri5",
+             s1_rows[k].rtol);
+    snprintf(cells, sizeof cells, "%s | %s", s1_rows[k].stepper, s1_rows[k].rtol);
+    const char *extra[] = {"stepper", s1_rows[k].stepper, "rtol", s1_rows[k].rtol, NULL};
+    contact_row(md, out, 0, name, cells, extra, budget);
+  }
+  /* S3 with the repulsion: its run passes the episode of one fiber standing on
+   * the other, after which differences grow; it needs a tighter tolerance */
+  fprintf(md, "\nLong time, S3 with the contact repulsion (repulsion_force = 1, repulsion_range = 0.0005; not the "
+              "paper's model): contact time in the tolerance (L = 3, atol = 1e-2 rtol):\n\n"
+              "| stepper | rtol | contact time (tau) | wall time (s) |\n|---|---|---|---|\n");
+  const tol_row rep_rows[] = {{"ros34pw2", "1e-6", "1e-8"},
+                              {"ros34pw2", "1e-7", "1e-9"},
+                              {"ros34pw2", "1e-8", "1e-10"},
+                              {"dopri5", "1e-8", "1e-10"}};
+  for (size_t k = 0; k < sizeof rep_rows / sizeof rep_rows[0]; k++) {
+    char name[64], cells[64];
+    snprintf(name, sizeof name, "S3rep_long_%s_rtol%s", rep_rows[k].stepper, rep_rows[k].rtol);
+    snprintf(cells, sizeof cells, "%s | %s", rep_rows[k].stepper, rep_rows[k].rtol);
+    const char *extra[] = {"stepper", rep_rows[k].stepper, "rtol", rep_rows[k].rtol, "atol", rep_rows[k].atol,
+                           REPULSION_KV, NULL};
+    contact_row(md, out, 2, name, cells, extra, budget);
+  }
   fclose(md);
 }
 
@@ -703,8 +754,11 @@ int cmd_paper(int argc, char **argv) {
     snprintf(dir, sizeof dir, "%s/long/S3_repulsion", out);
     mkdirs(dir);
     if (strstr(parts, "repulsion") != NULL) {
-      const char *kv[] = {"t_end", "40000", "dt_out", "10", "stop_dend", "1.005", "repulsion_force", "1",
-                          "repulsion_range", "0.0005", NULL};
+      /* dopri5 at rtol 1e-8: at the scene files' ros34pw2 rtol 1e-6 this run's
+       * contact time is not converged (convergence.md); dopri5 is the cheaper
+       * of the two converged settings */
+      const char *kv[] = {"t_end",   "40000", "dt_out", "10",   "stop_dend", "1.005", "stepper", "dopri5",
+                          "rtol",    "1e-8",  "atol",   "1e-10", REPULSION_KV,         NULL};
       run_result r = run_scene_budget(2, kv, dir, long_budget);
       fprintf(stderr, "paper: long S3 with repulsion: %s, %.1f s\n", r.status == -2 ? "budget exhausted" : "done", r.wall);
       write_terminal(dir);
@@ -797,7 +851,7 @@ int cmd_paper(int argc, char **argv) {
     const size_t r = rep.nrow - 1;
     const double tl = at(&rep, r, col(&rep, "t")), dl = at(&rep, r, col(&rep, "dend"));
     const int reached = fabs(dl - 1.005) < 1e-6;
-    row(md, "S3 with contact repulsion (F0 = N m g, lambda = 5e-4 d): contact time", "about 9100 tau",
+    row(md, "S3 with contact repulsion (F0 = N m g, lambda = 5e-4 d; dopri5 rtol 1e-8): contact time", "about 9100 tau",
         reached ? tl : NAN, "tau", 9100, reached ? "not the paper's model: see the long-time section" : "did not reach contact");
     if (reached) {
       const double dx = at(&rep, r, col(&rep, "xc1")) - at(&rep, r, col(&rep, "xc2"));
@@ -862,6 +916,23 @@ int cmd_paper(int argc, char **argv) {
                "lubrication keeps beads of different fibers apart); the run ended with stop reason '%s' at\n"
                "t = %s.\n",
                reason[0] ? reason : "unknown (no run.txt)", tfin[0] ? tfin : "?");
+    /* S3 with the repulsion: its contact time in the tolerance (convergence part) */
+    char reptext[1024] = "";
+    {
+      const double r6 = contact_time(out, "S3rep_long_ros34pw2_rtol1e-6"),
+                   r7 = contact_time(out, "S3rep_long_ros34pw2_rtol1e-7"),
+                   r8 = contact_time(out, "S3rep_long_ros34pw2_rtol1e-8"),
+                   d8 = contact_time(out, "S3rep_long_dopri5_rtol1e-8");
+      if (isfinite(r6) && isfinite(r7) && isfinite(r8) && isfinite(d8))
+        snprintf(reptext, sizeof reptext,
+                 "Unlike S1's, this contact time needs a tighter tolerance than the scene files': it is %.0f,\n"
+                 "%.0f and %.0f tau with ros34pw2 at rtol 1e-6, 1e-7, 1e-8 and %.0f tau with dopri5 at 1e-8\n"
+                 "(convergence.md), so the table's run uses dopri5 at rtol 1e-8. We think the episode of one\n"
+                 "fiber resting on the other (gaps ~1e-3 d, held by the stiff repulsion) amplifies the step\n"
+                 "errors: the runs at rtol 1e-6 and 1e-8 agree to ~1e-3 d up to t ~ 4000 tau and differ by\n"
+                 "~0.1 d in Delta H at 5000 tau, as the fibers tumble round each other.\n",
+                 r6, r7, r8, d8);
+    }
     /* terminal residuals of S1, S2, S4 */
     char terminal[1024] = "the long runs did not run.";
     if (lo[0].nrow && lo[1].nrow && lo[3].nrow) {
@@ -906,9 +977,10 @@ int cmd_paper(int argc, char **argv) {
             "decaying over 5e-4 d; not the paper's model) the gap stays finite (about 1e-3 d under one\n"
             "fiber's weight) and the run completes (row 'S3 with contact repulsion' above, when that part was\n"
             "run). The range must be short against the 0.005 d gap of the stopping criterion: with 0.01 d the\n"
-            "weakly attracting, aligned pair settles at an end-bead distance of about 1.07 d and never stops.\n\n"
+            "weakly attracting, aligned pair settles at an end-bead distance of about 1.07 d and never stops.\n"
+            "%s\n"
             "**Terminal configurations**: %s\n",
-            s2z, lo[0].nrow ? at(&lo[0], lo[0].nrow - 1, col(&lo[0], "t")) : NAN, lsens, s3text, terminal);
+            s2z, lo[0].nrow ? at(&lo[0], lo[0].nrow - 1, col(&lo[0], "t")) : NAN, lsens, s3text, reptext, terminal);
   }
   fprintf(md, "\nFurther pages (generated by the same command): s2_readings.md (S2 under other readings of\n"
               "its initial condition), convergence.md (our numbers in L, tolerance), precision.md (error\n"
