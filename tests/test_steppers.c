@@ -108,12 +108,10 @@ static void test_adaptive_error_scales_with_tolerance(void **state) {
 /* A fiber pulled hard: large trial steps leave the FENE window. */
 static void stiff_rig(rig *r, const char *stepper) {
   const double pi = T_PI;
-  const double c[3] = {0, 0, 0}, g[3] = {0, 0, -0.25};
+  const double c[3] = {0, 0, 0};
   assert_int_equal(hf_system_create(&r->sys), HF_OK);
   hf_system_add_straight_fiber(r->sys, c, 110 * pi / 180, 0, 4, 1.01);
-  hf_system_add_fene(r->sys, 14.544, 1.01, 0.01);
-  hf_system_add_bending(r->sys, 0.91809, 1.01);
-  hf_system_add_constant_force(r->sys, g);
+  t_paper_material(r->sys);
   hf_mobility_create(&r->mob, "rp", 0.5, 1 / pi);
   assert_int_equal(hf_stepper_create(&r->st, stepper, r->sys, r->mob), HF_OK);
 }
@@ -208,7 +206,7 @@ static int record_x(const hf_system *sys, double t, size_t k, void *ud) {
 }
 
 /* Dense output: the output interval does not shorten the steps (the same steps
- * as without outputs), and the interpolated positions agree with those of a run
+ * and the same final state, bit for bit, as without outputs), and the interpolated positions agree with those of a run
  * that lands on every output time to the tolerance's level. */
 static void test_dense_output(void **state) {
   (void)state;
@@ -216,6 +214,7 @@ static void test_dense_output(void **state) {
   for (int s = 0; s < 2; s++) {
     traj dense = {0}, landed = {0};
     size_t steps[3];
+    double xend[3][12];
     for (int v = 0; v < 3; v++) {
       rig r;
       stiff_rig(&r, names[s]);
@@ -228,6 +227,7 @@ static void test_dense_output(void **state) {
                        HF_OK);
       assert_true(t == 60.0);
       steps[v] = hf_stepper_num_steps(r.st);
+      memcpy(xend[v], hf_system_positions(r.sys), sizeof xend[v]);
       rig_free(&r);
     }
     assert_int_equal(dense.n, 121);
@@ -241,6 +241,7 @@ static void test_dense_output(void **state) {
     print_message("%s: %zu steps with dense output, %zu landing on every 0.5, %zu without outputs; "
                   "interpolated vs landed positions %.3g\n", names[s], steps[0], steps[1], steps[2], worst);
     assert_int_equal(steps[0], steps[2]); /* the outputs do not touch the steps */
+    assert_memory_equal(xend[0], xend[2], sizeof xend[0]); /* nor the result, to the bit */
     assert_true(steps[1] > steps[0]);
     assert_true(worst < 1e-5);
   }
