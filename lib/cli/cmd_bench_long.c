@@ -30,8 +30,10 @@ typedef struct lr_run {
 } lr_run;
 
 /* Run scene text `text` with the key/value pairs kv (NULL-terminated) to
- * t_end, stopping at end-bead distance `dend` (0: never), with steps landing
- * on every multiple of dt_out (0: only on t_end), as hydrofiber run does. */
+ * t_end, stopping at end-bead distance `dend` (0: never), with output interval
+ * dt_out (0: only t_end) as hydrofiber run does: with dense output (the
+ * adaptive steppers' default) the outputs do not shorten the steps; fixed-step
+ * steppers land on every output time. */
 static int run_one(const char *text, const char *const *kv, double t_end, double dend, double dt_out, lr_run *r) {
   memset(r, 0, sizeof *r);
   r->status = HF_EINVAL;
@@ -122,11 +124,11 @@ static void usage(FILE *f) {
           "the same with the baseline stepper and tolerance (default dopri5:1e-8), and prints wall\n"
           "and CPU time, counts and their ratio. Then runs both settings to t = T_CHECK (default\n"
           "1500) and a reference (dopri5, rtol 1e-11, atol 1e-13) and prints the largest bead\n"
-          "position distance from it. Steps land on every multiple of --dt-out (default 10, the\n"
-          "output interval of the paper's long runs; 0: only on the end). --set changes a scene key\n"
-          "for every run (e.g.\n"
-          "--set rtol=1e-5 to try another default). Run with OPENBLAS_NUM_THREADS=1 for\n"
-          "one-core numbers.\n");
+          "position distance from it. --dt-out is the output interval (default 10, that of the\n"
+          "paper's long runs; 0: only the end): the adaptive steppers interpolate the outputs (dense\n"
+          "output) and their steps do not land on them; fixed-step steppers land on every one.\n"
+          "--set changes a scene key for every run (e.g. --set rtol=1e-5 to try another default).\n"
+          "Run with OPENBLAS_NUM_THREADS=1 for one-core numbers.\n");
 }
 
 int cmd_bench_long(int argc, char **argv) {
@@ -202,7 +204,7 @@ int cmd_bench_long(int argc, char **argv) {
   kv_ref[k + 6] = NULL;
 
   printf("# hydrofiber bench long (libhydrofiber %s): scene %s, long run to dend = 1.005 d (t <= %g), "
-         "steps landing every %g tau\n\n",
+         "output interval %g tau\n\n",
          hf_version_string(), scene, t_end, dt_out);
   printf("| run | stepper rtol | stop | t (tau) | wall (s) | cpu (s) | steps | rejected | mobility evals | matrices | reuses |\n");
   printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
