@@ -441,6 +441,11 @@ static void s2_conventions(const char *out) {
   fclose(md);
 }
 
+/* The multipole orders of S1's long convergence runs (the second is the paper's
+ * L = 3); L = 8 costs ~6 min on one core. */
+static const int long_orders[] = {2, 3, 4, 5, 6, 8};
+#define NLONG_ORDERS ((int)(sizeof long_orders / sizeof long_orders[0]))
+
 /* The contact repulsion of issue 6 case 12 (not the paper's model), as scene keys. */
 #define REPULSION_KV "repulsion_force", "1", "repulsion_range", "0.0005"
 
@@ -547,12 +552,12 @@ static void convergence(const char *out, unsigned budget) {
               "about 1e-2 tau; the maxima are over the same rows.\n");
   fprintf(md, "\nLong time, S1's contact time in the multipole order (scene's stepper and tolerance):\n\n"
               "| L | contact time (tau) | wall time (s) |\n|---|---|---|\n");
-  const char *orders[5] = {"2", "3", "4", "5", "6"};
-  for (int k = 0; k < 5; k++) {
-    char name[64];
-    snprintf(name, sizeof name, "S1_long_L%s", orders[k]);
-    const char *extra[] = {"order", orders[k], NULL};
-    contact_row(md, out, 0, name, orders[k], extra, budget);
+  for (int k = 0; k < NLONG_ORDERS; k++) {
+    char name[64], order[8];
+    snprintf(order, sizeof order, "%d", long_orders[k]);
+    snprintf(name, sizeof name, "S1_long_L%s", order);
+    const char *extra[] = {"order", order, NULL};
+    contact_row(md, out, 0, name, order, extra, budget);
   }
   fprintf(md, "\nLong time, S1's contact time in the tolerance (L = 3; rtol as given, atol as in the scene files):\n\n"
               "| stepper | rtol | contact time (tau) | wall time (s) |\n|---|---|---|---|\n");
@@ -870,29 +875,36 @@ int cmd_paper(int argc, char **argv) {
   {
     /* S1's contact time in L, when the convergence part has run */
     char lsens[1024] = "";
-    double tl[5] = {NAN, NAN, NAN, NAN, NAN};
-    int nl = 0; /* contact times found for L = 2, 3, ... in a row */
-    for (int k = 0; k < 5; k++) {
-      char p3[4200];
-      csv c;
-      snprintf(p3, sizeof p3, "%s/convergence/S1_long_L%d/observables.csv", out, k + 2);
-      if (csv_read(&c, p3) == 0 && c.nrow) {
-        if (fabs(at(&c, c.nrow - 1, col(&c, "dend")) - 1.005) < 1e-6) tl[k] = at(&c, c.nrow - 1, col(&c, "t"));
-        free(c.v);
-      }
+    double tl[NLONG_ORDERS];
+    int nl = 0; /* contact times found for the first orders in a row */
+    for (int k = 0; k < NLONG_ORDERS; k++) {
+      char sub[64];
+      snprintf(sub, sizeof sub, "S1_long_L%d", long_orders[k]);
+      tl[k] = contact_time(out, sub);
       if (isfinite(tl[k]) && nl == k) nl++;
     }
-    if (nl >= 3) {
+    if (nl == NLONG_ORDERS) {
       char list[256] = "";
-      for (int k = 0; k < nl; k++)
-        snprintf(list + strlen(list), sizeof list - strlen(list), "%s%.0f", k ? (k == nl - 1 ? " and " : ", ") : "",
-                 tl[k]);
+      double lo4 = INFINITY, hi4 = -INFINITY, mean4 = 0.0;
+      int n4 = 0;
+      for (int k = 0; k < nl; k++) {
+        snprintf(list + strlen(list), sizeof list - strlen(list), "%s%.0f (%s%d)",
+                 k ? (k == nl - 1 ? " and " : ", ") : "", tl[k], k ? "" : "L = ", long_orders[k]);
+        if (long_orders[k] >= 4) {
+          lo4 = fmin(lo4, tl[k]);
+          hi4 = fmax(hi4, tl[k]);
+          mean4 += tl[k];
+          n4++;
+        }
+      }
+      mean4 /= n4;
       snprintf(lsens, sizeof lsens,
                "The contact time is, however, sensitive to the multipole order: S1 reaches contact at %s tau\n"
-               "for L = 2 ... %d (convergence.md): the slow final approach is driven by weak hydrodynamic\n"
-               "interactions that the truncation changes by several per cent, as much as our difference to the\n"
-               "paper; the last two orders differ by %.1f %%.\n\n",
-               list, nl + 1, 100.0 * fabs(tl[nl - 1] - tl[nl - 2]) / tl[nl - 1]);
+               "(convergence.md). From L = 4 on the values stay within %.1f %% of each other, without a trend;\n"
+               "L = 3, the paper's order, comes out %.1f %% later than their mean. The slow final approach is\n"
+               "driven by weak hydrodynamic interactions that the truncation changes by several per cent, as much\n"
+               "as our difference to the paper.\n\n",
+               list, 100.0 * (hi4 - lo4) / mean4, 100.0 * (tl[1] - mean4) / mean4);
     }
     /* S3 in the paper's model: how its long run ended (run.txt of long/S3) */
     char s3text[1024], reason[64], tfin[64], gap[64], pair[64], d3[4096];
