@@ -349,8 +349,8 @@ static void write_terminal(const char *dir) {
 static void row(FILE *md, const char *what, const char *paper, double ours, const char *unit, double paper_v,
                 const char *note) {
   char o[64], d[64];
-  if (isfinite(ours))
-    snprintf(o, sizeof o, "%.4g %s", ours, unit);
+  if (isfinite(ours)) /* four digits, but whole numbers from 1e4 on (17908, not 1.791e+04) */
+    snprintf(o, sizeof o, fabs(ours) >= 1e4 ? "%.0f %s" : "%.4g %s", ours, unit);
   else
     snprintf(o, sizeof o, "not reached");
   if (isfinite(ours) && isfinite(paper_v))
