@@ -129,6 +129,26 @@ static void test_help_everywhere(void **state) {
   assert_non_null(strstr(out, "hydrofiber"));
 }
 
+/* hydrofiber paper: an unknown part is a usage error; --parts pages runs
+ * nothing and writes the table from what the folder holds (here nothing:
+ * every row "not reached", no figure script). */
+static void test_paper_parts(void **state) {
+  (void)state;
+  static char out[8192];
+  assert_int_equal(run(HF_CLI " paper --parts short,nonsense --out hf_test_paper 2>&1", out, sizeof out), 2);
+  assert_non_null(strstr(out, "unknown part 'nonsense'"));
+  assert_int_equal(access("hf_test_paper", F_OK), -1); /* refused before writing anything */
+  assert_int_equal(run(HF_CLI " paper --parts pages --out hf_test_paper 2>&1", out, sizeof out), 0);
+  FILE *f = fopen("hf_test_paper/reproduction.md", "r");
+  assert_non_null(f);
+  size_t n = fread(out, 1, sizeof out - 1, f);
+  out[n] = '\0';
+  fclose(f);
+  assert_non_null(strstr(out, "| S1: time to fall 250 d | about 1400 tau | not reached |"));
+  assert_int_equal(access("hf_test_paper/figures.gp", F_OK), -1);
+  assert_int_equal(system("rm -rf hf_test_paper"), 0);
+}
+
 /* Last row of a CSV column. */
 static double last_value(const char *csv, const char *col, size_t *rows) {
   FILE *f = fopen(csv, "r");
@@ -209,7 +229,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_mobility_one_bead), cmocka_unit_test(test_mobility_two_beads_rp_and_free),
       cmocka_unit_test(test_mobility_errors),   cmocka_unit_test(test_help_everywhere),
-      cmocka_unit_test(test_mobility_multipole),
+      cmocka_unit_test(test_mobility_multipole),   cmocka_unit_test(test_paper_parts),
       cmocka_unit_test(test_run_options_and_stop), cmocka_unit_test(test_positions_parser),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

@@ -445,7 +445,8 @@ int cmd_bench(int argc, char **argv) {
              " '' u 5:(\\$4>0?\\$4:1e-16) w p pt 5 t 'S3', '' u 7:(\\$6>0?\\$6:1e-16) w p pt 9 t 'chain of 6'\"",
              outdir);
     if (system(cmd) != 0) fprintf(stderr, "bench: gnuplot failed\n");
-  }
+  } else if (rc == 0)
+    fprintf(stderr, "bench: gnuplot not found, no plot\n");
   fprintf(stderr, "bench: wrote %s\n", path);
   return rc;
 }

@@ -224,32 +224,44 @@ static int gnuplot(const char *dir, const char *script_name, const char *script)
   if (!g) return -1;
   fputs(script, g);
   fclose(g);
-  if (system("gnuplot --version >/dev/null 2>&1") != 0) return 1;
+  if (system("gnuplot --version >/dev/null 2>&1") != 0) {
+    fprintf(stderr, "paper: gnuplot not found: wrote %s but no figures (install gnuplot, then run "
+                    "'gnuplot %s' in %s)\n", path, script_name, dir);
+    return 1;
+  }
   char cmd[8192];
   snprintf(cmd, sizeof cmd, "cd '%s' && gnuplot '%s'", dir, script_name);
-  return system(cmd) == 0 ? 0 : -1;
+  if (system(cmd) != 0) {
+    fprintf(stderr, "paper: gnuplot failed on %s: no figures from it\n", path);
+    return -1;
+  }
+  return 0;
 }
 
 static const char *plot_head =
     "set datafile separator ','\nset datafile missing 'nan'\nset grid\nset key autotitle columnhead\n"
     "set terminal pngcairo size 1400,450 noenhanced font ',11'\n";
 
-static void paper_figures(const char *out, const double fall[4], int have_long) {
+/* The figures of the runs DIR holds: short time and snapshots when all four
+ * short runs are there, long time when the long runs are. */
+static void paper_figures(const char *out, const double fall[4], int have_short, int have_long) {
+  if (!have_short && !have_long) return;
   char s[16384];
   int n = snprintf(s, sizeof s, "%s", plot_head);
-  /* short time */
-  n += snprintf(s + n, sizeof s - n,
-                "set output 'short_thetat.png'\nset multiplot layout 1,2\nset xlabel 't / tau'\nset ylabel 'theta~ / deg'\n"
-                "set title 'S1'\nplot [0:%g] 'short/S1/observables.csv' u 't':'thetat1' w l t 'fiber 1', '' u 't':'thetat2' w l dt 2 t 'fiber 2'\n"
-                "set title 'S2'\nplot [0:%g] 'short/S2/observables.csv' u 't':'thetat1' w l t 'fiber 1', '' u 't':'thetat2' w l dt 2 t 'fiber 2'\n"
-                "unset multiplot\nset title ''\n"
-                "set output 'short_dH_dZ.png'\nset multiplot layout 1,2\n"
-                "set ylabel 'Delta H / d'\nplot 'short/S1/observables.csv' u 't':'dH' w l t 'S1', 'short/S2/observables.csv' u 't':'dH' w l t 'S2', 'short/S3/observables.csv' u 't':'dH' w l t 'S3', 'short/S4/observables.csv' u 't':'dH' w l t 'S4'\n"
-                "set ylabel 'Delta Z / d'\nplot 'short/S1/observables.csv' u 't':'dZ' w l t 'S1', 'short/S2/observables.csv' u 't':'dZ' w l t 'S2', 'short/S3/observables.csv' u 't':'dZ' w l t 'S3', 'short/S4/observables.csv' u 't':'dZ' w l t 'S4'\n"
-                "unset multiplot\n",
-                fall[0], fall[1]);
+  /* short time (x range: to the fall of 250 d) */
+  if (have_short)
+    n += snprintf(s + n, sizeof s - n,
+                  "set output 'short_thetat.png'\nset multiplot layout 1,2\nset xlabel 't / tau'\nset ylabel 'theta~ / deg'\n"
+                  "set title 'S1'\nplot [0:%g] 'short/S1/observables.csv' u 't':'thetat1' w l t 'fiber 1', '' u 't':'thetat2' w l dt 2 t 'fiber 2'\n"
+                  "set title 'S2'\nplot [0:%g] 'short/S2/observables.csv' u 't':'thetat1' w l t 'fiber 1', '' u 't':'thetat2' w l dt 2 t 'fiber 2'\n"
+                  "unset multiplot\nset title ''\n"
+                  "set output 'short_dH_dZ.png'\nset multiplot layout 1,2\n"
+                  "set ylabel 'Delta H / d'\nplot 'short/S1/observables.csv' u 't':'dH' w l t 'S1', 'short/S2/observables.csv' u 't':'dH' w l t 'S2', 'short/S3/observables.csv' u 't':'dH' w l t 'S3', 'short/S4/observables.csv' u 't':'dH' w l t 'S4'\n"
+                  "set ylabel 'Delta Z / d'\nplot 'short/S1/observables.csv' u 't':'dZ' w l t 'S1', 'short/S2/observables.csv' u 't':'dZ' w l t 'S2', 'short/S3/observables.csv' u 't':'dZ' w l t 'S3', 'short/S4/observables.csv' u 't':'dZ' w l t 'S4'\n"
+                  "unset multiplot\n",
+                  isfinite(fall[0]) ? fall[0] : 1700.0, isfinite(fall[1]) ? fall[1] : 1700.0);
   /* snapshots every 68 tau over the first 250 d: front (xz) and side (yz) views */
-  for (int k = 0; k < 4; k++)
+  for (int k = 0; have_short && k < 4; k++)
     n += snprintf(s + n, sizeof s - n,
                   "set datafile separator whitespace\n"
                   "set terminal pngcairo size 900,1100 noenhanced font ',11'\nset output 'snapshots_%s.png'\n"
@@ -681,7 +693,7 @@ static void precision(const char *out) {
 
 static void help(FILE *f) {
   fprintf(f,
-          "usage: hydrofiber paper [--out DIR] [--parts short,long,repulsion,s2,convergence,precision]\n"
+          "usage: hydrofiber paper [--out DIR] [--parts short,long,repulsion,s2,convergence,precision|pages]\n"
           "                        [--long-budget SECONDS]   (wall time per long run, default 900)\n"
           "\n"
           "Reproduces the paper's numerical section with the library's own runs (multipole\n"
@@ -689,7 +701,9 @@ static void help(FILE *f) {
           "of 250 d) and the long time (until the closest end beads are 1.005 d apart),\n"
           "figures (gnuplot), the side-by-side table DIR/reproduction.md, convergence checks\n"
           "in L, tolerance, and the error against run time of the mobility models\n"
-          "(DIR/precision.md). Default DIR: docs/paper. Takes tens of minutes.\n");
+          "(DIR/precision.md). Default DIR: docs/paper. Takes tens of minutes. --parts runs\n"
+          "only the parts named (default all) and writes the pages from the runs DIR holds;\n"
+          "--parts pages runs nothing and only rewrites the pages and figures.\n");
 }
 
 int cmd_paper(int argc, char **argv) {
@@ -717,8 +731,30 @@ int cmd_paper(int argc, char **argv) {
     }
   }
   const unsigned long_budget = (unsigned)fmax(1.0, budget);
-  const int do_short = strstr(parts, "short") != NULL, do_long = strstr(parts, "long") != NULL;
-  const int do_conv = strstr(parts, "convergence") != NULL, do_prec = strstr(parts, "precision") != NULL;
+  /* the parts to run, by exact name; "pages" alone runs nothing and rewrites
+   * the pages from the runs DIR holds */
+  static const char *const part_names[] = {"short", "long", "repulsion", "s2", "convergence", "precision", "pages"};
+  int want[7] = {0};
+  {
+    char list[256];
+    if (snprintf(list, sizeof list, "%s", parts) >= (int)sizeof list) {
+      fprintf(stderr, "hydrofiber paper: --parts is too long\n");
+      return 2;
+    }
+    char *save = NULL;
+    for (char *tok = strtok_r(list, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+      size_t i = 0;
+      while (i < 7 && strcmp(tok, part_names[i]) != 0) i++;
+      if (i == 7) {
+        fprintf(stderr, "hydrofiber paper: unknown part '%s' (short, long, repulsion, s2, convergence, "
+                        "precision or pages)\n", tok);
+        return 2;
+      }
+      want[i] = 1;
+    }
+  }
+  const int do_short = want[0], do_long = want[1], do_rep = want[2], do_s2 = want[3];
+  const int do_conv = want[4], do_prec = want[5];
   mkdirs(out);
   char dir[4096];
   double fall[4] = {NAN, NAN, NAN, NAN};
@@ -758,7 +794,7 @@ int cmd_paper(int argc, char **argv) {
   {
     snprintf(dir, sizeof dir, "%s/long/S3_repulsion", out);
     mkdirs(dir);
-    if (strstr(parts, "repulsion") != NULL) {
+    if (do_rep) {
       /* dopri5 at rtol 1e-8: at the scene files' ros34pw2 rtol 1e-6 this run's
        * contact time is not converged (convergence.md); dopri5 is the cheaper
        * of the two converged settings */
@@ -772,10 +808,10 @@ int cmd_paper(int argc, char **argv) {
     snprintf(p2, sizeof p2, "%s/observables.csv", dir);
     csv_read(&rep, p2);
   }
-  paper_figures(out, fall, lo[0].nrow > 0);
+  paper_figures(out, fall, sh[0].nrow > 0 && sh[1].nrow > 0 && sh[2].nrow > 0 && sh[3].nrow > 0, lo[0].nrow > 0);
   /* the pages the discussion below quotes (S2 readings, convergence in L and
    * tolerance, precision) first, so that one run of this command writes it whole */
-  if (strstr(parts, "s2") != NULL) s2_conventions(out);
+  if (do_s2) s2_conventions(out);
   if (do_conv) convergence(out, long_budget);
   if (do_prec) precision(out);
   /* the side-by-side table */
@@ -937,15 +973,31 @@ int cmd_paper(int argc, char **argv) {
                    r7 = contact_time(out, "S3rep_long_ros34pw2_rtol1e-7"),
                    r8 = contact_time(out, "S3rep_long_ros34pw2_rtol1e-8"),
                    d8 = contact_time(out, "S3rep_long_dopri5_rtol1e-8");
-      if (isfinite(r6) && isfinite(r7) && isfinite(r8) && isfinite(d8))
+      /* where the loosest and the tightest run part: Delta H at 4000 and 5000 tau */
+      double dev4 = NAN, dev5 = NAN;
+      {
+        csv a, b;
+        char pa[4200], pb[4200];
+        snprintf(pa, sizeof pa, "%s/convergence/S3rep_long_ros34pw2_rtol1e-6/observables.csv", out);
+        snprintf(pb, sizeof pb, "%s/convergence/S3rep_long_dopri5_rtol1e-8/observables.csv", out);
+        if (csv_read(&a, pa) == 0) {
+          if (csv_read(&b, pb) == 0) {
+            dev4 = fabs(col_at(&a, "dH", 4000.0) - col_at(&b, "dH", 4000.0));
+            dev5 = fabs(col_at(&a, "dH", 5000.0) - col_at(&b, "dH", 5000.0));
+            free(b.v);
+          }
+          free(a.v);
+        }
+      }
+      if (isfinite(r6) && isfinite(r7) && isfinite(r8) && isfinite(d8) && isfinite(dev4) && isfinite(dev5))
         snprintf(reptext, sizeof reptext,
                  "Unlike S1's, this contact time needs a tighter tolerance than the scene files': it is %.0f,\n"
                  "%.0f and %.0f tau with ros34pw2 at rtol 1e-6, 1e-7, 1e-8 and %.0f tau with dopri5 at 1e-8\n"
                  "(convergence.md), so the table's run uses dopri5 at rtol 1e-8. We think the episode of one\n"
                  "fiber resting on the other (gaps ~1e-3 d, held by the stiff repulsion) amplifies the step\n"
-                 "errors: the runs at rtol 1e-6 and 1e-8 agree to ~1e-3 d up to t ~ 4000 tau and differ by\n"
-                 "~0.1 d in Delta H at 5000 tau, as the fibers tumble round each other.\n",
-                 r6, r7, r8, d8);
+                 "errors: Delta H of the runs at ros34pw2 rtol 1e-6 and dopri5 rtol 1e-8 differs by %.1e d at\n"
+                 "t = 4000 tau and by %.1e d at 5000 tau, as the fibers tumble round each other.\n",
+                 r6, r7, r8, d8, dev4, dev5);
     }
     /* terminal residuals of S1, S2, S4 */
     char terminal[1024] = "the long runs did not run.";
