@@ -668,7 +668,7 @@ static void precision(const char *out) {
       err[a] = fmax(fmax(fabs(v[0] - r[0]) / fabs(r[0]), fabs(v[1] - r[1]) / fmax(fabs(r[1]), 1.0)),
                     fmax(fabs(v[2] - r[2]) / fabs(r[2]), fabs(v[3] - r[3]) / fabs(r[3])));
     }
-    fprintf(md, "| %s | %.4f | %.4f | %.3f, %.3f | %.2e | %.1f | %.4f | %.4f | %.3f, %.3f | %.2e | %.1f |\n",
+    fprintf(md, "| %s | %.4f | %.4f | %.3f, %.3f | %.2e | %.3g | %.4f | %.4f | %.3f, %.3f | %.2e | %.3g |\n",
             models[m].label, q[0][m][0], q[0][m][1], q[0][m][2], q[0][m][3], err[0], tw[0][m], q[1][m][0],
             q[1][m][1], q[1][m][2], q[1][m][3], err[1], tw[1][m]);
     if (m != ref) {
