@@ -1050,8 +1050,9 @@ static void sb_long(FILE *md, const sb_run *mp, size_t nmp) {
             "rtol 1e-6, atol 1e-8**: on S2 at t = 1500 (multipole table above) its error is %.1e d at rtol 1e-6\n"
             "and %.1e d at rtol 1e-5 (ros34pw2's error is 100-300 x its rtol), so 1e-6 is the loosest tolerance\n"
             "that meets the 1e-3 d requirement with a 10x margin. Over the short window alone dopri5 at rtol\n"
-            "1e-5 is cheaper (recommendations above): choose it for runs of a few hundred tau, and for hundreds\n"
-            "of beads under rp, where ros34pw2's dense 3M x 3M factorisation per step dominates.\n",
+            "1e-5 is cheaper (recommendations above): choose it for runs of a few hundred tau. ros34pw2\n"
+            "factorises a dense 3M x 3M matrix a step (M beads); docs/guide.md (section 4) measures where that\n"
+            "starts to matter under rp (it still wins at 500 beads: the bonds hold dopri5 to tiny steps).\n",
             set[best].stepper, set[best].rtol, r[best].cpu, r[1].cpu / r[best].cpu, r[0].cpu / r[best].cpu, r[0].steps,
             r[1].steps, e6, e5);
 }
