@@ -102,6 +102,26 @@ static double col_max(const csv *c, const char *name, int absval, double tmax, d
   return best;
 }
 
+/* The span of output times up to tmax (around the maximum at tat) over which a
+ * column stays within `frac` of its maximum m: how sharp the maximum is. */
+static void peak_span(const csv *c, const char *name, int absval, double tmax, double m, double tat, double frac,
+                      double *t_lo, double *t_hi) {
+  const int it = col(c, "t"), k = col(c, name);
+  *t_lo = *t_hi = tat;
+  size_t r0 = 0;
+  while (r0 < c->nrow && at(c, r0, it) < tat) r0++;
+  for (size_t r = r0; r < c->nrow && at(c, r, it) <= tmax; r++) {
+    const double v = absval ? fabs(at(c, r, k)) : at(c, r, k);
+    if (v < (1.0 - frac) * m) break;
+    *t_hi = at(c, r, it);
+  }
+  for (size_t r = r0; r-- > 0;) {
+    const double v = absval ? fabs(at(c, r, k)) : at(c, r, k);
+    if (v < (1.0 - frac) * m) break;
+    *t_lo = at(c, r, it);
+  }
+}
+
 /* Value of a column interpolated at time t. */
 static double col_at(const csv *c, const char *name, double t) {
   const int it = col(c, "t"), k = col(c, name);
@@ -853,13 +873,20 @@ int cmd_paper(int argc, char **argv) {
       const double m = col_max(&sh[s], "dH", 0, fall[s], &t_at);
       row(md, what, s == 2 ? "about 20 d" : "about 22 d", m, "d", pdh[s - 2], "");
       snprintf(what, sizeof what, "%s: time of that maximum", scene_names[s]);
-      row(md, what, "near 1000 tau", t_at, "tau", 1000, "");
+      double t_lo, t_hi;
+      char note[128];
+      peak_span(&sh[s], "dH", 0, fall[s], m, t_at, 0.01, &t_lo, &t_hi);
+      snprintf(note, sizeof note, "a broad maximum: Delta H within 1 %% of it from t = %.0f to %.0f tau", t_lo, t_hi);
+      row(md, what, "near 1000 tau", t_at, "tau", 1000, note);
     }
   if (sh[3].nrow) {
-    double t_at;
+    double t_at, t_lo, t_hi;
+    char note[128];
     const double m = col_max(&sh[3], "dZ", 1, fall[3], &t_at);
     row(md, "S4: max abs(Delta Z) over the short time", "about 12 d", m, "d", 12, "");
-    row(md, "S4: time of that maximum", "near 1000 tau", t_at, "tau", 1000, "");
+    peak_span(&sh[3], "dZ", 1, fall[3], m, t_at, 0.01, &t_lo, &t_hi);
+    snprintf(note, sizeof note, "a broad maximum: abs(Delta Z) within 1 %% of it from t = %.0f to %.0f tau", t_lo, t_hi);
+    row(md, "S4: time of that maximum", "near 1000 tau", t_at, "tau", 1000, note);
   }
   const double pcontact[4] = {20000, 13000, 9100, 11700};
   for (int s = 0; s < 4; s++)
@@ -1021,7 +1048,7 @@ int cmd_paper(int argc, char **argv) {
             "\n## Where we differ, and why we think so\n\n"
             "**Fall times and the S3/S4 separations** agree with the paper to a few per cent (the paper's values\n"
             "are read from its text). The times of the S4 maxima come out 15-20%% later than 'near 1000 tau';\n"
-            "the maxima are broad (dH stays within 1%% of its peak for a few hundred tau), so the time of the\n"
+            "the maxima are broad (the table gives the span within 1%% of each peak), so the time of the\n"
             "peak is ill-defined at that level. All these numbers are converged in L (L = 3 and 4 agree to\n"
             "1e-3 relative) and in the tolerance (convergence.md).\n\n"
             "**S2's vertical excursion** is not there as printed: max |dZ| = %.2f d, not about 3 d (the same\n"
