@@ -149,6 +149,26 @@ static void test_paper_parts(void **state) {
   assert_int_equal(system("rm -rf hf_test_paper"), 0);
 }
 
+/* An output folder that cannot be made is refused before any run (the bench
+ * pages are written after minutes of runs). */
+static void test_unwritable_output(void **state) {
+  (void)state;
+  static char out[8192];
+  FILE *f = fopen("hf_test_not_a_dir", "w");
+  assert_non_null(f);
+  fclose(f);
+  const char *cmds[4] = {HF_CLI " bench steppers --quick --out hf_test_not_a_dir/x 2>&1",
+                         HF_CLI " bench mobility --out hf_test_not_a_dir/x 2>&1",
+                         HF_CLI " paper --parts pages --out hf_test_not_a_dir/x 2>&1",
+                         HF_CLI " demo --out hf_test_not_a_dir/x 2>&1"};
+  for (int i = 0; i < 4; i++) {
+    assert_int_equal(run(cmds[i], out, sizeof out), 1);
+    assert_non_null(strstr(out, "cannot write into hf_test_not_a_dir/x"));
+    assert_null(strstr(out, "bench: ")); /* no run was made */
+  }
+  remove("hf_test_not_a_dir");
+}
+
 /* Last row of a CSV column. */
 static double last_value(const char *csv, const char *col, size_t *rows) {
   FILE *f = fopen(csv, "r");
@@ -230,6 +250,7 @@ int main(void) {
       cmocka_unit_test(test_mobility_one_bead), cmocka_unit_test(test_mobility_two_beads_rp_and_free),
       cmocka_unit_test(test_mobility_errors),   cmocka_unit_test(test_help_everywhere),
       cmocka_unit_test(test_mobility_multipole),   cmocka_unit_test(test_paper_parts),
+      cmocka_unit_test(test_unwritable_output),
       cmocka_unit_test(test_run_options_and_stop), cmocka_unit_test(test_positions_parser),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

@@ -24,6 +24,14 @@ int bench_long_run(const char *scene_text, const char *const *kv, double t_end, 
                    bench_long_result *out);
 int cmd_paper(int argc, char **argv);
 
+/* mkdir -p: 0, or -1 with errno. */
+int cli_mkdirs(const char *dir);
+
+/* The output folder of a command: created if missing and writable, checked
+ * before any work is done; otherwise a message "CMD: cannot write into DIR: ..."
+ * on stderr and -1. */
+int cli_output_dir(const char *cmd, const char *dir);
+
 /* Parse a finite double; prints an error naming the option and returns 0 on failure. */
 int cli_real(const char *opt, const char *text, double *out);
 

@@ -412,6 +412,7 @@ int cmd_bench(int argc, char **argv) {
       return 2;
     }
   }
+  if (cli_output_dir("hydrofiber bench mobility", outdir) != 0) return 1;
   char path[4096];
   snprintf(path, sizeof path, "%s/accuracy-mobility.md", outdir);
   FILE *md = fopen(path, "w");
@@ -986,6 +987,8 @@ static int bench_steppers(int argc, char **argv) {
       return 2;
     }
   }
+  /* the pages are written after minutes of runs: check the folder first */
+  if (cli_output_dir("hydrofiber bench steppers", o.outdir) != 0) return 1;
   if (o.quick && !mob_set) o.mob_mask = 1;
   if (isnan(o.t_end)) o.t_end = o.quick ? 50.0 : 1500.0;
   if (isnan(o.dt_out)) o.dt_out = o.quick ? 0.0 : 1.0;

@@ -133,10 +133,7 @@ int cmd_demo(int argc, char **argv) {
     }
     i++;
   }
-  if (mkdir(outdir, 0777) != 0 && errno != EEXIST) {
-    fprintf(stderr, "hydrofiber demo: cannot create %s: %s\n", outdir, strerror(errno));
-    return 1;
-  }
+  if (cli_output_dir("hydrofiber demo", outdir) != 0) return 1;
   const char *names[4] = {"S1", "S2", "S3", "S4"};
   const char *texts[4] = {demo_scene_S1, demo_scene_S2, demo_scene_S3, demo_scene_S4};
   const double w0 = wall();

@@ -225,18 +225,6 @@ static run_result run_scene_budget(int s, const char *const *kv, const char *dir
   return rr;
 }
 
-static void mkdirs(const char *d) {
-  char tmp[4096];
-  snprintf(tmp, sizeof tmp, "%s", d);
-  for (char *p = tmp + 1; *p; p++)
-    if (*p == '/') {
-      *p = '\0';
-      mkdir(tmp, 0777);
-      *p = '/';
-    }
-  mkdir(tmp, 0777);
-}
-
 static int gnuplot(const char *dir, const char *script_name, const char *script) {
   char path[4096];
   snprintf(path, sizeof path, "%s/%s", dir, script_name);
@@ -433,7 +421,7 @@ static void s2_conventions(const char *out) {
     char text[4600], dir[4096], path[4200];
     snprintf(text, sizeof text, "%s%s\n%s\n", base, vars[v].f1, vars[v].f2);
     snprintf(dir, sizeof dir, "%s/s2_readings/%zu", out, v);
-    mkdirs(dir);
+    (void)cli_mkdirs(dir); /* the output folder was checked up front */
     hf_scene *sc = NULL;
     if (hf_scene_create(&sc) != HF_OK) break;
     int rc = hf_scene_parse_string(sc, text, "S2 reading");
@@ -488,7 +476,7 @@ static void contact_row(FILE *md, const char *out, int s, const char *name, cons
                         const char *const *extra, unsigned budget) {
   char dir[4096], path[4200];
   snprintf(dir, sizeof dir, "%s/convergence/%s", out, name);
-  mkdirs(dir);
+  (void)cli_mkdirs(dir);
   const char *kv[24] = {"t_end", "40000", "dt_out", "10", "stop_dend", "1.005"};
   size_t n = 6;
   for (size_t i = 0; extra[i] && n + 2 < sizeof kv / sizeof kv[0]; i += 2) {
@@ -559,7 +547,7 @@ static void convergence(const char *out, unsigned budget) {
     for (int s = 0; s < 4; s++) {
       char dir[4096], path[4200];
       snprintf(dir, sizeof dir, "%s/convergence/%s_%s", out, scene_names[s], tag);
-      mkdirs(dir);
+      (void)cli_mkdirs(dir);
       const char *kv[10] = {"t_end", "1700", "dt_out", "4"};
       for (int i = 0; i < 4 && variants[v].kv[i]; i++) kv[4 + i] = variants[v].kv[i];
       run_result r = run_scene(s, kv, dir);
@@ -641,7 +629,7 @@ static void precision(const char *out) {
     for (int m = 0; m < nm; m++) {
       char dir[4096], path[4200];
       snprintf(dir, sizeof dir, "%s/precision/%s_%d", out, scene_names[sc[a]], m);
-      mkdirs(dir);
+      (void)cli_mkdirs(dir);
       const char *kv[] = {"t_end", "1000", "dt_out", "10", "mobility", models[m].mob, "order", models[m].order,
                           "lubrication", models[m].lub, NULL};
       run_result r = run_scene(sc[a], kv, dir);
@@ -775,7 +763,7 @@ int cmd_paper(int argc, char **argv) {
   }
   const int do_short = want[0], do_long = want[1], do_rep = want[2], do_s2 = want[3];
   const int do_conv = want[4], do_prec = want[5];
-  mkdirs(out);
+  if (cli_output_dir("hydrofiber paper", out) != 0) return 1;
   char dir[4096];
   double fall[4] = {NAN, NAN, NAN, NAN};
   run_result shortr[4], longr[4];
@@ -784,7 +772,7 @@ int cmd_paper(int argc, char **argv) {
   memset(lo, 0, sizeof lo);
   for (int s = 0; s < 4; s++) {
     snprintf(dir, sizeof dir, "%s/short/%s", out, scene_names[s]);
-    mkdirs(dir);
+    (void)cli_mkdirs(dir);
     if (do_short) {
       const char *kv[] = {"t_end", "1700", "dt_out", "4", "trajectory", "1", NULL};
       shortr[s] = run_scene(s, kv, dir);
@@ -797,7 +785,7 @@ int cmd_paper(int argc, char **argv) {
       if (do_short) write_snapshots(dir, 68.0, isfinite(fall[s]) ? fall[s] : 1700.0);
     }
     snprintf(dir, sizeof dir, "%s/long/%s", out, scene_names[s]);
-    mkdirs(dir);
+    (void)cli_mkdirs(dir);
     if (do_long) {
       const char *kv[] = {"t_end", "40000", "dt_out", "10", "stop_dend", "1.005", NULL};
       longr[s] = run_scene_budget(s, kv, dir, long_budget);
@@ -813,7 +801,7 @@ int cmd_paper(int argc, char **argv) {
   memset(&rep, 0, sizeof rep);
   {
     snprintf(dir, sizeof dir, "%s/long/S3_repulsion", out);
-    mkdirs(dir);
+    (void)cli_mkdirs(dir);
     if (do_rep) {
       /* dopri5 at rtol 1e-8: at the scene files' ros34pw2 rtol 1e-6 this run's
        * contact time is not converged (convergence.md); dopri5 is the cheaper

@@ -1,12 +1,38 @@
-/* Small helpers of the CLI: numbers and the progress line. */
+/* Small helpers of the CLI: numbers, output folders and the progress line. */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
 #include "cli.h"
+
+int cli_mkdirs(const char *dir) {
+  char tmp[4096];
+  if (snprintf(tmp, sizeof tmp, "%s", dir) >= (int)sizeof tmp) {
+    errno = ENAMETOOLONG;
+    return -1;
+  }
+  for (char *p = tmp + 1; *p; p++)
+    if (*p == '/') {
+      *p = '\0';
+      if (mkdir(tmp, 0777) != 0 && errno != EEXIST) return -1;
+      *p = '/';
+    }
+  if (mkdir(tmp, 0777) != 0 && errno != EEXIST) return -1;
+  return 0;
+}
+
+int cli_output_dir(const char *cmd, const char *dir) {
+  if (cli_mkdirs(dir) != 0 || access(dir, W_OK) != 0) {
+    fprintf(stderr, "%s: cannot write into %s: %s\n", cmd, dir, strerror(errno));
+    return -1;
+  }
+  return 0;
+}
 
 int cli_real(const char *opt, const char *text, double *out) {
   char *end;
