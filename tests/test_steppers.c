@@ -206,8 +206,9 @@ static int record_x(const hf_system *sys, double t, size_t k, void *ud) {
 }
 
 /* Dense output: the output interval does not shorten the steps (the same steps
- * and the same final state, bit for bit, as without outputs), and the interpolated positions agree with those of a run
- * that lands on every output time to the tolerance's level. */
+ * and the same final state, bit for bit, as without outputs), and the
+ * interpolated positions agree with those of a run that lands on every output
+ * time to the tolerance's level. */
 static void test_dense_output(void **state) {
   (void)state;
   const char *names[2] = {"dopri5", "ros34pw2"};

@@ -496,6 +496,35 @@ static void contact_row(FILE *md, const char *out, int s, const char *name, cons
   fflush(md);
 }
 
+/* A stepper setting of a tolerance table (atol NULL: the scene files'). */
+typedef struct tol_row {
+  const char *stepper, *rtol, *atol;
+} tol_row;
+
+/* The rows of a long-time tolerance table: scene s to contact with each
+ * setting (and the contact repulsion when `repulsion`), in
+ * DIR/convergence/<prefix>_long_<stepper>_rtol<rtol>. */
+static void tolerance_rows(FILE *md, const char *out, int s, const char *prefix, const tol_row *rows, size_t n,
+                           int repulsion, unsigned budget) {
+  for (size_t k = 0; k < n; k++) {
+    char name[64], cells[64];
+    snprintf(name, sizeof name, "%s_long_%s_rtol%s", prefix, rows[k].stepper, rows[k].rtol);
+    snprintf(cells, sizeof cells, "%s | %s", rows[k].stepper, rows[k].rtol);
+    const char *extra[12] = {"stepper", rows[k].stepper, "rtol", rows[k].rtol};
+    size_t e = 4;
+    if (rows[k].atol) {
+      extra[e++] = "atol";
+      extra[e++] = rows[k].atol;
+    }
+    if (repulsion) {
+      const char *rep[4] = {REPULSION_KV};
+      for (int i = 0; i < 4; i++) extra[e++] = rep[i];
+    }
+    extra[e] = NULL;
+    contact_row(md, out, s, name, cells, extra, budget);
+  }
+}
+
 /* The contact time of a convergence row's run (NAN when it did not reach the
  * stop distance or did not run). */
 static double contact_time(const char *out, const char *subdir) {
@@ -581,17 +610,9 @@ static void convergence(const char *out, unsigned budget) {
   }
   fprintf(md, "\nLong time, S1's contact time in the tolerance (L = 3; rtol as given, atol as in the scene files):\n\n"
               "| stepper | rtol | contact time (tau) | wall time (s) |\n|---|---|---|---|\n");
-  typedef struct tol_row { const char *stepper, *rtol, *atol; } tol_row;
   const tol_row s1_rows[] = {{"ros34pw2", "1e-5", NULL}, {"ros34pw2", "1e-6", NULL}, {"ros34pw2", "1e-7", NULL},
                              {"dopri5", "1e-7", NULL},   {"dopri5", "1e-8", NULL}};
-  for (size_t k = 0; k < sizeof s1_rows / sizeof s1_rows[0]; k++) {
-    char name[64], cells[64];
-    snprintf(name, sizeof name, "S1_long_%s_rtol%s", strcmp(s1_rows[k].stepper, "dopri5") ? "ros" : "dopri5",
-             s1_rows[k].rtol);
-    snprintf(cells, sizeof cells, "%s | %s", s1_rows[k].stepper, s1_rows[k].rtol);
-    const char *extra[] = {"stepper", s1_rows[k].stepper, "rtol", s1_rows[k].rtol, NULL};
-    contact_row(md, out, 0, name, cells, extra, budget);
-  }
+  tolerance_rows(md, out, 0, "S1", s1_rows, sizeof s1_rows / sizeof s1_rows[0], 0, budget);
   /* S3 with the repulsion: its run passes the episode of one fiber standing on
    * the other, after which differences grow; it needs a tighter tolerance */
   fprintf(md, "\nLong time, S3 with the contact repulsion (repulsion_force = 1, repulsion_range = 0.0005; not the "
@@ -601,14 +622,7 @@ static void convergence(const char *out, unsigned budget) {
                               {"ros34pw2", "1e-7", "1e-9"},
                               {"ros34pw2", "1e-8", "1e-10"},
                               {"dopri5", "1e-8", "1e-10"}};
-  for (size_t k = 0; k < sizeof rep_rows / sizeof rep_rows[0]; k++) {
-    char name[64], cells[64];
-    snprintf(name, sizeof name, "S3rep_long_%s_rtol%s", rep_rows[k].stepper, rep_rows[k].rtol);
-    snprintf(cells, sizeof cells, "%s | %s", rep_rows[k].stepper, rep_rows[k].rtol);
-    const char *extra[] = {"stepper", rep_rows[k].stepper, "rtol", rep_rows[k].rtol, "atol", rep_rows[k].atol,
-                           REPULSION_KV, NULL};
-    contact_row(md, out, 2, name, cells, extra, budget);
-  }
+  tolerance_rows(md, out, 2, "S3rep", rep_rows, sizeof rep_rows / sizeof rep_rows[0], 1, budget);
   fclose(md);
 }
 
@@ -742,7 +756,8 @@ int cmd_paper(int argc, char **argv) {
   /* the parts to run, by exact name; "pages" alone runs nothing and rewrites
    * the pages from the runs DIR holds */
   static const char *const part_names[] = {"short", "long", "repulsion", "s2", "convergence", "precision", "pages"};
-  int want[7] = {0};
+  enum { NPARTS = sizeof part_names / sizeof part_names[0] };
+  int want[NPARTS] = {0};
   {
     char list[256];
     if (snprintf(list, sizeof list, "%s", parts) >= (int)sizeof list) {
@@ -752,8 +767,8 @@ int cmd_paper(int argc, char **argv) {
     char *save = NULL;
     for (char *tok = strtok_r(list, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
       size_t i = 0;
-      while (i < 7 && strcmp(tok, part_names[i]) != 0) i++;
-      if (i == 7) {
+      while (i < NPARTS && strcmp(tok, part_names[i]) != 0) i++;
+      if (i == NPARTS) {
         fprintf(stderr, "hydrofiber paper: unknown part '%s' (short, long, repulsion, s2, convergence, "
                         "precision or pages)\n", tok);
         return 2;
