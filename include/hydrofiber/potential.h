@@ -3,9 +3,17 @@
  * @brief Composable potentials acting on the beads of a system.
  *
  * A system holds an ordered list of potentials; forces and energies add up.
- * Bond and bending potentials act within every fiber of the system (bond n
- * joins beads n and n+1 of the same fiber); external forces act on every bead.
+ * Bond and bending potentials act within fibers (bond n joins beads n and n+1
+ * of the same fiber); external forces act on beads. The hf_system_add_fene()
+ * family acts on every fiber; the hf_system_add_fiber_*() family on one fiber,
+ * which gives fibers their own materials (bond, bending, bead weight): e.g. one
+ * fiber stiffer than the others. Both are covered by the analytic Jacobian
+ * (hf_system_force_jacobian()), so the implicit stepper treats them alike.
  * A potential whose stiffness is zero is kept in the list but never evaluated.
+ *
+ * No material constant has a default: the paper's values (k, A, l0 and the
+ * bead weight 1/N in its units) are given by the scene files, not by the library.
+ * Messages name beads and fibers counting from 1 (the scene and CLI numbering).
  */
 #ifndef HYDROFIBER_POTENTIAL_H
 #define HYDROFIBER_POTENTIAL_H
@@ -65,6 +73,36 @@ HF_API int hf_system_add_constant_force(hf_system *sys, const double *force);
  * @param range  lambda > 0 (length), e.g. 0.01 d
  */
 HF_API int hf_system_add_contact_repulsion(hf_system *sys, double force, double range);
+
+/** Pass as @p fiber to act on every fiber (as the functions without a fiber argument do). */
+#define HF_ALL_FIBERS ((size_t)-1)
+
+/**
+ * @brief As hf_system_add_fene(), on the bonds of fiber @p fiber only.
+ * @param fiber  fiber index from 0 (it must exist already), or ::HF_ALL_FIBERS
+ * @return ::HF_OK, ::HF_EINVAL (bad constants), ::HF_EDIM (no such fiber), ::HF_ENOMEM
+ */
+HF_API int hf_system_add_fiber_fene(hf_system *sys, size_t fiber, double k, double l0, double delta);
+
+/**
+ * @brief As hf_system_add_harmonic(), on the bonds of fiber @p fiber only.
+ * @param fiber  fiber index from 0 (it must exist already), or ::HF_ALL_FIBERS
+ */
+HF_API int hf_system_add_fiber_harmonic(hf_system *sys, size_t fiber, double k, double l0);
+
+/**
+ * @brief As hf_system_add_bending(), at the interior beads of fiber @p fiber only.
+ * @param fiber  fiber index from 0 (it must exist already), or ::HF_ALL_FIBERS
+ */
+HF_API int hf_system_add_fiber_bending(hf_system *sys, size_t fiber, double A, double l0);
+
+/**
+ * @brief As hf_system_add_constant_force(), on the beads of fiber @p fiber only
+ * (e.g. a fiber of another bead weight).
+ * @param fiber  fiber index from 0 (it must exist already), or ::HF_ALL_FIBERS
+ * @param force  `double[3]`, finite
+ */
+HF_API int hf_system_add_fiber_constant_force(hf_system *sys, size_t fiber, const double *force);
 
 /** @brief Number of potentials in the system's list. */
 HF_API size_t hf_system_num_potentials(const hf_system *sys);

@@ -70,6 +70,30 @@ HF_API int hf_scene_get(const hf_scene *sc, const char *key, char *buf, size_t l
 /** @brief Number of fibers in the scene. */
 HF_API size_t hf_scene_num_fibers(const hf_scene *sc);
 
+/**
+ * @brief Number of warnings about the scene: one for each of the paper's
+ * values (radius, viscosity, bead_weight, k, A, l0) the scene does not give
+ * and therefore takes as a default (a material key given on every fiber line
+ * is not defaulted). The library never prints; the CLI writes them to stderr.
+ * 0 for NULL.
+ */
+HF_API size_t hf_scene_num_warnings(const hf_scene *sc);
+
+/**
+ * @brief Warning @p i (from 0) as text into buf[len] (truncated to fit),
+ * e.g. "'k' not given: using the paper's k = 14.544".
+ * @return ::HF_OK, ::HF_EINVAL (NULL, len 0), ::HF_EDIM (no warning i)
+ */
+HF_API int hf_scene_warning(const hf_scene *sc, size_t i, char *buf, size_t len);
+
+/**
+ * @brief The pair of fibers (numbered from 0) whose end beads reached
+ * stop_dend and stopped the last hf_scene_run() or hf_scene_resume() (run.txt:
+ * `stop_pair = i j`, numbered from 1).
+ * @return ::HF_OK, ::HF_EINVAL (NULL), ::HF_EUNDEFINED (the last run did not stop at stop_dend)
+ */
+HF_API int hf_scene_stop_pair(const hf_scene *sc, size_t *i, size_t *j);
+
 /** @brief Build the system the scene describes (beads, radius, viscosity, potentials). */
 HF_API int hf_scene_build_system(hf_scene *sc, hf_system **out);
 /** @brief Create the scene's mobility evaluator. */

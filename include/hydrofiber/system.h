@@ -38,13 +38,47 @@ typedef struct hf_system hf_system;
 typedef int (*hf_force_fn)(double t, size_t nbeads, const double *x, double *f_accum,
                            void *user_data);
 
+/** Bit of hf_system_defaulted() and hf_system_unset(): the bead radius. */
+#define HF_SYSTEM_RADIUS 1
+/** Bit of hf_system_defaulted() and hf_system_unset(): the viscosity. */
+#define HF_SYSTEM_VISCOSITY 2
+
 /**
  * @brief Create an empty system (no beads, no potentials).
- * Defaults: radius 0.5, viscosity 1/pi (the paper's units).
+ *
+ * Kept for programs written against 0.1: radius and viscosity start at the
+ * paper's values 0.5 and 1/pi, reported as defaulted by hf_system_defaulted()
+ * until set. New programs should use hf_system_create_unset() and set both.
  * @param[out] out  the new system, or NULL on failure
  * @return ::HF_OK, ::HF_EINVAL (out NULL), ::HF_ENOMEM
  */
 HF_API int hf_system_create(hf_system **out);
+
+/**
+ * @brief Create an empty system with no radius and no viscosity: nothing of
+ * the paper is assumed. Until hf_system_set_radius() and
+ * hf_system_set_viscosity() are called, hf_system_radius() and
+ * hf_system_viscosity() return 0, hf_stepper_create() fails with ::HF_EINVAL
+ * and a message (hf_system_last_error()) naming the missing parameter, and so
+ * does a force evaluation that needs the radius (contact repulsion).
+ * @param[out] out  the new system, or NULL on failure
+ * @return ::HF_OK, ::HF_EINVAL (out NULL), ::HF_ENOMEM
+ */
+HF_API int hf_system_create_unset(hf_system **out);
+
+/**
+ * @brief Which parameters still hold hf_system_create()'s defaults:
+ * a combination of ::HF_SYSTEM_RADIUS and ::HF_SYSTEM_VISCOSITY (0 for NULL,
+ * and once both were set).
+ */
+HF_API int hf_system_defaulted(const hf_system *sys);
+
+/**
+ * @brief Which parameters are not set at all (a system of
+ * hf_system_create_unset()): a combination of ::HF_SYSTEM_RADIUS and
+ * ::HF_SYSTEM_VISCOSITY (0 for NULL).
+ */
+HF_API int hf_system_unset(const hf_system *sys);
 
 /** @brief Destroy a system and set *sys to NULL. Accepts NULL and *sys == NULL. */
 HF_API void hf_system_destroy(hf_system **sys);
@@ -61,9 +95,9 @@ HF_API int hf_system_last_error(const hf_system *sys, const char **msg);
 HF_API int hf_system_set_radius(hf_system *sys, double radius);
 /** @brief Set the fluid viscosity eta (> 0, finite; force·time/length²). */
 HF_API int hf_system_set_viscosity(hf_system *sys, double viscosity);
-/** @brief Bead radius a. Returns 0 for a NULL system. */
+/** @brief Bead radius a. Returns 0 for a NULL system or an unset radius. */
 HF_API double hf_system_radius(const hf_system *sys);
-/** @brief Fluid viscosity eta. Returns 0 for a NULL system. */
+/** @brief Fluid viscosity eta. Returns 0 for a NULL system or an unset viscosity. */
 HF_API double hf_system_viscosity(const hf_system *sys);
 
 /**

@@ -13,6 +13,7 @@ static const char *const option_keys[][2] = {
     {"--stop-dend", "stop_dend"}, {"--dt", "dt"}, {"--order", "order"}, {"--lubrication", "lubrication"},
     {"--checkpoint-every", "checkpoint_every"},
     {"--gap-floor", "gap_floor"},
+    {"--pairs", "pairs"},
 };
 #define NOPT (sizeof option_keys / sizeof option_keys[0])
 
@@ -45,6 +46,9 @@ static void help(FILE *f) {
           "  --stop-dend D      stop when the closest end beads are D apart (default %s = never)\n"
           "  --gap-floor G      stop (exit status 3) when a surface gap between beads that\n"
           "                     are not bonded neighbours falls below G (default %s; 0 = never)\n"
+          "  --pairs SEL        pairs of DIR/pairs.csv (a row per output time and pair):\n"
+          "                     all, none, or i-j,k-l,... (fibers from 1); default %s =\n"
+          "                     all pairs up to 16 fibers, none above\n"
           "  --trajectory       also write trajectory.xyz\n"
           "  --checkpoint-every T  write DIR/checkpoint (atomically) at the first output\n"
           "                     time after every multiple of T (default %s = never)\n"
@@ -58,7 +62,7 @@ static void help(FILE *f) {
           "failed (message on stderr, run.txt and final.scene written); 2 for a usage\n"
           "error; 3 when it stopped at the gap floor (the pair, its gap and the time on\n"
           "stderr and in run.txt; final.scene holds the last accepted state).\n",
-          v[0], v[1], v[8], v[9], v[2], v[3], v[4], v[7], v[5], v[6], v[11], v[10]);
+          v[0], v[1], v[8], v[9], v[2], v[3], v[4], v[7], v[5], v[6], v[11], v[12], v[10]);
 }
 
 int cmd_run(int argc, char **argv) {
@@ -158,6 +162,11 @@ int cmd_run(int argc, char **argv) {
       hf_scene_destroy(&sc);
       goto out;
     }
+  /* the paper's values a scene leaves out still run in 0.x, but not silently */
+  for (size_t i = 0; i < hf_scene_num_warnings(sc); i++) {
+    char w[256];
+    if (hf_scene_warning(sc, i, w, sizeof w) == HF_OK) fprintf(stderr, "hydrofiber run: %s: warning: %s\n", scene_path, w);
+  }
   cli_progress prog;
   cli_progress_init(&prog, scene_path);
   double tf = 0.0;
@@ -181,8 +190,13 @@ int cmd_run(int argc, char **argv) {
             tf, line[0] ? line + 10 : "see run.txt", outdir);
     status = 3;
   } else {
-    fprintf(stderr, "hydrofiber run: %s: reached t = %.10g (%s); outputs in %s/\n", scene_path, tf,
-            stop == HF_STOP_EVENT ? "stop distance reached" : "t_end", outdir);
+    size_t pi, pj;
+    char why[96] = "t_end";
+    if (stop == HF_STOP_EVENT && hf_scene_stop_pair(sc, &pi, &pj) == HF_OK)
+      snprintf(why, sizeof why, "stop distance reached by fibers %zu and %zu", pi + 1, pj + 1);
+    else if (stop == HF_STOP_EVENT)
+      snprintf(why, sizeof why, "stop distance reached");
+    fprintf(stderr, "hydrofiber run: %s: reached t = %.10g (%s); outputs in %s/\n", scene_path, tf, why, outdir);
     status = 0;
   }
   hf_scene_destroy(&sc);

@@ -5,8 +5,8 @@
  * phi = dU/dl and phi' = d2U/dl2 the Hessian with respect to b is
  *   H_b = phi' e e^T + (phi / l) (I - e e^T),
  * and the bond contributes -H_b to the diagonal blocks (n,n), (n+1,n+1) and
- * +H_b to (n,n+1), (n+1,n). FENE: phi = k (l - l0)/(1 - eps^2),
- * phi' = k (1 + eps^2)/(1 - eps^2)^2 with eps = (l - l0)/delta.
+ * +H_b to (n,n+1), (n+1,n); phi and phi' come from hf__bond_law (potential.c),
+ * the one place the FENE window and formula are coded.
  *
  * Bending: U = C beta^2 at bead n, a = x_n - x_{n-1}, b = x_{n+1} - x_n,
  * c = cos(beta). With g(c) = beta^2 (beta = arccos c):
@@ -25,28 +25,17 @@
 #include "internal/system_impl.h"
 #include "internal/vec3.h"
 
-/* 3x3 Hessian of a bond's energy with respect to its vector b (row-major). */
+/* 3x3 Hessian of a bond's energy with respect to its vector b (row-major);
+ * the stretching law itself is hf__bond_law (potential.c). */
 static int bond_hessian(const hf__potential *p, const double *b, double *H, size_t fib,
                         size_t n, hf__error *err) {
-  const int fene = p->kind == HF__POT_FENE;
-  const double k = p->p[0], l0 = p->p[1], delta = fene ? p->p[2] : 0.0;
   const double l = sqrt(dot3(b, b));
   double phi, dphi;
-  if (fene) {
-    const double e = (l - l0) / delta;
-    if (!(fabs(e) < 1.0))
-      return hf__fail(err, HF_EDOMAIN,
-                      "bond %zu-%zu of fiber %zu has length %.17g outside the "
-                      "finite-extension window (%.17g, %.17g)",
-                      n, n + 1, fib, l, l0 - delta, l0 + delta);
-    const double one_m = (1.0 - e) * (1.0 + e);
-    phi = k * (l - l0) / one_m;
-    dphi = k * (1.0 + e * e) / (one_m * one_m);
-  } else {
-    phi = k * (l - l0);
-    dphi = k;
-  }
-  if (!(l > 0.0)) return hf__fail(err, HF_EDOMAIN, "beads %zu and %zu of fiber %zu coincide", n, n + 1, fib);
+  int rc = hf__bond_law(p, l, fib, n, NULL, &phi, &dphi, err);
+  if (rc != HF_OK) return rc;
+  if (!(l > 0.0))
+    return hf__fail(err, HF_EDOMAIN, "beads %zu and %zu of fiber %zu coincide (from 1)", n + 1, n + 2,
+                    fib + 1);
   const double e3[3] = {b[0] / l, b[1] / l, b[2] / l}, t = phi / l;
   for (int i = 0; i < 3; i++)
     for (int j = 0; j < 3; j++)
@@ -69,7 +58,8 @@ static int bend_hessian(const double *a, const double *b, double *H, size_t fib,
   cross3(a, b, w);
   const double la = sqrt(dot3(a, a)), lb = sqrt(dot3(b, b));
   if (!(la > 0.0 && lb > 0.0))
-    return hf__fail(err, HF_EDOMAIN, "bead %zu of fiber %zu coincides with a neighbour", n, fib);
+    return hf__fail(err, HF_EDOMAIN, "bead %zu of fiber %zu coincides with a neighbour (from 1)", n + 1,
+                    fib + 1);
   const double lalb = la * lb;
   const double c = dot3(a, b) / lalb, s = sqrt(dot3(w, w)) / lalb;
   const double beta = atan2(s, c);
@@ -115,12 +105,14 @@ int hf__potential_jacobian(const hf__potential *p, const hf_system *sys, const d
                            const double *v, double *J, double *Jv, hf__error *err) {
   if (hf__potential_is_inert(p)) return HF_OK;
   const size_t ld = 3 * sys->nbeads;
+  size_t f0, f1; /* the fibers of a bond or bending potential */
+  hf__potential_fibers(p, sys, &f0, &f1);
   switch (p->kind) {
   case HF__POT_CONSTANT_FORCE:
     return HF_OK; /* position-independent */
   case HF__POT_FENE:
   case HF__POT_HARMONIC:
-    for (size_t fib = 0; fib < sys->nfibers; fib++) {
+    for (size_t fib = f0; fib < f1; fib++) {
       const size_t first = sys->fiber_off[fib];
       for (size_t n = first; n + 1 < sys->fiber_off[fib + 1]; n++) {
         const double b[3] = {x[3 * n + 3] - x[3 * n], x[3 * n + 4] - x[3 * n + 1], x[3 * n + 5] - x[3 * n + 2]};
@@ -184,7 +176,7 @@ int hf__potential_jacobian(const hf__potential *p, const hf_system *sys, const d
   }
   case HF__POT_BENDING: {
     const double C = p->p[0] / (2.0 * p->p[1]);
-    for (size_t fib = 0; fib < sys->nfibers; fib++) {
+    for (size_t fib = f0; fib < f1; fib++) {
       const size_t first = sys->fiber_off[fib], last = sys->fiber_off[fib + 1];
       for (size_t n = first + 1; n + 1 < last; n++) {
         double a[3], b[3], H[36] = {0};

@@ -19,37 +19,59 @@ int hf__potential_is_inert(const hf__potential *p) {
   return 1;
 }
 
-/* Stretching of every bond: FENE-like or harmonic. */
+void hf__potential_fibers(const hf__potential *p, const hf_system *sys, size_t *f0, size_t *f1) {
+  if (p->fiber1 == 0 || p->fiber1 > sys->nfibers) {
+    *f0 = p->fiber1 == 0 ? 0 : sys->nfibers; /* a fiber that is gone: none */
+    *f1 = sys->nfibers;
+  } else {
+    *f0 = p->fiber1 - 1;
+    *f1 = p->fiber1;
+  }
+}
+
+int hf__bond_law(const hf__potential *p, double l, size_t fib, size_t n, double *U, double *dU,
+                 double *d2U, hf__error *err) {
+  const double k = p->p[0], l0 = p->p[1];
+  if (p->kind != HF__POT_FENE) { /* harmonic */
+    if (U) *U = 0.5 * k * (l - l0) * (l - l0);
+    if (dU) *dU = k * (l - l0);
+    if (d2U) *d2U = k;
+    return HF_OK;
+  }
+  /* FENE: U = -(k delta^2/2) ln(1 - e^2), e = (l - l0)/delta */
+  const double delta = p->p[2], e = (l - l0) / delta;
+  if (!(fabs(e) < 1.0))
+    return hf__fail(err, HF_EDOMAIN,
+                    "bond %zu-%zu of fiber %zu (beads and fibers from 1) has length %.17g outside "
+                    "the finite-extension window (%.17g, %.17g)",
+                    n + 1, n + 2, fib + 1, l, l0 - delta, l0 + delta);
+  const double one_m = (1.0 - e) * (1.0 + e); /* accurate near |e| = 1 */
+  if (U) *U = -0.5 * k * delta * delta * log(one_m);
+  if (dU) *dU = k * (l - l0) / one_m;
+  if (d2U) *d2U = k * (1.0 + e * e) / (one_m * one_m);
+  return HF_OK;
+}
+
+/* Stretching of every bond of the potential's fibers: FENE-like or harmonic. */
 static int eval_bonds(const hf__potential *p, const hf_system *sys, const double *x, double *f,
                       double *U, hf__error *err) {
-  const int fene = p->kind == HF__POT_FENE;
-  const double k = p->p[0], l0 = p->p[1], delta = fene ? p->p[2] : 0.0;
   double energy = 0.0;
-  for (size_t fib = 0; fib < sys->nfibers; fib++) {
-    for (size_t n = sys->fiber_off[fib]; n + 1 < sys->fiber_off[fib + 1]; n++) {
+  size_t f0, f1;
+  hf__potential_fibers(p, sys, &f0, &f1);
+  for (size_t fib = f0; fib < f1; fib++) {
+    const size_t first = sys->fiber_off[fib];
+    for (size_t n = first; n + 1 < sys->fiber_off[fib + 1]; n++) {
       double b[3];
       sub3(x + 3 * (n + 1), x + 3 * n, b);
       const double l = sqrt(dot3(b, b));
-      double dUdl;
-      if (fene) {
-        const double e = (l - l0) / delta;
-        if (!(fabs(e) < 1.0))
-          return hf__fail(err, HF_EDOMAIN,
-                          "bond %zu-%zu of fiber %zu has length %.17g outside the "
-                          "finite-extension window (%.17g, %.17g)",
-                          n - sys->fiber_off[fib], n + 1 - sys->fiber_off[fib], fib, l,
-                          l0 - delta, l0 + delta);
-        const double one_m = (1.0 - e) * (1.0 + e); /* accurate near |e| = 1 */
-        dUdl = k * (l - l0) / one_m;
-        energy += -0.5 * k * delta * delta * log(one_m);
-      } else {
-        dUdl = k * (l - l0);
-        energy += 0.5 * k * (l - l0) * (l - l0);
-      }
+      double u = 0.0, dUdl = 0.0;
+      int rc = hf__bond_law(p, l, fib, n - first, &u, &dUdl, NULL, err);
+      if (rc != HF_OK) return rc;
+      energy += u;
       if (f != NULL) {
         if (!(l > 0.0))
-          return hf__fail(err, HF_EDOMAIN, "beads %zu and %zu of fiber %zu coincide",
-                          n - sys->fiber_off[fib], n + 1 - sys->fiber_off[fib], fib);
+          return hf__fail(err, HF_EDOMAIN, "beads %zu and %zu of fiber %zu coincide (from 1)",
+                          n - first + 1, n - first + 2, fib + 1);
         const double s = dUdl / l;
         for (int a = 0; a < 3; a++) {
           f[3 * n + a] += s * b[a];
@@ -73,7 +95,9 @@ static int eval_bending(const hf__potential *p, const hf_system *sys, const doub
                         double *U, hf__error *err) {
   const double C = p->p[0] / (2.0 * p->p[1]);
   double energy = 0.0;
-  for (size_t fib = 0; fib < sys->nfibers; fib++) {
+  size_t f0, f1;
+  hf__potential_fibers(p, sys, &f0, &f1);
+  for (size_t fib = f0; fib < f1; fib++) {
     const size_t first = sys->fiber_off[fib], last = sys->fiber_off[fib + 1];
     for (size_t n = first + 1; n + 1 < last; n++) {
       double a[3], b[3], w[3];
@@ -83,8 +107,8 @@ static int eval_bending(const hf__potential *p, const hf_system *sys, const doub
       const double c = dot3(a, b), s = sqrt(dot3(w, w));
       const double la = sqrt(dot3(a, a)), lb = sqrt(dot3(b, b));
       if (!(la > 0.0 && lb > 0.0))
-        return hf__fail(err, HF_EDOMAIN, "bead %zu of fiber %zu coincides with a neighbour",
-                        n - first, fib);
+        return hf__fail(err, HF_EDOMAIN, "bead %zu of fiber %zu coincides with a neighbour (from 1)",
+                        n - first + 1, fib + 1);
       const double beta = atan2(s, c);
       energy += C * beta * beta;
       if (f == NULL) continue;
@@ -114,7 +138,9 @@ static int eval_bending(const hf__potential *p, const hf_system *sys, const doub
 static int eval_constant(const hf__potential *p, const hf_system *sys, const double *x,
                          double *f, double *U) {
   double energy = 0.0;
-  for (size_t n = 0; n < sys->nbeads; n++) {
+  size_t f0, f1;
+  hf__potential_fibers(p, sys, &f0, &f1);
+  for (size_t n = sys->fiber_off[f0]; n < sys->fiber_off[f1]; n++) {
     if (f != NULL)
       for (int a = 0; a < 3; a++) f[3 * n + a] += p->p[a];
     energy -= dot3(p->p, x + 3 * n);

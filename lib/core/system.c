@@ -7,16 +7,23 @@
 #include "hydrofiber/potential.h"
 #include "internal/system_impl.h"
 
+/* Kept for programs written against 0.1 (docs/ABI.md); reported by
+ * hf_system_defaulted() so that callers can tell. */
 #define HF_DEFAULT_RADIUS 0.5
 #define HF_DEFAULT_VISCOSITY 0.31830988618379067 /* 1/pi */
 
-int hf_system_create(hf_system **out) {
+static int create(hf_system **out, int with_defaults) {
   if (out == NULL) return HF_EINVAL;
   *out = NULL;
   hf_system *s = calloc(1, sizeof *s);
   if (s == NULL) return HF_ENOMEM;
-  s->radius = HF_DEFAULT_RADIUS;
-  s->viscosity = HF_DEFAULT_VISCOSITY;
+  if (with_defaults) {
+    s->radius = HF_DEFAULT_RADIUS;
+    s->viscosity = HF_DEFAULT_VISCOSITY;
+    s->defaulted = HF_SYSTEM_RADIUS | HF_SYSTEM_VISCOSITY;
+  } else {
+    s->unset = HF_SYSTEM_RADIUS | HF_SYSTEM_VISCOSITY;
+  }
   s->fiber_off = calloc(1, sizeof *s->fiber_off);
   if (s->fiber_off == NULL) {
     free(s);
@@ -25,6 +32,22 @@ int hf_system_create(hf_system **out) {
   s->fiber_cap = 0;
   *out = s;
   return HF_OK;
+}
+
+int hf_system_create(hf_system **out) { return create(out, 1); }
+int hf_system_create_unset(hf_system **out) { return create(out, 0); }
+
+int hf_system_defaulted(const hf_system *sys) { return sys ? (int)sys->defaulted : 0; }
+int hf_system_unset(const hf_system *sys) { return sys ? (int)sys->unset : 0; }
+
+int hf__system_check_params(hf_system *sys, int need_viscosity) {
+  const unsigned miss = sys->unset & (need_viscosity ? (HF_SYSTEM_RADIUS | HF_SYSTEM_VISCOSITY) : HF_SYSTEM_RADIUS);
+  if (miss == 0) return HF_OK;
+  return hf__fail(&sys->err, HF_EINVAL, "the system has no %s%s%s: set %s%s%s",
+                  miss & HF_SYSTEM_RADIUS ? "bead radius" : "", miss == 3 ? " and no " : "",
+                  miss & HF_SYSTEM_VISCOSITY ? "viscosity" : "",
+                  miss & HF_SYSTEM_RADIUS ? "it with hf_system_set_radius()" : "",
+                  miss == 3 ? " and " : "", miss & HF_SYSTEM_VISCOSITY ? "hf_system_set_viscosity()" : "");
 }
 
 void hf_system_destroy(hf_system **sys) {
@@ -45,6 +68,8 @@ int hf_system_set_radius(hf_system *sys, double radius) {
   if (!(isfinite(radius) && radius > 0.0))
     return hf__fail(&sys->err, HF_EINVAL, "radius must be finite and > 0 (got %g)", radius);
   sys->radius = radius;
+  sys->defaulted &= ~(unsigned)HF_SYSTEM_RADIUS;
+  sys->unset &= ~(unsigned)HF_SYSTEM_RADIUS;
   return HF_OK;
 }
 
@@ -54,6 +79,8 @@ int hf_system_set_viscosity(hf_system *sys, double viscosity) {
     return hf__fail(&sys->err, HF_EINVAL, "viscosity must be finite and > 0 (got %g)",
                     viscosity);
   sys->viscosity = viscosity;
+  sys->defaulted &= ~(unsigned)HF_SYSTEM_VISCOSITY;
+  sys->unset &= ~(unsigned)HF_SYSTEM_VISCOSITY;
   return HF_OK;
 }
 
@@ -164,6 +191,7 @@ int hf__system_forces_at(hf_system *sys, double t, const double *y, const double
   if (n3 == 0) return HF_OK;
   if (!hf__all_finite(y, n3)) return hf__fail(&sys->err, HF_EDOMAIN, "positions are not finite");
   memset(f, 0, n3 * sizeof *f);
+  if (sys->unset && hf__system_uses_radius(sys) && hf__system_check_params(sys, 0) != HF_OK) return HF_EINVAL;
   /* built-in potentials depend on differences only: evaluate them on y */
   for (size_t i = 0; i < sys->npot; i++) {
     int rc = hf__potential_eval(&sys->pot[i], sys, y, f, NULL, &sys->err);
@@ -211,6 +239,12 @@ int hf_system_energy(hf_system *sys, const double *x, double *energy) {
 
 /* ---- the potential list ---- */
 
+int hf__system_uses_radius(const hf_system *sys) {
+  for (size_t i = 0; i < sys->npot; i++)
+    if (sys->pot[i].kind == HF__POT_REPULSION) return 1;
+  return 0;
+}
+
 static int push_potential(hf_system *sys, hf__potential p) {
   if (sys->npot == sys->pot_cap) {
     size_t cap = sys->pot_cap ? 2 * sys->pot_cap : 4;
@@ -234,37 +268,74 @@ static int check_length(hf_system *sys, const char *what, double l) {
   return HF_OK;
 }
 
-int hf_system_add_fene(hf_system *sys, double k, double l0, double delta) {
+/* Fiber k (0-based) must exist when a potential is given to it; stored 1-based, 0 = every fiber. */
+static int fiber_target(hf_system *sys, size_t fiber, size_t *fiber1) {
+  if (fiber == HF_ALL_FIBERS) {
+    *fiber1 = 0;
+    return HF_OK;
+  }
+  if (fiber >= sys->nfibers)
+    return hf__fail(&sys->err, HF_EDIM, "fiber %zu (from 0) does not exist: the system has %zu fiber(s)",
+                    fiber, sys->nfibers);
+  *fiber1 = fiber + 1;
+  return HF_OK;
+}
+
+int hf_system_add_fiber_fene(hf_system *sys, size_t fiber, double k, double l0, double delta) {
   if (sys == NULL) return HF_EINVAL;
+  size_t f1 = 0;
   int rc;
-  if ((rc = check_stiffness(sys, "spring constant k", k)) || (rc = check_length(sys, "l0", l0)) ||
-      (rc = check_length(sys, "delta", delta)))
+  if ((rc = fiber_target(sys, fiber, &f1)) || (rc = check_stiffness(sys, "spring constant k", k)) ||
+      (rc = check_length(sys, "l0", l0)) || (rc = check_length(sys, "delta", delta)))
     return rc;
   if (delta > l0) return hf__fail(&sys->err, HF_EINVAL, "delta (%g) must not exceed l0 (%g)", delta, l0);
-  return push_potential(sys, (hf__potential){HF__POT_FENE, {k, l0, delta}});
+  return push_potential(sys, (hf__potential){HF__POT_FENE, {k, l0, delta}, f1});
+}
+
+int hf_system_add_fiber_harmonic(hf_system *sys, size_t fiber, double k, double l0) {
+  if (sys == NULL) return HF_EINVAL;
+  size_t f1 = 0;
+  int rc;
+  if ((rc = fiber_target(sys, fiber, &f1)) || (rc = check_stiffness(sys, "spring constant k", k)) ||
+      (rc = check_length(sys, "l0", l0)))
+    return rc;
+  return push_potential(sys, (hf__potential){HF__POT_HARMONIC, {k, l0, 0.0}, f1});
+}
+
+int hf_system_add_fiber_bending(hf_system *sys, size_t fiber, double A, double l0) {
+  if (sys == NULL) return HF_EINVAL;
+  size_t f1 = 0;
+  int rc;
+  if ((rc = fiber_target(sys, fiber, &f1)) || (rc = check_stiffness(sys, "bending stiffness A", A)) ||
+      (rc = check_length(sys, "l0", l0)))
+    return rc;
+  return push_potential(sys, (hf__potential){HF__POT_BENDING, {A, l0, 0.0}, f1});
+}
+
+int hf_system_add_fiber_constant_force(hf_system *sys, size_t fiber, const double *force) {
+  if (sys == NULL) return HF_EINVAL;
+  size_t f1 = 0;
+  int rc = fiber_target(sys, fiber, &f1);
+  if (rc != HF_OK) return rc;
+  if (force == NULL) return hf__fail(&sys->err, HF_EINVAL, "force is NULL");
+  if (!hf__all_finite(force, 3)) return hf__fail(&sys->err, HF_EINVAL, "force must be finite");
+  return push_potential(sys, (hf__potential){HF__POT_CONSTANT_FORCE, {force[0], force[1], force[2]}, f1});
+}
+
+int hf_system_add_fene(hf_system *sys, double k, double l0, double delta) {
+  return hf_system_add_fiber_fene(sys, HF_ALL_FIBERS, k, l0, delta);
 }
 
 int hf_system_add_harmonic(hf_system *sys, double k, double l0) {
-  if (sys == NULL) return HF_EINVAL;
-  int rc;
-  if ((rc = check_stiffness(sys, "spring constant k", k)) || (rc = check_length(sys, "l0", l0)))
-    return rc;
-  return push_potential(sys, (hf__potential){HF__POT_HARMONIC, {k, l0, 0.0}});
+  return hf_system_add_fiber_harmonic(sys, HF_ALL_FIBERS, k, l0);
 }
 
 int hf_system_add_bending(hf_system *sys, double A, double l0) {
-  if (sys == NULL) return HF_EINVAL;
-  int rc;
-  if ((rc = check_stiffness(sys, "bending stiffness A", A)) || (rc = check_length(sys, "l0", l0)))
-    return rc;
-  return push_potential(sys, (hf__potential){HF__POT_BENDING, {A, l0, 0.0}});
+  return hf_system_add_fiber_bending(sys, HF_ALL_FIBERS, A, l0);
 }
 
 int hf_system_add_constant_force(hf_system *sys, const double *force) {
-  if (sys == NULL) return HF_EINVAL;
-  if (force == NULL) return hf__fail(&sys->err, HF_EINVAL, "force is NULL");
-  if (!hf__all_finite(force, 3)) return hf__fail(&sys->err, HF_EINVAL, "force must be finite");
-  return push_potential(sys, (hf__potential){HF__POT_CONSTANT_FORCE, {force[0], force[1], force[2]}});
+  return hf_system_add_fiber_constant_force(sys, HF_ALL_FIBERS, force);
 }
 
 int hf_system_add_contact_repulsion(hf_system *sys, double force, double range) {
@@ -272,7 +343,7 @@ int hf_system_add_contact_repulsion(hf_system *sys, double force, double range) 
   int rc;
   if ((rc = check_stiffness(sys, "repulsion force", force)) || (rc = check_length(sys, "repulsion range", range)))
     return rc;
-  return push_potential(sys, (hf__potential){HF__POT_REPULSION, {force, range, 0.0}});
+  return push_potential(sys, (hf__potential){HF__POT_REPULSION, {force, range, 0.0}, 0});
 }
 
 size_t hf_system_num_potentials(const hf_system *sys) { return sys ? sys->npot : 0; }

@@ -8,13 +8,7 @@
 #include "internal/hf_internal.h"
 
 #define HF__NAME_LEN 32
-
-typedef struct hf__fiber_spec {
-  size_t nbeads;
-  int explicit_beads;   /* 1: x holds the centres; 0: straight fiber from c, theta, phi */
-  double c[3], theta_deg, phi_deg;
-  double *x;
-} hf__fiber_spec;
+#define HF__PAIRS_LEN 256
 
 typedef struct hf__scene_params {
   double radius, viscosity, bead_weight;
@@ -28,17 +22,39 @@ typedef struct hf__scene_params {
   double repulsion_force, repulsion_range;
   double gap_floor; /* stop when a non-bonded surface gap falls below this (0: off) */
   double checkpoint_every; /* checkpoint interval T of hf_scene_run() (0: none) */
+  char pairs[HF__PAIRS_LEN]; /* pairs of pairs.csv: auto, all, none or "i-j,..." (from 1) */
 } hf__scene_params;
+
+typedef struct hf__fiber_spec {
+  size_t nbeads;
+  int explicit_beads;   /* 1: x holds the centres; 0: straight fiber from c, theta, phi */
+  double c[3], theta_deg, phi_deg;
+  double *x;
+  /* the fiber's own material: key=value fields of its line (bits by key-table
+   * index; the values are in mat, the other fields of mat unused) */
+  unsigned mat_set;
+  hf__scene_params mat;
+} hf__fiber_spec;
 
 struct hf_scene {
   hf__error err;
   hf__scene_params p;
+  unsigned set; /* keys given (file, hf_scene_set), bits by key-table index */
+  size_t stop_pair[2]; /* fibers (from 0) that ended the last run at stop_dend; SIZE_MAX: none */
   hf__fiber_spec *fib;
   size_t nfib, fib_cap;
 };
 
 /* The resolved half-width of the finite-extension window. */
 double hf__scene_delta(const hf_scene *sc);
+
+/* The fiber's own material as " key=value" fields into buf (empty if none). */
+void hf__scene_fiber_fields(const hf__fiber_spec *f, char *buf, size_t len);
+
+/* The pairs of pairs.csv for nf fibers: *np pairs into a new array (2 fibers
+ * from 0 a pair) or NULL for none; HF_EINVAL with a message for a pair naming
+ * a fiber the scene does not have. */
+int hf__scene_pairs(hf_scene *sc, size_t nf, size_t **pairs, size_t *np);
 
 /* Write all keys "key = value" lines to f (a FILE *), for run.txt and final.scene. */
 int hf__scene_write_keys(const hf_scene *sc, void *file);

@@ -24,11 +24,17 @@ typedef enum hf__potential_kind {
 typedef struct hf__potential {
   hf__potential_kind kind;
   double p[3];
+  /* the one fiber it acts on, 1-based; 0: every fiber (a potential without a
+   * fiber written as {kind, {...}} acts on all) */
+  size_t fiber1;
 } hf__potential;
 
 struct hf_system {
   hf__error err;
   double radius, viscosity;
+  /* HF_SYSTEM_RADIUS | HF_SYSTEM_VISCOSITY bits: still the creation default
+   * (hf_system_create) or not set at all (hf_system_create_unset, value NaN) */
+  unsigned defaulted, unset;
   size_t nbeads, bead_cap;
   double *x;            /* 3*nbeads */
   size_t nfibers, fiber_cap;
@@ -60,6 +66,23 @@ int hf__potential_jacobian(const hf__potential *p, const hf_system *sys, const d
  * overwritten, may be NULL) and/or Jv = J v (overwritten, may be NULL). */
 int hf__system_jacobian_at(hf_system *sys, const double *x, const double *v, double *J,
                            double *Jv);
+
+/* The fibers [*f0, *f1) potential p acts on (all, or its one fiber). */
+void hf__potential_fibers(const hf__potential *p, const hf_system *sys, size_t *f0, size_t *f1);
+
+/* The stretching law of one bond of length l, coded once for the forces and
+ * the Jacobian: U(l), dU/dl and d2U/dl2 (any may be NULL) of a FENE or harmonic
+ * potential. Outside the FENE window: HF_EDOMAIN, the message naming beads n
+ * and n+1 and fiber fib (0-based arguments, written 1-based). */
+int hf__bond_law(const hf__potential *p, double l, size_t fib, size_t n, double *U, double *dU,
+                 double *d2U, hf__error *err);
+
+/* HF_OK when the parameters the system needs are set; else HF_EINVAL with a
+ * message naming the missing one(s) (the stepper and the forces call it). */
+int hf__system_check_params(hf_system *sys, int need_viscosity);
+
+/* True when a potential reads the bead radius (the contact repulsion). */
+int hf__system_uses_radius(const hf_system *sys);
 
 /* True when the potential cannot contribute (zero stiffness or force). */
 int hf__potential_is_inert(const hf__potential *p);

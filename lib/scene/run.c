@@ -29,6 +29,8 @@ typedef struct ck_scene {
 typedef struct run_ctx {
   hf_scene *sc;
   FILE *csv, *xyz;
+  FILE *pairs_csv;    /* pairs.csv, NULL when no pair is selected */
+  size_t *pairs, np;  /* the selected pairs (fibers from 0), 2 a pair */
   hf_progress_fn progress;
   void *user_data;
   double t_end;
@@ -68,6 +70,31 @@ static void write_header(FILE *f, size_t nf) {
   fputc('\n', f);
 }
 
+/* The pair columns dH,dZ,dtheta,dend,res_* of fibers i, j (observables.csv and pairs.csv). */
+static void put_pair(FILE *f, const hf_system *sys, size_t i, size_t j) {
+  double dH = 0, dZ = 0, dth = 0, dend = 0, r[4] = {0};
+  int ok = hf_pair_separation(sys, i, j, &dH, &dZ, NULL) == HF_OK;
+  put(f, dH, ok);
+  put(f, dZ, ok);
+  ok = hf_pair_separation(sys, i, j, NULL, NULL, &dth) == HF_OK;
+  put(f, deg(dth), ok);
+  ok = hf_pair_end_distance(sys, i, j, &dend) == HF_OK;
+  put(f, dend, ok);
+  ok = hf_pair_aligned_residuals(sys, i, j, r) == HF_OK;
+  for (int k = 0; k < 4; k++) put(f, r[k], ok);
+}
+
+#define PAIRS_HEADER "t,i,j,dH,dZ,dtheta,dend,res_parallel,res_horizontal,res_perpendicular,res_level\n"
+
+/* pairs.csv: one row per selected pair, fibers numbered from 1. */
+static void write_pair_rows(FILE *f, const hf_system *sys, double t, const size_t *pairs, size_t np) {
+  for (size_t q = 0; q < np; q++) {
+    fprintf(f, "%.12g,%zu,%zu", t, pairs[2 * q] + 1, pairs[2 * q + 1] + 1);
+    put_pair(f, sys, pairs[2 * q], pairs[2 * q + 1]);
+    fputc('\n', f);
+  }
+}
+
 static void write_row(FILE *f, const hf_system *sys, double t) {
   const size_t nf = hf_system_num_fibers(sys);
   fprintf(f, "%.12g", t);
@@ -89,18 +116,7 @@ static void write_row(FILE *f, const hf_system *sys, double t) {
     int ok = hf_fiber_theta_tilde(sys, i, &tt) == HF_OK;
     put(f, deg(tt), ok);
   }
-  if (nf == 2) {
-    double dH = 0, dZ = 0, dth = 0, dend = 0, r[4] = {0};
-    int ok = hf_pair_separation(sys, 0, 1, &dH, &dZ, NULL) == HF_OK;
-    put(f, dH, ok);
-    put(f, dZ, ok);
-    ok = hf_pair_separation(sys, 0, 1, NULL, NULL, &dth) == HF_OK;
-    put(f, deg(dth), ok);
-    ok = hf_pair_end_distance(sys, 0, 1, &dend) == HF_OK;
-    put(f, dend, ok);
-    ok = hf_pair_aligned_residuals(sys, 0, 1, r) == HF_OK;
-    for (int k = 0; k < 4; k++) put(f, r[k], ok);
-  }
+  if (nf == 2) put_pair(f, sys, 0, 1);
   fputc('\n', f);
 }
 
@@ -115,6 +131,21 @@ static void write_frame(FILE *f, const hf_system *sys, double t) {
       fprintf(f, "B %.12g %.12g %.12g %zu %.6g\n", x[3 * b], x[3 * b + 1], x[3 * b + 2], k + 1,
               hf_system_radius(sys));
   }
+}
+
+/* The pair of fibers with the closest end beads (the one a stop_dend event found). */
+static void closest_end_pair(const hf_system *sys, size_t *pair) {
+  double best = INFINITY;
+  const size_t nf = hf_system_num_fibers(sys);
+  for (size_t i = 0; i < nf; i++)
+    for (size_t j = i + 1; j < nf; j++) {
+      double d;
+      if (hf_pair_end_distance(sys, i, j, &d) == HF_OK && d < best) {
+        best = d;
+        pair[0] = i;
+        pair[1] = j;
+      }
+    }
 }
 
 static double ck_next_after(const run_ctx *rc, double t) {
@@ -173,7 +204,8 @@ static int observe(const hf_system *sys, double t, size_t k, void *ud) {
   }
   write_row(rc->csv, sys, t);
   if (rc->xyz) write_frame(rc->xyz, sys, t);
-  if (ferror(rc->csv) || (rc->xyz && ferror(rc->xyz))) {
+  if (rc->pairs_csv) write_pair_rows(rc->pairs_csv, sys, t, rc->pairs, rc->np);
+  if (ferror(rc->csv) || (rc->xyz && ferror(rc->xyz)) || (rc->pairs_csv && ferror(rc->pairs_csv))) {
     rc->io_error = 1;
     return -1;
   }
@@ -211,12 +243,14 @@ static int write_final(hf_scene *sc, const hf_system *sys, double t, const char 
   for (size_t k = 0; k < hf_system_num_fibers(sys) && rc == HF_OK; k++) {
     size_t first, count;
     hf_system_fiber_range(sys, k, &first, &count);
-    char *text = malloc(32 + count * 80);
+    char *text = malloc(544 + count * 80);
     if (text == NULL) {
       rc = HF_ENOMEM;
       break;
     }
-    size_t off = (size_t)sprintf(text, "beads %zu\n", count);
+    char fields[512] = "";
+    if (k < sc->nfib) hf__scene_fiber_fields(&sc->fib[k], fields, sizeof fields);
+    size_t off = (size_t)sprintf(text, "beads %zu%s\n", count, fields);
     for (size_t b = first; b < first + count; b++)
       off += (size_t)sprintf(text + off, "%.17g %.17g %.17g\n", x[3 * b], x[3 * b + 1], x[3 * b + 2]);
     rc = hf_scene_parse_string(fin, text, "final");
@@ -246,6 +280,34 @@ static FILE *reopen_at(hf_scene *sc, const char *dir, const char *name, int64_t 
   }
   if (ftruncate(fileno(f), (off_t)len) != 0 || fseeko(f, 0, SEEK_END) != 0) {
     *rc = hf__fail(&sc->err, HF_EIO, "cannot resume: cannot truncate %s: %s", path, strerror(errno));
+    fclose(f);
+    return NULL;
+  }
+  *rc = HF_OK;
+  return f;
+}
+
+/* pairs.csv of the interrupted run, cut after its rows at the checkpoint time
+ * t_ck (the checkpoint records no length for it: its rows are in time order). */
+static FILE *reopen_pairs_at(hf_scene *sc, const char *dir, double t_ck, int *rc) {
+  char path[4096], line[1024], tck[32];
+  snprintf(path, sizeof path, "%s/pairs.csv", dir);
+  snprintf(tck, sizeof tck, "%.12g", t_ck); /* as the rows print it */
+  const double tmax = strtod(tck, NULL);
+  FILE *f = fopen(path, "r+");
+  if (f == NULL) {
+    *rc = hf__fail(&sc->err, HF_EIO, "cannot resume: cannot open %s: %s", path, strerror(errno));
+    return NULL;
+  }
+  off_t keep = 0;
+  int header = 1;
+  while (fgets(line, sizeof line, f) != NULL && strchr(line, '\n') != NULL) {
+    if (!header && !(strtod(line, NULL) <= tmax)) break;
+    header = 0;
+    keep = ftello(f);
+  }
+  if (keep <= 0 || ftruncate(fileno(f), keep) != 0 || fseeko(f, 0, SEEK_END) != 0) {
+    *rc = hf__fail(&sc->err, HF_EIO, "cannot resume: cannot cut %s back to t = %s", path, tck);
     fclose(f);
     return NULL;
   }
@@ -286,6 +348,7 @@ static int resume_from(run_ctx *ctx, hf_scene *sc, hf_stepper *st, const char *o
   ctx->cpu_before = ck.cpu_seconds;
   if ((ctx->csv = reopen_at(sc, outdir, "observables.csv", ck.csv_len, &rc)) == NULL) return rc;
   if (sc->p.trajectory && (ctx->xyz = reopen_at(sc, outdir, "trajectory.xyz", ck.xyz_len, &rc)) == NULL) return rc;
+  if (ctx->np > 0 && (ctx->pairs_csv = reopen_pairs_at(sc, outdir, *t, &rc)) == NULL) return rc;
   ctx->skip_first = 1;
   ctx->skip_t = *t;
   return HF_OK;
@@ -315,9 +378,12 @@ static int run_scene(hf_scene *sc, const char *outdir, hf_progress_fn progress, 
       (rc = hf_scene_build_stepper(sc, sys, mob, &st)))
     goto done;
   ctx.st = st;
+  sc->stop_pair[0] = sc->stop_pair[1] = SIZE_MAX;
+  if ((rc = hf__scene_pairs(sc, hf_system_num_fibers(sys), &ctx.pairs, &ctx.np)) != HF_OK) goto done;
   if (resume) {
     if ((rc = resume_from(&ctx, sc, st, outdir, &t)) != HF_OK) goto done;
     setvbuf(ctx.csv, NULL, _IOLBF, 0);
+    if (ctx.pairs_csv) setvbuf(ctx.pairs_csv, NULL, _IOLBF, 0);
     goto integrate;
   }
   /* a checkpoint of an earlier run in outdir no longer matches its files */
@@ -332,6 +398,15 @@ static int run_scene(hf_scene *sc, const char *outdir, hf_progress_fn progress, 
   /* whole rows only: a run killed from outside keeps every row it wrote */
   setvbuf(ctx.csv, NULL, _IOLBF, 0);
   write_header(ctx.csv, hf_system_num_fibers(sys));
+  if (ctx.np > 0) {
+    ctx.pairs_csv = open_in(outdir, "pairs.csv", path, sizeof path);
+    if (ctx.pairs_csv == NULL) {
+      rc = hf__fail(&sc->err, HF_EIO, "cannot write %s: %s", path, strerror(errno));
+      goto done;
+    }
+    setvbuf(ctx.pairs_csv, NULL, _IOLBF, 0);
+    fputs(PAIRS_HEADER, ctx.pairs_csv);
+  }
   if (sc->p.trajectory) {
     ctx.xyz = open_in(outdir, "trajectory.xyz", path, sizeof path);
     if (ctx.xyz == NULL) {
@@ -357,6 +432,7 @@ integrate:
   }
   if (t_final) *t_final = t;
   if (stop) *stop = hf_stepper_stop_reason(st);
+  if (hf_stepper_stop_reason(st) == HF_STOP_EVENT) closest_end_pair(sys, sc->stop_pair);
   /* run.txt and final.scene are written whatever happened, for the record and to resume */
   FILE *info = open_in(outdir, "run.txt", path, sizeof path);
   if (info != NULL) {
@@ -374,6 +450,7 @@ integrate:
     fprintf(info, "fibers = %zu\nbeads = %zu\n", hf_system_num_fibers(sys), hf_system_num_beads(sys));
     fprintf(info, "status = %d (%s)\nstop_reason = %s\nt_final = %.17g\n", rc, hf_strerror(rc),
             reasons[r >= 0 && r <= 4 ? r : 0], t);
+    if (sc->stop_pair[0] != SIZE_MAX) fprintf(info, "stop_pair = %zu %zu\n", sc->stop_pair[0] + 1, sc->stop_pair[1] + 1);
     if (rc != HF_OK) fprintf(info, "message = %s\n", sc->err.msg);
     size_t gi, gj;
     double gap, gt;
@@ -396,6 +473,8 @@ integrate:
 done:
   if (ctx.csv && fclose(ctx.csv) != 0 && rc == HF_OK) rc = hf__fail(&sc->err, HF_EIO, "write error in observables.csv");
   if (ctx.xyz && fclose(ctx.xyz) != 0 && rc == HF_OK) rc = hf__fail(&sc->err, HF_EIO, "write error in trajectory.xyz");
+  if (ctx.pairs_csv && fclose(ctx.pairs_csv) != 0 && rc == HF_OK) rc = hf__fail(&sc->err, HF_EIO, "write error in pairs.csv");
+  free(ctx.pairs);
   hf_stepper_destroy(&st);
   hf_mobility_destroy(&mob);
   hf_system_destroy(&sys);

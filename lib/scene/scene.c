@@ -12,7 +12,7 @@
 
 /* ---- the key table (const: the single description of every key) ---- */
 
-typedef enum { K_REAL, K_POSREAL, K_NONNEG, K_NAME, K_BOOL, K_ORDER } key_type;
+typedef enum { K_REAL, K_POSREAL, K_NONNEG, K_NAME, K_BOOL, K_ORDER, K_PAIRS } key_type;
 
 typedef struct key_info {
   const char *name;
@@ -47,13 +47,31 @@ static const key_info keys[] = {
     {"repulsion_force", K_NONNEG, OFF(repulsion_force), "contact repulsion between fibers, force at contact (0: off, the paper's model)"},
     {"repulsion_range", K_POSREAL, OFF(repulsion_range), "range of the contact repulsion (length)"},
     {"gap_floor", K_NONNEG, OFF(gap_floor), "stop when a gap between beads not bonded falls below this (length; 0: never)"},
+    {"pairs", K_PAIRS, OFF(pairs), "fiber pairs of pairs.csv: auto (all up to 16 fibers), all, none or i-j,... (from 1)"},
 };
 #undef OFF
 #define NKEYS (sizeof keys / sizeof keys[0])
 
+/* Keys a fiber line may give for that fiber alone ("fiber ... k=20 A=2"). */
+static int is_material_key(const char *name) {
+  static const char *const mat[] = {"k", "A", "l0", "delta", "stretching", "bead_weight"};
+  for (size_t i = 0; i < sizeof mat / sizeof mat[0]; i++)
+    if (strcmp(mat[i], name) == 0) return 1;
+  return 0;
+}
+
+/* Paper values a scene may leave out (0.x: they run, with a warning naming each). */
+static int is_paper_default(const char *name) {
+  static const char *const paper[] = {"radius", "viscosity", "bead_weight", "k", "A", "l0"};
+  for (size_t i = 0; i < sizeof paper / sizeof paper[0]; i++)
+    if (strcmp(paper[i], name) == 0) return 1;
+  return 0;
+}
+
 static void set_defaults(hf__scene_params *p) {
   memset(p, 0, sizeof *p);
-  /* the paper's reduced units (model.md §3) with N = 4 */
+  /* the paper's reduced units (model.md §3) with N = 4; scenes that leave
+   * them out get a warning (hf_scene_warning) */
   p->radius = 0.5;
   p->viscosity = 0.31830988618379067;
   p->bead_weight = 0.25;
@@ -80,6 +98,7 @@ static void set_defaults(hf__scene_params *p) {
   p->repulsion_range = 0.01;
   p->gap_floor = HF_GAP_FLOOR_DEFAULT; /* 1e-10 d in the paper's units (d = 1) */
   p->checkpoint_every = 0.0;
+  snprintf(p->pairs, sizeof p->pairs, "auto");
 }
 
 static const key_info *find_key(const char *name) {
@@ -108,6 +127,28 @@ static int parse_real(const char *s, double *out) {
   if (end == s || *end != '\0' || !isfinite(v) || (errno == ERANGE && fabs(v) >= 1.0)) return 0;
   *out = v;
   return 1;
+}
+
+/* A pair list "i-j,k-l,..." (fibers from 1, i != j): calls fn for each pair
+ * (i < j after ordering) when fn is not NULL; 0 with a message when malformed. */
+static int parse_pair_list(const char *s, char *msg, size_t len,
+                           int (*fn)(size_t i, size_t j, void *ud), void *ud) {
+  const char *c = s;
+  for (;;) {
+    char *end;
+    errno = 0;
+    const unsigned long long i = strtoull(c, &end, 10);
+    if (end == c || *end != '-' || errno != 0 || !isdigit((unsigned char)*c)) break;
+    c = end + 1;
+    const unsigned long long j = strtoull(c, &end, 10);
+    if (end == c || errno != 0 || !isdigit((unsigned char)*c) || i == 0 || j == 0 || i == j) break;
+    if (fn && fn((size_t)(i < j ? i : j) - 1, (size_t)(i < j ? j : i) - 1, ud) != 0) return 0;
+    if (*end == '\0') return 1;
+    if (*end != ',') break;
+    c = end + 1;
+  }
+  snprintf(msg, len, "'pairs' needs auto, all, none or a list i-j,k-l of two different fibers each (from 1), got '%s'", s);
+  return 0;
 }
 
 /* Set key k of p from text; on failure write a message into msg. */
@@ -156,6 +197,16 @@ static int set_key(hf__scene_params *p, const key_info *k, const char *value, ch
     memcpy(field, &b, sizeof b);
     return HF_OK;
   }
+  case K_PAIRS:
+    if (strlen(value) >= HF__PAIRS_LEN) {
+      snprintf(msg, len, "'%s' is longer than %d characters", k->name, HF__PAIRS_LEN - 1);
+      return HF_EINVAL;
+    }
+    if (strcmp(value, "auto") != 0 && strcmp(value, "all") != 0 && strcmp(value, "none") != 0 &&
+        !parse_pair_list(value, msg, len, NULL, NULL))
+      return HF_EPARSE;
+    snprintf(field, HF__PAIRS_LEN, "%s", value);
+    return HF_OK;
   case K_NAME: {
     const char *const *names = allowed_names(k);
     for (size_t i = 0; names[i]; i++)
@@ -211,6 +262,7 @@ static void format_key(const hf__scene_params *p, const key_info *k, char *buf, 
     snprintf(buf, len, "%d", b);
     return;
   case K_NAME:
+  case K_PAIRS:
     snprintf(buf, len, "%s", field);
     return;
   }
@@ -224,6 +276,7 @@ int hf_scene_create(hf_scene **out) {
   hf_scene *sc = calloc(1, sizeof *sc);
   if (sc == NULL) return HF_ENOMEM;
   set_defaults(&sc->p);
+  sc->stop_pair[0] = sc->stop_pair[1] = SIZE_MAX;
   *out = sc;
   return HF_OK;
 }
@@ -250,6 +303,107 @@ double hf__scene_delta(const hf_scene *sc) {
   return sc->p.delta > 0.0 ? sc->p.delta : sc->p.l0 - 2.0 * sc->p.radius;
 }
 
+void hf__scene_fiber_fields(const hf__fiber_spec *f, char *buf, size_t len) {
+  size_t off = 0;
+  buf[0] = '\0';
+  for (size_t i = 0; i < NKEYS; i++) {
+    if (!(f->mat_set & (1u << i))) continue;
+    char v[64];
+    format_key(&f->mat, &keys[i], v, sizeof v);
+    const int n = snprintf(buf + off, len - off, " %s=%s", keys[i].name, v);
+    if (n < 0 || (size_t)n >= len - off) return;
+    off += (size_t)n;
+  }
+}
+
+/* Value of material key `name` for fiber f: its own, or the scene's. */
+static const hf__scene_params *material_of(const hf_scene *sc, const hf__fiber_spec *f, const char *name) {
+  const key_info *k = find_key(name);
+  return (f->mat_set & (1u << (k - keys))) ? &f->mat : &sc->p;
+}
+
+size_t hf_scene_num_warnings(const hf_scene *sc) {
+  size_t n = 0;
+  char buf[8];
+  while (sc && hf_scene_warning(sc, n, buf, sizeof buf) != HF_EDIM) n++;
+  return n;
+}
+
+int hf_scene_warning(const hf_scene *sc, size_t i, char *buf, size_t len) {
+  if (sc == NULL || buf == NULL || len == 0) return HF_EINVAL;
+  size_t n = 0;
+  for (size_t q = 0; q < NKEYS; q++) {
+    const key_info *k = &keys[q];
+    if (!is_paper_default(k->name) || (sc->set & (1u << q))) continue;
+    /* a material default is used only when some fiber does not give its own */
+    size_t users = sc->nfib == 0 ? 1 : 0;
+    for (size_t f = 0; f < sc->nfib; f++)
+      if (!(sc->fib[f].mat_set & (1u << q))) users++;
+    if (users == 0) continue;
+    if (n++ != i) continue;
+    char v[64];
+    format_key(&sc->p, k, v, sizeof v);
+    snprintf(buf, len, "'%s' not given: using the paper's %s = %s%s", k->name, k->name, v,
+             strcmp(k->name, "bead_weight") == 0 ? " (1/N in the paper's units, for N = 4)" : "");
+    return HF_OK;
+  }
+  return HF_EDIM;
+}
+
+typedef struct pair_acc {
+  size_t nf, *pairs, np, bad;
+} pair_acc;
+
+static int add_pair(size_t i, size_t j, void *ud) {
+  pair_acc *a = ud;
+  if (j >= a->nf) {
+    a->bad = j + 1;
+    return 1;
+  }
+  for (size_t q = 0; q < a->np; q++)
+    if (a->pairs[2 * q] == i && a->pairs[2 * q + 1] == j) return 0; /* listed twice: once */
+  a->pairs[2 * a->np] = i;
+  a->pairs[2 * a->np + 1] = j;
+  a->np++;
+  return 0;
+}
+
+int hf__scene_pairs(hf_scene *sc, size_t nf, size_t **pairs, size_t *np) {
+  *pairs = NULL;
+  *np = 0;
+  const char *sel = sc->p.pairs;
+  if (nf < 2 || strcmp(sel, "none") == 0 || (strcmp(sel, "auto") == 0 && nf > 16)) return HF_OK;
+  const int all = strcmp(sel, "all") == 0 || strcmp(sel, "auto") == 0;
+  /* a list has at most strlen/4 + 1 pairs ("1-2," is 4 characters) */
+  const size_t cap = all ? nf * (nf - 1) / 2 : strlen(sel) / 4 + 1;
+  if (all && nf > 100000) return hf__fail(&sc->err, HF_EINVAL, "pairs = all: %zu fibers have too many pairs", nf);
+  pair_acc a = {nf, malloc(2 * cap * sizeof(size_t)), 0, 0};
+  if (a.pairs == NULL) return hf__fail(&sc->err, HF_ENOMEM, "cannot allocate %zu pairs", cap);
+  if (all) {
+    for (size_t i = 0; i < nf; i++)
+      for (size_t j = i + 1; j < nf; j++) add_pair(i, j, &a);
+  } else {
+    char m[320];
+    if (!parse_pair_list(sel, m, sizeof m, add_pair, &a)) {
+      free(a.pairs);
+      if (a.bad)
+        return hf__fail(&sc->err, HF_EINVAL, "pairs = %s names fiber %zu, but the scene has %zu fibers", sel, a.bad, nf);
+      return hf__fail(&sc->err, HF_EINVAL, "%s", m);
+    }
+  }
+  *pairs = a.pairs;
+  *np = a.np;
+  return HF_OK;
+}
+
+int hf_scene_stop_pair(const hf_scene *sc, size_t *i, size_t *j) {
+  if (sc == NULL || i == NULL || j == NULL) return HF_EINVAL;
+  if (sc->stop_pair[0] == SIZE_MAX) return HF_EUNDEFINED;
+  *i = sc->stop_pair[0];
+  *j = sc->stop_pair[1];
+  return HF_OK;
+}
+
 int hf_scene_set(hf_scene *sc, const char *key, const char *value) {
   if (sc == NULL) return HF_EINVAL;
   if (key == NULL || value == NULL) return hf__fail(&sc->err, HF_EINVAL, "key or value is NULL");
@@ -258,6 +412,7 @@ int hf_scene_set(hf_scene *sc, const char *key, const char *value) {
   char msg[256];
   int rc = set_key(&sc->p, k, value, msg, sizeof msg);
   if (rc != HF_OK) return hf__fail(&sc->err, rc, "%s", msg);
+  sc->set |= 1u << (k - keys);
   return HF_OK;
 }
 
@@ -265,7 +420,7 @@ int hf_scene_get(const hf_scene *sc, const char *key, char *buf, size_t len) {
   if (sc == NULL || key == NULL || buf == NULL) return HF_EINVAL;
   const key_info *k = find_key(key);
   if (k == NULL) return HF_EINVAL;
-  char tmp[64];
+  char tmp[HF__PAIRS_LEN + 64];
   format_key(&sc->p, k, tmp, sizeof tmp);
   if (strlen(tmp) + 1 > len) return HF_EDIM;
   memcpy(buf, tmp, strlen(tmp) + 1);
@@ -329,6 +484,7 @@ static int push_fiber(hf__fiber_spec **fib, size_t *n, size_t *cap, hf__fiber_sp
 }
 
 #define HF_MAX_FIBER_BEADS 1000000
+#define HF__MAX_TOKENS 16 /* "fiber N xc yc zc theta phi" and its material fields */
 
 /* Parse the whole text into a copy of the parameters and a fiber list, then
  * commit both only when everything parsed (the scene stays unchanged on error). */
@@ -337,6 +493,7 @@ int hf_scene_parse_string(hf_scene *sc, const char *text, const char *name) {
   if (text == NULL) return hf__fail(&sc->err, HF_EINVAL, "scene text is NULL");
   parser ps = {name ? name : "<string>", text, text, 0, {0}};
   hf__scene_params p = sc->p;
+  unsigned set = 0;
   hf__fiber_spec *fib = NULL;
   size_t nfib = 0, cap = 0;
   int rc = HF_OK, too_long;
@@ -350,7 +507,11 @@ int hf_scene_parse_string(hf_scene *sc, const char *text, const char *name) {
   while (next_line(&ps, &too_long)) {
     if (too_long) FAIL(HF_EPARSE, "line longer than %zu characters", sizeof ps.buf - 1);
     if (ps.buf[0] == '\0') continue;
-    char *eq = strchr(ps.buf, '=');
+    /* "key = value", unless a fiber or beads line with key=value fields */
+    const size_t w = strcspn(ps.buf, " =");
+    const int fiber_line = (w == 5 && (strncmp(ps.buf, "fiber", 5) == 0 || strncmp(ps.buf, "beads", 5) == 0) &&
+                            ps.buf[5] == ' ');
+    char *eq = fiber_line ? NULL : strchr(ps.buf, '=');
     if (eq != NULL) {
       *eq = '\0';
       char *tk[3], *tv[3];
@@ -362,25 +523,47 @@ int hf_scene_parse_string(hf_scene *sc, const char *text, const char *name) {
       char m[256];
       int r = set_key(&p, k, tv[0], m, sizeof m);
       if (r != HF_OK) FAIL(HF_EPARSE, "%s", m);
+      set |= 1u << (k - keys);
       continue;
     }
-    char *tok[9] = {NULL};
-    size_t nt = tokenize(ps.buf, tok, 8);
+    char *tok[HF__MAX_TOKENS + 1] = {NULL};
+    size_t nt = tokenize(ps.buf, tok, HF__MAX_TOKENS);
     if (nt == 0 || tok[0] == NULL) continue; /* only blanks: cannot happen after trimming */
+    if (nt > HF__MAX_TOKENS) FAIL(HF_EPARSE, "too many fields");
+    /* trailing key=value fields of a fiber or beads line: that fiber's material */
+    size_t nfields = nt;
+    while (nfields > 1 && strchr(tok[nfields - 1], '=') != NULL) nfields--;
+    unsigned mat_set = 0;
+    hf__scene_params mat = p;
+    if (strcmp(tok[0], "fiber") == 0 || strcmp(tok[0], "beads") == 0) {
+      for (size_t i = nfields; i < nt; i++) {
+        char *e = strchr(tok[i], '=');
+        *e = '\0';
+        const key_info *k = find_key(tok[i]);
+        if (k == NULL || !is_material_key(tok[i]))
+          FAIL(HF_EPARSE, "'%s' cannot be given for one fiber (a fiber line takes k, A, l0, delta, stretching, bead_weight as key=value)",
+               tok[i]);
+        if (e[1] == '\0') FAIL(HF_EPARSE, "'%s=' needs a value (no blanks around '=' on a fiber line)", tok[i]);
+        char m[256];
+        if (set_key(&mat, k, e + 1, m, sizeof m) != HF_OK) FAIL(HF_EPARSE, "%s", m);
+        mat_set |= 1u << (k - keys);
+      }
+    }
+    nt = nfields;
     if (strcmp(tok[0], "fiber") == 0) {
-      if (nt != 7) FAIL(HF_EPARSE, "expected 'fiber N xc yc zc theta phi' (angles in degrees)");
+      if (nt != 7) FAIL(HF_EPARSE, "expected 'fiber N xc yc zc theta phi [key=value ...]' (angles in degrees)");
       double v[6];
       for (int i = 0; i < 6; i++)
         if (!parse_real(tok[i + 1], &v[i])) FAIL(HF_EPARSE, "'%s' is not a finite number", tok[i + 1]);
       if (v[0] < 1 || v[0] > HF_MAX_FIBER_BEADS || v[0] != floor(v[0]))
         FAIL(HF_EPARSE, "bead count must be an integer in 1..%d, got %s", HF_MAX_FIBER_BEADS, tok[1]);
-      hf__fiber_spec f = {(size_t)v[0], 0, {v[1], v[2], v[3]}, v[4], v[5], NULL};
+      hf__fiber_spec f = {(size_t)v[0], 0, {v[1], v[2], v[3]}, v[4], v[5], NULL, mat_set, mat};
       if (push_fiber(&fib, &nfib, &cap, f) != HF_OK) FAIL(HF_ENOMEM, "out of memory");
     } else if (strcmp(tok[0], "beads") == 0) {
       double nb;
       if (nt != 2 || !parse_real(tok[1], &nb) || nb < 1 || nb > HF_MAX_FIBER_BEADS || nb != floor(nb))
-        FAIL(HF_EPARSE, "expected 'beads N' (N in 1..%d) followed by N lines 'x y z'", HF_MAX_FIBER_BEADS);
-      hf__fiber_spec f = {(size_t)nb, 1, {0, 0, 0}, 0, 0, NULL};
+        FAIL(HF_EPARSE, "expected 'beads N [key=value ...]' (N in 1..%d) followed by N lines 'x y z'", HF_MAX_FIBER_BEADS);
+      hf__fiber_spec f = {(size_t)nb, 1, {0, 0, 0}, 0, 0, NULL, mat_set, mat};
       f.x = malloc(3 * f.nbeads * sizeof *f.x);
       if (f.x == NULL) FAIL(HF_ENOMEM, "out of memory");
       if (push_fiber(&fib, &nfib, &cap, f) != HF_OK) {
@@ -415,6 +598,7 @@ int hf_scene_parse_string(hf_scene *sc, const char *text, const char *name) {
   }
   free(fib);
   sc->p = p;
+  sc->set |= set;
   return HF_OK;
 fail:
   free_fibers(fib, nfib);
@@ -473,7 +657,7 @@ int hf_scene_load_file(hf_scene *sc, const char *path) {
 int hf__scene_write_keys(const hf_scene *sc, void *file) {
   FILE *f = file;
   for (size_t i = 0; i < NKEYS; i++) {
-    char v[64];
+    char v[HF__PAIRS_LEN + 64];
     format_key(&sc->p, &keys[i], v, sizeof v);
     if (fprintf(f, "%-12s = %-24s # %s\n", keys[i].name, v, keys[i].help) < 0) return HF_EIO;
   }
@@ -487,13 +671,15 @@ int hf_scene_write_file(const hf_scene *sc, const char *path) {
   int rc = hf__scene_write_keys(sc, f);
   for (size_t i = 0; rc == HF_OK && i < sc->nfib; i++) {
     const hf__fiber_spec *fs = &sc->fib[i];
+    char fields[512];
+    hf__scene_fiber_fields(fs, fields, sizeof fields);
     if (!fs->explicit_beads) {
-      if (fprintf(f, "fiber %zu %.17g %.17g %.17g %.17g %.17g\n", fs->nbeads, fs->c[0], fs->c[1],
-                  fs->c[2], fs->theta_deg, fs->phi_deg) < 0)
+      if (fprintf(f, "fiber %zu %.17g %.17g %.17g %.17g %.17g%s\n", fs->nbeads, fs->c[0], fs->c[1],
+                  fs->c[2], fs->theta_deg, fs->phi_deg, fields) < 0)
         rc = HF_EIO;
       continue;
     }
-    if (fprintf(f, "beads %zu\n", fs->nbeads) < 0) rc = HF_EIO;
+    if (fprintf(f, "beads %zu%s\n", fs->nbeads, fields) < 0) rc = HF_EIO;
     for (size_t b = 0; rc == HF_OK && b < fs->nbeads; b++)
       if (fprintf(f, "%.17g %.17g %.17g\n", fs->x[3 * b], fs->x[3 * b + 1], fs->x[3 * b + 2]) < 0)
         rc = HF_EIO;
@@ -506,8 +692,11 @@ uint64_t hf__scene_fingerprint(const hf_scene *sc) {
   uint64_t h = 0;
   for (size_t i = 0; i < NKEYS; i++) {
     if (strcmp(keys[i].name, "t_end") == 0 || strcmp(keys[i].name, "checkpoint_every") == 0) continue;
-    char v[64];
+    char v[HF__PAIRS_LEN + 64];
     format_key(&sc->p, &keys[i], v, sizeof v);
+    /* keys added after 0.1.1 count only when not at their default, so that a
+     * checkpoint of 0.1.1 still resumes */
+    if (strcmp(keys[i].name, "pairs") == 0 && strcmp(v, "auto") == 0) continue;
     h = hf__fnv1a(h, keys[i].name, strlen(keys[i].name) + 1);
     h = hf__fnv1a(h, v, strlen(v) + 1);
   }
@@ -516,6 +705,11 @@ uint64_t hf__scene_fingerprint(const hf_scene *sc) {
     const uint64_t nb = f->nbeads, ex = (uint64_t)f->explicit_beads;
     h = hf__fnv1a(h, &nb, sizeof nb);
     h = hf__fnv1a(h, &ex, sizeof ex);
+    if (f->mat_set) {
+      char fields[512];
+      hf__scene_fiber_fields(f, fields, sizeof fields);
+      h = hf__fnv1a(h, fields, strlen(fields));
+    }
     if (f->explicit_beads) {
       h = hf__fnv1a(h, f->x, 3 * f->nbeads * sizeof *f->x);
     } else {
@@ -528,20 +722,61 @@ uint64_t hf__scene_fingerprint(const hf_scene *sc) {
 
 /* ---- building ---- */
 
+/* The finite-extension window of material m: delta, or l0 - 2 radius when 0. */
+static double window_of(const hf__scene_params *m, double l0, double radius) {
+  return m->delta > 0.0 ? m->delta : l0 - 2.0 * radius;
+}
+
+static int check_window(hf_scene *sc, const char *stretching, double delta, double l0, size_t fiber1) {
+  if (strcmp(stretching, "fene") != 0 || (delta > 0.0 && delta <= l0)) return HF_OK;
+  char who[48] = "";
+  if (fiber1) snprintf(who, sizeof who, " of fiber %zu", fiber1);
+  return hf__fail(&sc->err, HF_EINVAL,
+                  "finite-extension window delta = %g%s must be in (0, l0]; with delta = 0 it is "
+                  "l0 - 2 radius, so l0 must exceed the bead diameter",
+                  delta, who);
+}
+
+/* Fiber f's window (keys it does not give: the scene's; delta = 0 follows its own l0). */
+static double fiber_window(const hf_scene *sc, const hf__fiber_spec *f) {
+  return window_of(material_of(sc, f, "delta"), material_of(sc, f, "l0")->l0, sc->p.radius);
+}
+
+/* The potentials of fiber fi from its own material (keys it does not give: the scene's). */
+static int add_fiber_material(hf_scene *sc, hf_system *sys, size_t fi) {
+  const hf__fiber_spec *f = &sc->fib[fi];
+  const double k = material_of(sc, f, "k")->k, A = material_of(sc, f, "A")->A;
+  const double l0 = material_of(sc, f, "l0")->l0, w = material_of(sc, f, "bead_weight")->bead_weight;
+  const double g[3] = {0.0, 0.0, -w};
+  int rc;
+  if ((rc = strcmp(material_of(sc, f, "stretching")->stretching, "fene") == 0
+                ? hf_system_add_fiber_fene(sys, fi, k, l0, fiber_window(sc, f))
+                : hf_system_add_fiber_harmonic(sys, fi, k, l0)) ||
+      (rc = hf_system_add_fiber_bending(sys, fi, A, l0)) || (rc = hf_system_add_fiber_constant_force(sys, fi, g)))
+    return rc;
+  return HF_OK;
+}
+
 int hf_scene_build_system(hf_scene *sc, hf_system **out) {
   if (out == NULL) return HF_EINVAL;
   *out = NULL;
   if (sc == NULL) return HF_EINVAL;
   if (sc->nfib == 0) return hf__fail(&sc->err, HF_EINVAL, "the scene has no fibers");
   const hf__scene_params *p = &sc->p;
+  int per_fiber = 0;
+  for (size_t i = 0; i < sc->nfib; i++) per_fiber |= sc->fib[i].mat_set != 0;
   const double delta = hf__scene_delta(sc);
-  if (strcmp(p->stretching, "fene") == 0 && !(delta > 0.0 && delta <= p->l0))
-    return hf__fail(&sc->err, HF_EINVAL,
-                    "finite-extension window delta = %g must be in (0, l0]; with delta = 0 it is "
-                    "l0 - 2 radius, so l0 must exceed the bead diameter",
-                    delta);
+  int rc;
+  if (!per_fiber && (rc = check_window(sc, p->stretching, delta, p->l0, 0)) != HF_OK) return rc;
+  for (size_t i = 0; per_fiber && i < sc->nfib; i++) {
+    const hf__fiber_spec *f = &sc->fib[i];
+    if ((rc = check_window(sc, material_of(sc, f, "stretching")->stretching, fiber_window(sc, f),
+                           material_of(sc, f, "l0")->l0, i + 1)) != HF_OK)
+      return rc;
+  }
   hf_system *sys;
-  int rc = hf_system_create(&sys);
+  /* the scene always gives radius and viscosity (the paper's, with a warning, if left out) */
+  rc = hf_system_create_unset(&sys);
   if (rc != HF_OK) return hf__fail(&sc->err, rc, "cannot create the system");
   const char *msg = NULL;
   if ((rc = hf_system_set_radius(sys, p->radius)) || (rc = hf_system_set_viscosity(sys, p->viscosity)))
@@ -551,18 +786,23 @@ int hf_scene_build_system(hf_scene *sc, hf_system **out) {
     if (f->explicit_beads)
       rc = hf_system_add_fiber(sys, f->nbeads, f->x);
     else
-      rc = hf_system_add_straight_fiber(sys, f->c, f->theta_deg * HF_PI / 180.0,
-                                        f->phi_deg * HF_PI / 180.0, f->nbeads, p->l0);
+      rc = hf_system_add_straight_fiber(sys, f->c, f->theta_deg * HF_PI / 180.0, f->phi_deg * HF_PI / 180.0,
+                                        f->nbeads, material_of(sc, f, "l0")->l0);
     if (rc) goto fail;
   }
-  if (strcmp(p->stretching, "fene") == 0)
-    rc = hf_system_add_fene(sys, p->k, p->l0, delta);
-  else
-    rc = hf_system_add_harmonic(sys, p->k, p->l0);
-  if (rc) goto fail;
-  if ((rc = hf_system_add_bending(sys, p->A, p->l0))) goto fail;
-  const double g[3] = {0.0, 0.0, -p->bead_weight};
-  if ((rc = hf_system_add_constant_force(sys, g))) goto fail;
+  if (per_fiber) {
+    for (size_t i = 0; i < sc->nfib; i++)
+      if ((rc = add_fiber_material(sc, sys, i))) goto fail;
+  } else {
+    if (strcmp(p->stretching, "fene") == 0)
+      rc = hf_system_add_fene(sys, p->k, p->l0, delta);
+    else
+      rc = hf_system_add_harmonic(sys, p->k, p->l0);
+    if (rc) goto fail;
+    if ((rc = hf_system_add_bending(sys, p->A, p->l0))) goto fail;
+    const double g[3] = {0.0, 0.0, -p->bead_weight};
+    if ((rc = hf_system_add_constant_force(sys, g))) goto fail;
+  }
   if (p->repulsion_force > 0.0 && (rc = hf_system_add_contact_repulsion(sys, p->repulsion_force, p->repulsion_range)))
     goto fail;
   *out = sys;

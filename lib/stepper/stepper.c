@@ -23,6 +23,7 @@ int hf_stepper_create(hf_stepper **out, const char *name, hf_system *sys, hf_mob
   if (name == NULL || sys == NULL || mob == NULL) return HF_EINVAL;
   const hf__stepper_ops *ops = find_stepper(name);
   if (ops == NULL || sys->nbeads == 0) return HF_EINVAL;
+  if (hf__system_check_params(sys, 1) != HF_OK) return HF_EINVAL; /* names the missing one in sys */
   hf_stepper *st = calloc(1, sizeof *st);
   if (st == NULL) return HF_ENOMEM;
   st->ops = ops;
