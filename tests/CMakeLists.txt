@@ -26,6 +26,7 @@ hf_add_unit_test(steppers test_steppers.c)
 hf_add_unit_test(observables test_observables.c)
 hf_add_unit_test(physics test_physics.c)
 hf_add_unit_test(scene test_scene.c)
+hf_add_unit_test(materials test_materials.c)
 hf_add_unit_test(multipole test_multipole.c LABELS multipole)
 
 # Multipole modules register their own tests (each file owns its list).

@@ -172,6 +172,9 @@ static void test_null_handles(void **state) {
   EXPECT_NULL_EINVAL(hf_system_set_viscosity(NULL, 1));
   assert_true(hf_system_radius(NULL) == 0.0);
   assert_true(hf_system_viscosity(NULL) == 0.0);
+  assert_int_equal(hf_system_defaulted(NULL), 0);
+  assert_int_equal(hf_system_unset(NULL), 0);
+  EXPECT_NULL_EINVAL(hf_system_create_unset(NULL));
   EXPECT_NULL_EINVAL(hf_system_add_fiber(NULL, 1, v));
   EXPECT_NULL_EINVAL(hf_system_add_straight_fiber(NULL, v, 0, 0, 1, 1));
   assert_int_equal(hf_system_num_beads(NULL), 0);
@@ -190,6 +193,10 @@ static void test_null_handles(void **state) {
   EXPECT_NULL_EINVAL(hf_system_add_bending(NULL, 1, 1));
   EXPECT_NULL_EINVAL(hf_system_add_constant_force(NULL, v));
   EXPECT_NULL_EINVAL(hf_system_add_contact_repulsion(NULL, 1, 0.01));
+  EXPECT_NULL_EINVAL(hf_system_add_fiber_fene(NULL, 0, 1, 1, 0.1));
+  EXPECT_NULL_EINVAL(hf_system_add_fiber_harmonic(NULL, 0, 1, 1));
+  EXPECT_NULL_EINVAL(hf_system_add_fiber_bending(NULL, 0, 1, 1));
+  EXPECT_NULL_EINVAL(hf_system_add_fiber_constant_force(NULL, 0, v));
   assert_int_equal(hf_system_num_potentials(NULL), 0);
   EXPECT_NULL_EINVAL(hf_system_clear_potentials(NULL));
   /* observables.h */
@@ -253,6 +260,9 @@ static void test_null_handles(void **state) {
   EXPECT_NULL_EINVAL(hf_scene_set(NULL, "k", "1"));
   EXPECT_NULL_EINVAL(hf_scene_get(NULL, "k", buf, sizeof buf));
   assert_int_equal(hf_scene_num_fibers(NULL), 0);
+  assert_int_equal(hf_scene_num_warnings(NULL), 0);
+  EXPECT_NULL_EINVAL(hf_scene_warning(NULL, 0, buf, sizeof buf));
+  EXPECT_NULL_EINVAL(hf_scene_stop_pair(NULL, &a, &b));
   s = (hf_system *)F; /* garbage that must be overwritten with NULL */
   EXPECT_NULL_EINVAL(hf_scene_build_system(NULL, &s));
   assert_null(s);
@@ -485,6 +495,11 @@ static void test_nonfinite(void **state) {
     EXPECT_ERR(system, sys, HF_EINVAL, hf_system_add_constant_force(sys, c));
     EXPECT_ERR(system, sys, HF_EINVAL, hf_system_add_contact_repulsion(sys, b, 0.01));
     EXPECT_ERR(system, sys, HF_EINVAL, hf_system_add_contact_repulsion(sys, 1, b));
+    EXPECT_ERR(system, sys, HF_EINVAL, hf_system_add_fiber_fene(sys, 0, b, 1, 0.1));
+    EXPECT_ERR(system, sys, HF_EINVAL, hf_system_add_fiber_harmonic(sys, 0, 1, b));
+    EXPECT_ERR(system, sys, HF_EINVAL, hf_system_add_fiber_bending(sys, 0, b, 1));
+    EXPECT_ERR(system, sys, HF_EINVAL, hf_system_add_fiber_constant_force(sys, 0, c));
+    EXPECT_ERR(system, sys, HF_EDIM, hf_system_add_fiber_bending(sys, HUGE_N, 1, 1));
     /* non-finite positions are outside the model */
     EXPECT_ERR(system, sys, HF_EDOMAIN, hf_system_forces(sys, 0, x, v));
     EXPECT_ERR(system, sys, HF_EDOMAIN, hf_system_energy(sys, x, &d));

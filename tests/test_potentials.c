@@ -105,7 +105,7 @@ static void test_fene_window_error(void **state) {
     assert_int_equal(hf_system_forces(sys, 0, NULL, f), HF_EDOMAIN);
     const char *msg;
     assert_int_equal(hf_system_last_error(sys, &msg), HF_EDOMAIN);
-    assert_non_null(strstr(msg, "bond 1-2"));
+    assert_non_null(strstr(msg, "bond 2-3 of fiber 1")); /* from 1 */
     assert_int_equal(hf_system_energy(sys, NULL, &U), HF_EDOMAIN);
     hf_system_destroy(&sys);
   }
