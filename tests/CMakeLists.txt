@@ -53,6 +53,10 @@ if(NOT HF_SANITIZE)
   add_test(NAME install_consumer COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.sh
            ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_C_COMPILER})
   set_tests_properties(install_consumer PROPERTIES LABELS "install")
+  # README "Using it": its program, command and CMake file as written, against an install
+  add_test(NAME readme_program COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readme_program.sh
+           ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_C_COMPILER})
+  set_tests_properties(readme_program PROPERTIES LABELS "install" ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 endif()
 
 # The examples run.

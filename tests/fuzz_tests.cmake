@@ -12,7 +12,8 @@
 # sanitizer report or timeout. They are skipped when clang or libFuzzer is
 # missing. HF_FUZZ_TIME=0 registers none.
 option(HF_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
-set(HF_FUZZ_TIME 60 CACHE STRING "Seconds each fuzzer runs in the fuzz ctests (0: no fuzz ctests)")
+# Short by default: the README's test command runs these; long sessions: tests/fuzz/run.sh all SECONDS
+set(HF_FUZZ_TIME 5 CACHE STRING "Seconds each fuzzer runs in the fuzz ctests (0: no fuzz ctests)")
 
 if(HF_BUILD_FUZZERS)
   if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
