@@ -4,8 +4,12 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <fcntl.h>
 #include <sys/stat.h>
+#include <sys/types.h>
+#include <sys/wait.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "cli.h"
 #include "hydrofiber.h"
@@ -70,40 +74,203 @@ static double fall_time(const char *csv, double depth) {
   return result;
 }
 
-static int have_gnuplot(void) { return system("gnuplot --version >/dev/null 2>&1") == 0; }
+/* Run gnuplot with one argument in directory dir, without a shell (no quoting
+ * of dir or arg can go wrong); quiet: output to /dev/null. 0 on exit status 0. */
+static int run_gnuplot(const char *dir, const char *arg, int quiet) {
+  fflush(NULL);
+  const pid_t pid = fork();
+  if (pid < 0) return -1;
+  if (pid == 0) {
+    if (quiet) {
+      const int null = open("/dev/null", O_WRONLY);
+      if (null >= 0) {
+        dup2(null, STDOUT_FILENO);
+        dup2(null, STDERR_FILENO);
+      }
+    }
+    if (dir != NULL && chdir(dir) != 0) _exit(126);
+    execlp("gnuplot", "gnuplot", arg, (char *)NULL);
+    _exit(127);
+  }
+  int st;
+  while (waitpid(pid, &st, 0) < 0)
+    if (errno != EINTR) return -1;
+  return WIFEXITED(st) && WEXITSTATUS(st) == 0 ? 0 : -1;
+}
 
-static int plot(const char *dir) {
+static int have_gnuplot(void) { return run_gnuplot(NULL, "--version", 1) == 0; }
+
+/* Column `name` of a CSV file, rows in order: *n values (NULL if missing). */
+static double *csv_column(const char *csv, const char *name, size_t *n) {
+  *n = 0;
+  FILE *f = fopen(csv, "r");
+  if (f == NULL) return NULL;
+  char line[4096];
+  int want = -1;
+  if (fgets(line, sizeof line, f)) {
+    int col = 0;
+    for (char *save = NULL, *tok = strtok_r(line, ",\n", &save); tok; tok = strtok_r(NULL, ",\n", &save), col++)
+      if (strcmp(tok, name) == 0) want = col;
+  }
+  size_t cap = 0;
+  double *v = NULL;
+  while (want >= 0 && fgets(line, sizeof line, f)) {
+    int col = 0;
+    char *save = NULL, *tok = strtok_r(line, ",\n", &save);
+    while (tok && col < want) {
+      tok = strtok_r(NULL, ",\n", &save);
+      col++;
+    }
+    if (tok == NULL) break;
+    if (*n == cap) {
+      cap = cap ? 2 * cap : 1024;
+      double *nv = realloc(v, cap * sizeof *nv);
+      if (nv == NULL) break;
+      v = nv;
+    }
+    v[(*n)++] = strtod(tok, NULL);
+  }
+  fclose(f);
+  if (*n == 0) {
+    free(v);
+    return NULL;
+  }
+  return v;
+}
+
+/* True when two curves lie on each other in a figure: same rows, every value
+ * within 1e-3 of the curves' range (a line width at most). */
+static int coincide(const char *csv_a, const char *col_a, const char *csv_b, const char *col_b) {
+  size_t na, nb;
+  double *a = csv_column(csv_a, col_a, &na), *b = csv_column(csv_b, col_b, &nb);
+  int same = a != NULL && b != NULL && na == nb;
+  double lo = INFINITY, hi = -INFINITY, diff = 0.0;
+  for (size_t i = 0; same && i < na; i++) {
+    if (isnan(a[i]) != isnan(b[i])) same = 0;
+    if (isnan(a[i]) || isnan(b[i])) continue;
+    lo = fmin(lo, fmin(a[i], b[i]));
+    hi = fmax(hi, fmax(a[i], b[i]));
+    diff = fmax(diff, fabs(a[i] - b[i]));
+  }
+  free(a);
+  free(b);
+  return same && diff <= 1e-3 * fmax(hi - lo, 1e-12);
+}
+
+/* The plot command of theta~ of both fibers of scene s; a second fiber lying
+ * on the first (S1's mirror symmetry) is drawn dashed on top and says so. */
+static void theta_plot(FILE *g, const char *dir, const char *s) {
+  char csv[4200];
+  snprintf(csv, sizeof csv, "%s/%s/observables.csv", dir, s);
+  const int same = coincide(csv, "thetat1", csv, "thetat2");
+  fprintf(g,
+          "plot '%s/observables.csv' u 't':'thetat1' w l lw %s lc rgb '#9ecae1' t 'fiber 1', "
+          "'' u 't':'thetat2' w l dt 2 lw 1.5 lc rgb '#08519c' t '%s'\n",
+          s, same ? "6" : "1.5", same ? "fiber 2 (dashed, on fiber 1: mirror symmetry)" : "fiber 2");
+}
+
+/* The ΔH or ΔZ plot of S1-S4; a curve lying on an earlier scene's says so. */
+static void pair_plot(FILE *g, const char *dir, const char *col) {
+  static const char *const sc[4] = {"S1", "S2", "S3", "S4"};
+  static const char *const style[4] = {"lw 5 lc rgb '#fdae6b'", "lw 2 lc rgb '#3182bd'",
+                                       "lw 2 dt 2 lc rgb '#31a354'", "lw 2 dt 4 lc rgb '#756bb1'"};
+  fprintf(g, "plot ");
+  for (int i = 0; i < 4; i++) {
+    char a[4200], title[64];
+    snprintf(a, sizeof a, "%s/%s/observables.csv", dir, sc[i]);
+    snprintf(title, sizeof title, "%s", sc[i]);
+    for (int j = 0; j < i; j++) {
+      char b[4200];
+      snprintf(b, sizeof b, "%s/%s/observables.csv", dir, sc[j]);
+      if (coincide(a, col, b, col)) {
+        snprintf(title, sizeof title, "%s (on %s)", sc[i], sc[j]);
+        break;
+      }
+    }
+    fprintf(g, "%s'%s/observables.csv' u 't':'%s' w l %s t '%s'", i ? ", " : "", sc[i], col, style[i], title);
+  }
+  fprintf(g, "\n");
+}
+
+/* "multipole L = 3 + lubrication, ros34pw2 rtol 1e-6": the model and settings of scene sc. */
+static void describe(hf_scene *sc, char *buf, size_t len) {
+  char mob[32] = "", ord[8] = "", lub[8] = "", stp[32] = "", rtol[32] = "";
+  hf_scene_get(sc, "mobility", mob, sizeof mob);
+  hf_scene_get(sc, "order", ord, sizeof ord);
+  hf_scene_get(sc, "lubrication", lub, sizeof lub);
+  hf_scene_get(sc, "stepper", stp, sizeof stp);
+  hf_scene_get(sc, "rtol", rtol, sizeof rtol);
+  if (strcmp(mob, "multipole") == 0)
+    snprintf(buf, len, "multipole L = %s%s, %s rtol %s", ord, strcmp(lub, "on") == 0 ? " + lubrication" : "", stp, rtol);
+  else
+    snprintf(buf, len, "%s, %s rtol %s", strcmp(mob, "free") == 0 ? "free draining" : "Rotne–Prager–Yamakawa", stp, rtol);
+}
+
+static int plot(const char *dir, const char *model) {
   char path[4096];
   snprintf(path, sizeof path, "%s/figures.gp", dir);
   FILE *g = fopen(path, "w");
   if (g == NULL) return -1;
   fprintf(g,
           "# gnuplot script written by 'hydrofiber demo'; run it in this directory\n"
+          "set encoding utf8\n"
           "set datafile separator ','\n"
           "set datafile missing 'nan'\n"
-          "set terminal pngcairo size 1400,450 noenhanced font ',11'\n"
-          "set grid\nset xlabel 't / tau'\n"
-          "set output 'thetat.png'\nset multiplot layout 1,2\n"
-          "set ylabel 'theta~ / deg'\n"
-          "set title 'S1'\nplot 'S1/observables.csv' u 't':'thetat1' w l t 'fiber 1', '' u 't':'thetat2' w l dt 2 t 'fiber 2'\n"
-          "set title 'S2'\nplot 'S2/observables.csv' u 't':'thetat1' w l t 'fiber 1', '' u 't':'thetat2' w l dt 2 t 'fiber 2'\n"
+          "set terminal pngcairo size 1400,520 noenhanced font ',11'\n"
+          "set grid\nset xlabel 't / τ'\n"
+          "set key outside bottom center horizontal\n"
+          "set output 'thetat.png'\n"
+          "set multiplot layout 1,2 title 'Projected angle θ̃ of each fiber (paper S1, S2; %s)'\n"
+          "set ylabel 'θ̃ / °'\n",
+          model);
+  fprintf(g, "set title 'S1'\n");
+  theta_plot(g, dir, "S1");
+  fprintf(g, "set title 'S2'\n");
+  theta_plot(g, dir, "S2");
+  fprintf(g,
           "unset multiplot\n"
-          "set terminal pngcairo size 800,500 noenhanced font ',11'\nset title ''\n"
-          "set output 'dH.png'\nset ylabel 'Delta H / d'\n"
-          "plot for [s in 'S1 S2 S3 S4'] s.'/observables.csv' u 't':'dH' w l t s\n"
-          "set output 'dZ.png'\nset ylabel 'Delta Z / d'\n"
-          "plot for [s in 'S1 S2 S3 S4'] s.'/observables.csv' u 't':'dZ' w l t s\n"
-          "set terminal pngcairo size 1400,450 noenhanced font ',11'\n"
+          "set terminal pngcairo size 900,560 noenhanced font ',11'\n"
+          "set key outside right top vertical\n"
+          "set output 'dH.png'\nset title \"Horizontal distance ΔH of the fiber centres, scenes S1–S4\\n%s\"\n"
+          "set ylabel 'ΔH / d'\n",
+          model);
+  pair_plot(g, dir, "dH");
+  fprintf(g, "set output 'dZ.png'\nset title \"Height difference ΔZ = z₁ − z₂ of the fiber centres, scenes S1–S4\\n%s\"\n"
+             "set ylabel 'ΔZ / d'\n",
+          model);
+  pair_plot(g, dir, "dZ");
+  fprintf(g,
+          "set terminal pngcairo size 1400,480 noenhanced font ',11'\nset key outside bottom center horizontal\n"
           "do for [s in 'S1 S2 S3 S4'] {\n"
-          "  set output s.'/observables.png'\n  set multiplot layout 1,3 title s\n"
-          "  set ylabel 'theta~ / deg'\n  plot s.'/observables.csv' u 't':'thetat1' w l t 'fiber 1', '' u 't':'thetat2' w l dt 2 t 'fiber 2'\n"
-          "  set ylabel 'Delta H / d'\n  plot s.'/observables.csv' u 't':'dH' w l notitle\n"
-          "  set ylabel 'Delta Z / d'\n  plot s.'/observables.csv' u 't':'dZ' w l notitle\n"
-          "  unset multiplot\n}\n");
+          "  set output s.'/observables.png'\n  set multiplot layout 1,3 title s.' (%s)'\n"
+          "  set title 'θ̃'\n  set ylabel 'θ̃ / °'\n"
+          "  plot s.'/observables.csv' u 't':'thetat1' w l lw 4 lc rgb '#9ecae1' t 'fiber 1', '' u 't':'thetat2' w l dt 2 lw 1.5 lc rgb '#08519c' t 'fiber 2'\n"
+          "  set title 'ΔH'\n  set ylabel 'ΔH / d'\n  plot s.'/observables.csv' u 't':'dH' w l lw 1.5 notitle\n"
+          "  set title 'ΔZ'\n  set ylabel 'ΔZ / d'\n"
+          "  set yrange [*<-0.5:0.5<*]  # at least ±0.5 d: S1's ΔZ = 0 by symmetry is not blown up to round-off\n"
+          "  plot s.'/observables.csv' u 't':'dZ' w l lw 1.5 notitle\n"
+          "  set autoscale y\n  unset multiplot\n}\n",
+          model);
   if (fclose(g) != 0) return -1;
-  char cmd[8192];
-  snprintf(cmd, sizeof cmd, "cd '%s' && gnuplot figures.gp", dir);
-  return system(cmd) == 0 ? 0 : -1;
+  return run_gnuplot(dir, "figures.gp", 0);
+}
+
+/* S2 is where our runs and the paper differ most: say so, with the number, and where it is discussed. */
+static void s2_note(const char *outdir) {
+  char csv[4200];
+  snprintf(csv, sizeof csv, "%s/S2/observables.csv", outdir);
+  size_t n, nt;
+  double *z = csv_column(csv, "dZ", &n), *t = csv_column(csv, "t", &nt);
+  if (z != NULL && t != NULL && n == nt) {
+    size_t k = 0;
+    for (size_t i = 1; i < n; i++)
+      if (fabs(z[i]) > fabs(z[k])) k = i;
+    printf("S2: max |ΔZ| = %.2f d at t = %.0f τ, where the paper shows about 3 d near 600 τ: "
+           "docs/paper/reproduction.md (section S2) discusses the difference\n",
+           fabs(z[k]), t[k]);
+  }
+  free(z);
+  free(t);
 }
 
 int cmd_demo(int argc, char **argv) {
@@ -140,6 +307,7 @@ int cmd_demo(int argc, char **argv) {
   printf("hydrofiber %s demo: scenes S1-S4, mobility %s, t_end %s tau\n", hf_version_string(), mobility, t_end);
   printf("%-5s %-16s %-14s %s\n", "scene", "fall 250 d (tau)", "wall time (s)", "outputs");
   int status = 0;
+  char model[160] = "";
   for (int s = 0; s < 4; s++) {
     hf_scene *sc = NULL;
     const char *msg;
@@ -153,6 +321,7 @@ int cmd_demo(int argc, char **argv) {
       hf_scene_destroy(&sc);
       return 2;
     }
+    if (s == 0) describe(sc, model, sizeof model);
     cli_progress prog;
     cli_progress_init(&prog, names[s]);
     const double ws = wall();
@@ -174,8 +343,9 @@ int cmd_demo(int argc, char **argv) {
     fflush(stdout);
     hf_scene_destroy(&sc);
   }
+  s2_note(outdir);
   if (have_gnuplot()) {
-    if (plot(outdir) == 0)
+    if (plot(outdir, model) == 0)
       printf("figures: %s/thetat.png %s/dH.png %s/dZ.png %s/S?/observables.png\n", outdir, outdir, outdir, outdir);
     else {
       fprintf(stderr, "hydrofiber demo: gnuplot failed; the CSVs are in %s\n", outdir);
