@@ -484,12 +484,100 @@ static void test_pairs_csv(void **state) {
   rmdir(dir);
 }
 
+/* A resumed run continues pairs.csv where its checkpoint was: byte-identical
+ * to the uninterrupted run's (rows after the checkpoint are cut and rewritten). */
+static void test_pairs_resume(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hf_test_pairs_resume_XXXXXX";
+  assert_non_null(mkdtemp(dir));
+  hf_scene *sc;
+  assert_int_equal(hf_scene_create(&sc), HF_OK);
+  assert_int_equal(hf_scene_parse_string(sc, three, "three"), HF_OK);
+  assert_int_equal(hf_scene_set(sc, "t_end", "6"), HF_OK);
+  assert_int_equal(hf_scene_set(sc, "dt_out", "0.5"), HF_OK);
+  assert_int_equal(hf_scene_set(sc, "checkpoint_every", "2"), HF_OK);
+  double tf;
+  int stop;
+  assert_int_equal(hf_scene_run(sc, dir, NULL, NULL, &tf, &stop), HF_OK);
+  char path[4200];
+  snprintf(path, sizeof path, "%s/pairs.csv", dir);
+  char *full = slurp(path);
+  /* the last checkpoint is at t = 6 (the end): resume from an earlier one by
+   * running to t = 4.2 first (checkpoint at 4), then resuming to 6 */
+  assert_int_equal(hf_scene_set(sc, "t_end", "4.2"), HF_OK);
+  assert_int_equal(hf_scene_run(sc, dir, NULL, NULL, &tf, &stop), HF_OK);
+  char *part = slurp(path);
+  assert_true(strlen(part) < strlen(full));
+  assert_int_equal(hf_scene_set(sc, "t_end", "6"), HF_OK);
+  assert_int_equal(hf_scene_resume(sc, dir, NULL, NULL, &tf, &stop), HF_OK);
+  char *resumed = slurp(path);
+  assert_string_equal(resumed, full);
+  free(full);
+  free(part);
+  free(resumed);
+  hf_scene_destroy(&sc);
+  static const char *const files[] = {"observables.csv", "run.txt", "final.scene", "trajectory.xyz", "pairs.csv", "checkpoint"};
+  for (size_t i = 0; i < 6; i++) {
+    snprintf(path, sizeof path, "%s/%s", dir, files[i]);
+    remove(path);
+  }
+  rmdir(dir);
+}
+
+/* Fibers of different materials in a run: ros34pw2 (implicit through the
+ * per-fiber Jacobian) and dopri5 at a tight tolerance reach the same positions. */
+static void test_materials_run(void **state) {
+  (void)state;
+  const char *text =
+      "radius = 0.5\nviscosity = 0.3183098861837907\nbead_weight = 0.25\nk = 14.544\nA = 0.91809\nl0 = 1.01\n"
+      "mobility = rp\nt_end = 20\n"
+      "fiber 4 0 0 0 110 0\nfiber 6 0 -4 0 70 20 A=4 k=60 bead_weight=0.1666666667\n";
+  double *x[2];
+  size_t steps[2], jac = 0;
+  for (int m = 0; m < 2; m++) {
+    hf_scene *sc;
+    hf_system *sys;
+    hf_mobility *mob;
+    hf_stepper *st;
+    assert_int_equal(hf_scene_create(&sc), HF_OK);
+    assert_int_equal(hf_scene_parse_string(sc, text, "run"), HF_OK);
+    if (m == 1) {
+      assert_int_equal(hf_scene_set(sc, "stepper", "dopri5"), HF_OK);
+      assert_int_equal(hf_scene_set(sc, "rtol", "1e-10"), HF_OK);
+      assert_int_equal(hf_scene_set(sc, "atol", "1e-12"), HF_OK);
+    }
+    assert_int_equal(hf_scene_build_system(sc, &sys), HF_OK);
+    assert_int_equal(hf_scene_build_mobility(sc, &mob), HF_OK);
+    assert_int_equal(hf_scene_build_stepper(sc, sys, mob, &st), HF_OK);
+    double t = 0.0;
+    assert_int_equal(hf_stepper_integrate(st, &t, 20.0, 20.0, NULL, NULL), HF_OK);
+    x[m] = malloc(30 * sizeof(double));
+    memcpy(x[m], hf_system_positions(sys), 30 * sizeof(double));
+    steps[m] = hf_stepper_num_steps(st);
+    if (m == 0) jac = hf_stepper_num_jacobian_evals(st);
+    hf_stepper_destroy(&st);
+    hf_mobility_destroy(&mob);
+    hf_system_destroy(&sys);
+    hf_scene_destroy(&sc);
+  }
+  double err = 0.0;
+  for (int i = 0; i < 30; i++) err = fmax(err, fabs(x[0][i] - x[1][i]));
+  print_message("two materials, 20 tau: ros34pw2 %zu steps (%zu Jacobians), dopri5 1e-10 %zu steps, max position difference %.3g\n",
+                steps[0], jac, steps[1], err);
+  assert_true(jac > 0);
+  assert_true(steps[0] < steps[1]);
+  assert_true(err < 1e-4);
+  free(x[0]);
+  free(x[1]);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_fd_two_materials),    cmocka_unit_test(test_per_fiber_forces),
       cmocka_unit_test(test_fene_message),        cmocka_unit_test(test_unset_params),
       cmocka_unit_test(test_scene_warnings),      cmocka_unit_test(test_scene_fiber_materials),
-      cmocka_unit_test(test_pairs_csv),
+      cmocka_unit_test(test_pairs_csv),           cmocka_unit_test(test_pairs_resume),
+      cmocka_unit_test(test_materials_run),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
