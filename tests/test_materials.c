@@ -331,6 +331,17 @@ static char *slurp(const char *path) {
   return s;
 }
 
+/* Remove a scene run's output folder (the files hf_scene_run writes). */
+static void remove_run_dir(const char *dir) {
+  static const char *const files[] = {"observables.csv", "run.txt", "final.scene", "trajectory.xyz", "pairs.csv", "checkpoint"};
+  char path[4200];
+  for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) {
+    snprintf(path, sizeof path, "%s/%s", dir, files[i]);
+    remove(path);
+  }
+  rmdir(dir);
+}
+
 static const char three[] =
     "radius = 0.5\nviscosity = 0.3183098861837907\nbead_weight = 0.25\nk = 14.544\nA = 0.91809\nl0 = 1.01\n"
     "mobility = rp\nt_end = 4\ndt_out = 1\ntrajectory = 1\n"
@@ -476,12 +487,7 @@ static void test_pairs_csv(void **state) {
   assert_non_null(strstr(run, "\nstop_reason = stop_dend\n"));
   free(run);
   hf_scene_destroy(&sc);
-  static const char *const files[] = {"observables.csv", "run.txt", "final.scene", "trajectory.xyz", "pairs.csv"};
-  for (size_t i = 0; i < 5; i++) {
-    snprintf(path, sizeof path, "%s/%s", dir, files[i]);
-    remove(path);
-  }
-  rmdir(dir);
+  remove_run_dir(dir);
 }
 
 /* A resumed run continues pairs.csv where its checkpoint was: byte-identical
@@ -516,12 +522,7 @@ static void test_pairs_resume(void **state) {
   free(part);
   free(resumed);
   hf_scene_destroy(&sc);
-  static const char *const files[] = {"observables.csv", "run.txt", "final.scene", "trajectory.xyz", "pairs.csv", "checkpoint"};
-  for (size_t i = 0; i < 6; i++) {
-    snprintf(path, sizeof path, "%s/%s", dir, files[i]);
-    remove(path);
-  }
-  rmdir(dir);
+  remove_run_dir(dir);
 }
 
 /* Fibers of different materials in a run: ros34pw2 (implicit through the
