@@ -105,6 +105,8 @@ HF_API int hf_scene_build_stepper(hf_scene *sc, hf_system *sys, hf_mobility *mob
 /**
  * @brief Run the scene and write its outputs into directory @p outdir
  * (created if missing): observables.csv (every dt_out and at the stop),
+ * pairs.csv (the same rows for every pair of fibers the key `pairs` selects;
+ * not written when it selects none),
  * run.txt (resolved parameters, library version, models, tolerances,
  * statistics), final.scene (a scene file that continues the run), with
  * key trajectory = 1 also trajectory.xyz (extended XYZ), and with key
