@@ -485,8 +485,44 @@ static void test_pairs_csv(void **state) {
   snprintf(want, sizeof want, "\nstop_pair = %zu %zu\n", bi + 1, bj + 1);
   assert_non_null(strstr(run, want));
   assert_non_null(strstr(run, "\nstop_reason = stop_dend\n"));
+  assert_non_null(strstr(run, "\nfiber2_material = A=3\nfiber3_material = bead_weight=0.2\n"));
   free(run);
   hf_scene_destroy(&sc);
+  remove_run_dir(dir);
+}
+
+/* The default selection: all pairs up to 16 fibers, none above (pairs = all still writes them). */
+static void test_pairs_default(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hf_test_pairs_many_XXXXXX", path[4200];
+  assert_non_null(mkdtemp(dir));
+  snprintf(path, sizeof path, "%s/pairs.csv", dir);
+  for (size_t nf = 16; nf <= 17; nf++)
+    for (int all = 0; all < 2; all++) {
+      hf_scene *sc;
+      assert_int_equal(hf_scene_create(&sc), HF_OK);
+      assert_int_equal(hf_scene_parse_string(sc, "mobility = rp\nt_end = 0\n", "many"), HF_OK);
+      for (size_t f = 0; f < nf; f++) {
+        char line[64];
+        snprintf(line, sizeof line, "fiber 2 %zu 0 0 90 0\n", 3 * f);
+        assert_int_equal(hf_scene_parse_string(sc, line, "many"), HF_OK);
+      }
+      if (all) assert_int_equal(hf_scene_set(sc, "pairs", "all"), HF_OK);
+      remove(path);
+      double tf;
+      int stop;
+      assert_int_equal(hf_scene_run(sc, dir, NULL, NULL, &tf, &stop), HF_OK);
+      char *csv = slurp(path);
+      if (nf == 17 && !all) {
+        assert_null(csv);
+      } else {
+        size_t lines = 0;
+        for (const char *q = csv; *q; q++) lines += *q == '\n';
+        assert_int_equal(lines, 1 + nf * (nf - 1) / 2); /* header and one row per pair at t = 0 */
+        free(csv);
+      }
+      hf_scene_destroy(&sc);
+    }
   remove_run_dir(dir);
 }
 
@@ -578,7 +614,7 @@ int main(void) {
       cmocka_unit_test(test_fene_message),        cmocka_unit_test(test_unset_params),
       cmocka_unit_test(test_scene_warnings),      cmocka_unit_test(test_scene_fiber_materials),
       cmocka_unit_test(test_pairs_csv),           cmocka_unit_test(test_pairs_resume),
-      cmocka_unit_test(test_materials_run),
+      cmocka_unit_test(test_materials_run),       cmocka_unit_test(test_pairs_default),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

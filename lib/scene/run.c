@@ -448,6 +448,12 @@ integrate:
       fprintf(info, "multipole_order = %d\nlubrication_on = %d\nlubrication_cutoff_radii = %.6g\n",
               hf_mobility_order(mob), hf_mobility_lubrication(mob), hf_mobility_lubrication_cutoff(mob));
     fprintf(info, "fibers = %zu\nbeads = %zu\n", hf_system_num_fibers(sys), hf_system_num_beads(sys));
+    for (size_t k = 0; k < sc->nfib; k++) /* fibers of their own material (from 1) */
+      if (sc->fib[k].mat_set) {
+        char fields[512];
+        hf__scene_fiber_fields(&sc->fib[k], fields, sizeof fields);
+        fprintf(info, "fiber%zu_material =%s\n", k + 1, fields);
+      }
     fprintf(info, "status = %d (%s)\nstop_reason = %s\nt_final = %.17g\n", rc, hf_strerror(rc),
             reasons[r >= 0 && r <= 4 ? r : 0], t);
     if (sc->stop_pair[0] != SIZE_MAX) fprintf(info, "stop_pair = %zu %zu\n", sc->stop_pair[0] + 1, sc->stop_pair[1] + 1);
