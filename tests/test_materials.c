@@ -169,6 +169,10 @@ static void test_unset_params(void **state) {
   assert_int_equal(hf_system_forces(sys, 0.0, NULL, f), HF_EINVAL);
   hf_system_last_error(sys, &msg);
   assert_non_null(strstr(msg, "bead radius"));
+  double J[144];
+  assert_int_equal(hf_system_force_jacobian(sys, NULL, J), HF_EINVAL);
+  hf_system_last_error(sys, &msg);
+  assert_non_null(strstr(msg, "bead radius"));
   assert_int_equal(hf_system_set_radius(sys, 0.5), HF_OK);
   assert_int_equal(hf_system_forces(sys, 0.0, NULL, f), HF_OK);
   assert_int_equal(hf_stepper_create(&st, "dopri5", sys, mob), HF_EINVAL);
@@ -485,6 +489,7 @@ static void test_pairs_csv(void **state) {
   snprintf(want, sizeof want, "\nstop_pair = %zu %zu\n", bi + 1, bj + 1);
   assert_non_null(strstr(run, want));
   assert_non_null(strstr(run, "\nstop_reason = stop_dend\n"));
+  assert_null(strstr(run, "warning = ")); /* the scene gives every paper value */
   assert_non_null(strstr(run, "\nfiber2_material = A=3\nfiber3_material = bead_weight=0.2\n"));
   free(run);
   hf_scene_destroy(&sc);

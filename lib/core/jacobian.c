@@ -231,6 +231,7 @@ int hf__system_jacobian_at(hf_system *sys, const double *x, const double *v, dou
   const size_t n3 = 3 * sys->nbeads;
   if (n3 == 0) return HF_OK;
   if (!hf__all_finite(x, n3)) return hf__fail(&sys->err, HF_EDOMAIN, "positions are not finite");
+  if (sys->unset && hf__system_uses_radius(sys) && hf__system_check_params(sys, 0) != HF_OK) return HF_EINVAL;
   if (J != NULL) memset(J, 0, n3 * n3 * sizeof *J);
   if (Jv != NULL) memset(Jv, 0, n3 * sizeof *Jv);
   for (size_t i = 0; i < sys->npot; i++) {

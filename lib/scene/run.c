@@ -456,6 +456,10 @@ integrate:
       }
     fprintf(info, "status = %d (%s)\nstop_reason = %s\nt_final = %.17g\n", rc, hf_strerror(rc),
             reasons[r >= 0 && r <= 4 ? r : 0], t);
+    for (size_t i = 0; i < hf_scene_num_warnings(sc); i++) { /* the paper's values the scene left out */
+      char w[256];
+      if (hf_scene_warning(sc, i, w, sizeof w) == HF_OK) fprintf(info, "warning = %s\n", w);
+    }
     if (sc->stop_pair[0] != SIZE_MAX) fprintf(info, "stop_pair = %zu %zu\n", sc->stop_pair[0] + 1, sc->stop_pair[1] + 1);
     if (rc != HF_OK) fprintf(info, "message = %s\n", sc->err.msg);
     size_t gi, gj;
