@@ -240,11 +240,11 @@ static int plot(const char *dir, const char *model) {
           model);
   pair_plot(g, dir, "dZ");
   fprintf(g,
-          "set terminal pngcairo size 1400,480 noenhanced font ',11'\nset key outside bottom center horizontal\n"
+          "set terminal pngcairo size 1400,480 noenhanced font ',11'\n"
           "do for [s in 'S1 S2 S3 S4'] {\n"
           "  set output s.'/observables.png'\n  set multiplot layout 1,3 title s.' (%s)'\n"
-          "  set title 'θ̃'\n  set ylabel 'θ̃ / °'\n"
-          "  plot s.'/observables.csv' u 't':'thetat1' w l lw 4 lc rgb '#9ecae1' t 'fiber 1', '' u 't':'thetat2' w l dt 2 lw 1.5 lc rgb '#08519c' t 'fiber 2'\n"
+          "  set title 'θ̃ (wide: fiber 1, dashed: fiber 2)'\n  set ylabel 'θ̃ / °'\n"
+          "  plot s.'/observables.csv' u 't':'thetat1' w l lw 4 lc rgb '#9ecae1' notitle, '' u 't':'thetat2' w l dt 2 lw 1.5 lc rgb '#08519c' notitle\n"
           "  set title 'ΔH'\n  set ylabel 'ΔH / d'\n  plot s.'/observables.csv' u 't':'dH' w l lw 1.5 notitle\n"
           "  set title 'ΔZ'\n  set ylabel 'ΔZ / d'\n"
           "  set yrange [*<-0.5:0.5<*]  # at least ±0.5 d: S1's ΔZ = 0 by symmetry is not blown up to round-off\n"
