@@ -25,15 +25,21 @@ typedef struct hf__scene_params {
   char pairs[HF__PAIRS_LEN]; /* pairs of pairs.csv: auto, all, none or "i-j,..." (from 1) */
 } hf__scene_params;
 
+/* The material keys a fiber line may give for that fiber alone. */
+typedef struct hf__fiber_material {
+  double k, A, l0, delta, bead_weight;
+  char stretching[HF__NAME_LEN];
+} hf__fiber_material;
+
 typedef struct hf__fiber_spec {
   size_t nbeads;
   int explicit_beads;   /* 1: x holds the centres; 0: straight fiber from c, theta, phi */
   double c[3], theta_deg, phi_deg;
   double *x;
   /* the fiber's own material: key=value fields of its line (bits by key-table
-   * index; the values are in mat, the other fields of mat unused) */
+   * index of the keys given; the others are the scene's) */
   unsigned mat_set;
-  hf__scene_params mat;
+  hf__fiber_material mat;
 } hf__fiber_spec;
 
 struct hf_scene {

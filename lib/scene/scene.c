@@ -303,23 +303,48 @@ double hf__scene_delta(const hf_scene *sc) {
   return sc->p.delta > 0.0 ? sc->p.delta : sc->p.l0 - 2.0 * sc->p.radius;
 }
 
+/* Copy the material fields between a fiber's material and full parameters. */
+static void material_to_params(const hf__fiber_material *m, hf__scene_params *p) {
+  p->k = m->k;
+  p->A = m->A;
+  p->l0 = m->l0;
+  p->delta = m->delta;
+  p->bead_weight = m->bead_weight;
+  memcpy(p->stretching, m->stretching, sizeof p->stretching);
+}
+static void params_to_material(const hf__scene_params *p, hf__fiber_material *m) {
+  m->k = p->k;
+  m->A = p->A;
+  m->l0 = p->l0;
+  m->delta = p->delta;
+  m->bead_weight = p->bead_weight;
+  memcpy(m->stretching, p->stretching, sizeof m->stretching);
+}
+
+/* The parameters fiber f runs with: the scene's, with the keys its line gives. */
+static void fiber_params(const hf_scene *sc, const hf__fiber_spec *f, hf__scene_params *q) {
+  *q = sc->p;
+  hf__scene_params own = sc->p;
+  material_to_params(&f->mat, &own);
+  for (size_t i = 0; i < NKEYS; i++)
+    if (f->mat_set & (1u << i)) memcpy((char *)q + keys[i].offset, (const char *)&own + keys[i].offset,
+                                       keys[i].type == K_NAME ? (size_t)HF__NAME_LEN : sizeof(double));
+}
+
 void hf__scene_fiber_fields(const hf__fiber_spec *f, char *buf, size_t len) {
   size_t off = 0;
   buf[0] = '\0';
+  hf__scene_params own;
+  memset(&own, 0, sizeof own);
+  material_to_params(&f->mat, &own);
   for (size_t i = 0; i < NKEYS; i++) {
     if (!(f->mat_set & (1u << i))) continue;
     char v[64];
-    format_key(&f->mat, &keys[i], v, sizeof v);
+    format_key(&own, &keys[i], v, sizeof v);
     const int n = snprintf(buf + off, len - off, " %s=%s", keys[i].name, v);
     if (n < 0 || (size_t)n >= len - off) return;
     off += (size_t)n;
   }
-}
-
-/* Value of material key `name` for fiber f: its own, or the scene's. */
-static const hf__scene_params *material_of(const hf_scene *sc, const hf__fiber_spec *f, const char *name) {
-  const key_info *k = find_key(name);
-  return (f->mat_set & (1u << (k - keys))) ? &f->mat : &sc->p;
 }
 
 size_t hf_scene_num_warnings(const hf_scene *sc) {
@@ -557,13 +582,15 @@ int hf_scene_parse_string(hf_scene *sc, const char *text, const char *name) {
         if (!parse_real(tok[i + 1], &v[i])) FAIL(HF_EPARSE, "'%s' is not a finite number", tok[i + 1]);
       if (v[0] < 1 || v[0] > HF_MAX_FIBER_BEADS || v[0] != floor(v[0]))
         FAIL(HF_EPARSE, "bead count must be an integer in 1..%d, got %s", HF_MAX_FIBER_BEADS, tok[1]);
-      hf__fiber_spec f = {(size_t)v[0], 0, {v[1], v[2], v[3]}, v[4], v[5], NULL, mat_set, mat};
+      hf__fiber_spec f = {(size_t)v[0], 0, {v[1], v[2], v[3]}, v[4], v[5], NULL, mat_set, {0, 0, 0, 0, 0, ""}};
+      params_to_material(&mat, &f.mat);
       if (push_fiber(&fib, &nfib, &cap, f) != HF_OK) FAIL(HF_ENOMEM, "out of memory");
     } else if (strcmp(tok[0], "beads") == 0) {
       double nb;
       if (nt != 2 || !parse_real(tok[1], &nb) || nb < 1 || nb > HF_MAX_FIBER_BEADS || nb != floor(nb))
         FAIL(HF_EPARSE, "expected 'beads N [key=value ...]' (N in 1..%d) followed by N lines 'x y z'", HF_MAX_FIBER_BEADS);
-      hf__fiber_spec f = {(size_t)nb, 1, {0, 0, 0}, 0, 0, NULL, mat_set, mat};
+      hf__fiber_spec f = {(size_t)nb, 1, {0, 0, 0}, 0, 0, NULL, mat_set, {0, 0, 0, 0, 0, ""}};
+      params_to_material(&mat, &f.mat);
       f.x = malloc(3 * f.nbeads * sizeof *f.x);
       if (f.x == NULL) FAIL(HF_ENOMEM, "out of memory");
       if (push_fiber(&fib, &nfib, &cap, f) != HF_OK) {
@@ -737,22 +764,16 @@ static int check_window(hf_scene *sc, const char *stretching, double delta, doub
                   delta, who);
 }
 
-/* Fiber f's window (keys it does not give: the scene's; delta = 0 follows its own l0). */
-static double fiber_window(const hf_scene *sc, const hf__fiber_spec *f) {
-  return window_of(material_of(sc, f, "delta"), material_of(sc, f, "l0")->l0, sc->p.radius);
-}
-
-/* The potentials of fiber fi from its own material (keys it does not give: the scene's). */
+/* The potentials of fiber fi from its own material (keys it does not give: the
+ * scene's; delta = 0 follows its own l0). */
 static int add_fiber_material(hf_scene *sc, hf_system *sys, size_t fi) {
-  const hf__fiber_spec *f = &sc->fib[fi];
-  const double k = material_of(sc, f, "k")->k, A = material_of(sc, f, "A")->A;
-  const double l0 = material_of(sc, f, "l0")->l0, w = material_of(sc, f, "bead_weight")->bead_weight;
-  const double g[3] = {0.0, 0.0, -w};
+  hf__scene_params q;
+  fiber_params(sc, &sc->fib[fi], &q);
+  const double g[3] = {0.0, 0.0, -q.bead_weight};
   int rc;
-  if ((rc = strcmp(material_of(sc, f, "stretching")->stretching, "fene") == 0
-                ? hf_system_add_fiber_fene(sys, fi, k, l0, fiber_window(sc, f))
-                : hf_system_add_fiber_harmonic(sys, fi, k, l0)) ||
-      (rc = hf_system_add_fiber_bending(sys, fi, A, l0)) || (rc = hf_system_add_fiber_constant_force(sys, fi, g)))
+  if ((rc = strcmp(q.stretching, "fene") == 0 ? hf_system_add_fiber_fene(sys, fi, q.k, q.l0, window_of(&q, q.l0, q.radius))
+                                              : hf_system_add_fiber_harmonic(sys, fi, q.k, q.l0)) ||
+      (rc = hf_system_add_fiber_bending(sys, fi, q.A, q.l0)) || (rc = hf_system_add_fiber_constant_force(sys, fi, g)))
     return rc;
   return HF_OK;
 }
@@ -769,10 +790,9 @@ int hf_scene_build_system(hf_scene *sc, hf_system **out) {
   int rc;
   if (!per_fiber && (rc = check_window(sc, p->stretching, delta, p->l0, 0)) != HF_OK) return rc;
   for (size_t i = 0; per_fiber && i < sc->nfib; i++) {
-    const hf__fiber_spec *f = &sc->fib[i];
-    if ((rc = check_window(sc, material_of(sc, f, "stretching")->stretching, fiber_window(sc, f),
-                           material_of(sc, f, "l0")->l0, i + 1)) != HF_OK)
-      return rc;
+    hf__scene_params q;
+    fiber_params(sc, &sc->fib[i], &q);
+    if ((rc = check_window(sc, q.stretching, window_of(&q, q.l0, q.radius), q.l0, i + 1)) != HF_OK) return rc;
   }
   hf_system *sys;
   /* the scene always gives radius and viscosity (the paper's, with a warning, if left out) */
@@ -785,9 +805,12 @@ int hf_scene_build_system(hf_scene *sc, hf_system **out) {
     const hf__fiber_spec *f = &sc->fib[i];
     if (f->explicit_beads)
       rc = hf_system_add_fiber(sys, f->nbeads, f->x);
-    else
+    else {
+      hf__scene_params q; /* placed with its own bond length */
+      fiber_params(sc, f, &q);
       rc = hf_system_add_straight_fiber(sys, f->c, f->theta_deg * HF_PI / 180.0, f->phi_deg * HF_PI / 180.0,
-                                        f->nbeads, material_of(sc, f, "l0")->l0);
+                                        f->nbeads, q.l0);
+    }
     if (rc) goto fail;
   }
   if (per_fiber) {
