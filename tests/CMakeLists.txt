@@ -27,6 +27,9 @@ hf_add_unit_test(observables test_observables.c)
 hf_add_unit_test(physics test_physics.c)
 hf_add_unit_test(scene test_scene.c)
 hf_add_unit_test(multipole test_multipole.c LABELS multipole)
+hf_add_unit_test(lubrication_cutoff test_lubrication_cutoff.c LABELS multipole)
+target_compile_definitions(test_lubrication_cutoff PRIVATE HF_CLI="$<TARGET_FILE:hydrofiber_cli>")
+add_dependencies(test_lubrication_cutoff hydrofiber_cli)
 
 # Multipole modules register their own tests (each file owns its list).
 include(${CMAKE_CURRENT_SOURCE_DIR}/jeffrey_onishi_tests.cmake OPTIONAL)

@@ -1,5 +1,5 @@
 /* Physics checks: Stokes settling of one bead, S1's mirror symmetry under RP,
- * a fiber's settling speed between the free-draining and rigid limits. */
+ * a straight rod's settling speed, free draining and exact under Rotne–Prager. */
 #include <string.h>
 
 #include "hydrofiber.h"
@@ -78,10 +78,14 @@ static void test_s1_mirror_symmetry_under_rp(void **state) {
   hf_system_destroy(&sys);
 }
 
-/* A horizontal straight rod of N beads under RP falls faster than one bead
- * (hydrodynamic cooperation) but slower than N beads' weight on one bead's drag;
- * with free draining it falls exactly at one bead's speed. */
-static void test_rod_settling_bounds(void **state) {
+/* A horizontal straight rod of N = 4 beads, bonds b = 1.01 (radius a = 0.5,
+ * viscosity 1/pi, weight w = 0.25 a bead): with free draining it falls at one bead's
+ * speed w/(6 pi eta a); under Rotne–Prager at the exact sum of the RPY tensor.
+ * Every pair is separated (k b > 2a) and perpendicular to gravity, where the RPY
+ * tensor's zz entry is (1 + 2a^2/(3 r^2))/(8 pi eta r); the bonds' forces are along
+ * the rod and move no bead vertically. So the mean vertical speed is
+ *   w [1/(6 pi eta a) + (1/N) sum_{k=1}^{N-1} 2 (N - k) (1 + 2a^2/(3 (k b)^2))/(8 pi eta k b)]. */
+static void test_rod_settling_speed_exact(void **state) {
   (void)state;
   const char *models[2] = {"free", "rp"};
   double speed[2];
@@ -95,21 +99,36 @@ static void test_rod_settling_bounds(void **state) {
     hf_mobility_create(&mob, models[m], 0.5, 1 / T_PI);
     double f[12], u[12];
     hf_system_forces(sys, 0, NULL, f);
-    hf_mobility_apply(mob, 4, hf_system_positions(sys), f, u);
+    const double *x = hf_system_positions(sys);
+    for (int i = 0; i < 4; i++) { /* the geometry and forces the exact sum assumes */
+      assert_close(x[3 * i + 1], 0.0, 1e-15);
+      assert_close(x[3 * i + 2], 0.0, 1e-15);
+      assert_close(f[3 * i + 2], -0.25, 1e-15);
+      if (i > 0) assert_close(x[3 * i] - x[3 * i - 3], 1.01, 1e-14);
+    }
+    hf_mobility_apply(mob, 4, x, f, u);
     speed[m] = -(u[2] + u[5] + u[8] + u[11]) / 4;
     hf_mobility_destroy(&mob);
     hf_system_destroy(&sys);
   }
-  const double one = 0.25 / (3 * T_PI * (1 / T_PI) * 1.0); /* m g/(3 pi eta d) = 1/12 */
+  const double N = 4, b = 1.01, a = 0.5, eta = 1 / T_PI, w = 0.25;
+  const double one = w / (6 * T_PI * eta * a); /* = 1/12 */
+  double pairs = 0.0;
+  for (int k = 1; k < N; k++) {
+    const double r = k * b;
+    pairs += 2 * (N - k) * (1 + 2 * a * a / (3 * r * r)) / (8 * T_PI * eta * r);
+  }
+  /* 0.158679531305852; the library agrees to 2e-16 relative */
+  const double exact = w * (1 / (6 * T_PI * eta * a) + pairs / N);
   assert_close(speed[0], one, 1e-14);
-  assert_true(speed[1] > 1.5 * one && speed[1] < 4 * one);
+  assert_close(speed[1], exact, 1e-12 * exact);
 }
 
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_lone_bead_falls_at_stokes_speed),
       cmocka_unit_test(test_s1_mirror_symmetry_under_rp),
-      cmocka_unit_test(test_rod_settling_bounds),
+      cmocka_unit_test(test_rod_settling_speed_exact),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

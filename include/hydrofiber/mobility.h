@@ -119,8 +119,22 @@ HF_API int hf_mobility_set_lubrication_tolerance(hf_mobility *m, double tol);
 /**
  * @brief Centre distance (in units of the radius a) beyond which no
  * lubrication correction is applied; 0 when the correction is off.
+ *
+ * It is as far out as the tolerance needs: the correction decays
+ * algebraically (about s^-4 at L = 1), so at L = 1 and the default 1e-6 it
+ * lies beyond s = 40. A tolerance that cannot be met within s = 4000 is
+ * refused (HF_EINVAL) by the setter that asked for it.
  */
 HF_API double hf_mobility_lubrication_cutoff(const hf_mobility *m);
+
+/**
+ * @brief The tolerance the lubrication correction achieves: the largest
+ * correction scalar (Jeffrey–Onishi units) left out beyond the cut-off, or the
+ * accuracy of the tabulated multipole pair functions if larger. Never above
+ * the set tolerance; 0 when the correction is off or the evaluator is not
+ * "multipole".
+ */
+HF_API double hf_mobility_lubrication_achieved_tolerance(const hf_mobility *m);
 
 /** @brief Number of evaluations (apply or matrix) since creation. */
 HF_API size_t hf_mobility_num_evaluations(const hf_mobility *m);

@@ -34,10 +34,14 @@ extern const hf__mobility_ops hf__multipole_ops;
 
 /* The multipole evaluator's configuration (lib/mobility/multipole.c). */
 int hf__multipole_configure(hf_mobility *m, int L, int lubrication, double tol);
+/* Same, with the lubrication table limited to cheb_max Chebyshev nodes (<= 256; tests
+ * of the table's non-convergence, HF_ENUMERIC). */
+int hf__multipole_configure_nodes(hf_mobility *m, int L, int lubrication, double tol, int cheb_max);
 int hf__multipole_order(const hf_mobility *m);
 int hf__multipole_lubrication(const hf_mobility *m);
 double hf__multipole_tolerance(const hf_mobility *m);
 double hf__multipole_cutoff(const hf_mobility *m);
+double hf__multipole_achieved_tolerance(const hf_mobility *m);
 
 /* 3x3 RPY pair block for centre difference r (length units), written with
  * the given row stride into out; mu0 = 1/(6 pi eta a). */

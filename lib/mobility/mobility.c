@@ -144,3 +144,7 @@ int hf_mobility_set_lubrication_tolerance(hf_mobility *m, double tol) {
 double hf_mobility_lubrication_cutoff(const hf_mobility *m) {
   return (m && m->ops == &hf__multipole_ops) ? hf__multipole_cutoff(m) : 0.0;
 }
+
+double hf_mobility_lubrication_achieved_tolerance(const hf_mobility *m) {
+  return (m && m->ops == &hf__multipole_ops) ? hf__multipole_achieved_tolerance(m) : 0.0;
+}

@@ -3,14 +3,18 @@
  * Without lubrication: the Galerkin multipole mobility M_L (lib/multipole).
  * With lubrication (Cichocki et al. 1994; superposition in friction space):
  *   Z = M_L^-1 + sum_pairs w(s) [Z2_exact(s) - Z2_L(s)],   M = Z^-1,
- * evaluated without forming M_L^-1 as (I + M_L Delta) M = M_L (multipole.md 6.1).
- * Z2_exact comes from the exact Jeffrey–Onishi pair functions; Z2_L is the same
- * pair computed by the multipole code at the same L, tabulated once per handle by
- * a Chebyshev interpolant in s. Continuity: pairs beyond s_t, the distance past
- * which every scalar of the correction stays below the tolerance, are skipped,
- * and the correction is tapered to zero by a C2 step over [s_t, s_t + 0.5]; the
- * correction is thus continuous in distance (no jump), and the taper changes it
- * only where it is below the tolerance anyway. Units: internally a = 1, mu = 1. */
+ * evaluated without forming M_L^-1 as (I + M_L Delta) M = M_L (docs/multipole.md,
+ * "Lubrication"). Z2_exact comes from the exact Jeffrey–Onishi pair functions; Z2_L is
+ * the same pair computed by the multipole code at the same L, tabulated once per
+ * handle by a Chebyshev interpolant (in s up to s = 20.5, in 1/s beyond, where the
+ * functions are series in 1/s; a table that does not reach its accuracy is an error). Cut-off: s_t is the distance past which every scalar
+ * of the correction stays below the tolerance. The correction decays algebraically
+ * (~s^-4 at L = 1), so s_t is searched outward on a geometric grid from s = 20 until
+ * the correction has stayed below the tolerance over a factor FAR_QUIET in s, and
+ * inward from s = 20 when it is already below there. Pairs beyond s_t + 0.5 are
+ * skipped and the correction is tapered to zero by a C2 step over [s_t, s_t + 0.5]:
+ * continuous in distance, changed only where it is below the tolerance anyway.
+ * Units: internally a = 1, mu = 1. */
 #include <cblas.h>
 #include <lapacke.h>
 #include <math.h>
@@ -22,8 +26,12 @@
 #include "internal/multipole.h"
 
 #define TAPER_WIDTH 0.5
-#define S_SCAN_MAX 20.0
+#define S_SCAN_MAX 20.0   /* inward scan start; the table is in s up to S_SCAN_MAX + TAPER_WIDTH */
+#define S_FAR_RATIO 1.02  /* outward scan: geometric grid */
+#define S_FAR_LIMIT 4000.0 /* a correction still above tol beyond this is refused */
+#define FAR_QUIET 2.0     /* the correction must stay below tol over [s, FAR_QUIET s] */
 #define CHEB_MAX 256
+#define CHEB_GOAL 1e-12   /* table accuracy, relative to max(1, |value|) */
 
 _Static_assert(HF_MULTIPOLE_MAX_ORDER <= HF__MP_LMAX, "public order limit exceeds the core's");
 
@@ -32,6 +40,8 @@ typedef struct mp_impl {
   int L, lubrication;
   double tol;
   double s_taper, s_max; /* correction: full below s_taper, zero beyond s_max */
+  double achieved;       /* largest correction scalar left out, or the table's error */
+  int inverse;           /* table variable: 0 s, 1 1/s */
   int ncheb;
   double cheb[HF__JO_NFUNC][CHEB_MAX]; /* Z2_L scalars on [2, s_max] */
   /* work buffers, grown with n */
@@ -45,7 +55,20 @@ typedef struct mp_impl {
 
 /* ---- Chebyshev table of the order-L pair scalars ---- */
 
-static double cheb_x(const mp_impl *p, double s) { return (2.0 * s - (2.0 + p->s_max)) / (p->s_max - 2.0); }
+/* The table's variable u (s or 1/s) at s, and its ends u(2), u(s_max). */
+static double cheb_u(const mp_impl *p, double s) { return p->inverse ? 1.0 / s : s; }
+
+static double cheb_x(const mp_impl *p, double s) {
+  const double ua = cheb_u(p, 2.0), ub = cheb_u(p, p->s_max);
+  return (2.0 * cheb_u(p, s) - (ua + ub)) / (ub - ua);
+}
+
+/* The s of table coordinate x in [-1, 1]. */
+static double cheb_s(const mp_impl *p, double x) {
+  const double ua = cheb_u(p, 2.0), ub = cheb_u(p, p->s_max);
+  const double u = 0.5 * ((ub - ua) * x + (ua + ub));
+  return p->inverse ? 1.0 / u : u;
+}
 
 static void cheb_eval(const mp_impl *p, double s, double out[HF__JO_NFUNC]) {
   const double x = cheb_x(p, s);
@@ -66,7 +89,7 @@ static int cheb_fit(mp_impl *p, int n) {
   if (vals == NULL) return HF_ENOMEM;
   for (int k = 0; k < n; k++) {
     const double x = cos(HF_PI * (k + 0.5) / n);
-    const double s = 0.5 * ((p->s_max - 2.0) * x + (2.0 + p->s_max));
+    const double s = cheb_s(p, x);
     int rc = hf__mp_pair_resistance(p->mp, s, vals + (size_t)k * HF__JO_NFUNC);
     if (rc != HF_OK) {
       free(vals);
@@ -96,36 +119,102 @@ static int correction_size(mp_impl *p, double s, double *size) {
   return HF_OK;
 }
 
-/* Choose the cut-off from the tolerance, then tabulate Z2_L on [2, s_max]. */
-static int prepare_lubrication(mp_impl *p, hf__error *err) {
-  /* scan inward from S_SCAN_MAX: s_t is where the correction first exceeds tol */
-  double s_t = 2.0;
-  for (double s = S_SCAN_MAX; s > 2.0; s -= 0.05) {
+/* Outward scan from S_SCAN_MAX on a geometric grid. On return *s_last is the last
+ * grid point where the correction exceeds tol (0 if none), *left the largest
+ * correction seen past it (over a factor FAR_QUIET in s). HF_EINVAL when the
+ * correction still exceeds tol beyond S_FAR_LIMIT: the tolerance cannot be met. */
+static int scan_outward(mp_impl *p, double *s_last, double *left, hf__error *err) {
+  double quiet_from = 0.0, worst_quiet = 0.0;
+  *s_last = 0.0;
+  for (double s = S_SCAN_MAX;; s *= S_FAR_RATIO) {
     double size;
     int rc = correction_size(p, s, &size);
     if (rc != HF_OK) return hf__fail(err, rc, "lubrication table at s = %g: %s", s, hf__mp_message(p->mp));
     if (size > p->tol) {
-      s_t = fmin(s + 0.05, S_SCAN_MAX);
-      break;
+      if (s > S_FAR_LIMIT)
+        return hf__fail(err, HF_EINVAL,
+                        "lubrication tolerance %g cannot be met at multipole order %d: the correction is still "
+                        "%.3g at s = %g radii (raise the tolerance or the order)",
+                        p->tol, p->L, size, s);
+      *s_last = s;
+      quiet_from = worst_quiet = 0.0;
+      continue;
+    }
+    if (quiet_from == 0.0) quiet_from = s;
+    worst_quiet = fmax(worst_quiet, size);
+    if (s >= FAR_QUIET * quiet_from) {
+      *left = worst_quiet;
+      return HF_OK;
+    }
+  }
+}
+
+/* Fit the table on [2, s_max], doubling the nodes until midpoints agree to CHEB_GOAL;
+ * HF_ENUMERIC when cheb_max nodes do not reach it. *err_fit: the midpoint error. */
+static int tabulate(mp_impl *p, int cheb_max, double *err_fit, hf__error *err) {
+  double worst = INFINITY;
+  for (int n = 32; n <= cheb_max; n *= 2) {
+    int rc = cheb_fit(p, n);
+    if (rc != HF_OK) return hf__fail(err, rc, "lubrication table: %s", hf__mp_message(p->mp));
+    worst = 0.0;
+    for (int k = 0; k < 7; k++) {
+      const double s = cheb_s(p, -1.0 + 2.0 * (k + 0.37) / 7.0);
+      double direct[HF__JO_NFUNC], fit[HF__JO_NFUNC];
+      if ((rc = hf__mp_pair_resistance(p->mp, s, direct)) != HF_OK)
+        return hf__fail(err, rc, "lubrication table at s = %g: %s", s, hf__mp_message(p->mp));
+      cheb_eval(p, s, fit);
+      for (int f = 0; f < HF__JO_NFUNC; f++) worst = fmax(worst, fabs(direct[f] - fit[f]) / fmax(1.0, fabs(direct[f])));
+    }
+    if (worst < CHEB_GOAL) {
+      *err_fit = worst;
+      return HF_OK;
+    }
+  }
+  return hf__fail(err, HF_ENUMERIC,
+                  "lubrication table (order %d, s in [2, %g]) did not converge: error %.3g with %d Chebyshev nodes "
+                  "(goal %g)",
+                  p->L, p->s_max, worst, cheb_max, CHEB_GOAL);
+}
+
+/* Choose the cut-off from the tolerance, then tabulate Z2_L on [2, s_max]. */
+static int prepare_lubrication(mp_impl *p, int cheb_max, hf__error *err) {
+  double s_last, left = 0.0;
+  int rc = scan_outward(p, &s_last, &left, err);
+  if (rc != HF_OK) return rc;
+  double s_t = 2.0;
+  if (s_last > 0.0) {
+    s_t = s_last * S_FAR_RATIO; /* the first grid point of the quiet run */
+  } else {
+    /* below tol from S_SCAN_MAX on: scan inward, s_t is where it first exceeds tol */
+    for (double s = S_SCAN_MAX; s > 2.0; s -= 0.05) {
+      double size;
+      if ((rc = correction_size(p, s, &size)) != HF_OK)
+        return hf__fail(err, rc, "lubrication table at s = %g: %s", s, hf__mp_message(p->mp));
+      if (size > p->tol) {
+        s_t = fmin(s + 0.05, S_SCAN_MAX);
+        break;
+      }
+      left = fmax(left, size);
     }
   }
   p->s_taper = s_t;
   p->s_max = s_t + TAPER_WIDTH;
-  /* tabulate, doubling the nodes until midpoints agree to 1e-12 of the scale */
-  for (int n = 32; n <= CHEB_MAX; n *= 2) {
-    int rc = cheb_fit(p, n);
-    if (rc != HF_OK) return hf__fail(err, rc, "lubrication table: %s", hf__mp_message(p->mp));
-    double worst = 0.0;
-    for (int k = 0; k < 7; k++) {
-      const double s = 2.0 + (p->s_max - 2.0) * (k + 0.37) / 7.0;
-      double direct[HF__JO_NFUNC], fit[HF__JO_NFUNC];
-      hf__mp_pair_resistance(p->mp, s, direct);
-      cheb_eval(p, s, fit);
-      for (int f = 0; f < HF__JO_NFUNC; f++) worst = fmax(worst, fabs(direct[f] - fit[f]) / fmax(1.0, fabs(direct[f])));
-    }
-    if (worst < 1e-12) return HF_OK;
+  /* the table in s as in 0.1.1 within [2, 20.5]; in 1/s beyond, or if s does not converge */
+  p->inverse = p->s_max > S_SCAN_MAX + TAPER_WIDTH;
+  double err_fit = 0.0;
+  rc = tabulate(p, cheb_max, &err_fit, err);
+  if (rc == HF_ENUMERIC && !p->inverse) {
+    p->inverse = 1;
+    rc = tabulate(p, cheb_max, &err_fit, err);
   }
-  return HF_OK; /* CHEB_MAX nodes: the best we have (documented accuracy ~1e-12) */
+  if (rc != HF_OK) return rc;
+  p->achieved = fmax(left, err_fit);
+  if (p->achieved > p->tol)
+    return hf__fail(err, HF_EINVAL,
+                    "lubrication tolerance %g cannot be met at multipole order %d: the tabulated pair functions "
+                    "are accurate to %.3g only",
+                    p->tol, p->L, err_fit);
+  return HF_OK;
 }
 
 /* C2 step weight of the correction at s. */
@@ -349,6 +438,13 @@ const hf__mobility_ops hf__multipole_ops = {"multipole", multipole_apply, multip
 
 /* (Re)build the evaluator for order L, lubrication flag and tolerance. */
 int hf__multipole_configure(hf_mobility *m, int L, int lubrication, double tol) {
+  return hf__multipole_configure_nodes(m, L, lubrication, tol, CHEB_MAX);
+}
+
+/* Same, with the lubrication table limited to cheb_max Chebyshev nodes (tests). */
+int hf__multipole_configure_nodes(hf_mobility *m, int L, int lubrication, double tol, int cheb_max) {
+  if (cheb_max < 1 || cheb_max > CHEB_MAX)
+    return hf__fail(&m->err, HF_EINVAL, "lubrication table: node limit must be in 1..%d (got %d)", CHEB_MAX, cheb_max);
   if (L < 1 || L > HF_MULTIPOLE_MAX_ORDER)
     return hf__fail(&m->err, HF_EINVAL, "multipole order must be in 1..%d (got %d)", HF_MULTIPOLE_MAX_ORDER, L);
   if (!(isfinite(tol) && tol > 0.0 && tol < 1.0))
@@ -363,7 +459,7 @@ int hf__multipole_configure(hf_mobility *m, int L, int lubrication, double tol) 
   p->L = L;
   p->lubrication = lubrication;
   p->tol = tol;
-  if (lubrication && (rc = prepare_lubrication(p, &m->err)) != HF_OK) {
+  if (lubrication && (rc = prepare_lubrication(p, cheb_max, &m->err)) != HF_OK) {
     multipole_destroy(p);
     return rc;
   }
@@ -378,4 +474,8 @@ double hf__multipole_tolerance(const hf_mobility *m) { return ((const mp_impl *)
 double hf__multipole_cutoff(const hf_mobility *m) {
   const mp_impl *p = m->impl;
   return p->lubrication ? p->s_max : 0.0;
+}
+double hf__multipole_achieved_tolerance(const hf_mobility *m) {
+  const mp_impl *p = m->impl;
+  return p->lubrication ? p->achieved : 0.0;
 }

@@ -371,6 +371,8 @@ integrate:
     if (hf_mobility_order(mob) > 0)
       fprintf(info, "multipole_order = %d\nlubrication_on = %d\nlubrication_cutoff_radii = %.6g\n",
               hf_mobility_order(mob), hf_mobility_lubrication(mob), hf_mobility_lubrication_cutoff(mob));
+    if (hf_mobility_lubrication(mob))
+      fprintf(info, "lubrication_achieved_tolerance = %.3g\n", hf_mobility_lubrication_achieved_tolerance(mob));
     fprintf(info, "fibers = %zu\nbeads = %zu\n", hf_system_num_fibers(sys), hf_system_num_beads(sys));
     fprintf(info, "status = %d (%s)\nstop_reason = %s\nt_final = %.17g\n", rc, hf_strerror(rc),
             reasons[r >= 0 && r <= 4 ? r : 0], t);
