@@ -48,6 +48,10 @@ set(HF_PUBLIC_HEADERS common.h system.h potential.h mobility.h stepper.h observa
 list(TRANSFORM HF_PUBLIC_HEADERS PREPEND ${PROJECT_SOURCE_DIR}/include/hydrofiber/)
 add_test(NAME api_doc COMMAND sh -c "awk -f '${PROJECT_SOURCE_DIR}/docs/gen_api.awk' \"$@\" > api.md.new && cmp api.md.new '${PROJECT_SOURCE_DIR}/docs/api.md' || { echo 'docs/api.md is stale: regenerate it with awk -f docs/gen_api.awk include/hydrofiber/{common,system,potential,mobility,stepper,observables,scene}.h > docs/api.md'; exit 1; }" sh ${HF_PUBLIC_HEADERS})
 set_tests_properties(api_doc PROPERTIES LABELS "docs")
+# the shipped documentation is self-contained: no pointer to unpublished notes, every
+# named *.md (and numbered section) exists
+add_test(NAME doc_links COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_doc_links.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(doc_links PROPERTIES LABELS "docs")
 
 # An installed library used from outside: find_package and pkg-config, shared and static.
 # (Not in sanitizer builds: an outside program would need the sanitizer runtime too.)

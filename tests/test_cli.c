@@ -84,7 +84,7 @@ static void test_mobility_multipole(void **state) {
   assert_close(g[3 * 6 + 3], 1.0 / (8 * T_PI * 3 * 8), 1e-15);
   assert_close(g[3], 0.0, 1e-17);
   /* two beads at s = 2.01 (radius 1) with lubrication: the exact x11a, x12a of the
-   * corrected multipole-checks C1 row (0.7836863, 0.7649675) */
+   * corrected reference row C1 of docs/reference-values.md (0.7836863, 0.7649675) */
   assert_int_equal(run("printf '0 0 0\\n0 0 2.01\\n' | " HF_CLI " mobility --model multipole --order 3 --lubrication on --radius 1 --viscosity 1", out, sizeof out), 0);
   double m[36];
   e = out;

@@ -1,6 +1,6 @@
 /* Tests of the Galerkin multipole mobility (lib/multipole/galerkin*.c) against
  * independent references: exact single-sphere results, the tables of
- * multipole-checks.md (C1, C5, C6, C8), the Rotne-Prager-Yamakawa far forms,
+ * docs/reference-values.md (C1, C5, C6, C8), the Rotne-Prager-Yamakawa far forms,
  * a brute-force 2-D surface quadrature with finite-difference Lamb fields, and
  * structural invariants (symmetry, positivity, rotation/translation covariance). */
 #include <stdarg.h>

@@ -1,10 +1,10 @@
 /* Tests of the equal-sphere two-body functions (lib/multipole/jeffrey_onishi*.c).
  * Every reference here is independent of the library's evaluation path:
- *  - published coefficients and far-field terms (multipole-checks.md C9),
+ *  - published coefficients and far-field terms (docs/reference-values.md C9),
  *  - the exact bispherical solutions, re-implemented below from the formulas of
  *    Stimson & Jeffery (1926), Maude (1961)/Brenner (1961) and Jeffery (1915),
- *  - tabulated values of multipole-checks.md (C1 exact rows with the near-contact corrections,
- *    C2 Wilson, C3, C4), and the near-contact asymptotics of multipole.md 7.4,
+ *  - tabulated values of docs/reference-values.md (C1 exact rows with the near-contact corrections,
+ *    C2 Wilson, C3, C4), and the near-contact asymptotics of Jeffrey & Onishi (1984),
  *  - a generic Gauss-Jordan inversion of the 12x12 friction. */
 #include <math.h>
 #include <setjmp.h>
@@ -106,7 +106,7 @@ static void test_far_field(void **state)
 {
   (void)state;
   int ok = 1;
-  /* leading terms quoted in multipole.md 7.2 / checks C9, at s = 100 (error ~ next term) */
+  /* leading terms of Jeffrey & Onishi (1984), C9 of docs/reference-values.md, at s = 100 (error ~ next term) */
   double s = 100.0, r[NF];
   assert_int_equal(hf__jo_resistance(s, r), HF_OK);
   ok &= close_to(r[HF__JO_X11A], 1 + 9 / (4 * s * s) + 93 / (16 * pow(s, 4)), 2 * 1197 / (64 * pow(s, 6)), 0, "X11A far", s);
@@ -171,7 +171,7 @@ static void test_bispherical(void **state)
   assert_true(ok);
 }
 
-/* ---------- near-contact asymptotics, multipole.md 7.4 ---------- */
+/* ---------- near-contact asymptotics (Jeffrey & Onishi 1984) ---------- */
 static void test_near_contact_asymptotics(void **state)
 {
   (void)state;
@@ -295,7 +295,7 @@ static void test_physical_c4(void **state)
     assert_int_equal(hf__jo_mobility(s, m), HF_OK);
     ok &= close_to(m[HF__JO_X11A] + m[HF__JO_X12A], xa[i], 1.01e-6, 0, "x11a+x12a", s);
   }
-  /* two independent evaluations agree on these (multipole.md 7.3 accuracy note) */
+  /* two independent evaluations agree on these ([JO] in docs/reference-values.md) */
   static const double sed[3][3] = {{2.02, 1.547265, 1.403225}, {2.002, 1.549769, 1.401374}, {2.0002, 1.550020, 1.397950}};
   for (int i = 0; i < 3; i++) {
     assert_int_equal(hf__jo_mobility(sed[i][0], m), HF_OK);
@@ -484,7 +484,7 @@ static void test_pair_friction(void **state)
       for (int f = 0; f < NF; f++) ok &= close_to(got[f], refs[i]->v[f], tols[i], 0, "inv(Z) vs table", refs[i]->s);
     }
   }
-  /* y12b sign (multipole.md 6.2): negative, -0.1159 at s = 2.1 */
+  /* y12b sign (the convention of docs/reference-values.md): negative, -0.1159 at s = 2.1 */
   double mob[NF];
   assert_int_equal(hf__jo_mobility(2.1, mob), HF_OK);
   assert_true(mob[HF__JO_Y12B] < -0.11 && mob[HF__JO_Y11B] > 0.0);

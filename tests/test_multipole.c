@@ -76,7 +76,7 @@ static void test_two_spheres_exact_with_lubrication(void **state) {
   }
 }
 
-/* multipole-checks C1, [MP] rows without lubrication (a few rows through the public API) */
+/* reference values C1 (docs/reference-values.md), [MP] rows without lubrication (a few rows through the public API) */
 static void test_c1_rows_without_lubrication(void **state) {
   (void)state;
   struct row { int L; double s, v[10]; } rows[] = {
@@ -124,7 +124,7 @@ static void test_l1_mutual_equals_rpy(void **state) {
   hf_mobility_destroy(&rp);
 }
 
-/* Torque-free sedimentation of a pair relative to one sphere (multipole-checks box, C4). */
+/* Torque-free sedimentation of a pair relative to one sphere (reference values C4, docs/reference-values.md). */
 static void test_touching_doublets(void **state) {
   (void)state;
   const double s[3] = {2.02, 2.002, 2.0002};
@@ -143,7 +143,7 @@ static void test_touching_doublets(void **state) {
   hf_mobility_destroy(&m);
 }
 
-/* multipole-checks C5 at L = 3 with lubrication: 3 spheres at gap 0.1 a. */
+/* reference values C5 (docs/reference-values.md) at L = 3 with lubrication: 3 spheres at gap 0.1 a. */
 static void test_three_spheres_c5(void **state) {
   (void)state;
   hf_mobility *m = make(3, 1, 1.0, 1.0);
@@ -280,7 +280,7 @@ static void spd_inverse(double *A, int n) {
   }
 }
 
-/* multipole-checks C6: HYDROLIB's example, a rigid chain of 6 touching spheres at
+/* reference values C6 (docs/reference-values.md): HYDROLIB's example, a rigid chain of 6 touching spheres at
  * L = 3 with lubrication, rigid-body friction about the centre, eta = 1/(4 pi), a = 1.
  * HYDROLIB corrects nearest neighbours only (r_c = 3a); we correct every pair
  * within our tolerance-chosen cut-off (8.05 a at L = 3), so agreement is expected to

@@ -87,7 +87,7 @@ static void test_angles(void **state) {
   for (int k = 0; k < 3; k++) assert_close(cen[k], c[k], 1e-14);
   hf_fiber_end_to_end(s, 0, v);
   assert_close(sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]), 3 * 1.01, 1e-14);
-  /* model.md §4: bead n at c + (n - (N+1)/2) l0 u */
+  /* docs/model.md §5: bead n at c + (n - (N+1)/2) l0 u */
   size_t first, count;
   hf_system_fiber_range(s, 0, &first, &count);
   assert_int_equal(count, 4);

@@ -1,4 +1,4 @@
-/* The paper's scenes S1-S4 built through the API (model.md §4: fiber 1 at the
+/* The paper's scenes S1-S4 built through the API (docs/model.md §5: fiber 1 at the
  * origin, fiber 2 displaced; angles in degrees), each run for a short time
  * under Rotne-Prager; prints the pair observables at the end. */
 #include <stdio.h>

@@ -1,6 +1,6 @@
 /**
  * @file observables.h
- * @brief Observables of fibers and fiber pairs (model.md §5).
+ * @brief Observables of fibers and fiber pairs (docs/model.md §6).
  *
  * Fibers are numbered from 0. Angles are in radians. All functions read the
  * system's current positions and never return a non-finite number: where a

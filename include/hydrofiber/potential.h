@@ -19,7 +19,7 @@ extern "C" {
 #endif
 
 /**
- * @brief Add finite-extensible stretching to every bond (model.md §2):
+ * @brief Add finite-extensible stretching to every bond (docs/model.md §2):
  *   U = -(1/2) k delta^2 sum ln[1 - ((l - l0)/delta)^2],
  * harmonic with constant k near l0, diverging at |l - l0| = delta.
  * The paper uses delta = l0 - d (d = bead diameter).
@@ -38,7 +38,7 @@ HF_API int hf_system_add_fene(hf_system *sys, double k, double l0, double delta)
 HF_API int hf_system_add_harmonic(hf_system *sys, double k, double l0);
 
 /**
- * @brief Add bending to every interior bead (model.md §2):
+ * @brief Add bending to every interior bead (docs/model.md §2):
  *   U = (A / (2 l0)) sum beta_n^2,  beta_n the angle between the bonds meeting at bead n,
  * computed as atan2(|a x b|, a.b) so that it is exact and smooth at beta = 0.
  * @param A   bending stiffness (energy·length), >= 0

@@ -29,9 +29,10 @@ extern "C" {
 typedef struct hf_scene hf_scene;
 
 /**
- * @brief Progress callback of hf_scene_run(): called after accepted steps
- * (at most about ten times a second of work is not guaranteed; the caller
- * throttles). Return nonzero to stop the run (::HF_EUSER).
+ * @brief Progress callback of hf_scene_run(): called after each output row
+ * is written (every dt_out of simulated time), however often that is; a
+ * caller that wants fewer reports throttles them itself. Return nonzero to
+ * stop the run (::HF_EUSER).
  */
 typedef int (*hf_progress_fn)(double t, double t_end, void *user_data);
 

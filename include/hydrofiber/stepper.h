@@ -74,8 +74,8 @@ typedef enum hf_stop_reason {
 /**
  * @brief Create a stepper for @p sys moved by @p mob.
  * @param name "euler", "rk4", "dopri5" or "ros34pw2"
- * Defaults: dt = 0.01 (fixed step; the adaptive stepper's first trial step is
- * chosen automatically), rtol = 1e-6, atol = 1e-8, dt_min = 1e-12, no dt_max,
+ * Defaults: dt = 0.01 (the fixed step, or the adaptive steppers' first trial
+ * step; hf_stepper_set_dt(st, 0) lets them choose it), rtol = 1e-6, atol = 1e-8, dt_min = 1e-12, no dt_max,
  * max_steps unlimited, no stopping event.
  * @return ::HF_OK, ::HF_EINVAL (NULL, unknown name, system without beads), ::HF_ENOMEM
  */
@@ -110,7 +110,7 @@ HF_API int hf_stepper_set_max_steps(hf_stepper *st, size_t max_steps);
 /**
  * @brief Stop integration when the closest end-bead distance between any two
  * fibers falls to @p dend (0 disables). The event time is located so that the
- * distance is within 1e-9 (length units) of dend.
+ * distance is within 1e-10 max(1, dend) (length units) of dend.
  */
 HF_API int hf_stepper_set_stop_end_distance(hf_stepper *st, double dend);
 

@@ -6,7 +6,7 @@
  * into fibers that are contiguous bead ranges, the bead radius a and the fluid
  * viscosity eta, a list of potentials (potential.h) and an optional user force
  * callback. Units are any consistent set; the paper's scenes use d = 2a = 1,
- * N m g = 1 and pi eta = 1 (model.md §3).
+ * N m g = 1 and pi eta = 1 (docs/model.md §4).
  *
  * Thread safety: a system must not be used by two threads at once; separate
  * systems are independent.
@@ -76,7 +76,7 @@ HF_API double hf_system_viscosity(const hf_system *sys);
 HF_API int hf_system_add_fiber(hf_system *sys, size_t nbeads, const double *x);
 
 /**
- * @brief Append a straight fiber (model.md §4).
+ * @brief Append a straight fiber (docs/model.md §5).
  *
  * Beads r_n = c + (n - (N+1)/2) l u, n = 1..N, with
  * u = (sin theta cos phi, sin theta sin phi, cos theta): theta from +z to the
@@ -124,8 +124,8 @@ HF_API int hf_system_set_force_fn(hf_system *sys, hf_force_fn fn, void *user_dat
  * Sum of all potentials' forces (-dU/dx) plus the user callback.
  * @param x  centres `double[3M]` (NULL: the system's own positions)
  * @param f  output `double[3M]`
- * @return ::HF_OK; ::HF_EDOMAIN when a bond is outside its window (model.md
- *         §2) or a force is not finite; ::HF_ESTEP when the callback asked for a
+ * @return ::HF_OK; ::HF_EDOMAIN when a bond is outside its window
+ *         (docs/model.md §2) or a force is not finite; ::HF_ESTEP when the callback asked for a
  *         smaller step; ::HF_EUSER when it asked to stop. On failure f is
  *         unspecified; the message names the bead or bond.
  */

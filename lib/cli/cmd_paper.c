@@ -1,4 +1,4 @@
-/* hydrofiber paper: reproduce the paper's numerical section (model.md §6) with
+/* hydrofiber paper: reproduce the paper's numerical section (docs/model.md §7) with
  * the library's own runs: short- and long-time runs of S1-S4, figures (gnuplot),
  * the side-by-side table docs/paper/reproduction.md, convergence checks, and
  * the error-against-run-time study of the mobility models. */
@@ -850,7 +850,7 @@ int cmd_paper(int argc, char **argv) {
           "beside this page (short/, long/, convergence/, precision/, s2_readings/; the repository keeps\n"
           "only the pages and figures), with the paper's settings: N = 4, A/(d^2 N m g) = 0.91809,\n"
           "k/(N m g/d) = 14.544, l0 = 1.01 d, multipole order L = 3 with lubrication, %s\n"
-          "(the scene files' settings). The paper's values are read from its text (model.md §6), not from tables.\n\n"
+          "(the scene files' settings). The paper's values are read from its text (docs/model.md §7), not from tables.\n\n"
           "| statement | paper | ours | difference | note |\n|---|---|---|---|---|\n",
           hf_version_string(), stepper_text);
   const double paper_fall[4] = {1400, 1350, 1550, 1550};

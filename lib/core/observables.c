@@ -1,4 +1,4 @@
-/* Observables of model.md §5, read from the system's current positions. */
+/* Observables of docs/model.md §6, read from the system's current positions. */
 #include <math.h>
 
 #include "hydrofiber/observables.h"

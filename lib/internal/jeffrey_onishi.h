@@ -4,7 +4,7 @@
  * Evaluation (for every s = r/a > 2):
  *   F(s) = S_F(s) + R_F(s)
  * S_F: closed-form singular part (poles and logarithms of the JO "lubrication forms",
- *      multipole.md 7.3, with exact rational weights);
+ *      Jeffrey & Onishi 1984, with exact rational weights);
  * R_F: regular remainder, from
  *      - the JO series of the remainder coefficients rho_m (m <= HF__JO_MMAX) for s - 2 >= HF__JO_XI_SW,
  *      - a Chebyshev interpolant in xi = s - 2 on [0, HF__JO_XI_SW] otherwise, whose node values
@@ -60,7 +60,7 @@ int hf__jo_mobility_from_resistance(const double res[HF__JO_NFUNC], double mob[H
 
 /* 12x12 row-major friction of a pair, a = 1, mu = 1, unit vector e from sphere 1 to 2,
  * ordering (U1, Omega1, U2, Omega2) -> (F1, T1, F2, T2) (force and torque exerted on the
- * fluid), from any set of 10 scalars (JO normalisation), multipole.md 6.2. */
+ * fluid), from any set of 10 scalars (JO normalisation), as in Kim & Karrila (1991). */
 void hf__pair_friction_matrix(const double scal[HF__JO_NFUNC], const double e[3], double Z[144]);
 
 #endif

@@ -73,7 +73,7 @@ void hf__mp_ylm_real(const hf__mp_legtab *t, const double u[3], double *Y);
 /* The same for degrees n <= nmax <= t->L only. */
 void hf__mp_ylm_real_n(const hf__mp_legtab *t, int nmax, const double u[3], double *Y);
 
-/* Radial factors of the exterior Lamb modes of degree n at rho (multipole.md 2.3):
+/* Radial factors of the exterior Lamb modes of degree n at rho (Lamb's general solution):
  * ab[0..1] = A_P, B_P; ab[2..3] = A_D, B_D; ab[4] = C_R. */
 void hf__mp_lamb_radial(int n, double rho, double ab[5]);
 /* Map of degree n: raw force-density VSH coefficients (f^Y, f^Psi, f^Phi) -> Lamb
@@ -84,7 +84,7 @@ void hf__mp_force_to_lamb(int n, double C[9]);
 void hf__mp_frame(const double e[3], double Q[9]);
 
 /* Wigner matrices of real harmonics (n = 1 from Q, n >= 2 by interpolation at
- * 2n+1 fixed points, equivalent to the exact quadrature of multipole.md 4.2): D[n] is
+ * 2n+1 fixed points, equivalent to the exact quadrature over the sphere): D[n] is
  * (2n+1)^2 row-major at offset sum_{k<n} (2k+1)^2 (n = 1..L, offset of n = 1 is 0),
  * D_n[m][m'] = integral Y_nm(u) Y_nm'(Q^T u) dOmega. */
 size_t hf__mp_wigner_size(int L);

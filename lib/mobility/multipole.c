@@ -302,7 +302,7 @@ static int mp_fail(hf_mobility *m, mp_impl *p, int rc) {
 
 /* Solve (I + M_L Delta) X = B for nrhs right-hand sides in B (overwritten with X),
  * with M_L in p->M and Delta the close pairs' 12x12 corrections: one LU, no inverse
- * (multipole.md 6.1). */
+ * (docs/multipole.md, "Method"). */
 static int solve_corrected(hf_mobility *m, mp_impl *p, size_t n, double *B, size_t nrhs) {
   const size_t N6 = 6 * n;
   double *A = p->A, *M = p->M;

@@ -1,5 +1,5 @@
 /* Pair blocks of the Galerkin matrix, G_ij = D^T Gcoax D: coaxial blocks by
- * 1-D Gauss-Legendre quadrature over the test sphere (multipole.md 4.3, in real
+ * 1-D Gauss-Legendre quadrature over the test sphere (docs/multipole-core.md, in real
  * harmonics), fitted once per handle by their exact form u^(n+n'-1) x cubic(u),
  * u = 2/D; real Wigner matrices D by interpolation (exact, equivalent to 4.2).
  *

@@ -12,7 +12,7 @@ struct hf__mp {
   int L;
   size_t NL;          /* unknowns per sphere */
   char msg[256];
-  /* coaxial 1-D quadrature (multipole.md 4.3) */
+  /* coaxial 1-D quadrature (docs/multipole-core.md) */
   int nq[HF__MP_NSET];
   double *qx[HF__MP_NSET], *qy[HF__MP_NSET], *qw[HF__MP_NSET];
   int kdim[HF__MP_LMAX + 1];      /* sector size of order m: 3 (L - max(1,m) + 1) */

@@ -4,7 +4,7 @@
  *   hf_gen_jo_tables OUT.c [K [diag]]   (K = number of series terms, default GEN_K; a third
  *                                        argument prints series-vs-exact diagnostics to stderr)
  *
- * 1. Recurrences of multipole.md 7.1. For lambda = 1 the coefficients of the three-index
+ * 1. Recurrences of Jeffrey & Onishi (1984). For lambda = 1 the coefficients of the three-index
  *    recurrences depend on (n, s) only, so the sums over p + q = k collapse exactly:
  *    S_{n,k} = sum_{p+q=k} P_{n,p,q} obeys the same recurrence with the last two indices
  *    replaced by their sum, and f_k = 2^k S_{1,k}. Cost O(K^3) instead of O(K^4).
@@ -183,7 +183,7 @@ int main(int argc, char **argv)
     return 1;
   for (int k = 0; k <= K; k++) seq[2][k] *= 2;
   static const int src[HF__JO_NFUNC] = {0, 0, 1, 1, 2, 2, 3, 3, 4, 4};
-  /* signs of multipole.md 7.2: X11A = sum_even T, X12A = -sum_odd T, ... Y12C = +sum_odd T */
+  /* signs of the far-field series (Jeffrey & Onishi 1984): X11A = sum_even T, X12A = -sum_odd T, ... Y12C = +sum_odd T */
   static const int sgn[HF__JO_NFUNC] = {1, -1, 1, -1, 1, -1, 1, -1, 1, 1};
 
   /* remainder coefficients rho_m, m = 0..K */

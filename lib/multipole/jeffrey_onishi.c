@@ -1,5 +1,5 @@
 /* Exact two-sphere resistance and mobility functions for equal spheres (Jeffrey & Onishi 1984),
- * and the 12x12 pair friction of multipole.md 6.2. Method and accuracy: docs/jeffrey-onishi.md.
+ * and the 12x12 pair friction (Kim & Karrila 1991). Method and accuracy: docs/jeffrey-onishi.md.
  * No state: everything comes from the const tables of jo_tables.c. */
 #include <math.h>
 #include <stddef.h>

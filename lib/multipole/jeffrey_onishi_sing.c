@@ -3,7 +3,7 @@
  *
  * With q = 2/s, t = 1 - q^2, l1 = ln t, l2 = ln((1+q)/(1-q)) = ln((s+2)/(s-2)), each function is
  * S_f = sum_b w[f][b] B_b(q) with the basis below; the weights are the exact rational
- * lubrication coefficients of Jeffrey & Onishi (1984) for lambda = 1 (multipole.md 7.3).
+ * lubrication coefficients of Jeffrey & Onishi (1984) for lambda = 1.
  * Polynomial parts of the lubrication forms are left to the regular remainder. */
 #include <math.h>
 #include "internal/jeffrey_onishi.h"

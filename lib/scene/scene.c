@@ -53,7 +53,7 @@ static const key_info keys[] = {
 
 static void set_defaults(hf__scene_params *p) {
   memset(p, 0, sizeof *p);
-  /* the paper's reduced units (model.md §3) with N = 4 */
+  /* the paper's reduced units (docs/model.md §4) with N = 4 */
   p->radius = 0.5;
   p->viscosity = 0.31830988618379067;
   p->bead_weight = 0.25;
