@@ -178,12 +178,35 @@ static void test_cli_pair_mobility(void **state) {
   if (!(e <= 2e-6)) fail_msg("CLI, L = 1, s = 25: error %.3g of the largest entry", e);
 }
 
+/* run.txt reports the extended cut-off and the achieved tolerance beside it. */
+static void test_run_txt_keys(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hf_cutoff_XXXXXX", cmd[1024], path[256], line[256];
+  assert_non_null(mkdtemp(dir));
+  snprintf(cmd, sizeof cmd, "%s run %s/examples/scenes/S1.scene --t-end 0.1 --set order=1 --out %s/out >/dev/null 2>&1",
+           HF_CLI, HF_SOURCE_DIR, dir);
+  assert_int_equal(system(cmd), 0);
+  snprintf(path, sizeof path, "%s/out/run.txt", dir);
+  FILE *f = fopen(path, "r");
+  assert_non_null(f);
+  double cut = 0.0, got = -1.0;
+  while (fgets(line, sizeof line, f)) {
+    sscanf(line, "lubrication_cutoff_radii = %lf", &cut);
+    sscanf(line, "lubrication_achieved_tolerance = %lf", &got);
+  }
+  fclose(f);
+  assert_close(cut, 44.6608, 1e-4);
+  assert_true(got > 0.0 && got <= 1e-6);
+  snprintf(cmd, sizeof cmd, "rm -r %s", dir);
+  assert_int_equal(system(cmd), 0);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_sweep_to_80_every_order),     cmocka_unit_test(test_reference_inside_cutoff),
       cmocka_unit_test(test_default_met_at_every_order),  cmocka_unit_test(test_smaller_tolerances),
       cmocka_unit_test(test_unmeetable_tolerance_refused), cmocka_unit_test(test_table_non_convergence_reported),
-      cmocka_unit_test(test_cli_pair_mobility),
+      cmocka_unit_test(test_cli_pair_mobility),           cmocka_unit_test(test_run_txt_keys),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
