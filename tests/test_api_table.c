@@ -211,6 +211,7 @@ static void test_null_handles(void **state) {
   assert_int_equal(hf_mobility_lubrication(NULL), 0);
   EXPECT_NULL_EINVAL(hf_mobility_set_lubrication_tolerance(NULL, 1e-6));
   assert_true(hf_mobility_lubrication_cutoff(NULL) == 0.0);
+  assert_true(hf_mobility_lubrication_achieved_tolerance(NULL) == 0.0);
   assert_int_equal(hf_mobility_num_evaluations(NULL), 0);
   /* stepper.h */
   EXPECT_NULL_EINVAL(hf_stepper_create(&st, "rk4", NULL, F->rp));
@@ -426,6 +427,8 @@ static void test_sizes(void **state) {
   assert_int_equal(hf_mobility_lubrication(F->rp), 0);
   assert_true(hf_mobility_lubrication_cutoff(F->rp) == 0.0);
   assert_finite(hf_mobility_lubrication_cutoff(F->mp));
+  assert_true(hf_mobility_lubrication_achieved_tolerance(F->rp) == 0.0);
+  assert_finite(hf_mobility_lubrication_achieved_tolerance(F->mp));
   /* stepper */
   assert_int_equal(hf_stepper_set_max_steps(F->dopri, SIZE_MAX), HF_OK);
   assert_int_equal(hf_stepper_set_max_steps(F->dopri, 0), HF_OK);

@@ -90,7 +90,10 @@ HF_API int hf_mobility_grand_matrix(hf_mobility *m, size_t n, const double *x, d
 /**
  * @brief Multipole order L of a "multipole" evaluator (1..HF_MULTIPOLE_MAX_ORDER).
  * Rebuilds the evaluator's tables (a few ms at L = 3, longer at high L).
- * @return ::HF_OK, ::HF_EINVAL (out of range), ::HF_ENOTSUP (other models)
+ * @return ::HF_OK, ::HF_EINVAL (out of range, or a user-set lubrication
+ *         tolerance this order cannot meet), ::HF_ENUMERIC (the lubrication
+ *         table did not converge), ::HF_ENOTSUP (other models); when refused,
+ *         the previous settings stay
  */
 HF_API int hf_mobility_set_order(hf_mobility *m, int order);
 
@@ -113,6 +116,11 @@ HF_API int hf_mobility_lubrication(const hf_mobility *m);
  * units) stays below tol beyond a centre distance s_t skip the correction
  * there; it is tapered to zero by a C2 step over [s_t, s_t + 0.5 a], so that it
  * is continuous in distance. Smaller tolerances correct more pairs.
+ * @return ::HF_OK, ::HF_ENOTSUP (other models), ::HF_EINVAL (tol outside
+ *         (0, 1), or not met at this order: the correction still above it
+ *         beyond s = 4000, or below the pair table's accuracy, ~1e-14; the
+ *         message names it; the previous settings stay). The default is met at
+ *         every order.
  */
 HF_API int hf_mobility_set_lubrication_tolerance(hf_mobility *m, double tol);
 
