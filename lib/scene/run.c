@@ -447,6 +447,8 @@ integrate:
     if (hf_mobility_order(mob) > 0)
       fprintf(info, "multipole_order = %d\nlubrication_on = %d\nlubrication_cutoff_radii = %.6g\n",
               hf_mobility_order(mob), hf_mobility_lubrication(mob), hf_mobility_lubrication_cutoff(mob));
+    if (hf_mobility_lubrication(mob))
+      fprintf(info, "lubrication_achieved_tolerance = %.3g\n", hf_mobility_lubrication_achieved_tolerance(mob));
     fprintf(info, "fibers = %zu\nbeads = %zu\n", hf_system_num_fibers(sys), hf_system_num_beads(sys));
     for (size_t k = 0; k < sc->nfib; k++) /* fibers of their own material (from 1) */
       if (sc->fib[k].mat_set) {

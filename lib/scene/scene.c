@@ -70,7 +70,7 @@ static int is_paper_default(const char *name) {
 
 static void set_defaults(hf__scene_params *p) {
   memset(p, 0, sizeof *p);
-  /* the paper's reduced units (model.md §3) with N = 4; scenes that leave
+  /* the paper's reduced units (docs/model.md §4) with N = 4; scenes that leave
    * them out get a warning (hf_scene_warning) */
   p->radius = 0.5;
   p->viscosity = 0.31830988618379067;
