@@ -7,7 +7,7 @@ set -euo pipefail
 build=$1 src=$2 cc=${3:-cc}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-readme=$src/README.md
+readme="$src"/README.md
 # block LANG: the lines between "```LANG" and the next "```" inside "## Using it"
 block() { awk -v lang="$1" '/^## /{u=($0=="## Using it")} u&&$0=="```"lang{f=1;next} f&&/^```$/{exit} f' "$readme"; }
 block c >"$tmp/falling.c"
