@@ -22,8 +22,10 @@ cp "$tmp/falling.c" "$tmp/cm/"
 cmake --install "$build" --prefix "$tmp/prefix" >/dev/null
 libdir=$(dirname "$(find "$tmp/prefix" -name hydrofiber.pc | head -n 1)")/..
 libdir=$(cd "$libdir" && pwd)
-# another prefix than /usr/local, as the README says: PKG_CONFIG_PATH and LD_LIBRARY_PATH
-export PKG_CONFIG_PATH=$libdir/pkgconfig LD_LIBRARY_PATH=$libdir
+# another prefix than /usr/local, as the README says: PKG_CONFIG_PATH (the
+# command's rpath finds the library: no LD_LIBRARY_PATH)
+export PKG_CONFIG_PATH=$libdir/pkgconfig
+unset LD_LIBRARY_PATH
 check() { # OUTPUT: the expected line, numbers to 1e-3 (BLAS round-off)
   python3 - "$1" "$expected" <<'PY' || { echo "printed '$1', README says '$expected'"; exit 1; }
 import re, sys
