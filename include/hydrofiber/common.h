@@ -4,8 +4,18 @@
  *
  * Every fallible function returns an ::hf_status (0 on success, a negative
  * code on failure). Each handle also keeps the code and a detailed message of
- * its last failure (`hf_<object>_last_error`). The library never prints,
- * never aborts, and never returns a non-finite number as a result.
+ * the outcome of its most recent fallible call (`hf_<object>_last_error`):
+ * the failure that call returned, or ::HF_OK ("success") when it succeeded —
+ * a failure the library recovered from inside a call (a rejected trial step
+ * that was retried) leaves no record. Calls that cannot fail (getters) leave
+ * the record alone. The library never prints, never aborts, and never returns
+ * a non-finite number as a result.
+ *
+ * Creating a handle can fail before there is a handle to ask: the `*_create_ex`
+ * variants (hf_system_create_ex(), hf_mobility_create_ex(),
+ * hf_stepper_create_ex(), hf_scene_create_ex(), hf_mobility_create_custom_ex())
+ * write the message into a buffer of the caller, so they are thread-safe
+ * without any state shared between calls.
  */
 #ifndef HYDROFIBER_COMMON_H
 #define HYDROFIBER_COMMON_H
@@ -55,6 +65,18 @@ HF_API const char *hf_version_string(void);
  * @param[out] major, minor, patch  may each be NULL.
  */
 HF_API void hf_version(int *major, int *minor, int *patch);
+
+/**
+ * @brief Header/library version handshake: is the linked library compatible
+ * with the headers a program was compiled with? Call it as
+ * `hf_version_check(HF_VERSION_MAJOR, HF_VERSION_MINOR, HF_VERSION_PATCH)`
+ * (hydrofiber/version.h). Compatible (docs/ABI.md): for 0.x the same minor
+ * version and a patch level >= the headers'; from 1.0 on the same major
+ * version and (minor, patch) >= the headers'.
+ * @return ::HF_OK, or ::HF_EVERSION when the library is older or of another
+ *         ABI series; ::HF_EINVAL for negative numbers. MT-safe.
+ */
+HF_API int hf_version_check(int major, int minor, int patch);
 
 #ifdef __cplusplus
 }

@@ -15,6 +15,16 @@
  *    spheres are outside the method (::HF_EDOMAIN). Defaults: L = 3,
  *    lubrication on, lubrication tolerance 1e-6.
  *
+ * Own models plug in through the table of operations of evaluator.h.
+ *
+ * Radius and viscosity are owned by the system (hf_system_set_radius()); an
+ * evaluator carries a copy for its own use, and hf_stepper_create() refuses an
+ * evaluator whose values differ from the system's.
+ *
+ * Settings: every successful setter (order, lubrication, tolerance) bumps the
+ * evaluator's settings generation (hf_mobility_settings_generation()), so that
+ * a stepper never keeps a matrix computed with the old settings.
+ *
  * Thread safety: one evaluator must not be used by two threads at once
  * (it owns work buffers); separate evaluators are independent.
  */
@@ -46,11 +56,30 @@ typedef struct hf_mobility hf_mobility;
 HF_API int hf_mobility_create(hf_mobility **out, const char *model, double radius,
                               double viscosity);
 
+/**
+ * @brief As hf_mobility_create(), and on failure a message saying why (the
+ * unknown model name and the known ones, the bad radius, a multipole set-up
+ * failure) in the caller's buffer: create-time failures have no handle whose
+ * hf_mobility_last_error() could tell. Thread-safe (no shared state).
+ * @param errbuf  buffer of errlen chars (may be NULL when errlen is 0); always
+ *                NUL-terminated when errlen > 0, "" on success; a longer message
+ *                is truncated
+ * @param errlen  size of errbuf (512 holds every message)
+ */
+HF_API int hf_mobility_create_ex(hf_mobility **out, const char *model, double radius,
+                                 double viscosity, char *errbuf, size_t errlen);
+
 /** @brief Destroy an evaluator and set *m to NULL. Accepts NULL. */
 HF_API void hf_mobility_destroy(hf_mobility **m);
 
 /** @brief Canonical model name ("rp", "free", ...); "" for NULL. */
 HF_API const char *hf_mobility_name(const hf_mobility *m);
+
+/** @brief Bead radius the evaluator was created with (0 for NULL). */
+HF_API double hf_mobility_radius(const hf_mobility *m);
+
+/** @brief Fluid viscosity the evaluator was created with (0 for NULL). */
+HF_API double hf_mobility_viscosity(const hf_mobility *m);
 
 /** @brief Status and message of the last failure (see hf_system_last_error()). */
 HF_API int hf_mobility_last_error(const hf_mobility *m, const char **msg);

@@ -72,6 +72,74 @@ HF_API size_t hf_system_num_potentials(const hf_system *sys);
 /** @brief Remove all potentials. */
 HF_API int hf_system_clear_potentials(hf_system *sys);
 
+/* ---- user potentials ---- */
+
+/** Version of ::hf_potential_ops this header describes. */
+#define HF_POTENTIAL_OPS_VERSION 1
+
+/**
+ * Operations of a user potential, version 1: a time-independent potential
+ * energy U(x) of the beads, composed with the built-in ones (forces and
+ * energies add up, in the order the potentials were added). Every callback
+ * receives the system (for hf_system_set_error(), hf_system_radius(),
+ * hf_system_fiber_range(): do not change the system from a callback), the
+ * @p impl pointer given to hf_system_add_potential(), the bead count n and
+ * the absolute bead centres x `double[3n]`.
+ *
+ * With a Jacobian (`jacobian` or `jvp`) the linearly implicit stepper
+ * ros34pw2 treats the potential implicitly, like the built-in potentials: a
+ * stiff potential does not limit its step. Without one its forces are
+ * explicit there (as those of hf_system_set_force_fn()). Give either callback:
+ * the library builds the dense Jacobian from `jvp` (3n products) or the
+ * product from `jacobian` when only one is given.
+ *
+ * Callbacks return an ::hf_status: ::HF_EDOMAIN for a configuration outside
+ * the potential's domain (an adaptive stepper retries a smaller step), any
+ * other failure stops the computation. Other nonzero values are reported as
+ * ::HF_EUSER.
+ */
+typedef struct hf_potential_ops {
+  int version;        /**< ::HF_POTENTIAL_OPS_VERSION */
+  size_t struct_size; /**< sizeof(hf_potential_ops) of the caller's header */
+  const char *name;   /**< name for messages, non-empty (copied) */
+  unsigned flags;     /**< none defined yet: 0 */
+  /** Required: add the forces -dU/dx into f `double[3n]` (f may be NULL) and U
+   *  into *energy (energy may be NULL). */
+  int (*forces)(hf_system *sys, void *impl, size_t n, const double *x, double *f,
+                double *energy);
+  /** Optional: add the force Jacobian dF/dx = -d2U/dx2 into the dense
+   *  row-major J `double[9 n^2]` (entry (3i+a, 3j+b) = dF_ia/dx_jb). */
+  int (*jacobian)(hf_system *sys, void *impl, size_t n, const double *x, double *J);
+  /** Optional: add (dF/dx) v into Jv `double[3n]`. */
+  int (*jvp)(hf_system *sys, void *impl, size_t n, const double *x, const double *v,
+             double *Jv);
+  /** Optional: release impl (when the system is destroyed or its potentials cleared). */
+  void (*destroy)(void *impl);
+} hf_potential_ops;
+
+/**
+ * @brief Add a user potential to the system's list.
+ * @param ops   the table; copied (with its name). ops->version must be
+ *              1..::HF_POTENTIAL_OPS_VERSION, ops->struct_size at least that
+ *              version's size, ops->flags 0
+ * @param impl  the potential's state, passed to every callback; owned by the
+ *              system on success (ops->destroy releases it), left to the caller
+ *              on failure
+ * @return ::HF_OK, ::HF_EVERSION (unknown version, struct_size too small,
+ *         unknown flags), ::HF_EINVAL (NULL sys, ops or forces, empty name), ::HF_ENOMEM
+ */
+HF_API int hf_system_add_potential(hf_system *sys, const hf_potential_ops *ops, void *impl);
+
+/**
+ * @brief Record a failure on the system, for user potentials' callbacks: the
+ * message is copied (truncated to 511 bytes), read by hf_system_last_error()
+ * and passed on to the stepper's message.
+ * @param status  a negative ::hf_status
+ * @param msg     the message (NULL: the status' hf_strerror())
+ * @return status (::HF_EINVAL for a NULL system or a status >= 0)
+ */
+HF_API int hf_system_set_error(hf_system *sys, int status, const char *msg);
+
 #ifdef __cplusplus
 }
 #endif

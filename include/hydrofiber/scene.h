@@ -37,6 +37,13 @@ typedef int (*hf_progress_fn)(double t, double t_end, void *user_data);
 
 /** @brief Create a scene with built-in defaults and no fibers. */
 HF_API int hf_scene_create(hf_scene **out);
+/**
+ * @brief As hf_scene_create(), and on failure a message saying why in the
+ * caller's buffer (see hf_mobility_create_ex()).
+ * @param errbuf  buffer of errlen chars (may be NULL when errlen is 0),
+ *                NUL-terminated when errlen > 0, "" on success
+ */
+HF_API int hf_scene_create_ex(hf_scene **out, char *errbuf, size_t errlen);
 /** @brief Destroy a scene and set *sc to NULL. Accepts NULL. */
 HF_API void hf_scene_destroy(hf_scene **sc);
 /** @brief Status and message of the last failure; parse messages name file and line. */

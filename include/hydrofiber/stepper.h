@@ -77,10 +77,25 @@ typedef enum hf_stop_reason {
  * Defaults: dt = 0.01 (fixed step; the adaptive stepper's first trial step is
  * chosen automatically), rtol = 1e-6, atol = 1e-8, dt_min = 1e-12, no dt_max,
  * max_steps unlimited, no stopping event.
- * @return ::HF_OK, ::HF_EINVAL (NULL, unknown name, system without beads), ::HF_ENOMEM
+ * @return ::HF_OK, ::HF_EINVAL (NULL, unknown name, system without beads, an
+ *         evaluator whose radius or viscosity differ from the system's), ::HF_ENOMEM
  */
 HF_API int hf_stepper_create(hf_stepper **out, const char *name, hf_system *sys,
                              hf_mobility *mob);
+
+/**
+ * @brief As hf_stepper_create(), and on failure a message saying why in the
+ * caller's buffer (see hf_mobility_create_ex()).
+ *
+ * Both create calls refuse (::HF_EINVAL) an evaluator whose radius or
+ * viscosity (hf_mobility_radius(), hf_mobility_viscosity()) differ from the
+ * system's by more than round-off (relative 1e-13): the system owns them. A
+ * step refuses likewise when the system's values are changed afterwards.
+ * @param errbuf  buffer of errlen chars (may be NULL when errlen is 0),
+ *                NUL-terminated when errlen > 0, "" on success
+ */
+HF_API int hf_stepper_create_ex(hf_stepper **out, const char *name, hf_system *sys,
+                                hf_mobility *mob, char *errbuf, size_t errlen);
 
 /** @brief Destroy a stepper and set *st to NULL. Accepts NULL. */
 HF_API void hf_stepper_destroy(hf_stepper **st);

@@ -46,14 +46,23 @@ typedef int (*hf_force_fn)(double t, size_t nbeads, const double *x, double *f_a
  */
 HF_API int hf_system_create(hf_system **out);
 
+/**
+ * @brief As hf_system_create(), and on failure a message saying why in the
+ * caller's buffer (see hf_mobility_create_ex()).
+ * @param errbuf  buffer of errlen chars (may be NULL when errlen is 0),
+ *                NUL-terminated when errlen > 0, "" on success
+ */
+HF_API int hf_system_create_ex(hf_system **out, char *errbuf, size_t errlen);
+
 /** @brief Destroy a system and set *sys to NULL. Accepts NULL and *sys == NULL. */
 HF_API void hf_system_destroy(hf_system **sys);
 
 /**
- * @brief Status and message of the last failure on this system.
+ * @brief Status and message of the most recent fallible call on this system.
  * @param[in]  sys  the system (NULL gives ::HF_EINVAL and "NULL handle")
  * @param[out] msg  if not NULL, a view of the message, valid until the next call on sys
- * @return the status of the last failed call, or ::HF_OK
+ * @return the status that call returned: its failure, or ::HF_OK after a
+ *         success (common.h)
  */
 HF_API int hf_system_last_error(const hf_system *sys, const char **msg);
 
