@@ -5,7 +5,8 @@
  *
  * Order of use: create a system (system.h), add fibers and potentials
  * (potential.h), create a mobility evaluator (mobility.h) and a stepper
- * (stepper.h), integrate, read observables (observables.h); or describe all
+ * (stepper.h) — or plug in your own (evaluator.h, hf_system_add_potential()) —
+ * integrate, read observables (observables.h); or describe all
  * of it in a scene file and run it (scene.h).
  */
 #ifndef HYDROFIBER_H
@@ -17,6 +18,7 @@
 #include "hydrofiber/system.h"
 #include "hydrofiber/potential.h"
 #include "hydrofiber/mobility.h"
+#include "hydrofiber/evaluator.h"
 #include "hydrofiber/stepper.h"
 #include "hydrofiber/observables.h"
 #include "hydrofiber/scene.h"

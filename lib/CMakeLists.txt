@@ -5,6 +5,7 @@ set(HF_SOURCES
   core/version.c
   core/system.c
   core/potential.c
+  core/user_potential.c
   core/observables.c
   mobility/mobility.c
   mobility/rpy.c

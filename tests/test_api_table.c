@@ -6,6 +6,7 @@
  * The ctest api_table_complete checks that every HF_API function of the
  * headers is called here (tests/headers/check_table.sh). */
 #include <float.h>
+#include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -693,6 +694,120 @@ static void test_still_usable(void **state) {
   hf_system_destroy(&s2);
 }
 
+/* ---- the plug-in interface (evaluator.h, user potentials), *_create_ex, the version handshake ---- */
+static int tbl_apply(hf_mobility *m, void *impl, size_t n, const double *x, const double *f, double *u) {
+  (void)m, (void)impl, (void)x;
+  for (size_t i = 0; i < 3 * n; i++) u[i] = f[i];
+  return HF_OK;
+}
+static int tbl_forces(hf_system *sys, void *impl, size_t n, const double *x, double *f, double *U) {
+  (void)sys, (void)impl, (void)x, (void)n, (void)f;
+  if (U) *U += 1.0;
+  return HF_OK;
+}
+
+static void test_plugin_api(void **state) {
+  fixture *F = *state;
+  char buf[512];
+  hf_mobility *m = (hf_mobility *)&buf; /* must be overwritten with NULL */
+  const hf_mobility_ops ops = {HF_MOBILITY_OPS_VERSION, sizeof(hf_mobility_ops), "ident", 0, tbl_apply,
+                               NULL, NULL, NULL, NULL};
+  EXPECT_NULL_EINVAL(hf_mobility_create_custom(NULL, &ops, NULL, 0.5, 1));
+  EXPECT_NULL_EINVAL(hf_mobility_create_custom(&m, NULL, NULL, 0.5, 1));
+  assert_null(m);
+  hf_mobility_ops bad = ops;
+  bad.version = HF_MOBILITY_OPS_VERSION + 1;
+  assert_int_equal(hf_mobility_create_custom_ex(&m, &bad, NULL, 0.5, 1, buf, sizeof buf), HF_EVERSION);
+  assert_null(m);
+  assert_non_null(strstr(buf, "version"));
+  bad = ops;
+  bad.struct_size = 8;
+  assert_int_equal(hf_mobility_create_custom(&m, &bad, NULL, 0.5, 1), HF_EVERSION);
+  bad = ops;
+  bad.flags = 0x100;
+  assert_int_equal(hf_mobility_create_custom(&m, &bad, NULL, 0.5, 1), HF_EVERSION);
+  bad = ops;
+  bad.apply = NULL;
+  assert_int_equal(hf_mobility_create_custom_ex(&m, &bad, NULL, 0.5, 1, buf, sizeof buf), HF_EINVAL);
+  assert_non_null(strstr(buf, "apply"));
+  bad = ops;
+  bad.name = "";
+  assert_int_equal(hf_mobility_create_custom(&m, &bad, NULL, 0.5, 1), HF_EINVAL);
+  assert_int_equal(hf_mobility_create_custom(&m, &ops, NULL, -0.5, 1), HF_EINVAL);
+  assert_int_equal(hf_mobility_create_custom(&m, &ops, NULL, 0.5, NAN), HF_EINVAL);
+  assert_null(m);
+  assert_int_equal(hf_mobility_create_custom_ex(&m, &ops, F, 0.5, 1, buf, sizeof buf), HF_OK);
+  assert_string_equal(buf, "");
+  assert_string_equal(hf_mobility_name(m), "ident");
+  assert_ptr_equal(hf_mobility_impl(m), F);
+  assert_null(hf_mobility_impl(F->rp));
+  assert_null(hf_mobility_impl(NULL));
+  assert_int_equal(hf_mobility_flags(m), 0);
+  assert_int_equal(hf_mobility_flags(F->free_), HF_MOBILITY_CONSTANT);
+  assert_int_equal(hf_mobility_flags(NULL), 0);
+  const uint64_t g = hf_mobility_settings_generation(m);
+  assert_true(g >= 1);
+  assert_int_equal(hf_mobility_settings_changed(m), HF_OK);
+  assert_true(hf_mobility_settings_generation(m) == g + 1);
+  assert_true(hf_mobility_settings_generation(NULL) == 0);
+  EXPECT_NULL_EINVAL(hf_mobility_settings_changed(NULL));
+  EXPECT_NULL_EINVAL(hf_mobility_set_error(NULL, HF_EDOMAIN, "x"));
+  assert_int_equal(hf_mobility_set_error(m, HF_OK, "x"), HF_EINVAL);
+  EXPECT_ERR(mobility, m, HF_EDOMAIN, hf_mobility_set_error(m, HF_EDOMAIN, NULL));
+  EXPECT_NULL_EINVAL(hf_mobility_prepare(NULL, 1, F->x));
+  EXPECT_ERR(mobility, m, HF_EINVAL, hf_mobility_prepare(m, 1, NULL));
+  assert_int_equal(hf_mobility_prepare(m, 1, F->x), HF_OK);
+  assert_true(hf_mobility_radius(m) == 0.5 && hf_mobility_viscosity(m) == 1.0);
+  assert_true(hf_mobility_radius(NULL) == 0.0 && hf_mobility_viscosity(NULL) == 0.0);
+  hf_mobility_destroy(&m);
+  /* create_ex of the built-ins */
+  assert_int_equal(hf_mobility_create_ex(&m, "rpy2", 0.5, 1, buf, sizeof buf), HF_EINVAL);
+  assert_null(m);
+  assert_non_null(strstr(buf, "rpy2"));
+  assert_int_equal(hf_mobility_create_ex(&m, "rp", 0.5, 1, NULL, 0), HF_OK); /* no buffer: fine */
+  hf_mobility_destroy(&m);
+  assert_int_equal(hf_mobility_create_ex(NULL, "rp", 0.5, 1, buf, 4), HF_EINVAL);
+  assert_true(strlen(buf) == 3); /* truncated, terminated */
+  hf_system *sys = NULL;
+  assert_int_equal(hf_system_create_ex(NULL, buf, sizeof buf), HF_EINVAL);
+  assert_true(buf[0] != '\0');
+  assert_int_equal(hf_system_create_ex(&sys, buf, sizeof buf), HF_OK);
+  assert_string_equal(buf, "");
+  hf_scene *sc = NULL;
+  assert_int_equal(hf_scene_create_ex(NULL, buf, sizeof buf), HF_EINVAL);
+  assert_true(buf[0] != '\0');
+  assert_int_equal(hf_scene_create_ex(&sc, buf, sizeof buf), HF_OK);
+  hf_scene_destroy(&sc);
+  hf_stepper *st = NULL;
+  assert_int_equal(hf_stepper_create_ex(&st, "rk4", F->empty, F->rp, buf, sizeof buf), HF_EINVAL);
+  assert_non_null(strstr(buf, "no beads"));
+  assert_int_equal(hf_stepper_create_ex(&st, "rk5", F->sys, F->rp, buf, sizeof buf), HF_EINVAL);
+  assert_non_null(strstr(buf, "rk5"));
+  assert_int_equal(hf_stepper_create_ex(&st, "rk4", F->sys, F->rp, buf, sizeof buf), HF_OK);
+  hf_stepper_destroy(&st);
+  /* user potentials */
+  const hf_potential_ops pops = {HF_POTENTIAL_OPS_VERSION, sizeof(hf_potential_ops), "one", 0, tbl_forces,
+                                 NULL, NULL, NULL};
+  EXPECT_NULL_EINVAL(hf_system_add_potential(NULL, &pops, NULL));
+  EXPECT_ERR(system, sys, HF_EINVAL, hf_system_add_potential(sys, NULL, NULL));
+  hf_potential_ops pbad = pops;
+  pbad.version = 0;
+  EXPECT_ERR(system, sys, HF_EVERSION, hf_system_add_potential(sys, &pbad, NULL));
+  pbad = pops;
+  pbad.forces = NULL;
+  EXPECT_ERR(system, sys, HF_EINVAL, hf_system_add_potential(sys, &pbad, NULL));
+  assert_int_equal(hf_system_add_potential(sys, &pops, NULL), HF_OK);
+  assert_int_equal(hf_system_num_potentials(sys), 1);
+  EXPECT_NULL_EINVAL(hf_system_set_error(NULL, HF_EDOMAIN, "x"));
+  EXPECT_ERR(system, sys, HF_EDOMAIN, hf_system_set_error(sys, HF_EDOMAIN, "x"));
+  hf_system_destroy(&sys);
+  /* the version handshake */
+  assert_int_equal(hf_version_check(HF_VERSION_MAJOR, HF_VERSION_MINOR, HF_VERSION_PATCH), HF_OK);
+  assert_int_equal(hf_version_check(HF_VERSION_MAJOR, HF_VERSION_MINOR, HF_VERSION_PATCH + 1), HF_EVERSION);
+  assert_int_equal(hf_version_check(HF_VERSION_MAJOR + 1, 0, 0), HF_EVERSION);
+  assert_int_equal(hf_version_check(-1, 0, 0), HF_EINVAL);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_common),
@@ -702,6 +817,7 @@ int main(void) {
       cmocka_unit_test_setup_teardown(test_nonfinite, setup, teardown),
       cmocka_unit_test_setup_teardown(test_negative, setup, teardown),
       cmocka_unit_test_setup_teardown(test_still_usable, setup, teardown),
+      cmocka_unit_test_setup_teardown(test_plugin_api, setup, teardown),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -118,6 +118,8 @@ int hf__potential_jacobian(const hf__potential *p, const hf_system *sys, const d
   switch (p->kind) {
   case HF__POT_CONSTANT_FORCE:
     return HF_OK; /* position-independent */
+  case HF__POT_USER: /* needs absolute positions: hf__user_potential_jacobian */
+    break;
   case HF__POT_FENE:
   case HF__POT_HARMONIC:
     for (size_t fib = 0; fib < sys->nfibers; fib++) {
@@ -236,13 +238,25 @@ int hf__potential_jacobian(const hf__potential *p, const hf_system *sys, const d
 
 int hf__system_jacobian_at(hf_system *sys, const double *x, const double *v, double *J,
                            double *Jv) {
+  return hf__system_jacobian_origin(sys, x, NULL, NULL, v, J, Jv);
+}
+
+int hf__system_jacobian_origin(hf_system *sys, const double *y, const double *origin, double *xabs,
+                               const double *v, double *J, double *Jv) {
   const size_t n3 = 3 * sys->nbeads;
   if (n3 == 0) return HF_OK;
-  if (!hf__all_finite(x, n3)) return hf__fail(&sys->err, HF_EDOMAIN, "positions are not finite");
+  if (!hf__all_finite(y, n3)) return hf__fail(&sys->err, HF_EDOMAIN, "positions are not finite");
   if (J != NULL) memset(J, 0, n3 * n3 * sizeof *J);
   if (Jv != NULL) memset(Jv, 0, n3 * sizeof *Jv);
+  const double *x = y; /* user potentials see absolute positions */
+  if (origin != NULL) {
+    for (size_t i = 0; i < n3; i++) xabs[i] = y[i] + origin[i % 3];
+    x = xabs;
+  }
   for (size_t i = 0; i < sys->npot; i++) {
-    int rc = hf__potential_jacobian(&sys->pot[i], sys, x, v, J, Jv, &sys->err);
+    const hf__potential *p = &sys->pot[i];
+    int rc = p->kind == HF__POT_USER ? hf__user_potential_jacobian(p, sys, x, v, J, Jv, &sys->err)
+                                     : hf__potential_jacobian(p, sys, y, v, J, Jv, &sys->err);
     if (rc != HF_OK) return rc;
   }
   if ((J != NULL && !hf__all_finite(J, n3 * n3)) || (Jv != NULL && !hf__all_finite(Jv, n3)))

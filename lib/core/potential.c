@@ -15,6 +15,8 @@ int hf__potential_is_inert(const hf__potential *p) {
     return p->p[0] == 0.0 && p->p[1] == 0.0 && p->p[2] == 0.0;
   case HF__POT_REPULSION:
     return p->p[0] == 0.0;
+  case HF__POT_USER:
+    return 0;
   }
   return 1;
 }
@@ -164,6 +166,8 @@ int hf__potential_eval(const hf__potential *p, const hf_system *sys, const doubl
     return eval_constant(p, sys, x, f, U);
   case HF__POT_REPULSION:
     return eval_repulsion(p, sys, x, f, U);
+  case HF__POT_USER: /* needs absolute positions: hf__user_potential_eval */
+    break;
   }
   return hf__fail(err, HF_EINVAL, "unknown potential kind %d", (int)p->kind);
 }

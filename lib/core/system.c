@@ -1,5 +1,6 @@
 /* The system handle: beads, fibers, parameters, potential list, forces. */
 #include <math.h>
+#include <stdio.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -9,6 +10,14 @@
 
 #define HF_DEFAULT_RADIUS 0.5
 #define HF_DEFAULT_VISCOSITY 0.31830988618379067 /* 1/pi */
+
+int hf_system_create_ex(hf_system **out, char *errbuf, size_t errlen) {
+  if (errbuf != NULL && errlen > 0) errbuf[0] = '\0';
+  int rc = hf_system_create(out);
+  if (rc != HF_OK && errbuf != NULL && errlen > 0)
+    snprintf(errbuf, errlen, "%s", out == NULL ? "hf_system_create: out is NULL" : "out of memory");
+  return rc;
+}
 
 int hf_system_create(hf_system **out) {
   if (out == NULL) return HF_EINVAL;
@@ -29,6 +38,7 @@ int hf_system_create(hf_system **out) {
 
 void hf_system_destroy(hf_system **sys) {
   if (sys == NULL || *sys == NULL) return;
+  hf__system_release_user_potentials(*sys);
   free((*sys)->x);
   free((*sys)->fiber_off);
   free((*sys)->pot);
@@ -164,17 +174,19 @@ int hf__system_forces_at(hf_system *sys, double t, const double *y, const double
   if (n3 == 0) return HF_OK;
   if (!hf__all_finite(y, n3)) return hf__fail(&sys->err, HF_EDOMAIN, "positions are not finite");
   memset(f, 0, n3 * sizeof *f);
+  /* user potentials and the callback see absolute positions */
+  const double *x = y;
+  if (origin != NULL) {
+    for (size_t i = 0; i < n3; i++) xabs[i] = y[i] + origin[i % 3];
+    x = xabs;
+  }
   /* built-in potentials depend on differences only: evaluate them on y */
   for (size_t i = 0; i < sys->npot; i++) {
-    int rc = hf__potential_eval(&sys->pot[i], sys, y, f, NULL, &sys->err);
+    int rc = sys->pot[i].kind == HF__POT_USER ? hf__user_potential_eval(&sys->pot[i], sys, x, f, NULL, &sys->err)
+                                              : hf__potential_eval(&sys->pot[i], sys, y, f, NULL, &sys->err);
     if (rc != HF_OK) return rc;
   }
   if (sys->user_fn != NULL) {
-    const double *x = y;
-    if (origin != NULL) { /* the callback sees absolute positions */
-      for (size_t i = 0; i < n3; i++) xabs[i] = y[i] + origin[i % 3];
-      x = xabs;
-    }
     int rc = sys->user_fn(t, sys->nbeads, x, f, sys->user_data);
     if (rc > 0)
       return hf__fail(&sys->err, HF_ESTEP, "user force callback asked for a smaller step (%d)", rc);
@@ -201,7 +213,8 @@ int hf_system_energy(hf_system *sys, const double *x, double *energy) {
     return hf__fail(&sys->err, HF_EDOMAIN, "positions are not finite");
   double U = 0.0;
   for (size_t i = 0; i < sys->npot; i++) {
-    int rc = hf__potential_eval(&sys->pot[i], sys, x, NULL, &U, &sys->err);
+    int rc = sys->pot[i].kind == HF__POT_USER ? hf__user_potential_eval(&sys->pot[i], sys, x, NULL, &U, &sys->err)
+                                              : hf__potential_eval(&sys->pot[i], sys, x, NULL, &U, &sys->err);
     if (rc != HF_OK) return rc;
   }
   if (!isfinite(U)) return hf__fail(&sys->err, HF_EDOMAIN, "energy is not finite");
@@ -222,6 +235,8 @@ static int push_potential(hf_system *sys, hf__potential p) {
   sys->pot[sys->npot++] = p;
   return HF_OK;
 }
+
+int hf__system_push_potential(hf_system *sys, hf__potential p) { return push_potential(sys, p); }
 
 static int check_stiffness(hf_system *sys, const char *what, double k) {
   if (!(isfinite(k) && k >= 0.0))
@@ -279,6 +294,7 @@ size_t hf_system_num_potentials(const hf_system *sys) { return sys ? sys->npot :
 
 int hf_system_clear_potentials(hf_system *sys) {
   if (sys == NULL) return HF_EINVAL;
+  hf__system_release_user_potentials(sys);
   sys->npot = 0;
   return HF_OK;
 }

@@ -111,6 +111,8 @@ function fresult(rtype, fn) {
   if (rtype == "int" || rtype == "hf_status" || (rtype in enum_types)) return "integer(c_int)"
   if (rtype == "bool" || rtype == "_Bool") return "logical(c_bool)"
   if (rtype == "size_t") return "integer(c_size_t)"
+  if (rtype == "unsigned" || rtype == "unsigned int") return "integer(c_int)"
+  if (rtype == "uint64_t" || rtype == "int64_t") return "integer(c_int64_t)"
   if (rtype == "double") return "real(c_double)"
   if (rtype == "void") return ""
   fail(fn ": unsupported return type '" rtype "'")

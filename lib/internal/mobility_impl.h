@@ -1,36 +1,33 @@
-/* Internals of mobility evaluators: a small vtable behind the opaque handle. */
+/* Internals of mobility evaluators: the public ops table behind the opaque handle. */
 #ifndef HF_MOBILITY_IMPL_H
 #define HF_MOBILITY_IMPL_H
 
+#include <stdint.h>
+
+#include "hydrofiber/evaluator.h"
 #include "hydrofiber/mobility.h"
 #include "internal/hf_internal.h"
 
-typedef struct hf__mobility_ops {
-  const char *name;
-  /* Required: u = M(x) f for torque-free beads. Inputs are checked finite. */
-  int (*apply)(hf_mobility *m, size_t n, const double *x, const double *f, double *u);
-  /* Required: dense 3n x 3n translational mobility, row-major. */
-  int (*matrix)(hf_mobility *m, size_t n, const double *x, double *mat);
-  /* Optional: dense 6n x 6n grand mobility, bead by bead (U, Omega) vs (F, T). */
-  int (*grand)(hf_mobility *m, size_t n, const double *x, double *mat);
-  /* Optional: release impl. */
-  void (*destroy)(void *impl);
-  /* 1 when M does not depend on the configuration ("free"): steppers that keep
-   * the matrix never recompute it. */
-  int constant;
-} hf__mobility_ops;
-
+/* The built-in models are tables of the public plug-in interface
+ * (hydrofiber/evaluator.h), like any user's evaluator. */
 struct hf_mobility {
-  const hf__mobility_ops *ops;
+  const hf_mobility_ops *ops; /* a built-in table, or &own for plug-ins */
+  hf_mobility_ops own;        /* plug-ins: the caller's table, copied */
+  char name[64];              /* plug-ins: the copied name (own.name points here) */
   void *impl;
   double radius, viscosity;
   size_t nevals;
+  uint64_t generation; /* settings generation, >= 1 */
+  /* the configuration of the last successful prepare (ops->prepare only) */
+  double *prep_x;
+  size_t prep_n, prep_cap;
+  uint64_t prep_generation; /* 0: not prepared */
   hf__error err;
 };
 
-extern const hf__mobility_ops hf__rpy_ops;
-extern const hf__mobility_ops hf__free_ops;
-extern const hf__mobility_ops hf__multipole_ops;
+extern const hf_mobility_ops hf__rpy_ops;
+extern const hf_mobility_ops hf__free_ops;
+extern const hf_mobility_ops hf__multipole_ops;
 
 /* The multipole evaluator's configuration (lib/mobility/multipole.c). */
 int hf__multipole_configure(hf_mobility *m, int L, int lubrication, double tol);

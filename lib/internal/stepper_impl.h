@@ -84,6 +84,7 @@ struct hf_stepper {
   double *mob_mat, *mob_y;
   int have_mob;
   int reuse;                     /* reuse policy on (1) or off (0) */
+  uint64_t mob_generation;       /* the evaluator's settings generation the cache is of */
   /* statistics */
   size_t nsteps, nrejected, nforce, nmobility;
   size_t njac, nlinsolve, nmatrix, nreuse;
@@ -137,6 +138,14 @@ double hf__reuse_tol_w(const hf_stepper *st);
 /* Make the cached matrix valid for y within tol (recompute at y when the
  * change exceeds tol, or always when tol < 0). */
 int hf__mobility_cache(hf_stepper *st, const double *y, double tol);
+
+/* Before a step: refuse an evaluator whose radius or viscosity differ from the
+ * system's (HF_EINVAL, message naming both), and drop the cached matrix, W and
+ * y'(t) when the evaluator's settings generation changed since they were made. */
+int hf__mobility_cache_check(hf_stepper *st);
+
+/* The radius/viscosity check alone, writing its message with hf__fail into err. */
+int hf__check_parameters(const hf_system *sys, const hf_mobility *mob, hf__error *err);
 
 /* Allocate the n3 x n3 work arrays of implicit steppers and the cache. */
 int hf__stepper_alloc_implicit(hf_stepper *st);

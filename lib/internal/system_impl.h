@@ -10,8 +10,11 @@ typedef enum hf__potential_kind {
   HF__POT_HARMONIC,
   HF__POT_BENDING,
   HF__POT_CONSTANT_FORCE,
-  HF__POT_REPULSION
+  HF__POT_REPULSION,
+  HF__POT_USER /* a user's table of operations (lib/core/user_potential.c) */
 } hf__potential_kind;
+
+struct hf__user_potential;
 
 /* Contact repulsion between beads of different fibers beyond this many ranges is
  * not evaluated (exp(-40) < 5e-18 of the contact force). */
@@ -37,6 +40,9 @@ struct hf_system {
   size_t npot, pot_cap;
   hf_force_fn user_fn;
   void *user_data;
+  /* user potentials, owned; a USER entry of the list has p[0] = its index here */
+  struct hf__user_potential **upot;
+  size_t nupot, upot_cap;
 };
 
 /* Add the forces (f may be NULL) and energy (U may be NULL) of one potential
@@ -60,6 +66,27 @@ int hf__potential_jacobian(const hf__potential *p, const hf_system *sys, const d
  * overwritten, may be NULL) and/or Jv = J v (overwritten, may be NULL). */
 int hf__system_jacobian_at(hf_system *sys, const double *x, const double *v, double *J,
                            double *Jv);
+
+/* As hf__system_jacobian_at at positions y relative to origin (origin NULL:
+ * y absolute): user potentials see origin + y, computed into xabs[3M]. */
+int hf__system_jacobian_origin(hf_system *sys, const double *y, const double *origin, double *xabs,
+                               const double *v, double *J, double *Jv);
+
+/* ---- user potentials (lib/core/user_potential.c) ---- */
+
+/* Forces into f (may be NULL) and energy into *U (may be NULL) at absolute x. */
+int hf__user_potential_eval(const hf__potential *p, hf_system *sys, const double *x, double *f,
+                            double *U, hf__error *err);
+
+/* Jacobian into J (dense, may be NULL) and/or Jv += J v at absolute x. */
+int hf__user_potential_jacobian(const hf__potential *p, hf_system *sys, const double *x,
+                                const double *v, double *J, double *Jv, hf__error *err);
+
+/* Append an entry to the potential list (lib/core/system.c). */
+int hf__system_push_potential(hf_system *sys, hf__potential p);
+
+/* Release the system's user potentials (destroy callbacks, memory). */
+void hf__system_release_user_potentials(hf_system *sys);
 
 /* True when the potential cannot contribute (zero stiffness or force). */
 int hf__potential_is_inert(const hf__potential *p);

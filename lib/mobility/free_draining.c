@@ -4,23 +4,23 @@
 
 #include "internal/mobility_impl.h"
 
-static int free_apply(hf_mobility *m, size_t n, const double *x, const double *f, double *u) {
-  (void)x;
+static int free_apply(hf_mobility *m, void *impl, size_t n, const double *x, const double *f, double *u) {
+  (void)x, (void)impl;
   const double mu0 = 1.0 / (6.0 * HF_PI * m->viscosity * m->radius);
   for (size_t i = 0; i < 3 * n; i++) u[i] = mu0 * f[i];
   return HF_OK;
 }
 
-static int free_matrix(hf_mobility *m, size_t n, const double *x, double *mat) {
-  (void)x;
+static int free_matrix(hf_mobility *m, void *impl, size_t n, const double *x, double *mat) {
+  (void)x, (void)impl;
   const double mu0 = 1.0 / (6.0 * HF_PI * m->viscosity * m->radius);
   memset(mat, 0, 9 * n * n * sizeof *mat);
   for (size_t i = 0; i < 3 * n; i++) mat[i * 3 * n + i] = mu0;
   return HF_OK;
 }
 
-static int free_grand(hf_mobility *m, size_t n, const double *x, double *mat) {
-  (void)x;
+static int free_grand(hf_mobility *m, void *impl, size_t n, const double *x, double *mat) {
+  (void)x, (void)impl;
   const double a = m->radius, eta = m->viscosity;
   memset(mat, 0, 36 * n * n * sizeof *mat);
   for (size_t i = 0; i < 6 * n; i++)
@@ -28,4 +28,5 @@ static int free_grand(hf_mobility *m, size_t n, const double *x, double *mat) {
   return HF_OK;
 }
 
-const hf__mobility_ops hf__free_ops = {"free", free_apply, free_matrix, free_grand, NULL, 1};
+const hf_mobility_ops hf__free_ops = {HF_MOBILITY_OPS_VERSION, sizeof(hf_mobility_ops), "free", HF_MOBILITY_CONSTANT,
+                                      free_apply, free_matrix, free_grand, NULL, NULL};

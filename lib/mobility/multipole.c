@@ -251,8 +251,8 @@ static int corrected_grand(hf_mobility *m, mp_impl *p, size_t n) {
   return HF_OK;
 }
 
-static int multipole_apply(hf_mobility *m, size_t n, const double *x, const double *f, double *u) {
-  mp_impl *p = m->impl;
+static int multipole_apply(hf_mobility *m, void *impl, size_t n, const double *x, const double *f, double *u) {
+  mp_impl *p = impl;
   int rc = prepare(m, p, n, x);
   if (rc != HF_OK) return rc;
   const double scale = 1.0 / (m->viscosity * m->radius);
@@ -294,8 +294,8 @@ static int grand_internal(hf_mobility *m, mp_impl *p, size_t n, const double *x,
   return rc;
 }
 
-static int multipole_grand(hf_mobility *m, size_t n, const double *x, double *mat) {
-  mp_impl *p = m->impl;
+static int multipole_grand(hf_mobility *m, void *impl, size_t n, const double *x, double *mat) {
+  mp_impl *p = impl;
   const double *G;
   int rc = grand_internal(m, p, n, x, &G);
   if (rc != HF_OK) return rc;
@@ -308,8 +308,8 @@ static int multipole_grand(hf_mobility *m, size_t n, const double *x, double *ma
   return HF_OK;
 }
 
-static int multipole_matrix(hf_mobility *m, size_t n, const double *x, double *mat) {
-  mp_impl *p = m->impl;
+static int multipole_matrix(hf_mobility *m, void *impl, size_t n, const double *x, double *mat) {
+  mp_impl *p = impl;
   const double scale = 1.0 / (m->viscosity * m->radius);
   int rc = prepare(m, p, n, x);
   if (rc != HF_OK) return rc;
@@ -344,8 +344,9 @@ static void multipole_destroy(void *impl) {
   free(p);
 }
 
-const hf__mobility_ops hf__multipole_ops = {"multipole", multipole_apply, multipole_matrix, multipole_grand,
-                                            multipole_destroy, 0};
+const hf_mobility_ops hf__multipole_ops = {HF_MOBILITY_OPS_VERSION, sizeof(hf_mobility_ops), "multipole", 0,
+                                           multipole_apply, multipole_matrix, multipole_grand, NULL,
+                                           multipole_destroy};
 
 /* (Re)build the evaluator for order L, lubrication flag and tolerance. */
 int hf__multipole_configure(hf_mobility *m, int L, int lubrication, double tol) {

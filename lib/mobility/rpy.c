@@ -25,7 +25,8 @@ void hf__rpy_block(const double *r, double a, double mu0, double *out, size_t st
       out[i * stride + j] = mu0 * ((i == j ? c_iso : 0.0) + c_rr * (e[i] * e[j])); /* exactly symmetric */
 }
 
-static int rpy_apply(hf_mobility *m, size_t n, const double *x, const double *f, double *u) {
+static int rpy_apply(hf_mobility *m, void *impl, size_t n, const double *x, const double *f, double *u) {
+  (void)impl;
   const double a = m->radius, mu0 = 1.0 / (6.0 * HF_PI * m->viscosity * a);
   for (size_t i = 0; i < 3 * n; i++) u[i] = mu0 * f[i];
   for (size_t i = 0; i < n; i++)
@@ -44,7 +45,8 @@ static int rpy_apply(hf_mobility *m, size_t n, const double *x, const double *f,
   return HF_OK;
 }
 
-static int rpy_matrix(hf_mobility *m, size_t n, const double *x, double *mat) {
+static int rpy_matrix(hf_mobility *m, void *impl, size_t n, const double *x, double *mat) {
+  (void)impl;
   const double a = m->radius, mu0 = 1.0 / (6.0 * HF_PI * m->viscosity * a);
   const size_t ld = 3 * n;
   for (size_t i = 0; i < n; i++) {
@@ -63,4 +65,6 @@ static int rpy_matrix(hf_mobility *m, size_t n, const double *x, double *mat) {
   return HF_OK;
 }
 
-const hf__mobility_ops hf__rpy_ops = {"rp", rpy_apply, rpy_matrix, NULL, NULL, 0};
+/* translational only: no grand mobility (HF_ENOTSUP) */
+const hf_mobility_ops hf__rpy_ops = {HF_MOBILITY_OPS_VERSION, sizeof(hf_mobility_ops), "rp", 0, rpy_apply, rpy_matrix,
+                                     NULL, NULL, NULL};

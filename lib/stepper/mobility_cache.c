@@ -76,10 +76,43 @@ double hf__reuse_tol_w(const hf_stepper *st) {
   return st->reuse ? fmax(st->rtol, HF__REUSE_W_FLOOR) : 0.0;
 }
 
+/* Round-off in a radius or viscosity computed another way (1/pi, 2a/2). */
+#define HF__PARAM_RTOL 1e-13
+
+static int same_value(double a, double b) { return fabs(a - b) <= HF__PARAM_RTOL * fmax(fabs(a), fabs(b)); }
+
+int hf__check_parameters(const hf_system *sys, const hf_mobility *mob, hf__error *err) {
+  if (!same_value(sys->radius, mob->radius))
+    return hf__fail(err, HF_EINVAL,
+                    "the %s evaluator's bead radius %.17g differs from the system's %.17g "
+                    "(the system owns it: create the evaluator with hf_system_radius())",
+                    mob->ops->name, mob->radius, sys->radius);
+  if (!same_value(sys->viscosity, mob->viscosity))
+    return hf__fail(err, HF_EINVAL,
+                    "the %s evaluator's viscosity %.17g differs from the system's %.17g "
+                    "(the system owns it: create the evaluator with hf_system_viscosity())",
+                    mob->ops->name, mob->viscosity, sys->viscosity);
+  return HF_OK;
+}
+
+int hf__mobility_cache_check(hf_stepper *st) {
+  int rc = hf__check_parameters(st->sys, st->mob, &st->err);
+  if (rc != HF_OK) return rc;
+  const uint64_t g = hf_mobility_settings_generation(st->mob);
+  if (g != st->mob_generation) {
+    /* everything computed with the old settings is stale */
+    st->have_mob = 0;
+    st->have_w = 0;
+    st->have_k0 = 0;
+    st->mob_generation = g;
+  }
+  return HF_OK;
+}
+
 int hf__mobility_cache(hf_stepper *st, const double *y, double tol) {
   int rc = hf__stepper_alloc_implicit(st);
   if (rc != HF_OK) return rc;
-  if (st->have_mob && st->mob->ops->constant) return HF_OK; /* "free": nothing to recompute */
+  if (st->have_mob && (st->mob->ops->flags & HF_MOBILITY_CONSTANT)) return HF_OK; /* "free": nothing to recompute */
   if (st->have_mob && tol >= 0.0) {
     const double ch = hf__config_change(st, y, st->mob_y);
     if (ch == 0.0 || ch <= tol) return HF_OK;

@@ -70,7 +70,7 @@ static int build_w(hf_stepper *st, const double *y) {
     rc = st->jac_override(st, y, st->wmat, st->jac_override_ctx);
     if (rc != HF_OK) return hf__fail(&st->err, rc, "Jacobian override failed (%d)", rc);
   } else {
-    rc = hf__system_jacobian_at(st->sys, y, NULL, st->jac, NULL);
+    rc = hf__system_jacobian_origin(st->sys, y, st->origin, st->xscratch, NULL, st->jac, NULL);
     if (rc != HF_OK) return hf__propagate(&st->err, &st->sys->err);
     mobility_times_jacobian(n3, st->mob_mat, st->jac, st->wmat);
   }

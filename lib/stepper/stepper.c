@@ -1,5 +1,6 @@
 /* The stepper handle: settings, right-hand side, one accepted step. */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -17,14 +18,30 @@ static const hf__stepper_ops *find_stepper(const char *name) {
   return NULL;
 }
 
-int hf_stepper_create(hf_stepper **out, const char *name, hf_system *sys, hf_mobility *mob) {
-  if (out == NULL) return HF_EINVAL;
+/* A create-time failure: the message into the caller's buffer (if any). */
+static int create_fail(char *errbuf, size_t errlen, int status, const char *msg) {
+  if (errbuf != NULL && errlen > 0) snprintf(errbuf, errlen, "%s", msg);
+  return status;
+}
+
+int hf_stepper_create_ex(hf_stepper **out, const char *name, hf_system *sys, hf_mobility *mob,
+                         char *errbuf, size_t errlen) {
+  if (errbuf != NULL && errlen > 0) errbuf[0] = '\0';
+  if (out == NULL) return create_fail(errbuf, errlen, HF_EINVAL, "hf_stepper_create: out is NULL");
   *out = NULL;
-  if (name == NULL || sys == NULL || mob == NULL) return HF_EINVAL;
+  if (name == NULL || sys == NULL || mob == NULL)
+    return create_fail(errbuf, errlen, HF_EINVAL, "hf_stepper_create: name, system or mobility is NULL");
   const hf__stepper_ops *ops = find_stepper(name);
-  if (ops == NULL || sys->nbeads == 0) return HF_EINVAL;
+  if (ops == NULL) {
+    char msg[HF_ERRMSG_LEN];
+    snprintf(msg, sizeof msg, "unknown stepper \"%.200s\" (known: euler, rk4, dopri5, ros34pw2)", name);
+    return create_fail(errbuf, errlen, HF_EINVAL, msg);
+  }
+  if (sys->nbeads == 0) return create_fail(errbuf, errlen, HF_EINVAL, "the system has no beads");
+  hf__error perr = {HF_OK, ""};
+  if (hf__check_parameters(sys, mob, &perr) != HF_OK) return create_fail(errbuf, errlen, perr.status, perr.msg);
   hf_stepper *st = calloc(1, sizeof *st);
-  if (st == NULL) return HF_ENOMEM;
+  if (st == NULL) return create_fail(errbuf, errlen, HF_ENOMEM, "out of memory");
   st->ops = ops;
   st->sys = sys;
   st->mob = mob;
@@ -33,7 +50,7 @@ int hf_stepper_create(hf_stepper **out, const char *name, hf_system *sys, hf_mob
   double *buf = calloc((11 + HF__MAX_STAGES) * st->n3, sizeof *buf);
   if (buf == NULL) {
     free(st);
-    return HF_ENOMEM;
+    return create_fail(errbuf, errlen, HF_ENOMEM, "out of memory");
   }
   st->y = buf;
   st->ynew = buf + st->n3;
@@ -55,13 +72,19 @@ int hf_stepper_create(hf_stepper **out, const char *name, hf_system *sys, hf_mob
   st->dt_max = 0.0;
   st->gap_floor = -1.0; /* the default, relative to the bead diameter */
   st->reuse = ops->implicit;
+  st->mob_generation = hf_mobility_settings_generation(mob);
   if (ops->implicit && hf__stepper_alloc_implicit(st) != HF_OK) {
+    const int rc = create_fail(errbuf, errlen, st->err.status, st->err.msg);
     free(buf);
     free(st);
-    return HF_ENOMEM;
+    return rc;
   }
   *out = st;
   return HF_OK;
+}
+
+int hf_stepper_create(hf_stepper **out, const char *name, hf_system *sys, hf_mobility *mob) {
+  return hf_stepper_create_ex(out, name, sys, mob, NULL, 0);
 }
 
 void hf_stepper_destroy(hf_stepper **st) {
@@ -212,7 +235,7 @@ int hf__stepper_rhs(hf_stepper *st, double t, const double *y, double *dydt) {
   if (st->ops->implicit && st->have_mob) {
     /* velocities from the cached matrix: exact at its own configuration, and
      * within the reuse tolerance when reuse is on */
-    const double ch = st->mob->ops->constant ? 0.0 : hf__config_change(st, y, st->mob_y);
+    const double ch = (st->mob->ops->flags & HF_MOBILITY_CONSTANT) ? 0.0 : hf__config_change(st, y, st->mob_y);
     if (ch == 0.0 || ch <= hf__reuse_tol_rhs(st)) {
       st->nreuse++;
       cblas_dgemv(CblasRowMajor, CblasNoTrans, (int)st->n3, (int)st->n3, 1.0, st->mob_mat,
@@ -264,6 +287,8 @@ static void rebase(hf_stepper *st) {
 int hf__stepper_sync(hf_stepper *st, double t) {
   if (st->sys->nbeads * 3 != st->n3)
     return hf__fail(&st->err, HF_EDIM, "the system's bead count changed after the stepper was made");
+  int rc0 = hf__mobility_cache_check(st);
+  if (rc0 != HF_OK) return rc0;
   if (!st->have_state || memcmp(st->xabs, st->sys->x, st->n3 * sizeof(double)) != 0) {
     /* first use, or the positions were changed from outside: start afresh */
     st->origin[0] = st->origin[1] = st->origin[2] = 0.0;

@@ -218,7 +218,9 @@ contains
     call expect(hf_system_create(sys) == HF_OK, 'create')
     call expect(hf_system_add_fiber(sys, 1_c_size_t, [0.0_c_double, 0.0_c_double, 0.0_c_double]) == HF_OK, 'bead')
     call expect(hf_system_add_constant_force(sys, [0.0_c_double, 0.0_c_double, -1.0_c_double]) == HF_OK, 'force')
-    call expect(hf_mobility_create(mob, hf_cstr('free'), 0.5_c_double, 1.0_c_double) == HF_OK, 'mobility')
+    ! the system owns radius and viscosity: the evaluator is made with its values
+    call expect(hf_mobility_create(mob, hf_cstr('free'), hf_system_radius(sys), hf_system_viscosity(sys)) == HF_OK, &
+                'mobility')
     call expect(hf_stepper_create(st, hf_cstr('rk4'), sys, mob) == HF_OK, 'stepper')
     call expect(hf_stepper_set_dt(st, 0.25_c_double) == HF_OK, 'dt')
     t = 0
