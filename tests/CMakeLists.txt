@@ -38,6 +38,8 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/bindings_tests.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/fuzz_tests.cmake OPTIONAL)
 # Stiff steppers, mobility reuse, checkpoints, stability suite.
 include(${CMAKE_CURRENT_SOURCE_DIR}/stepper_tests.cmake OPTIONAL)
+# Plug-in evaluators and potentials, the mobility cache.
+include(${CMAKE_CURRENT_SOURCE_DIR}/plugin_tests.cmake)
 
 # docs/api.md is generated from the public headers: it must be current, and
 # every exported function must carry a doc comment.

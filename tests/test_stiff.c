@@ -361,7 +361,7 @@ static void test_mobility_reuse(void **state) {
   assert_int_equal(on.nforce, on.nmob - on.nmat + on.nreuse);
   const double d = max_diff(on.x, off.x);
   print_message("reuse on vs off: positions differ by %.3g (rtol 1e-6)\n", d);
-  if (!(d < 1e-5)) fail_msg("reuse changed the result by %g", d);
+  if (!(d < 2e-8)) fail_msg("reuse changed the result by %g (measured 1.95e-9)", d);
 }
 
 /* Nothing moves without gravity: the cached matrix serves every velocity. */
@@ -510,11 +510,12 @@ static void test_refused_trials_retried(void **state) {
   assert_int_equal(hf_stepper_integrate(st, &t, 100.0, 10.0, NULL, NULL), HF_OK);
   const char *msg;
   const int last = hf_stepper_last_error(st, &msg);
-  print_message("refused trials: %zu rejected of %zu; last refusal: %s\n", hf_stepper_num_rejected(st),
+  print_message("refused trials: %zu rejected of %zu; last error: %s\n", hf_stepper_num_rejected(st),
                 hf_stepper_num_steps(st), msg);
   assert_true(hf_stepper_num_rejected(st) > 0);
-  assert_int_equal(last, HF_EDOMAIN);
-  assert_non_null(strstr(msg, "window"));
+  /* the call succeeded: the refusals it recovered from leave no error record */
+  assert_int_equal(last, HF_OK);
+  assert_string_equal(msg, "success");
   double f[12];
   assert_int_equal(hf_system_forces(sys, t, NULL, f), HF_OK);
   const double *x = hf_system_positions(sys);

@@ -62,7 +62,15 @@ extern "C" {
 typedef enum hf_mobility_flag {
   /** M does not depend on the positions (e.g. "free"): a stepper computes
    *  the dense matrix once and never again (until the settings change). */
-  HF_MOBILITY_CONSTANT = 1
+  HF_MOBILITY_CONSTANT = 1,
+  /** M depends on the differences of the positions only (no wall, no box
+   *  origin): a stepper may then pass positions relative to a moving origin
+   *  (accurate far from the coordinate origin) and reuse its cached matrix
+   *  while the bead pairs' distances and directions change little. Without
+   *  this flag the evaluator always gets absolute positions, and the stepper
+   *  reuses the matrix only inside the W-method's matrix, while no bead moved
+   *  by more than 1 % of the radius. */
+  HF_MOBILITY_TRANSLATION_INVARIANT = 2
 } hf_mobility_flag;
 
 /**

@@ -244,6 +244,7 @@ int hf__system_jacobian_at(hf_system *sys, const double *x, const double *v, dou
 int hf__system_jacobian_origin(hf_system *sys, const double *y, const double *origin, double *xabs,
                                const double *v, double *J, double *Jv) {
   const size_t n3 = 3 * sys->nbeads;
+  hf__clear(&sys->err); /* the record is that of the latest evaluation */
   if (n3 == 0) return HF_OK;
   if (!hf__all_finite(y, n3)) return hf__fail(&sys->err, HF_EDOMAIN, "positions are not finite");
   if (J != NULL) memset(J, 0, n3 * n3 * sizeof *J);
@@ -266,12 +267,14 @@ int hf__system_jacobian_origin(hf_system *sys, const double *y, const double *or
 
 int hf_system_force_jacobian(hf_system *sys, const double *x, double *J) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   if (J == NULL) return hf__fail(&sys->err, HF_EINVAL, "Jacobian array is NULL");
   return hf__system_jacobian_at(sys, x ? x : sys->x, NULL, J, NULL);
 }
 
 int hf_system_force_jvp(hf_system *sys, const double *x, const double *v, double *Jv) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   if (v == NULL || Jv == NULL) return hf__fail(&sys->err, HF_EINVAL, "vector array is NULL");
   if (v == Jv) return hf__fail(&sys->err, HF_EINVAL, "Jv must not alias v");
   if (!hf__all_finite(v, 3 * sys->nbeads)) return hf__fail(&sys->err, HF_EINVAL, "v must be finite");

@@ -52,6 +52,7 @@ int hf_system_last_error(const hf_system *sys, const char **msg) {
 
 int hf_system_set_radius(hf_system *sys, double radius) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   if (!(isfinite(radius) && radius > 0.0))
     return hf__fail(&sys->err, HF_EINVAL, "radius must be finite and > 0 (got %g)", radius);
   sys->radius = radius;
@@ -60,6 +61,7 @@ int hf_system_set_radius(hf_system *sys, double radius) {
 
 int hf_system_set_viscosity(hf_system *sys, double viscosity) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   if (!(isfinite(viscosity) && viscosity > 0.0))
     return hf__fail(&sys->err, HF_EINVAL, "viscosity must be finite and > 0 (got %g)",
                     viscosity);
@@ -95,6 +97,7 @@ static int reserve(hf_system *s, size_t more) {
 
 int hf_system_add_fiber(hf_system *sys, size_t nbeads, const double *x) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   if (nbeads == 0) return hf__fail(&sys->err, HF_EINVAL, "a fiber needs at least one bead");
   if (x == NULL) return hf__fail(&sys->err, HF_EINVAL, "bead array is NULL");
   if (nbeads > SIZE_MAX / 24) return hf__fail(&sys->err, HF_EINVAL, "too many beads (%zu)", nbeads);
@@ -112,6 +115,7 @@ int hf_system_add_fiber(hf_system *sys, size_t nbeads, const double *x) {
 int hf_system_add_straight_fiber(hf_system *sys, const double *centre, double theta, double phi,
                                  size_t nbeads, double bond_length) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   if (centre == NULL) return hf__fail(&sys->err, HF_EINVAL, "centre is NULL");
   if (!hf__all_finite(centre, 3) || !isfinite(theta) || !isfinite(phi))
     return hf__fail(&sys->err, HF_EINVAL, "centre and angles must be finite");
@@ -154,6 +158,7 @@ const double *hf_system_positions(const hf_system *sys) {
 
 int hf_system_set_positions(hf_system *sys, const double *x) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   if (x == NULL) return hf__fail(&sys->err, HF_EINVAL, "positions array is NULL");
   if (!hf__all_finite(x, 3 * sys->nbeads))
     return hf__fail(&sys->err, HF_EINVAL, "positions must be finite");
@@ -163,6 +168,7 @@ int hf_system_set_positions(hf_system *sys, const double *x) {
 
 int hf_system_set_force_fn(hf_system *sys, hf_force_fn fn, void *user_data) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   sys->user_fn = fn;
   sys->user_data = fn ? user_data : NULL;
   return HF_OK;
@@ -171,6 +177,7 @@ int hf_system_set_force_fn(hf_system *sys, hf_force_fn fn, void *user_data) {
 int hf__system_forces_at(hf_system *sys, double t, const double *y, const double *origin,
                          double *xabs, double *f) {
   const size_t n3 = 3 * sys->nbeads;
+  hf__clear(&sys->err); /* the record is that of the latest evaluation */
   if (n3 == 0) return HF_OK;
   if (!hf__all_finite(y, n3)) return hf__fail(&sys->err, HF_EDOMAIN, "positions are not finite");
   memset(f, 0, n3 * sizeof *f);
@@ -201,12 +208,14 @@ int hf__system_forces_at(hf_system *sys, double t, const double *y, const double
 
 int hf_system_forces(hf_system *sys, double t, const double *x, double *f) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   if (f == NULL) return hf__fail(&sys->err, HF_EINVAL, "force array is NULL");
   return hf__system_forces_at(sys, t, x ? x : sys->x, NULL, NULL, f);
 }
 
 int hf_system_energy(hf_system *sys, const double *x, double *energy) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   if (energy == NULL) return hf__fail(&sys->err, HF_EINVAL, "energy pointer is NULL");
   if (x == NULL) x = sys->x;
   if (sys->nbeads && !hf__all_finite(x, 3 * sys->nbeads))
@@ -251,6 +260,7 @@ static int check_length(hf_system *sys, const char *what, double l) {
 
 int hf_system_add_fene(hf_system *sys, double k, double l0, double delta) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   int rc;
   if ((rc = check_stiffness(sys, "spring constant k", k)) || (rc = check_length(sys, "l0", l0)) ||
       (rc = check_length(sys, "delta", delta)))
@@ -261,6 +271,7 @@ int hf_system_add_fene(hf_system *sys, double k, double l0, double delta) {
 
 int hf_system_add_harmonic(hf_system *sys, double k, double l0) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   int rc;
   if ((rc = check_stiffness(sys, "spring constant k", k)) || (rc = check_length(sys, "l0", l0)))
     return rc;
@@ -269,6 +280,7 @@ int hf_system_add_harmonic(hf_system *sys, double k, double l0) {
 
 int hf_system_add_bending(hf_system *sys, double A, double l0) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   int rc;
   if ((rc = check_stiffness(sys, "bending stiffness A", A)) || (rc = check_length(sys, "l0", l0)))
     return rc;
@@ -277,6 +289,7 @@ int hf_system_add_bending(hf_system *sys, double A, double l0) {
 
 int hf_system_add_constant_force(hf_system *sys, const double *force) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   if (force == NULL) return hf__fail(&sys->err, HF_EINVAL, "force is NULL");
   if (!hf__all_finite(force, 3)) return hf__fail(&sys->err, HF_EINVAL, "force must be finite");
   return push_potential(sys, (hf__potential){HF__POT_CONSTANT_FORCE, {force[0], force[1], force[2]}});
@@ -284,6 +297,7 @@ int hf_system_add_constant_force(hf_system *sys, const double *force) {
 
 int hf_system_add_contact_repulsion(hf_system *sys, double force, double range) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   int rc;
   if ((rc = check_stiffness(sys, "repulsion force", force)) || (rc = check_length(sys, "repulsion range", range)))
     return rc;
@@ -294,6 +308,7 @@ size_t hf_system_num_potentials(const hf_system *sys) { return sys ? sys->npot :
 
 int hf_system_clear_potentials(hf_system *sys) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   hf__system_release_user_potentials(sys);
   sys->npot = 0;
   return HF_OK;

@@ -24,7 +24,9 @@ int hf__fail(hf__error *e, int status, const char *fmt, ...)
 #endif
   ;
 
-/* Clear the record (called at the start of public calls that succeed). */
+/* Clear the record: at the start of every fallible public call (the record
+ * is scoped to the most recent call, common.h), and after failures a call
+ * recovered from (a rejected trial step). */
 void hf__clear(hf__error *e);
 
 /* Copy src's record into dst (propagating a sub-object's failure). */

@@ -129,6 +129,15 @@ extern const hf__stepper_ops hf__euler_ops, hf__rk4_ops, hf__dopri5_ops, hf__ros
  * for overlapping pairs). 0 for a single bead. */
 double hf__config_change(const hf_stepper *st, const double *y, const double *c);
 
+/* hf__config_change against the cached configuration, and for evaluators
+ * that are not translation invariant also the largest bead displacement in
+ * radii; 0 for constant evaluators. */
+double hf__cache_change(const hf_stepper *st, const double *y);
+
+/* The positions an evaluator is given for the state y: y itself for
+ * translation-invariant evaluators, else origin + y written into xabs. */
+const double *hf__mobility_positions(hf_stepper *st, const double *y, double *xabs);
+
 /* Thresholds of the reuse policy: velocities from the cached matrix while the
  * change stays below hf__reuse_tol_rhs (= rtol), the matrix inside W below
  * hf__reuse_tol_w (= max(rtol, 1e-2)); 0 when reuse is off. */

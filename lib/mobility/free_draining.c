@@ -28,5 +28,6 @@ static int free_grand(hf_mobility *m, void *impl, size_t n, const double *x, dou
   return HF_OK;
 }
 
-const hf_mobility_ops hf__free_ops = {HF_MOBILITY_OPS_VERSION, sizeof(hf_mobility_ops), "free", HF_MOBILITY_CONSTANT,
+const hf_mobility_ops hf__free_ops = {HF_MOBILITY_OPS_VERSION, sizeof(hf_mobility_ops), "free",
+                                      HF_MOBILITY_CONSTANT | HF_MOBILITY_TRANSLATION_INVARIANT,
                                       free_apply, free_matrix, free_grand, NULL, NULL};

@@ -86,7 +86,7 @@ int hf_mobility_create(hf_mobility **out, const char *model, double radius, doub
 
 /* Size of the version-1 table: the ABI may grow by appending fields. */
 #define OPS_V1_SIZE (offsetof(hf_mobility_ops, destroy) + sizeof(void (*)(void *)))
-#define KNOWN_FLAGS ((unsigned)HF_MOBILITY_CONSTANT)
+#define KNOWN_FLAGS ((unsigned)(HF_MOBILITY_CONSTANT | HF_MOBILITY_TRANSLATION_INVARIANT))
 
 int hf_mobility_create_custom_ex(hf_mobility **out, const hf_mobility_ops *ops, void *impl,
                                  double radius, double viscosity, char *errbuf, size_t errlen) {

@@ -344,7 +344,8 @@ static void multipole_destroy(void *impl) {
   free(p);
 }
 
-const hf_mobility_ops hf__multipole_ops = {HF_MOBILITY_OPS_VERSION, sizeof(hf_mobility_ops), "multipole", 0,
+const hf_mobility_ops hf__multipole_ops = {HF_MOBILITY_OPS_VERSION, sizeof(hf_mobility_ops), "multipole",
+                                           HF_MOBILITY_TRANSLATION_INVARIANT,
                                            multipole_apply, multipole_matrix, multipole_grand, NULL,
                                            multipole_destroy};
 

@@ -66,5 +66,5 @@ static int rpy_matrix(hf_mobility *m, void *impl, size_t n, const double *x, dou
 }
 
 /* translational only: no grand mobility (HF_ENOTSUP) */
-const hf_mobility_ops hf__rpy_ops = {HF_MOBILITY_OPS_VERSION, sizeof(hf_mobility_ops), "rp", 0, rpy_apply, rpy_matrix,
-                                     NULL, NULL, NULL};
+const hf_mobility_ops hf__rpy_ops = {HF_MOBILITY_OPS_VERSION, sizeof(hf_mobility_ops), "rp",
+                                     HF_MOBILITY_TRANSLATION_INVARIANT, rpy_apply, rpy_matrix, NULL, NULL, NULL};

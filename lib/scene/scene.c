@@ -260,6 +260,7 @@ double hf__scene_delta(const hf_scene *sc) {
 
 int hf_scene_set(hf_scene *sc, const char *key, const char *value) {
   if (sc == NULL) return HF_EINVAL;
+  hf__clear(&sc->err);
   if (key == NULL || value == NULL) return hf__fail(&sc->err, HF_EINVAL, "key or value is NULL");
   const key_info *k = find_key(key);
   if (k == NULL) return hf__fail(&sc->err, HF_EINVAL, "unknown scene key '%s'", key);
@@ -342,6 +343,7 @@ static int push_fiber(hf__fiber_spec **fib, size_t *n, size_t *cap, hf__fiber_sp
  * commit both only when everything parsed (the scene stays unchanged on error). */
 int hf_scene_parse_string(hf_scene *sc, const char *text, const char *name) {
   if (sc == NULL) return HF_EINVAL;
+  hf__clear(&sc->err);
   if (text == NULL) return hf__fail(&sc->err, HF_EINVAL, "scene text is NULL");
   parser ps = {name ? name : "<string>", text, text, 0, {0}};
   hf__scene_params p = sc->p;
@@ -431,6 +433,7 @@ fail:
 
 int hf_scene_load_file(hf_scene *sc, const char *path) {
   if (sc == NULL) return HF_EINVAL;
+  hf__clear(&sc->err);
   if (path == NULL) return hf__fail(&sc->err, HF_EINVAL, "path is NULL");
   FILE *f = fopen(path, "rb");
   if (f == NULL) return hf__fail(&sc->err, HF_EIO, "%s: cannot open: %s", path, strerror(errno));
@@ -538,6 +541,7 @@ uint64_t hf__scene_fingerprint(const hf_scene *sc) {
 
 int hf_scene_build_system(hf_scene *sc, hf_system **out) {
   if (out == NULL) return HF_EINVAL;
+  hf__clear(&sc->err);
   *out = NULL;
   if (sc == NULL) return HF_EINVAL;
   if (sc->nfib == 0) return hf__fail(&sc->err, HF_EINVAL, "the scene has no fibers");
@@ -584,6 +588,7 @@ fail:
 
 int hf_scene_build_mobility(hf_scene *sc, hf_mobility **out) {
   if (out == NULL) return HF_EINVAL;
+  hf__clear(&sc->err);
   *out = NULL;
   if (sc == NULL) return HF_EINVAL;
   int rc = hf_mobility_create(out, sc->p.mobility, sc->p.radius, sc->p.viscosity);
@@ -605,6 +610,7 @@ int hf_scene_build_mobility(hf_scene *sc, hf_mobility **out) {
 
 int hf_scene_build_stepper(hf_scene *sc, hf_system *sys, hf_mobility *mob, hf_stepper **out) {
   if (out == NULL) return HF_EINVAL;
+  hf__clear(&sc->err);
   *out = NULL;
   if (sc == NULL) return HF_EINVAL;
   if (sys == NULL || mob == NULL) return hf__fail(&sc->err, HF_EINVAL, "system or mobility is NULL");

@@ -141,6 +141,7 @@ static int observe_interpolated(hf_stepper *st, double t0, double t1, const doub
 int hf_stepper_integrate(hf_stepper *st, double *t, double t_end, double dt_out,
                          hf_observer_fn obs, void *user_data) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   st->stop_reason = HF_STOP_NONE;
   if (t == NULL || !isfinite(*t) || !isfinite(t_end) || !isfinite(dt_out))
     return hf__fail(&st->err, HF_EINVAL, "times must be finite");

@@ -71,7 +71,32 @@ double hf__config_change(const hf_stepper *st, const double *y, const double *c)
   return isnan(worst) ? INFINITY : worst;
 }
 
-double hf__reuse_tol_rhs(const hf_stepper *st) { return st->reuse ? st->rtol : 0.0; }
+static int invariant(const hf_stepper *st) {
+  return (st->mob->ops->flags & HF_MOBILITY_TRANSLATION_INVARIANT) != 0;
+}
+
+double hf__cache_change(const hf_stepper *st, const double *y) {
+  if (st->mob->ops->flags & HF_MOBILITY_CONSTANT) return 0.0;
+  double ch = hf__config_change(st, y, st->mob_y);
+  if (!invariant(st)) { /* absolute motion too (mob_y follows the origin), in radii */
+    const double a = st->sys->radius;
+    for (size_t i = 0; i < st->n3; i++) {
+      const double d = fabs(y[i] - st->mob_y[i]) / a;
+      if (!(d <= ch)) ch = d;
+    }
+  }
+  return isnan(ch) ? INFINITY : ch;
+}
+
+const double *hf__mobility_positions(hf_stepper *st, const double *y, double *xabs) {
+  if (invariant(st)) return y;
+  hf__stepper_absolute(st, y, xabs);
+  return xabs;
+}
+
+/* Velocities come from the cached matrix only for evaluators that are
+ * translation invariant (the pair test measures their change). */
+double hf__reuse_tol_rhs(const hf_stepper *st) { return st->reuse && invariant(st) ? st->rtol : 0.0; }
 double hf__reuse_tol_w(const hf_stepper *st) {
   return st->reuse ? fmax(st->rtol, HF__REUSE_W_FLOOR) : 0.0;
 }
@@ -114,12 +139,12 @@ int hf__mobility_cache(hf_stepper *st, const double *y, double tol) {
   if (rc != HF_OK) return rc;
   if (st->have_mob && (st->mob->ops->flags & HF_MOBILITY_CONSTANT)) return HF_OK; /* "free": nothing to recompute */
   if (st->have_mob && tol >= 0.0) {
-    const double ch = hf__config_change(st, y, st->mob_y);
+    const double ch = hf__cache_change(st, y);
     if (ch == 0.0 || ch <= tol) return HF_OK;
   }
   st->nmobility++;
   st->nmatrix++;
-  rc = hf_mobility_matrix(st->mob, st->n3 / 3, y, st->mob_mat);
+  rc = hf_mobility_matrix(st->mob, st->n3 / 3, hf__mobility_positions(st, y, st->xscratch), st->mob_mat);
   if (rc != HF_OK) {
     st->have_mob = 0;
     hf__propagate(&st->err, &st->mob->err);

@@ -105,6 +105,7 @@ int hf_stepper_last_error(const hf_stepper *st, const char **msg) {
 
 int hf_stepper_set_dt(hf_stepper *st, double dt) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   const int ok = st->ops->adaptive ? (isfinite(dt) && dt >= 0.0) : (isfinite(dt) && dt > 0.0);
   if (!ok) return hf__fail(&st->err, HF_EINVAL, "dt must be finite and > 0 (got %g)", dt);
   st->dt = dt;
@@ -114,6 +115,7 @@ int hf_stepper_set_dt(hf_stepper *st, double dt) {
 
 int hf_stepper_set_tolerances(hf_stepper *st, double rtol, double atol) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   if (!(isfinite(rtol) && isfinite(atol) && rtol >= 0.0 && atol >= 0.0 && rtol + atol > 0.0))
     return hf__fail(&st->err, HF_EINVAL,
                     "tolerances must be finite, >= 0 and not both 0 (rtol %g, atol %g)", rtol, atol);
@@ -124,6 +126,7 @@ int hf_stepper_set_tolerances(hf_stepper *st, double rtol, double atol) {
 
 int hf_stepper_set_dt_limits(hf_stepper *st, double dt_min, double dt_max) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   if (!(isfinite(dt_min) && dt_min > 0.0 && isfinite(dt_max) && dt_max >= 0.0 &&
         (dt_max == 0.0 || dt_max >= dt_min)))
     return hf__fail(&st->err, HF_EINVAL, "need 0 < dt_min <= dt_max or dt_max = 0 (got %g, %g)",
@@ -135,12 +138,14 @@ int hf_stepper_set_dt_limits(hf_stepper *st, double dt_min, double dt_max) {
 
 int hf_stepper_set_max_steps(hf_stepper *st, size_t max_steps) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   st->max_steps = max_steps;
   return HF_OK;
 }
 
 int hf_stepper_set_dense_output(hf_stepper *st, int on) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   if (on != 0 && on != 1) return hf__fail(&st->err, HF_EINVAL, "dense output must be 0 or 1 (got %d)", on);
   if (on && !st->ops->adaptive)
     return hf__fail(&st->err, HF_ENOTSUP, "the fixed-step %s stepper lands on its output times", st->ops->name);
@@ -154,6 +159,7 @@ void hf__stepper_set_landing(hf_stepper *st, double t_land) { st->land_at = t_la
 
 int hf_stepper_set_stop_end_distance(hf_stepper *st, double dend) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   if (!(isfinite(dend) && dend >= 0.0))
     return hf__fail(&st->err, HF_EINVAL, "stop distance must be finite and >= 0 (got %g)", dend);
   st->stop_dend = dend;
@@ -162,6 +168,7 @@ int hf_stepper_set_stop_end_distance(hf_stepper *st, double dend) {
 
 int hf_stepper_set_gap_floor(hf_stepper *st, double gap_floor) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   if (!(isfinite(gap_floor) && gap_floor >= 0.0))
     return hf__fail(&st->err, HF_EINVAL, "gap floor must be finite and >= 0 (got %g)", gap_floor);
   st->gap_floor = gap_floor;
@@ -187,6 +194,7 @@ int hf_stepper_gap_stop(const hf_stepper *st, size_t *bead_i, size_t *bead_j, do
 
 int hf_stepper_reset(hf_stepper *st) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   st->have_k0 = 0;
   st->have_state = 0;
   st->h_next = 0.0;
@@ -213,6 +221,7 @@ size_t hf_stepper_num_mobility_reuses(const hf_stepper *st) { return st ? st->nr
 
 int hf_stepper_set_mobility_reuse(hf_stepper *st, int on) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   if (on != 0 && on != 1) return hf__fail(&st->err, HF_EINVAL, "reuse must be 0 or 1 (got %d)", on);
   if (!st->ops->implicit)
     return hf__fail(&st->err, HF_ENOTSUP, "the %s stepper uses no mobility matrix", st->ops->name);
@@ -235,7 +244,7 @@ int hf__stepper_rhs(hf_stepper *st, double t, const double *y, double *dydt) {
   if (st->ops->implicit && st->have_mob) {
     /* velocities from the cached matrix: exact at its own configuration, and
      * within the reuse tolerance when reuse is on */
-    const double ch = (st->mob->ops->flags & HF_MOBILITY_CONSTANT) ? 0.0 : hf__config_change(st, y, st->mob_y);
+    const double ch = hf__cache_change(st, y);
     if (ch == 0.0 || ch <= hf__reuse_tol_rhs(st)) {
       st->nreuse++;
       cblas_dgemv(CblasRowMajor, CblasNoTrans, (int)st->n3, (int)st->n3, 1.0, st->mob_mat,
@@ -246,7 +255,7 @@ int hf__stepper_rhs(hf_stepper *st, double t, const double *y, double *dydt) {
     }
   }
   st->nmobility++;
-  rc = hf_mobility_apply(st->mob, st->sys->nbeads, y, st->force, dydt);
+  rc = hf_mobility_apply(st->mob, st->sys->nbeads, hf__mobility_positions(st, y, st->xscratch), st->force, dydt);
   if (rc != HF_OK) {
     hf__propagate(&st->err, &st->mob->err);
     return rc == HF_EINVAL ? hf__fail(&st->err, HF_EDOMAIN, "%s", st->mob->err.msg) : rc;
@@ -281,6 +290,9 @@ static void rebase(hf_stepper *st) {
   for (int a = 0; a < 3; a++) c[a] /= (double)n;
   for (size_t b = 0; b < n; b++)
     for (int a = 0; a < 3; a++) st->y[3 * b + a] -= c[a];
+  if (st->mob_y != NULL) /* the cached configuration follows the origin (absolute tests) */
+    for (size_t b = 0; b < n; b++)
+      for (int a = 0; a < 3; a++) st->mob_y[3 * b + a] -= c[a];
   for (int a = 0; a < 3; a++) st->origin[a] += c[a];
 }
 
@@ -291,6 +303,8 @@ int hf__stepper_sync(hf_stepper *st, double t) {
   if (rc0 != HF_OK) return rc0;
   if (!st->have_state || memcmp(st->xabs, st->sys->x, st->n3 * sizeof(double)) != 0) {
     /* first use, or the positions were changed from outside: start afresh */
+    if (st->mob_y != NULL) /* keep the cached configuration's absolute position */
+      for (size_t i = 0; i < st->n3; i++) st->mob_y[i] += st->origin[i % 3];
     st->origin[0] = st->origin[1] = st->origin[2] = 0.0;
     memcpy(st->y, st->sys->x, st->n3 * sizeof(double));
     rebase(st);
@@ -369,8 +383,8 @@ static double initial_step(hf_stepper *st, double t, double t_max) {
   return fmin(100.0 * h0, h1);
 }
 
-int hf_stepper_step(hf_stepper *st, double *t, double t_max) {
-  if (st == NULL) return HF_EINVAL;
+/* One accepted step; the public call scopes the error record to itself. */
+static int step_once(hf_stepper *st, double *t, double t_max) {
   if (t == NULL || !isfinite(*t) || !isfinite(t_max))
     return hf__fail(&st->err, HF_EINVAL, "time and t_max must be finite");
   if (!(t_max > *t)) return hf__fail(&st->err, HF_EINVAL, "t_max (%.17g) must exceed t (%.17g)", t_max, *t);
@@ -456,4 +470,13 @@ int hf_stepper_step(hf_stepper *st, double *t, double t_max) {
     *t = t_new;
     return HF_OK;
   }
+}
+
+int hf_stepper_step(hf_stepper *st, double *t, double t_max) {
+  if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
+  const int rc = step_once(st, t, t_max);
+  /* trials refused on the way (and retried) are no failure of this call */
+  if (rc == HF_OK) hf__clear(&st->err);
+  return rc;
 }
