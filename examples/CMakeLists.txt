@@ -35,3 +35,16 @@ if(BUILD_TESTING AND HF_BUILD_TESTS)
   endif()
   set_tests_properties(sweep_mpi PROPERTIES LABELS "examples;mpi")
 endif()
+
+# A plug-in mobility (Rotne-Prager-Blake near a wall) and a plug-in potential
+# with its Jacobian, written outside the library on its public API; the program
+# checks its printed numbers (exit status 1 on a failed check).
+add_executable(example_wall_mobility c/wall_mobility.c)
+set_target_properties(example_wall_mobility PROPERTIES C_EXTENSIONS OFF)
+target_compile_features(example_wall_mobility PRIVATE c_std_11)
+target_link_libraries(example_wall_mobility PRIVATE hydrofiber::hydrofiber hf_build_flags m)
+if(BUILD_TESTING AND HF_BUILD_TESTS)
+  add_test(NAME example_wall_mobility COMMAND example_wall_mobility)
+  set_tests_properties(example_wall_mobility PROPERTIES LABELS "examples" ENVIRONMENT "OPENBLAS_NUM_THREADS=1"
+                       PASS_REGULAR_EXPRESSION "wall_mobility: all checks passed" FAIL_REGULAR_EXPRESSION "FAILED")
+endif()
