@@ -31,7 +31,7 @@ incomment {
 }
 pending != "" && /^[A-Za-z]/ {
   d = $0
-  if (d ~ /^typedef (enum|struct)/) {
+  if (d ~ /^typedef (enum|struct)/ && d !~ /;/) { # a definition, not "typedef struct x x;"
     while (d !~ /\} *[A-Za-z_]+;/ && (getline nl) > 0) d = d "\n" nl
   } else {
     while (d !~ /[;{]/ && (getline nl) > 0) d = d "\n" nl

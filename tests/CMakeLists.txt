@@ -43,9 +43,9 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/plugin_tests.cmake)
 
 # docs/api.md is generated from the public headers: it must be current, and
 # every exported function must carry a doc comment.
-set(HF_PUBLIC_HEADERS common.h system.h potential.h mobility.h stepper.h observables.h scene.h)
+set(HF_PUBLIC_HEADERS common.h system.h potential.h mobility.h evaluator.h stepper.h observables.h scene.h)
 list(TRANSFORM HF_PUBLIC_HEADERS PREPEND ${PROJECT_SOURCE_DIR}/include/hydrofiber/)
-add_test(NAME api_doc COMMAND sh -c "awk -f '${PROJECT_SOURCE_DIR}/docs/gen_api.awk' \"$@\" > api.md.new && cmp api.md.new '${PROJECT_SOURCE_DIR}/docs/api.md' || { echo 'docs/api.md is stale: regenerate it with awk -f docs/gen_api.awk include/hydrofiber/{common,system,potential,mobility,stepper,observables,scene}.h > docs/api.md'; exit 1; }" sh ${HF_PUBLIC_HEADERS})
+add_test(NAME api_doc COMMAND sh -c "awk -f '${PROJECT_SOURCE_DIR}/docs/gen_api.awk' \"$@\" > api.md.new && cmp api.md.new '${PROJECT_SOURCE_DIR}/docs/api.md' || { echo 'docs/api.md is stale: regenerate it with awk -f docs/gen_api.awk include/hydrofiber/{common,system,potential,mobility,evaluator,stepper,observables,scene}.h > docs/api.md'; exit 1; }" sh ${HF_PUBLIC_HEADERS})
 set_tests_properties(api_doc PROPERTIES LABELS "docs")
 
 # An installed library used from outside: find_package and pkg-config, shared and static.

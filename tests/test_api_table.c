@@ -743,7 +743,8 @@ static void test_plugin_api(void **state) {
   assert_null(hf_mobility_impl(F->rp));
   assert_null(hf_mobility_impl(NULL));
   assert_int_equal(hf_mobility_flags(m), 0);
-  assert_int_equal(hf_mobility_flags(F->free_), HF_MOBILITY_CONSTANT);
+  assert_int_equal(hf_mobility_flags(F->free_), HF_MOBILITY_CONSTANT | HF_MOBILITY_TRANSLATION_INVARIANT);
+  assert_int_equal(hf_mobility_flags(F->rp), HF_MOBILITY_TRANSLATION_INVARIANT);
   assert_int_equal(hf_mobility_flags(NULL), 0);
   const uint64_t g = hf_mobility_settings_generation(m);
   assert_true(g >= 1);
