@@ -48,6 +48,22 @@ int hf__fail(hf__error *e, int status, const char *fmt, ...) {
   return status;
 }
 
+int hf__errbuf(char *errbuf, size_t errlen, int status, const char *fmt, ...) {
+  if (errbuf != NULL && errlen > 0) {
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(errbuf, errlen, fmt, ap);
+    va_end(ap);
+  }
+  return status;
+}
+
+int hf__create_result(int status, const void *out, const char *what, char *errbuf, size_t errlen) {
+  if (status == HF_OK) return hf__errbuf(errbuf, errlen, HF_OK, "%s", "");
+  if (out == NULL) return hf__errbuf(errbuf, errlen, status, "%s: out is NULL", what);
+  return hf__errbuf(errbuf, errlen, status, "%s: %s", what, hf_strerror(status));
+}
+
 void hf__clear(hf__error *e) {
   if (e != NULL) {
     e->status = HF_OK;

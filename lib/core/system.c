@@ -1,6 +1,5 @@
 /* The system handle: beads, fibers, parameters, potential list, forces. */
 #include <math.h>
-#include <stdio.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -12,11 +11,7 @@
 #define HF_DEFAULT_VISCOSITY 0.31830988618379067 /* 1/pi */
 
 int hf_system_create_ex(hf_system **out, char *errbuf, size_t errlen) {
-  if (errbuf != NULL && errlen > 0) errbuf[0] = '\0';
-  int rc = hf_system_create(out);
-  if (rc != HF_OK && errbuf != NULL && errlen > 0)
-    snprintf(errbuf, errlen, "%s", out == NULL ? "hf_system_create: out is NULL" : "out of memory");
-  return rc;
+  return hf__create_result(hf_system_create(out), out, "hf_system_create", errbuf, errlen);
 }
 
 int hf_system_create(hf_system **out) {

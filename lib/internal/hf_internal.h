@@ -29,6 +29,18 @@ int hf__fail(hf__error *e, int status, const char *fmt, ...)
  * recovered from (a rejected trial step). */
 void hf__clear(hf__error *e);
 
+/* The caller's error buffer of the *_create_ex calls (errbuf may be NULL or
+ * errlen 0: then nothing is written): format the message there, return status. */
+int hf__errbuf(char *errbuf, size_t errlen, int status, const char *fmt, ...)
+#if defined(__GNUC__)
+  __attribute__((format(printf, 4, 5)))
+#endif
+  ;
+
+/* A plain create's status as its *_create_ex reports it: "" on success, else
+ * "<what>: out is NULL" (out == NULL) or the status' text. */
+int hf__create_result(int status, const void *out, const char *what, char *errbuf, size_t errlen);
+
 /* Copy src's record into dst (propagating a sub-object's failure). */
 int hf__propagate(hf__error *dst, const hf__error *src);
 

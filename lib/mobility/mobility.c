@@ -1,9 +1,7 @@
 /* The mobility handle: argument checks, the prepare hook, dispatch to the
  * model's ops table (built-in or plug-in, hydrofiber/evaluator.h). */
 #include <math.h>
-#include <stdarg.h>
 #include <stddef.h>
-#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -16,31 +14,11 @@ static const hf_mobility_ops *find_model(const char *model) {
   return NULL;
 }
 
-/* The caller's error buffer of the *_create_ex calls (may be absent). */
-static int create_fail(char *errbuf, size_t errlen, int status, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 4, 5)))
-#endif
-    ;
-static int create_fail(char *errbuf, size_t errlen, int status, const char *fmt, ...) {
-  if (errbuf != NULL && errlen > 0) {
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(errbuf, errlen, fmt, ap);
-    va_end(ap);
-  }
-  return status;
-}
-
-static void clear_buf(char *errbuf, size_t errlen) {
-  if (errbuf != NULL && errlen > 0) errbuf[0] = '\0';
-}
-
 static int check_parameters(double radius, double viscosity, char *errbuf, size_t errlen) {
   if (!(isfinite(radius) && radius > 0.0))
-    return create_fail(errbuf, errlen, HF_EINVAL, "radius must be finite and > 0 (got %g)", radius);
+    return hf__errbuf(errbuf, errlen, HF_EINVAL, "radius must be finite and > 0 (got %g)", radius);
   if (!(isfinite(viscosity) && viscosity > 0.0))
-    return create_fail(errbuf, errlen, HF_EINVAL, "viscosity must be finite and > 0 (got %g)", viscosity);
+    return hf__errbuf(errbuf, errlen, HF_EINVAL, "viscosity must be finite and > 0 (got %g)", viscosity);
   return HF_OK;
 }
 
@@ -56,22 +34,22 @@ static hf_mobility *new_handle(const hf_mobility_ops *ops, double radius, double
 
 int hf_mobility_create_ex(hf_mobility **out, const char *model, double radius, double viscosity,
                           char *errbuf, size_t errlen) {
-  clear_buf(errbuf, errlen);
-  if (out == NULL) return create_fail(errbuf, errlen, HF_EINVAL, "hf_mobility_create: out is NULL");
+  hf__errbuf(errbuf, errlen, HF_OK, "%s", ""); /* "" on success */
+  if (out == NULL) return hf__errbuf(errbuf, errlen, HF_EINVAL, "hf_mobility_create: out is NULL");
   *out = NULL;
-  if (model == NULL) return create_fail(errbuf, errlen, HF_EINVAL, "hf_mobility_create: model is NULL");
+  if (model == NULL) return hf__errbuf(errbuf, errlen, HF_EINVAL, "hf_mobility_create: model is NULL");
   const hf_mobility_ops *ops = find_model(model);
   if (ops == NULL)
-    return create_fail(errbuf, errlen, HF_EINVAL,
+    return hf__errbuf(errbuf, errlen, HF_EINVAL,
                        "unknown mobility model \"%s\" (known: rp, rpy, free, multipole)", model);
   int rc = check_parameters(radius, viscosity, errbuf, errlen);
   if (rc != HF_OK) return rc;
   hf_mobility *m = new_handle(ops, radius, viscosity);
-  if (m == NULL) return create_fail(errbuf, errlen, HF_ENOMEM, "out of memory");
+  if (m == NULL) return hf__errbuf(errbuf, errlen, HF_ENOMEM, "out of memory");
   if (ops == &hf__multipole_ops) {
     rc = hf__multipole_configure(m, 3, 1, 1e-6);
     if (rc != HF_OK) {
-      create_fail(errbuf, errlen, rc, "%s", m->err.msg);
+      hf__errbuf(errbuf, errlen, rc, "%s", m->err.msg);
       free(m);
       return rc;
     }
@@ -90,30 +68,30 @@ int hf_mobility_create(hf_mobility **out, const char *model, double radius, doub
 
 int hf_mobility_create_custom_ex(hf_mobility **out, const hf_mobility_ops *ops, void *impl,
                                  double radius, double viscosity, char *errbuf, size_t errlen) {
-  clear_buf(errbuf, errlen);
-  if (out == NULL) return create_fail(errbuf, errlen, HF_EINVAL, "hf_mobility_create_custom: out is NULL");
+  hf__errbuf(errbuf, errlen, HF_OK, "%s", ""); /* "" on success */
+  if (out == NULL) return hf__errbuf(errbuf, errlen, HF_EINVAL, "hf_mobility_create_custom: out is NULL");
   *out = NULL;
-  if (ops == NULL) return create_fail(errbuf, errlen, HF_EINVAL, "hf_mobility_create_custom: ops is NULL");
+  if (ops == NULL) return hf__errbuf(errbuf, errlen, HF_EINVAL, "hf_mobility_create_custom: ops is NULL");
   if (ops->version < 1 || ops->version > HF_MOBILITY_OPS_VERSION)
-    return create_fail(errbuf, errlen, HF_EVERSION,
+    return hf__errbuf(errbuf, errlen, HF_EVERSION,
                        "mobility ops version %d is not known to this library (it knows 1..%d)",
                        ops->version, HF_MOBILITY_OPS_VERSION);
   if (ops->struct_size < OPS_V1_SIZE)
-    return create_fail(errbuf, errlen, HF_EVERSION,
+    return hf__errbuf(errbuf, errlen, HF_EVERSION,
                        "mobility ops struct_size %zu is below the %zu bytes of version %d", ops->struct_size,
                        (size_t)OPS_V1_SIZE, ops->version);
   if (ops->flags & ~KNOWN_FLAGS)
-    return create_fail(errbuf, errlen, HF_EVERSION, "mobility ops flags 0x%x are not known to this library",
+    return hf__errbuf(errbuf, errlen, HF_EVERSION, "mobility ops flags 0x%x are not known to this library",
                        ops->flags & ~KNOWN_FLAGS);
   if (ops->name == NULL || ops->name[0] == '\0' || strlen(ops->name) >= sizeof((hf_mobility *)0)->name)
-    return create_fail(errbuf, errlen, HF_EINVAL, "mobility ops name must be 1..%zu characters",
+    return hf__errbuf(errbuf, errlen, HF_EINVAL, "mobility ops name must be 1..%zu characters",
                        sizeof((hf_mobility *)0)->name - 1);
   if (ops->apply == NULL)
-    return create_fail(errbuf, errlen, HF_EINVAL, "mobility ops \"%s\" has no apply (required)", ops->name);
+    return hf__errbuf(errbuf, errlen, HF_EINVAL, "mobility ops \"%s\" has no apply (required)", ops->name);
   int rc = check_parameters(radius, viscosity, errbuf, errlen);
   if (rc != HF_OK) return rc;
   hf_mobility *m = new_handle(NULL, radius, viscosity);
-  if (m == NULL) return create_fail(errbuf, errlen, HF_ENOMEM, "out of memory");
+  if (m == NULL) return hf__errbuf(errbuf, errlen, HF_ENOMEM, "out of memory");
   /* a version-1 table: the fields this library knows */
   memcpy(&m->own, ops, OPS_V1_SIZE);
   m->own.struct_size = sizeof m->own;

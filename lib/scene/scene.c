@@ -229,11 +229,7 @@ int hf_scene_create(hf_scene **out) {
 }
 
 int hf_scene_create_ex(hf_scene **out, char *errbuf, size_t errlen) {
-  if (errbuf != NULL && errlen > 0) errbuf[0] = '\0';
-  int rc = hf_scene_create(out);
-  if (rc != HF_OK && errbuf != NULL && errlen > 0)
-    snprintf(errbuf, errlen, "%s", out == NULL ? "hf_scene_create: out is NULL" : "out of memory");
-  return rc;
+  return hf__create_result(hf_scene_create(out), out, "hf_scene_create", errbuf, errlen);
 }
 
 static void free_fibers(hf__fiber_spec *f, size_t n) {

@@ -1,6 +1,5 @@
 /* The stepper handle: settings, right-hand side, one accepted step. */
 #include <math.h>
-#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -18,30 +17,21 @@ static const hf__stepper_ops *find_stepper(const char *name) {
   return NULL;
 }
 
-/* A create-time failure: the message into the caller's buffer (if any). */
-static int create_fail(char *errbuf, size_t errlen, int status, const char *msg) {
-  if (errbuf != NULL && errlen > 0) snprintf(errbuf, errlen, "%s", msg);
-  return status;
-}
-
 int hf_stepper_create_ex(hf_stepper **out, const char *name, hf_system *sys, hf_mobility *mob,
                          char *errbuf, size_t errlen) {
-  if (errbuf != NULL && errlen > 0) errbuf[0] = '\0';
-  if (out == NULL) return create_fail(errbuf, errlen, HF_EINVAL, "hf_stepper_create: out is NULL");
+  hf__errbuf(errbuf, errlen, HF_OK, "%s", ""); /* "" on success */
+  if (out == NULL) return hf__errbuf(errbuf, errlen, HF_EINVAL, "hf_stepper_create: out is NULL");
   *out = NULL;
   if (name == NULL || sys == NULL || mob == NULL)
-    return create_fail(errbuf, errlen, HF_EINVAL, "hf_stepper_create: name, system or mobility is NULL");
+    return hf__errbuf(errbuf, errlen, HF_EINVAL, "hf_stepper_create: name, system or mobility is NULL");
   const hf__stepper_ops *ops = find_stepper(name);
-  if (ops == NULL) {
-    char msg[HF_ERRMSG_LEN];
-    snprintf(msg, sizeof msg, "unknown stepper \"%.200s\" (known: euler, rk4, dopri5, ros34pw2)", name);
-    return create_fail(errbuf, errlen, HF_EINVAL, msg);
-  }
-  if (sys->nbeads == 0) return create_fail(errbuf, errlen, HF_EINVAL, "the system has no beads");
+  if (ops == NULL)
+    return hf__errbuf(errbuf, errlen, HF_EINVAL, "unknown stepper \"%s\" (known: euler, rk4, dopri5, ros34pw2)", name);
+  if (sys->nbeads == 0) return hf__errbuf(errbuf, errlen, HF_EINVAL, "the system has no beads");
   hf__error perr = {HF_OK, ""};
-  if (hf__check_parameters(sys, mob, &perr) != HF_OK) return create_fail(errbuf, errlen, perr.status, perr.msg);
+  if (hf__check_parameters(sys, mob, &perr) != HF_OK) return hf__errbuf(errbuf, errlen, perr.status, "%s", perr.msg);
   hf_stepper *st = calloc(1, sizeof *st);
-  if (st == NULL) return create_fail(errbuf, errlen, HF_ENOMEM, "out of memory");
+  if (st == NULL) return hf__errbuf(errbuf, errlen, HF_ENOMEM, "out of memory");
   st->ops = ops;
   st->sys = sys;
   st->mob = mob;
@@ -50,7 +40,7 @@ int hf_stepper_create_ex(hf_stepper **out, const char *name, hf_system *sys, hf_
   double *buf = calloc((11 + HF__MAX_STAGES) * st->n3, sizeof *buf);
   if (buf == NULL) {
     free(st);
-    return create_fail(errbuf, errlen, HF_ENOMEM, "out of memory");
+    return hf__errbuf(errbuf, errlen, HF_ENOMEM, "out of memory");
   }
   st->y = buf;
   st->ynew = buf + st->n3;
@@ -74,7 +64,7 @@ int hf_stepper_create_ex(hf_stepper **out, const char *name, hf_system *sys, hf_
   st->reuse = ops->implicit;
   st->mob_generation = hf_mobility_settings_generation(mob);
   if (ops->implicit && hf__stepper_alloc_implicit(st) != HF_OK) {
-    const int rc = create_fail(errbuf, errlen, st->err.status, st->err.msg);
+    const int rc = hf__errbuf(errbuf, errlen, st->err.status, "%s", st->err.msg);
     free(buf);
     free(st);
     return rc;
