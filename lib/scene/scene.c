@@ -537,9 +537,9 @@ uint64_t hf__scene_fingerprint(const hf_scene *sc) {
 
 int hf_scene_build_system(hf_scene *sc, hf_system **out) {
   if (out == NULL) return HF_EINVAL;
-  hf__clear(&sc->err);
   *out = NULL;
   if (sc == NULL) return HF_EINVAL;
+  hf__clear(&sc->err);
   if (sc->nfib == 0) return hf__fail(&sc->err, HF_EINVAL, "the scene has no fibers");
   const hf__scene_params *p = &sc->p;
   const double delta = hf__scene_delta(sc);
@@ -584,9 +584,9 @@ fail:
 
 int hf_scene_build_mobility(hf_scene *sc, hf_mobility **out) {
   if (out == NULL) return HF_EINVAL;
-  hf__clear(&sc->err);
   *out = NULL;
   if (sc == NULL) return HF_EINVAL;
+  hf__clear(&sc->err);
   int rc = hf_mobility_create(out, sc->p.mobility, sc->p.radius, sc->p.viscosity);
   if (rc != HF_OK)
     return hf__fail(&sc->err, rc, "cannot create mobility '%s': %s", sc->p.mobility, hf_strerror(rc));
@@ -606,9 +606,9 @@ int hf_scene_build_mobility(hf_scene *sc, hf_mobility **out) {
 
 int hf_scene_build_stepper(hf_scene *sc, hf_system *sys, hf_mobility *mob, hf_stepper **out) {
   if (out == NULL) return HF_EINVAL;
-  hf__clear(&sc->err);
   *out = NULL;
   if (sc == NULL) return HF_EINVAL;
+  hf__clear(&sc->err);
   if (sys == NULL || mob == NULL) return hf__fail(&sc->err, HF_EINVAL, "system or mobility is NULL");
   int rc = hf_stepper_create(out, sc->p.stepper, sys, mob);
   if (rc != HF_OK)
