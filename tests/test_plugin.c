@@ -485,6 +485,46 @@ static void test_user_potential_in_stepper(void **state) {
   hf_system_destroy(&sys);
 }
 
+/* A plug-in mobility that depends on the absolute height: mu0 / (1 + z^2).
+ * One bead under a weight w falls as z + z^3/3 = z0 + z0^3/3 - mu0 w t; the
+ * steppers (whose state is relative to the bead centroid, i.e. always 0 for one
+ * bead) must hand the evaluator absolute positions. */
+static int height_apply(hf_mobility *m, void *impl, size_t n, const double *x, const double *f, double *u) {
+  (void)impl;
+  const double mu0 = 1.0 / (6.0 * T_PI * hf_mobility_viscosity(m) * hf_mobility_radius(m));
+  for (size_t i = 0; i < n; i++)
+    for (int k = 0; k < 3; k++) u[3 * i + k] = mu0 / (1.0 + x[3 * i + 2] * x[3 * i + 2]) * f[3 * i + k];
+  return HF_OK;
+}
+
+static void test_plugin_gets_absolute_positions(void **state) {
+  (void)state;
+  const char *names[3] = {"dopri5", "ros34pw2", "rk4"};
+  for (int k = 0; k < 3; k++) {
+    hf_system *sys = NULL;
+    const double x0[3] = {0.0, 0.0, 2.0}, g[3] = {0, 0, -0.25};
+    assert_int_equal(hf_system_create(&sys), HF_OK);
+    assert_int_equal(hf_system_add_fiber(sys, 1, x0), HF_OK);
+    assert_int_equal(hf_system_add_constant_force(sys, g), HF_OK);
+    const hf_mobility_ops ops = {HF_MOBILITY_OPS_VERSION, sizeof ops, "height", 0, height_apply, NULL, NULL, NULL, NULL};
+    hf_mobility *mob = NULL;
+    hf_stepper *st = NULL;
+    assert_int_equal(hf_mobility_create_custom(&mob, &ops, NULL, hf_system_radius(sys), hf_system_viscosity(sys)), HF_OK);
+    assert_int_equal(hf_stepper_create(&st, names[k], sys, mob), HF_OK);
+    assert_int_equal(hf_stepper_set_tolerances(st, 1e-10, 1e-12), HF_OK);
+    double t = 0.0;
+    const double T = 30.0;
+    assert_int_equal(hf_stepper_integrate(st, &t, T, 0.0, NULL, NULL), HF_OK);
+    const double z = hf_system_positions(sys)[2], mu0 = 1.0 / 3.0; /* 1/(6 pi (1/pi) 0.5) */
+    const double resid = z + z * z * z / 3.0 - (2.0 + 8.0 / 3.0 - mu0 * 0.25 * T);
+    print_message("%s: z(T) = %.12f, residual of the exact solution %.2e\n", names[k], z, resid);
+    assert_true(fabs(resid) < 3e-10); /* measured <= 2.3e-11 */
+    hf_stepper_destroy(&st);
+    hf_mobility_destroy(&mob);
+    hf_system_destroy(&sys);
+  }
+}
+
 /* ---- the version handshake ---- */
 static void test_version_check(void **state) {
   (void)state;
@@ -509,6 +549,7 @@ int main(void) {
       cmocka_unit_test(test_error_record_scoped),
       cmocka_unit_test(test_user_potential_jacobian),
       cmocka_unit_test(test_user_potential_in_stepper),
+      cmocka_unit_test(test_plugin_gets_absolute_positions),
       cmocka_unit_test(test_version_check),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
