@@ -158,11 +158,12 @@ static void test_unset_params(void **state) {
   assert_int_equal(hf_system_defaulted(sys), 0);
   assert_true(hf_system_radius(sys) == 0.0 && hf_system_viscosity(sys) == 0.0);
   assert_int_equal(hf_system_add_straight_fiber(sys, c, 1.0, 0.0, 4, 1.01), HF_OK);
+  char why[256];
   assert_int_equal(hf_stepper_create(&st, "dopri5", sys, mob), HF_EINVAL);
   assert_null(st);
-  hf_system_last_error(sys, &msg);
-  assert_non_null(strstr(msg, "bead radius"));
-  assert_non_null(strstr(msg, "viscosity"));
+  assert_int_equal(hf_stepper_create_ex(&st, "dopri5", sys, mob, why, sizeof why), HF_EINVAL);
+  assert_null(st);
+  assert_non_null(strstr(why, "no bead radius and no viscosity"));
   /* the contact repulsion reads the radius: the first force evaluation says so */
   assert_int_equal(hf_system_add_contact_repulsion(sys, 1.0, 0.01), HF_OK);
   double f[12];
@@ -175,10 +176,9 @@ static void test_unset_params(void **state) {
   assert_non_null(strstr(msg, "bead radius"));
   assert_int_equal(hf_system_set_radius(sys, 0.5), HF_OK);
   assert_int_equal(hf_system_forces(sys, 0.0, NULL, f), HF_OK);
-  assert_int_equal(hf_stepper_create(&st, "dopri5", sys, mob), HF_EINVAL);
-  hf_system_last_error(sys, &msg);
-  assert_null(strstr(msg, "radius"));
-  assert_non_null(strstr(msg, "viscosity"));
+  assert_int_equal(hf_stepper_create_ex(&st, "dopri5", sys, mob, why, sizeof why), HF_EINVAL);
+  assert_null(strstr(why, "radius"));
+  assert_non_null(strstr(why, "the system has no viscosity: set hf_system_set_viscosity()"));
   assert_int_equal(hf_system_set_viscosity(sys, 1.0 / T_PI), HF_OK);
   assert_int_equal(hf_system_unset(sys), 0);
   assert_int_equal(hf_stepper_create(&st, "dopri5", sys, mob), HF_OK);

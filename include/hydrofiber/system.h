@@ -55,12 +55,21 @@ typedef int (*hf_force_fn)(double t, size_t nbeads, const double *x, double *f_a
 HF_API int hf_system_create(hf_system **out);
 
 /**
+ * @brief As hf_system_create(), and on failure a message saying why in the
+ * caller's buffer (see hf_mobility_create_ex()).
+ * @param errbuf  buffer of errlen chars (may be NULL when errlen is 0),
+ *                NUL-terminated when errlen > 0, "" on success
+ */
+HF_API int hf_system_create_ex(hf_system **out, char *errbuf, size_t errlen);
+
+/**
  * @brief Create an empty system with no radius and no viscosity: nothing of
  * the paper is assumed. Until hf_system_set_radius() and
  * hf_system_set_viscosity() are called, hf_system_radius() and
  * hf_system_viscosity() return 0, hf_stepper_create() fails with ::HF_EINVAL
- * and a message (hf_system_last_error()) naming the missing parameter, and so
- * does a force evaluation that needs the radius (contact repulsion).
+ * (hf_stepper_create_ex() says which parameter is missing), and so does a
+ * force or Jacobian evaluation that needs the radius (contact repulsion; its
+ * message, hf_system_last_error(), names it).
  * @param[out] out  the new system, or NULL on failure
  * @return ::HF_OK, ::HF_EINVAL (out NULL), ::HF_ENOMEM
  */
@@ -84,10 +93,11 @@ HF_API int hf_system_unset(const hf_system *sys);
 HF_API void hf_system_destroy(hf_system **sys);
 
 /**
- * @brief Status and message of the last failure on this system.
+ * @brief Status and message of the most recent fallible call on this system.
  * @param[in]  sys  the system (NULL gives ::HF_EINVAL and "NULL handle")
  * @param[out] msg  if not NULL, a view of the message, valid until the next call on sys
- * @return the status of the last failed call, or ::HF_OK
+ * @return the status that call returned: its failure, or ::HF_OK after a
+ *         success (common.h)
  */
 HF_API int hf_system_last_error(const hf_system *sys, const char **msg);
 

@@ -37,13 +37,17 @@ static int create(hf_system **out, int with_defaults) {
 int hf_system_create(hf_system **out) { return create(out, 1); }
 int hf_system_create_unset(hf_system **out) { return create(out, 0); }
 
+int hf_system_create_ex(hf_system **out, char *errbuf, size_t errlen) {
+  return hf__create_result(hf_system_create(out), out, "hf_system_create", errbuf, errlen);
+}
+
 int hf_system_defaulted(const hf_system *sys) { return sys ? (int)sys->defaulted : 0; }
 int hf_system_unset(const hf_system *sys) { return sys ? (int)sys->unset : 0; }
 
-int hf__system_check_params(hf_system *sys, int need_viscosity) {
+int hf__system_check_params(const hf_system *sys, int need_viscosity, hf__error *err) {
   const unsigned miss = sys->unset & (need_viscosity ? (HF_SYSTEM_RADIUS | HF_SYSTEM_VISCOSITY) : HF_SYSTEM_RADIUS);
   if (miss == 0) return HF_OK;
-  return hf__fail(&sys->err, HF_EINVAL, "the system has no %s%s%s: set %s%s%s",
+  return hf__fail(err, HF_EINVAL, "the system has no %s%s%s: set %s%s%s",
                   miss & HF_SYSTEM_RADIUS ? "bead radius" : "", miss == 3 ? " and no " : "",
                   miss & HF_SYSTEM_VISCOSITY ? "viscosity" : "",
                   miss & HF_SYSTEM_RADIUS ? "it with hf_system_set_radius()" : "",
@@ -52,6 +56,7 @@ int hf__system_check_params(hf_system *sys, int need_viscosity) {
 
 void hf_system_destroy(hf_system **sys) {
   if (sys == NULL || *sys == NULL) return;
+  hf__system_release_user_potentials(*sys);
   free((*sys)->x);
   free((*sys)->fiber_off);
   free((*sys)->pot);
@@ -65,6 +70,7 @@ int hf_system_last_error(const hf_system *sys, const char **msg) {
 
 int hf_system_set_radius(hf_system *sys, double radius) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   if (!(isfinite(radius) && radius > 0.0))
     return hf__fail(&sys->err, HF_EINVAL, "radius must be finite and > 0 (got %g)", radius);
   sys->radius = radius;
@@ -75,6 +81,7 @@ int hf_system_set_radius(hf_system *sys, double radius) {
 
 int hf_system_set_viscosity(hf_system *sys, double viscosity) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   if (!(isfinite(viscosity) && viscosity > 0.0))
     return hf__fail(&sys->err, HF_EINVAL, "viscosity must be finite and > 0 (got %g)",
                     viscosity);
@@ -112,6 +119,7 @@ static int reserve(hf_system *s, size_t more) {
 
 int hf_system_add_fiber(hf_system *sys, size_t nbeads, const double *x) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   if (nbeads == 0) return hf__fail(&sys->err, HF_EINVAL, "a fiber needs at least one bead");
   if (x == NULL) return hf__fail(&sys->err, HF_EINVAL, "bead array is NULL");
   if (nbeads > SIZE_MAX / 24) return hf__fail(&sys->err, HF_EINVAL, "too many beads (%zu)", nbeads);
@@ -129,6 +137,7 @@ int hf_system_add_fiber(hf_system *sys, size_t nbeads, const double *x) {
 int hf_system_add_straight_fiber(hf_system *sys, const double *centre, double theta, double phi,
                                  size_t nbeads, double bond_length) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   if (centre == NULL) return hf__fail(&sys->err, HF_EINVAL, "centre is NULL");
   if (!hf__all_finite(centre, 3) || !isfinite(theta) || !isfinite(phi))
     return hf__fail(&sys->err, HF_EINVAL, "centre and angles must be finite");
@@ -171,6 +180,7 @@ const double *hf_system_positions(const hf_system *sys) {
 
 int hf_system_set_positions(hf_system *sys, const double *x) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   if (x == NULL) return hf__fail(&sys->err, HF_EINVAL, "positions array is NULL");
   if (!hf__all_finite(x, 3 * sys->nbeads))
     return hf__fail(&sys->err, HF_EINVAL, "positions must be finite");
@@ -180,6 +190,7 @@ int hf_system_set_positions(hf_system *sys, const double *x) {
 
 int hf_system_set_force_fn(hf_system *sys, hf_force_fn fn, void *user_data) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   sys->user_fn = fn;
   sys->user_data = fn ? user_data : NULL;
   return HF_OK;
@@ -188,21 +199,25 @@ int hf_system_set_force_fn(hf_system *sys, hf_force_fn fn, void *user_data) {
 int hf__system_forces_at(hf_system *sys, double t, const double *y, const double *origin,
                          double *xabs, double *f) {
   const size_t n3 = 3 * sys->nbeads;
+  hf__clear(&sys->err); /* the record is that of the latest evaluation */
   if (n3 == 0) return HF_OK;
   if (!hf__all_finite(y, n3)) return hf__fail(&sys->err, HF_EDOMAIN, "positions are not finite");
   memset(f, 0, n3 * sizeof *f);
-  if (sys->unset && hf__system_uses_radius(sys) && hf__system_check_params(sys, 0) != HF_OK) return HF_EINVAL;
+  /* user potentials and the callback see absolute positions */
+  const double *x = y;
+  if (origin != NULL) {
+    for (size_t i = 0; i < n3; i++) xabs[i] = y[i] + origin[i % 3];
+    x = xabs;
+  }
+  if (sys->unset && hf__system_uses_radius(sys) && hf__system_check_params(sys, 0, &sys->err) != HF_OK)
+    return HF_EINVAL;
   /* built-in potentials depend on differences only: evaluate them on y */
   for (size_t i = 0; i < sys->npot; i++) {
-    int rc = hf__potential_eval(&sys->pot[i], sys, y, f, NULL, &sys->err);
+    int rc = sys->pot[i].kind == HF__POT_USER ? hf__user_potential_eval(&sys->pot[i], sys, x, f, NULL, &sys->err)
+                                              : hf__potential_eval(&sys->pot[i], sys, y, f, NULL, &sys->err);
     if (rc != HF_OK) return rc;
   }
   if (sys->user_fn != NULL) {
-    const double *x = y;
-    if (origin != NULL) { /* the callback sees absolute positions */
-      for (size_t i = 0; i < n3; i++) xabs[i] = y[i] + origin[i % 3];
-      x = xabs;
-    }
     int rc = sys->user_fn(t, sys->nbeads, x, f, sys->user_data);
     if (rc > 0)
       return hf__fail(&sys->err, HF_ESTEP, "user force callback asked for a smaller step (%d)", rc);
@@ -217,19 +232,22 @@ int hf__system_forces_at(hf_system *sys, double t, const double *y, const double
 
 int hf_system_forces(hf_system *sys, double t, const double *x, double *f) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   if (f == NULL) return hf__fail(&sys->err, HF_EINVAL, "force array is NULL");
   return hf__system_forces_at(sys, t, x ? x : sys->x, NULL, NULL, f);
 }
 
 int hf_system_energy(hf_system *sys, const double *x, double *energy) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   if (energy == NULL) return hf__fail(&sys->err, HF_EINVAL, "energy pointer is NULL");
   if (x == NULL) x = sys->x;
   if (sys->nbeads && !hf__all_finite(x, 3 * sys->nbeads))
     return hf__fail(&sys->err, HF_EDOMAIN, "positions are not finite");
   double U = 0.0;
   for (size_t i = 0; i < sys->npot; i++) {
-    int rc = hf__potential_eval(&sys->pot[i], sys, x, NULL, &U, &sys->err);
+    int rc = sys->pot[i].kind == HF__POT_USER ? hf__user_potential_eval(&sys->pot[i], sys, x, NULL, &U, &sys->err)
+                                              : hf__potential_eval(&sys->pot[i], sys, x, NULL, &U, &sys->err);
     if (rc != HF_OK) return rc;
   }
   if (!isfinite(U)) return hf__fail(&sys->err, HF_EDOMAIN, "energy is not finite");
@@ -256,6 +274,8 @@ static int push_potential(hf_system *sys, hf__potential p) {
   sys->pot[sys->npot++] = p;
   return HF_OK;
 }
+
+int hf__system_push_potential(hf_system *sys, hf__potential p) { return push_potential(sys, p); }
 
 static int check_stiffness(hf_system *sys, const char *what, double k) {
   if (!(isfinite(k) && k >= 0.0))
@@ -284,6 +304,7 @@ static int fiber_target(hf_system *sys, size_t fiber, size_t *fiber1) {
 int hf_system_add_fiber_fene(hf_system *sys, size_t fiber, double k, double l0, double delta) {
   if (sys == NULL) return HF_EINVAL;
   size_t f1 = 0;
+  hf__clear(&sys->err);
   int rc;
   if ((rc = fiber_target(sys, fiber, &f1)) || (rc = check_stiffness(sys, "spring constant k", k)) ||
       (rc = check_length(sys, "l0", l0)) || (rc = check_length(sys, "delta", delta)))
@@ -294,6 +315,7 @@ int hf_system_add_fiber_fene(hf_system *sys, size_t fiber, double k, double l0, 
 
 int hf_system_add_fiber_harmonic(hf_system *sys, size_t fiber, double k, double l0) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   size_t f1 = 0;
   int rc;
   if ((rc = fiber_target(sys, fiber, &f1)) || (rc = check_stiffness(sys, "spring constant k", k)) ||
@@ -304,6 +326,7 @@ int hf_system_add_fiber_harmonic(hf_system *sys, size_t fiber, double k, double 
 
 int hf_system_add_fiber_bending(hf_system *sys, size_t fiber, double A, double l0) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   size_t f1 = 0;
   int rc;
   if ((rc = fiber_target(sys, fiber, &f1)) || (rc = check_stiffness(sys, "bending stiffness A", A)) ||
@@ -314,6 +337,7 @@ int hf_system_add_fiber_bending(hf_system *sys, size_t fiber, double A, double l
 
 int hf_system_add_fiber_constant_force(hf_system *sys, size_t fiber, const double *force) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   size_t f1 = 0;
   int rc = fiber_target(sys, fiber, &f1);
   if (rc != HF_OK) return rc;
@@ -340,6 +364,7 @@ int hf_system_add_constant_force(hf_system *sys, const double *force) {
 
 int hf_system_add_contact_repulsion(hf_system *sys, double force, double range) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   int rc;
   if ((rc = check_stiffness(sys, "repulsion force", force)) || (rc = check_length(sys, "repulsion range", range)))
     return rc;
@@ -350,6 +375,8 @@ size_t hf_system_num_potentials(const hf_system *sys) { return sys ? sys->npot :
 
 int hf_system_clear_potentials(hf_system *sys) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
+  hf__system_release_user_potentials(sys);
   sys->npot = 0;
   return HF_OK;
 }

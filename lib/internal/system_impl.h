@@ -10,8 +10,11 @@ typedef enum hf__potential_kind {
   HF__POT_HARMONIC,
   HF__POT_BENDING,
   HF__POT_CONSTANT_FORCE,
-  HF__POT_REPULSION
+  HF__POT_REPULSION,
+  HF__POT_USER /* a user's table of operations (lib/core/user_potential.c) */
 } hf__potential_kind;
+
+struct hf__user_potential;
 
 /* Contact repulsion between beads of different fibers beyond this many ranges is
  * not evaluated (exp(-40) < 5e-18 of the contact force). */
@@ -43,6 +46,9 @@ struct hf_system {
   size_t npot, pot_cap;
   hf_force_fn user_fn;
   void *user_data;
+  /* user potentials, owned; a USER entry of the list has p[0] = its index here */
+  struct hf__user_potential **upot;
+  size_t nupot, upot_cap;
 };
 
 /* Add the forces (f may be NULL) and energy (U may be NULL) of one potential
@@ -77,12 +83,34 @@ void hf__potential_fibers(const hf__potential *p, const hf_system *sys, size_t *
 int hf__bond_law(const hf__potential *p, double l, size_t fib, size_t n, double *U, double *dU,
                  double *d2U, hf__error *err);
 
-/* HF_OK when the parameters the system needs are set; else HF_EINVAL with a
- * message naming the missing one(s) (the stepper and the forces call it). */
-int hf__system_check_params(hf_system *sys, int need_viscosity);
+/* HF_OK when the parameters the system needs are set (the radius, and with
+ * need_viscosity the viscosity); else HF_EINVAL with a message in err naming
+ * the missing one(s) (the stepper's create and the forces call it). */
+int hf__system_check_params(const hf_system *sys, int need_viscosity, hf__error *err);
 
 /* True when a potential reads the bead radius (the contact repulsion). */
 int hf__system_uses_radius(const hf_system *sys);
+
+/* As hf__system_jacobian_at at positions y relative to origin (origin NULL:
+ * y absolute): user potentials see origin + y, computed into xabs[3M]. */
+int hf__system_jacobian_origin(hf_system *sys, const double *y, const double *origin, double *xabs,
+                               const double *v, double *J, double *Jv);
+
+/* ---- user potentials (lib/core/user_potential.c) ---- */
+
+/* Forces into f (may be NULL) and energy into *U (may be NULL) at absolute x. */
+int hf__user_potential_eval(const hf__potential *p, hf_system *sys, const double *x, double *f,
+                            double *U, hf__error *err);
+
+/* Jacobian into J (dense, may be NULL) and/or Jv += J v at absolute x. */
+int hf__user_potential_jacobian(const hf__potential *p, hf_system *sys, const double *x,
+                                const double *v, double *J, double *Jv, hf__error *err);
+
+/* Append an entry to the potential list (lib/core/system.c). */
+int hf__system_push_potential(hf_system *sys, hf__potential p);
+
+/* Release the system's user potentials (destroy callbacks, memory). */
+void hf__system_release_user_potentials(hf_system *sys);
 
 /* True when the potential cannot contribute (zero stiffness or force). */
 int hf__potential_is_inert(const hf__potential *p);

@@ -71,22 +71,80 @@ double hf__config_change(const hf_stepper *st, const double *y, const double *c)
   return isnan(worst) ? INFINITY : worst;
 }
 
-double hf__reuse_tol_rhs(const hf_stepper *st) { return st->reuse ? st->rtol : 0.0; }
+static int invariant(const hf_stepper *st) {
+  return (st->mob->ops->flags & HF_MOBILITY_TRANSLATION_INVARIANT) != 0;
+}
+
+double hf__cache_change(const hf_stepper *st, const double *y) {
+  if (st->mob->ops->flags & HF_MOBILITY_CONSTANT) return 0.0;
+  double ch = hf__config_change(st, y, st->mob_y);
+  if (!invariant(st)) { /* absolute motion too (mob_y follows the origin), in radii */
+    const double a = st->sys->radius;
+    for (size_t i = 0; i < st->n3; i++) {
+      const double d = fabs(y[i] - st->mob_y[i]) / a;
+      if (!(d <= ch)) ch = d;
+    }
+  }
+  return isnan(ch) ? INFINITY : ch;
+}
+
+const double *hf__mobility_positions(hf_stepper *st, const double *y, double *xabs) {
+  if (invariant(st)) return y;
+  hf__stepper_absolute(st, y, xabs);
+  return xabs;
+}
+
+/* Velocities come from the cached matrix only for evaluators that are
+ * translation invariant (the pair test measures their change). */
+double hf__reuse_tol_rhs(const hf_stepper *st) { return st->reuse && invariant(st) ? st->rtol : 0.0; }
 double hf__reuse_tol_w(const hf_stepper *st) {
   return st->reuse ? fmax(st->rtol, HF__REUSE_W_FLOOR) : 0.0;
+}
+
+/* Round-off in a radius or viscosity computed another way (1/pi, 2a/2). */
+#define HF__PARAM_RTOL 1e-13
+
+static int same_value(double a, double b) { return fabs(a - b) <= HF__PARAM_RTOL * fmax(fabs(a), fabs(b)); }
+
+int hf__check_parameters(const hf_system *sys, const hf_mobility *mob, hf__error *err) {
+  if (!same_value(sys->radius, mob->radius))
+    return hf__fail(err, HF_EINVAL,
+                    "the %s evaluator's bead radius %.17g differs from the system's %.17g "
+                    "(the system owns it: create the evaluator with hf_system_radius())",
+                    mob->ops->name, mob->radius, sys->radius);
+  if (!same_value(sys->viscosity, mob->viscosity))
+    return hf__fail(err, HF_EINVAL,
+                    "the %s evaluator's viscosity %.17g differs from the system's %.17g "
+                    "(the system owns it: create the evaluator with hf_system_viscosity())",
+                    mob->ops->name, mob->viscosity, sys->viscosity);
+  return HF_OK;
+}
+
+int hf__mobility_cache_check(hf_stepper *st) {
+  int rc = hf__check_parameters(st->sys, st->mob, &st->err);
+  if (rc != HF_OK) return rc;
+  const uint64_t g = hf_mobility_settings_generation(st->mob);
+  if (g != st->mob_generation) {
+    /* everything computed with the old settings is stale */
+    st->have_mob = 0;
+    st->have_w = 0;
+    st->have_k0 = 0;
+    st->mob_generation = g;
+  }
+  return HF_OK;
 }
 
 int hf__mobility_cache(hf_stepper *st, const double *y, double tol) {
   int rc = hf__stepper_alloc_implicit(st);
   if (rc != HF_OK) return rc;
-  if (st->have_mob && st->mob->ops->constant) return HF_OK; /* "free": nothing to recompute */
+  if (st->have_mob && (st->mob->ops->flags & HF_MOBILITY_CONSTANT)) return HF_OK; /* "free": nothing to recompute */
   if (st->have_mob && tol >= 0.0) {
-    const double ch = hf__config_change(st, y, st->mob_y);
+    const double ch = hf__cache_change(st, y);
     if (ch == 0.0 || ch <= tol) return HF_OK;
   }
   st->nmobility++;
   st->nmatrix++;
-  rc = hf_mobility_matrix(st->mob, st->n3 / 3, y, st->mob_mat);
+  rc = hf_mobility_matrix(st->mob, st->n3 / 3, hf__mobility_positions(st, y, st->xscratch), st->mob_mat);
   if (rc != HF_OK) {
     st->have_mob = 0;
     hf__propagate(&st->err, &st->mob->err);
