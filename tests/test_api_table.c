@@ -116,9 +116,9 @@ static int progress_noop(double t, double t_end, void *ud) {
 static void test_common(void **state) {
   (void)state;
   const int codes[] = {HF_OK,    HF_EINVAL,  HF_ENOMEM,   HF_EDIM,   HF_ENOTSUP,    HF_ENUMERIC, HF_ENOCONV, HF_ESTEP,
-                       HF_EUSER, HF_ELAPACK, HF_EVERSION, HF_EDOMAIN, HF_EUNDEFINED, HF_EIO,      HF_EPARSE};
+                       HF_EUSER, HF_ELAPACK, HF_EVERSION, HF_EDOMAIN, HF_EUNDEFINED, HF_EIO,      HF_EPARSE, HF_EEXIST, HF_ENOSPC};
   for (size_t i = 0; i < sizeof codes / sizeof codes[0]; i++) assert_string_not_equal(hf_strerror(codes[i]), "unknown status");
-  const int odd[] = {1, -15, INT32_MAX, INT32_MIN, 12345};
+  const int odd[] = {1, -17, INT32_MAX, INT32_MIN, 12345};
   for (size_t i = 0; i < sizeof odd / sizeof odd[0]; i++) assert_string_equal(hf_strerror(odd[i]), "unknown status");
   assert_non_null(hf_version_string());
   int M = -1;
@@ -242,6 +242,9 @@ static void test_null_handles(void **state) {
   assert_int_equal(hf_stepper_num_mobility_reuses(NULL), 0);
   EXPECT_NULL_EINVAL(hf_stepper_save_checkpoint(NULL, 0.0, "ck"));
   EXPECT_NULL_EINVAL(hf_stepper_load_checkpoint(NULL, &d, "ck"));
+  EXPECT_NULL_EINVAL(hf_stepper_save_checkpoint_extra(NULL, 0.0, "ck", NULL, 0));
+  EXPECT_NULL_EINVAL(hf_stepper_load_checkpoint_extra(NULL, &d, "ck", NULL, 0, NULL));
+  EXPECT_NULL_EINVAL(hf_stepper_set_step_callback(NULL, NULL, NULL));
   EXPECT_NULL_EINVAL(hf_stepper_set_gap_floor(NULL, 1e-10));
   EXPECT_NULL_EINVAL(hf_stepper_set_dense_output(NULL, 1));
   assert_int_equal(hf_stepper_dense_output(NULL), 0);
@@ -264,6 +267,8 @@ static void test_null_handles(void **state) {
   assert_null(st);
   EXPECT_NULL_EINVAL(hf_scene_run(NULL, "out", progress_noop, NULL, &d, NULL));
   EXPECT_NULL_EINVAL(hf_scene_resume(NULL, "out", progress_noop, NULL, &d, NULL));
+  EXPECT_NULL_EINVAL(hf_scene_run_checked(NULL, "out", HF_OUTPUT_REFUSE, NULL, NULL, NULL, &d, NULL));
+  EXPECT_NULL_EINVAL(hf_scene_planned_output(NULL, &d, &d));
   EXPECT_NULL_EINVAL(hf_scene_write_file(NULL, "x.scene"));
 }
 
@@ -354,6 +359,8 @@ static void test_null_arguments(void **state) {
   assert_null(st);
   EXPECT_ERR(scene, F->sc, HF_EINVAL, hf_scene_run(F->sc, NULL, NULL, NULL, NULL, NULL));
   EXPECT_ERR(scene, F->sc, HF_EINVAL, hf_scene_resume(F->sc, NULL, NULL, NULL, NULL, NULL));
+  EXPECT_ERR(scene, F->sc, HF_EINVAL, hf_scene_run_checked(F->sc, NULL, HF_OUTPUT_REFUSE, NULL, NULL, NULL, NULL, NULL));
+  EXPECT_ERR(scene, F->sc, HF_EINVAL, hf_scene_run_checked(F->sc, "out", 3, NULL, NULL, NULL, NULL, NULL));
   EXPECT_ERR(scene, F->sc, HF_EINVAL, hf_scene_write_file(F->sc, NULL));
   /* nothing changed */
   assert_int_equal(hf_system_num_beads(sys), 8);

@@ -402,46 +402,6 @@ static void expect_same_file(const char *d1, const char *d2, const char *name) {
   free(b);
 }
 
-/* The same rows and every number within tol (relative to 1 + |value|). */
-static void expect_close_csv(const char *d1, const char *d2, const char *name, double tol) {
-  char p1[256], p2[256], l1[8192], l2[8192];
-  snprintf(p1, sizeof p1, "%s/%s", d1, name);
-  snprintf(p2, sizeof p2, "%s/%s", d2, name);
-  FILE *f1 = fopen(p1, "r"), *f2 = fopen(p2, "r");
-  assert_non_null(f1);
-  assert_non_null(f2);
-  size_t rows = 0;
-  double worst = 0.0;
-  for (;;) {
-    char *a = fgets(l1, sizeof l1, f1), *b = fgets(l2, sizeof l2, f2);
-    if (a == NULL || b == NULL) {
-      assert_true(a == NULL && b == NULL); /* as many rows */
-      break;
-    }
-    if (rows++ == 0) {
-      assert_string_equal(l1, l2); /* the header */
-      continue;
-    }
-    char *s1 = l1, *s2 = l2;
-    for (;;) {
-      char *e1, *e2;
-      const double x = strtod(s1, &e1), y = strtod(s2, &e2);
-      assert_true(e1 != s1 && e2 != s2);
-      if (!(isnan(x) && isnan(y))) worst = fmax(worst, fabs(x - y) / (1.0 + fabs(x)));
-      if (*e1 != ',' || *e2 != ',') {
-        assert_true(*e1 == *e2);
-        break;
-      }
-      s1 = e1 + 1;
-      s2 = e2 + 1;
-    }
-  }
-  fclose(f1);
-  fclose(f2);
-  print_message("%s: %zu rows, largest relative difference %.3g\n", name, rows, worst);
-  if (!(worst <= tol)) fail_msg("%s differs by %g (> %g) between %s and %s", name, worst, tol, d1, d2);
-}
-
 static void scene_for(hf_scene **sc, const char *t_end) {
   char path[1024];
   snprintf(path, sizeof path, "%s/examples/scenes/S1.scene", HF_SOURCE_DIR);
@@ -544,9 +504,23 @@ static void test_scene_checkpoints_inert(void **state) {
   assert_int_equal(hf_scene_set(sc, "checkpoint_every", "0"), HF_OK);
   assert_int_equal(hf_scene_run(sc, without, NULL, NULL, NULL, NULL), HF_OK);
   hf_scene_destroy(&sc);
-  /* with dense output the steps land on the checkpoint times (exact states
-   * there), which changes the steps but not the results beyond the tolerance */
-  expect_close_csv(with, without, "observables.csv", 1e-5);
+  /* checkpoints at step ends: the same steps, the same bytes */
+  expect_same_file(with, without, "observables.csv");
+  expect_same_file(with, without, "trajectory.xyz");
+  /* and the same statistics (the steps) in run.txt */
+  {
+    char *r1 = run_txt(with), *r2 = run_txt(without);
+    const char *k[] = {"\nsteps = ", "\nrejected = ", "\nmobility_evals = ", "\nt_final = "};
+    for (size_t i = 0; i < 4; i++) {
+      const char *a = strstr(r1, k[i]), *b = strstr(r2, k[i]);
+      assert_non_null(a);
+      assert_non_null(b);
+      assert_int_equal(strcspn(a + 1, "\n"), strcspn(b + 1, "\n"));
+      assert_memory_equal(a, b, strcspn(a + 1, "\n") + 1);
+    }
+    free(r1);
+    free(r2);
+  }
   char p[160];
   snprintf(p, sizeof p, "%s/checkpoint", without);
   assert_int_equal(access(p, F_OK), -1);

@@ -34,7 +34,9 @@ typedef enum hf_status {
                             window, overlapping spheres, non-finite values) */
   HF_EUNDEFINED = -12, /**< the requested quantity is undefined here */
   HF_EIO = -13,        /**< file could not be read or written */
-  HF_EPARSE = -14      /**< malformed input text (scene or positions file) */
+  HF_EPARSE = -14,     /**< malformed input text (scene or positions file) */
+  HF_EEXIST = -15,     /**< output files of a previous run exist (hf_scene_run_checked()) */
+  HF_ENOSPC = -16      /**< the planned output is too large (hf_scene_run_checked()) */
 } hf_status;
 
 /**

@@ -15,6 +15,7 @@
 #ifndef HYDROFIBER_SCENE_H
 #define HYDROFIBER_SCENE_H
 
+#include <signal.h>
 #include <stddef.h>
 #include "hydrofiber/common.h"
 #include "hydrofiber/mobility.h"
@@ -85,7 +86,10 @@ HF_API int hf_scene_build_stepper(hf_scene *sc, hf_system *sys, hf_mobility *mob
  * statistics), final.scene (a scene file that continues the run), with
  * key trajectory = 1 also trajectory.xyz (extended XYZ), and with key
  * checkpoint_every > 0 also checkpoint (see hf_scene_resume()); a checkpoint
- * left in @p outdir by an earlier run is deleted first.
+ * left in @p outdir by an earlier run is deleted first, and the other files of
+ * an earlier run are replaced without a word (hf_scene_run_checked() refuses
+ * them instead). An invalid initial state (see hf_scene_run_checked()) is
+ * refused with ::HF_EDOMAIN before any file is written.
  * @param progress   optional progress callback (NULL: none)
  * @param t_final    optional output: the time reached
  * @param stop       optional output: ::hf_stop_reason
@@ -100,9 +104,9 @@ HF_API int hf_scene_run(hf_scene *sc, const char *outdir, hf_progress_fn progres
  * checkpoint, outdir/checkpoint.
  *
  * With key checkpoint_every = T > 0, hf_scene_run() writes outdir/checkpoint
- * (hf_stepper_save_checkpoint(), atomically) at the first output time at or
- * after every multiple of T, with the lengths of observables.csv and
- * trajectory.xyz at that moment. This function loads it, cuts those files back
+ * (hf_stepper_save_checkpoint_extra(), atomically) at the end of the first
+ * step at or after every multiple of T (so that checkpoints do not change the
+ * steps), with the lengths of observables.csv and trajectory.xyz at that moment. This function loads it, cuts those files back
  * to the recorded lengths and continues appending, so that observables.csv,
  * trajectory.xyz, final.scene and run.txt (its statistics are cumulative) are
  * byte-identical to those of an uninterrupted run, except the cpu_seconds line
@@ -117,6 +121,103 @@ HF_API int hf_scene_run(hf_scene *sc, const char *outdir, hf_progress_fn progres
  */
 HF_API int hf_scene_resume(hf_scene *sc, const char *outdir, hf_progress_fn progress,
                            void *user_data, double *t_final, int *stop);
+
+/**
+ * What hf_scene_run_checked() does with an output directory that holds files
+ * of a previous run (observables.csv, trajectory.xyz, run.txt, final.scene,
+ * checkpoint, checkpoint.tmp, pairs.csv, progress). An absent or empty
+ * directory, or one holding only other files, is always fine.
+ */
+typedef enum hf_output_policy {
+  HF_OUTPUT_REFUSE = 0,    /**< refuse with ::HF_EEXIST, changing no file */
+  HF_OUTPUT_OVERWRITE = 1, /**< remove those files (never any other file), then run afresh */
+  HF_OUTPUT_RESUME = 2,    /**< continue from outdir/checkpoint, as hf_scene_resume() */
+  /** Flag (OR it with one of the above): allow an output whose planned size
+   * (hf_scene_planned_output()) exceeds 1 GB or the free space of the
+   * directory's file system; without it such a run is refused with ::HF_ENOSPC. */
+  HF_OUTPUT_ALLOW_LARGE = 16
+} hf_output_policy;
+
+/** Planned output above which hf_scene_run_checked() asks for ::HF_OUTPUT_ALLOW_LARGE (bytes). */
+#define HF_OUTPUT_LARGE_BYTES 1000000000
+
+/**
+ * The state of a run, handed to the progress callback of hf_scene_run_checked()
+ * after every accepted step (and once before the first). Fields may be
+ * appended in later versions; struct_size tells which are present.
+ */
+typedef struct hf_run_status {
+  size_t struct_size;    /**< sizeof(hf_run_status) of the library */
+  double t;              /**< the time reached */
+  double t_start, t_end; /**< the run's start (the checkpoint's time when resumed) and end */
+  size_t steps, rejected;/**< accepted and rejected steps (cumulative over resumes) */
+  size_t mobility_evals; /**< mobility evaluations (cumulative over resumes) */
+  size_t beads;          /**< beads of the system */
+  double stop_dend;      /**< the stop distance (0: none) */
+  double dend;           /**< the closest end-bead distance now (NaN without a stop distance) */
+} hf_run_status;
+
+/**
+ * @brief Progress callback of hf_scene_run_checked(); throttle in the callback.
+ * @return 0 to go on, nonzero to stop the run (::HF_EUSER)
+ */
+typedef int (*hf_run_progress_fn)(const hf_run_status *status, void *user_data);
+
+/**
+ * @brief The planned size of a run's output: the rows of observables.csv
+ * ((t_end - t_start) / dt_out + 2) and, estimated from the columns and beads,
+ * the bytes of observables.csv plus trajectory.xyz (when on). An upper bound
+ * when a stop distance or the gap floor ends the run early.
+ * @param sc     the scene
+ * @param rows   receives the row count (may be NULL)
+ * @param bytes  receives the estimated bytes (may be NULL)
+ * @return ::HF_OK, ::HF_EINVAL (NULL scene)
+ */
+HF_API int hf_scene_planned_output(const hf_scene *sc, double *rows, double *bytes);
+
+/**
+ * @brief hf_scene_run() or hf_scene_resume() that never loses earlier work:
+ * checks the output directory and the planned output first, and can be asked
+ * to stop between steps.
+ *
+ * - @p policy decides what happens to a previous run's files in @p outdir
+ *   (::hf_output_policy): refused (::HF_EEXIST, nothing changed, the message
+ *   lists them), removed first, or continued from the checkpoint.
+ * - An output planned above ::HF_OUTPUT_LARGE_BYTES or above the free space of
+ *   @p outdir's file system is refused (::HF_ENOSPC, with the row count and
+ *   the size) unless @p policy has ::HF_OUTPUT_ALLOW_LARGE.
+ * - An invalid initial state is refused (::HF_EDOMAIN, the bead and fiber
+ *   named, counted from 1) before any file is written: coincident beads;
+ *   under the multipole model, overlapping or touching beads; with a gap
+ *   floor, non-bonded beads whose surface gap is already below it;
+ *   coordinates too large for the bond length to be resolved; bonds outside
+ *   the finite-extension window (hf_scene_run() does the same).
+ * - @p interrupt (may be NULL) is read after every accepted step (and before
+ *   the first): when *interrupt is nonzero the run stops at that step's end
+ *   and writes run.txt (stop_reason = signal, interrupt = the flag's value),
+ *   final.scene and, with checkpoint_every > 0, a checkpoint to resume from;
+ *   it returns ::HF_OK with *stop = ::HF_STOP_CALLBACK. Setting the flag is
+ *   async-signal-safe: a signal handler may set it (the library installs none).
+ * - @p progress (may be NULL) is called after every accepted step with the
+ *   run's state (::hf_run_status).
+ * Checkpoints (key checkpoint_every) are written at the end of the first step
+ * at or after each multiple of checkpoint_every: a run with checkpoints takes
+ * the same steps, and writes the same files, as one without.
+ * @param sc         the scene
+ * @param outdir     output directory (created if missing)
+ * @param policy     ::HF_OUTPUT_REFUSE, ::HF_OUTPUT_OVERWRITE or ::HF_OUTPUT_RESUME, optionally | ::HF_OUTPUT_ALLOW_LARGE
+ * @param interrupt  stop flag, or NULL
+ * @param progress   progress callback, or NULL
+ * @param user_data  passed to progress
+ * @param t_final    optional output: the time reached
+ * @param stop       optional output: ::hf_stop_reason
+ * @return ::HF_OK; ::HF_EEXIST, ::HF_ENOSPC, ::HF_EDOMAIN as above (no file
+ *         changed); ::HF_EINVAL (NULL, unknown policy); or as hf_scene_run() /
+ *         hf_scene_resume()
+ */
+HF_API int hf_scene_run_checked(hf_scene *sc, const char *outdir, int policy,
+                                const volatile sig_atomic_t *interrupt, hf_run_progress_fn progress,
+                                void *user_data, double *t_final, int *stop);
 
 /**
  * @brief Write the scene (all keys with their current values and all fibers)

@@ -60,8 +60,23 @@ typedef enum hf_stop_reason {
   HF_STOP_TEND = 1,     /**< reached t_end */
   HF_STOP_EVENT = 2,    /**< the closest end-bead distance reached its threshold */
   HF_STOP_OBSERVER = 3, /**< the observer returned > 0 */
-  HF_STOP_GAP_FLOOR = 4 /**< a surface gap between non-bonded beads fell below the gap floor */
+  HF_STOP_GAP_FLOOR = 4, /**< a surface gap between non-bonded beads fell below the gap floor */
+  HF_STOP_CALLBACK = 5   /**< the step callback returned > 0 (hf_stepper_set_step_callback()) */
 } hf_stop_reason;
+
+/**
+ * @brief Step callback of hf_stepper_integrate(): called after every accepted
+ * step (hf_stepper_set_step_callback()).
+ * @param st         the stepper, its system at the step's end (the observer
+ *                   calls for the output times up to it are done); the
+ *                   callback may save a checkpoint (hf_stepper_save_checkpoint())
+ *                   and read the statistics, but must not change the state
+ * @param t          the time of the step's end
+ * @param user_data  as given to hf_stepper_set_step_callback()
+ * @return 0 to go on; > 0 to stop (hf_stepper_integrate() returns ::HF_OK with
+ *         stop reason ::HF_STOP_CALLBACK at this state); < 0 to fail with ::HF_EUSER
+ */
+typedef int (*hf_step_fn)(hf_stepper *st, double t, void *user_data);
 
 /**
  * Default gap floor of hf_stepper_set_gap_floor(), in bead diameters 2a: far
@@ -177,6 +192,22 @@ HF_API double hf_stepper_gap_floor(const hf_stepper *st);
 HF_API int hf_stepper_gap_stop(const hf_stepper *st, size_t *bead_i, size_t *bead_j, double *gap,
                                double *t_stop, const char **msg);
 
+/**
+ * @brief Call @p fn after every accepted step of hf_stepper_integrate() (NULL: none, the default).
+ *
+ * Unlike the observer, which sees output times (possibly interpolated), the
+ * step callback sees every step's end, the stepper's own state: the place to
+ * ask a long run to stop between steps (e.g. from a flag set by a signal
+ * handler: the library itself installs no handler and keeps no global state),
+ * to save checkpoints that do not change the steps, or to report progress.
+ * hf_stepper_step() does not call it. Not saved in checkpoints.
+ * @param st         the stepper
+ * @param fn         the callback, or NULL
+ * @param user_data  passed to fn
+ * @return ::HF_OK, ::HF_EINVAL (NULL stepper)
+ */
+HF_API int hf_stepper_set_step_callback(hf_stepper *st, hf_step_fn fn, void *user_data);
+
 /** @brief Forget the step-size history and cached stages (after outside changes). */
 HF_API int hf_stepper_reset(hf_stepper *st);
 
@@ -281,6 +312,38 @@ HF_API size_t hf_stepper_num_mobility_reuses(const hf_stepper *st);
  *         system's bead count changed), ::HF_EIO (with the reason), ::HF_ENOMEM
  */
 HF_API int hf_stepper_save_checkpoint(hf_stepper *st, double t, const char *path);
+
+/**
+ * @brief hf_stepper_save_checkpoint() with @p nextra bytes of the caller stored
+ * after the stepper state (covered by the checksum; read back by
+ * hf_stepper_load_checkpoint_extra()), e.g. what an application needs to
+ * continue its own output files.
+ * @param st      the stepper
+ * @param t       the time of the state
+ * @param path    file to write
+ * @param extra   the caller's bytes (may be NULL when nextra = 0)
+ * @param nextra  their count
+ * @return as hf_stepper_save_checkpoint()
+ */
+HF_API int hf_stepper_save_checkpoint_extra(hf_stepper *st, double t, const char *path, const void *extra,
+                                            size_t nextra);
+
+/**
+ * @brief hf_stepper_load_checkpoint() that also reads the caller's bytes
+ * saved by hf_stepper_save_checkpoint_extra().
+ * @param st        the stepper
+ * @param t         receives the saved time
+ * @param path      file to read
+ * @param extra     receives the caller's bytes (may be NULL when capacity = 0)
+ * @param capacity  size of the extra buffer
+ * @param nextra    receives the count of the caller's bytes in the file (0
+ *                  for a checkpoint of hf_stepper_save_checkpoint()); may be NULL
+ * @return as hf_stepper_load_checkpoint(), and ::HF_EDIM when the file holds
+ *         more than @p capacity bytes of the caller's (*nextra says how many;
+ *         the stepper is unchanged)
+ */
+HF_API int hf_stepper_load_checkpoint_extra(hf_stepper *st, double *t, const char *path, void *extra,
+                                            size_t capacity, size_t *nextra);
 
 /**
  * @brief Load a checkpoint written by hf_stepper_save_checkpoint() into @p st

@@ -1,4 +1,5 @@
 /* hydrofiber mobility: the dense translational mobility of given bead centres. */
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -120,7 +121,7 @@ int cmd_mobility(int argc, char **argv) {
   if (file && strcmp(file, "-") != 0) {
     in = fopen(file, "rb");
     if (in == NULL) {
-      perror(file);
+      fprintf(stderr, "hydrofiber mobility: cannot open %s: %s\n", file, strerror(errno));
       hf_mobility_destroy(&m);
       return 1;
     }

@@ -115,7 +115,7 @@ int cli_read_positions(FILE *f, double **x, size_t *n, char *err, size_t errlen)
   }
   if (ferror(f)) {
     free(text);
-    snprintf(err, errlen, "read error");
+    snprintf(err, errlen, "cannot read: %s", strerror(errno));
     return -1;
   }
   int rc = cli_parse_positions(text, len, x, n, err, errlen);

@@ -22,7 +22,9 @@
   X(HF_EDOMAIN, "configuration outside the model's domain")                 \
   X(HF_EUNDEFINED, "quantity undefined for this configuration")             \
   X(HF_EIO, "file could not be read or written")                            \
-  X(HF_EPARSE, "malformed input text")
+  X(HF_EPARSE, "malformed input text") \
+  X(HF_EEXIST, "output files of a previous run exist") \
+  X(HF_ENOSPC, "planned output too large")
 
 const char *hf_strerror(int status) {
   switch (status) {

@@ -16,6 +16,7 @@
 #   hf_x **out (name "out")          type(c_ptr), intent(out)
 #   hf_x **h   (destroy)             type(c_ptr), intent(inout)
 #   [const] hf_x *h, void *p          type(c_ptr), value
+#   const volatile sig_atomic_t *f    type(c_ptr), value
 #   *_fn callbacks                    type(c_funptr), value
 #   double / int / size_t             real(c_double) / integer(c_int) / integer(c_size_t), value
 #   const double *x (x, f: 3M)        real(c_double), intent(in) :: x(3,*)
@@ -57,6 +58,7 @@ function fparam(p, fn,    name, type, n, isconst, base, stars) {
   }
   if (stars == "*") {
     if (base == "void") return "type(c_ptr), value :: " name
+    if (base == "volatile sig_atomic_t") return "type(c_ptr), value :: " name
     if (base ~ /^hf_[a-z_]+$/) return "type(c_ptr), value :: " name
     if (base == "char") return "character(kind=c_char), intent(" (isconst ? "in" : "out") ") :: " name "(*)"
     if (base == "double" && (name in docshape))

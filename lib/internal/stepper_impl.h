@@ -61,7 +61,8 @@ struct hf_stepper {
   double *ev_y0, *ev_k0;     /* start of the last step, kept for event location */
   double *dense_y1, *dense_f1; /* end of the last step and y' there, for the interpolant */
   int dense;                 /* outputs by interpolation (adaptive steppers) */
-  double land_at;            /* an extra time steps land on (0: none; hf__stepper_set_landing) */
+  hf_step_fn step_fn;        /* called after every accepted step of integrate (may be NULL) */
+  void *step_ud;
   int have_k0;               /* k[0] is valid for y at t_k0 */
   double t_k0;
   /* settings */
@@ -94,10 +95,6 @@ struct hf_stepper {
   double gap_value, gap_t;
   char gap_msg[HF_ERRMSG_LEN];
 };
-
-/* Make steps of hf_stepper_integrate() also land on t_land (0: none), so that
- * the state there is a step's end, not an interpolation (checkpoints). */
-void hf__stepper_set_landing(hf_stepper *st, double t_land);
 
 /* y' = M(y) F(t, y) into dydt; counts evaluations. */
 int hf__stepper_rhs(hf_stepper *st, double t, const double *y, double *dydt);
@@ -145,15 +142,5 @@ int hf__stepper_alloc_implicit(hf_stepper *st);
 
 /* FNV-1a 64 of n bytes continuing from h (0: start a new hash). */
 uint64_t hf__fnv1a(uint64_t h, const void *p, size_t n);
-
-/* hf_stepper_save_checkpoint() with nextra bytes of the caller stored after
- * the stepper state (covered by the checksum). */
-int hf__stepper_checkpoint_save(hf_stepper *st, double t, const char *path, const void *extra,
-                                size_t nextra);
-
-/* hf_stepper_load_checkpoint(); if extra != NULL, *extra receives a malloc'd
- * copy of the caller's bytes (NULL when there are none) and *nextra their count. */
-int hf__stepper_checkpoint_load(hf_stepper *st, double *t, const char *path, void **extra,
-                                size_t *nextra);
 
 #endif

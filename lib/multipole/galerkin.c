@@ -165,7 +165,10 @@ static int assemble(hf__mp *mp, size_t n, const double *x) {
   const size_t NL = mp->NL, nt = n * NL;
   for (size_t i = 0; i < 3 * n; ++i)
     if (!isfinite(x[i])) {
-      snprintf(mp->msg, sizeof mp->msg, "non-finite coordinate of sphere %zu", i / 3);
+      /* the coordinates are in radii here: a finite input near DBL_MAX overflows */
+      snprintf(mp->msg, sizeof mp->msg,
+               "coordinate %zu of sphere %zu (from 0) is %g in units of the radius: a coordinate that large "
+               "cannot be resolved (or it was NaN/inf)", i % 3 + 1, i / 3, x[i]);
       return HF_EINVAL;
     }
   for (size_t i = 0; i < n; ++i)

@@ -1,10 +1,12 @@
 /* Running a scene: output files (observables.csv, trajectory.xyz, run.txt, final.scene). */
 #include <errno.h>
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <sys/statvfs.h>
 #include <sys/types.h>
 #include <time.h>
 #include <unistd.h>
@@ -12,8 +14,6 @@
 #include "hydrofiber/observables.h"
 #include "hydrofiber/version.h"
 #include "internal/scene_impl.h"
-#include "internal/stepper_impl.h"
-#include "internal/system_impl.h"
 
 /* The scene's section of DIR/checkpoint (after the stepper state): what a
  * resumed run needs to continue the output files where the checkpoint was. */
@@ -28,16 +28,20 @@ typedef struct ck_scene {
 
 typedef struct run_ctx {
   hf_scene *sc;
+  const hf_system *sys;
   FILE *csv, *xyz;
-  hf_progress_fn progress;
+  hf_progress_fn progress;          /* hf_scene_run(): at output times */
+  hf_run_progress_fn step_progress; /* hf_scene_run_checked(): after every step */
   void *user_data;
+  const volatile sig_atomic_t *interrupt;
+  int interrupted;  /* the value of *interrupt that stopped the run (0: none) */
+  hf_run_status status;
   double t_end;
   int io_error;
-  /* checkpoints: every ck_every, at the first output time >= ck_next */
+  /* checkpoints: at the end of the first step at or after every multiple of ck_every */
   hf_stepper *st;
   const char *ck_path;
   double ck_every, ck_next, dt_out;
-  double ck_land; /* the output time of the next checkpoint, where steps land */
   int ck_error;
   int ck_status;
   char ck_msg[HF_ERRMSG_LEN];
@@ -117,20 +121,7 @@ static void write_frame(FILE *f, const hf_system *sys, double t) {
   }
 }
 
-static double ck_next_after(const run_ctx *rc, double t) {
-  /* the slack keeps k dt_out that rounds just below m T from waiting a row */
-  return (floor((t + 1e-9 * rc->dt_out) / rc->ck_every) + 1.0) * rc->ck_every;
-}
-
-/* The next checkpoint's output time (the first k dt_out with k dt_out + slack >=
- * ck_next), made the end of a step: with dense output the state there is then
- * the integrator's own, not an interpolation. */
-static void plan_checkpoint(run_ctx *rc, double t) {
-  rc->ck_next = ck_next_after(rc, t);
-  const double kk = ceil(rc->ck_next / rc->dt_out - 1e-9);
-  rc->ck_land = kk * rc->dt_out;
-  hf__stepper_set_landing(rc->st, rc->ck_land);
-}
+static double ck_next_after(const run_ctx *rc, double t) { return (floor(t / rc->ck_every) + 1.0) * rc->ck_every; }
 
 /* Flush and sync a file, and give its length (what the checkpoint records). */
 static int sync_len(FILE *f, int64_t *len) {
@@ -141,6 +132,17 @@ static int sync_len(FILE *f, int64_t *len) {
   return 0;
 }
 
+/* May a checkpoint be taken at the step end t? Not when t falls just short of
+ * an output time k dt_out within the driver's tolerance for "starts at an
+ * output time": a run resumed there would observe t instead of k dt_out. */
+static int checkpoint_allowed(const run_ctx *rc, double t) {
+  if (!(rc->dt_out > 0.0)) return 1;
+  const double kr = nearbyint(t / rc->dt_out), tk = kr * rc->dt_out;
+  return !(tk > t && tk - t <= 1e-12 * fmax(1.0, fabs(t)));
+}
+
+/* The checkpoint at the step end t: the stepper's own state (no landing, no
+ * interpolation), so that writing it does not change the steps. */
 static int write_checkpoint(run_ctx *rc, double t) {
   ck_scene ck = {rc->fingerprint, 0, -1, rc->cpu_before + (double)(clock() - rc->c0) / CLOCKS_PER_SEC};
   if (sync_len(rc->csv, &ck.csv_len) != 0 || (rc->xyz && sync_len(rc->xyz, &ck.xyz_len) != 0)) {
@@ -154,19 +156,58 @@ static int write_checkpoint(run_ctx *rc, double t) {
   memcpy(buf + 24, &ck.xyz_len, 8);
   memcpy(buf + 32, &ck.cpu_seconds, 8);
   memcpy(buf + 40, &rc->ck_every, 8);
-  rc->ck_status = hf__stepper_checkpoint_save(rc->st, t, rc->ck_path, buf, sizeof buf);
+  rc->ck_status = hf_stepper_save_checkpoint_extra(rc->st, t, rc->ck_path, buf, sizeof buf);
   if (rc->ck_status != HF_OK) {
-    /* the driver's "observer asked to stop" replaces the stepper's message */
-    memcpy(rc->ck_msg, rc->st->err.msg, sizeof rc->ck_msg);
+    /* the driver's "callback asked to stop" replaces the stepper's message */
+    const char *m;
+    hf_stepper_last_error(rc->st, &m);
+    snprintf(rc->ck_msg, sizeof rc->ck_msg, "%s", m);
     rc->ck_error = 1;
     return -1;
   }
-  plan_checkpoint(rc, t);
+  rc->ck_next = ck_next_after(rc, t);
+  return 0;
+}
+
+/* Closest end-bead distance over the pairs of fibers (NaN for fewer than two). */
+static double closest_ends(const hf_system *sys) {
+  const size_t nf = hf_system_num_fibers(sys);
+  double best = NAN;
+  for (size_t i = 0; i < nf; i++)
+    for (size_t j = i + 1; j < nf; j++) {
+      double d;
+      if (hf_pair_end_distance(sys, i, j, &d) == HF_OK && !(d >= best)) best = d;
+    }
+  return best;
+}
+
+static int report_progress(run_ctx *rc, hf_stepper *st, double t) {
+  if (rc->step_progress == NULL) return 0;
+  hf_run_status *s = &rc->status;
+  s->t = t;
+  s->steps = hf_stepper_num_steps(st);
+  s->rejected = hf_stepper_num_rejected(st);
+  s->mobility_evals = hf_stepper_num_mobility_evals(st);
+  s->dend = s->stop_dend > 0.0 ? closest_ends(rc->sys) : NAN;
+  return rc->step_progress(s, rc->user_data);
+}
+
+/* After every accepted step: the interrupt flag, the checkpoint, the progress. */
+static int on_step(hf_stepper *st, double t, void *ud) {
+  run_ctx *rc = ud;
+  if (rc->interrupt && *rc->interrupt) {
+    rc->interrupted = (int)*rc->interrupt;
+    return 1;
+  }
+  if (rc->ck_every > 0.0 && t >= rc->ck_next && checkpoint_allowed(rc, t) && write_checkpoint(rc, t) != 0)
+    return -1;
+  if (report_progress(rc, st, t) != 0) return -2;
   return 0;
 }
 
 static int observe(const hf_system *sys, double t, size_t k, void *ud) {
   run_ctx *rc = ud;
+  (void)k;
   if (rc->skip_first) {
     rc->skip_first = 0;
     if (t == rc->skip_t) return 0;
@@ -177,21 +218,20 @@ static int observe(const hf_system *sys, double t, size_t k, void *ud) {
     rc->io_error = 1;
     return -1;
   }
-  /* regular output times only (the driver lands on k dt_out exactly), so that
-   * a resumed driver observes its start as the uninterrupted one did */
-  if (rc->ck_every > 0.0 && t == (double)k * rc->dt_out && t + 1e-9 * rc->dt_out >= rc->ck_next &&
-      t == rc->ck_land && write_checkpoint(rc, t) != 0)
-    return -1;
   if (rc->progress && rc->progress(t, rc->t_end, rc->user_data) != 0) return -2;
   return 0;
 }
 
-static int make_dir(const char *dir) {
-  if (mkdir(dir, 0777) == 0 || errno == EEXIST) {
-    struct stat st;
-    if (stat(dir, &st) == 0 && S_ISDIR(st.st_mode)) return 0;
+static int make_dir(hf_scene *sc, const char *dir) {
+  if (mkdir(dir, 0777) == 0) return HF_OK;
+  const int err = errno;
+  struct stat st;
+  if (err == EEXIST && stat(dir, &st) == 0) {
+    if (S_ISDIR(st.st_mode)) return HF_OK;
+    return hf__fail(&sc->err, HF_EIO, "cannot use '%s' as the output directory: it exists and is not a directory",
+                    dir);
   }
-  return -1;
+  return hf__fail(&sc->err, HF_EIO, "cannot create output directory '%s': %s", dir, strerror(err));
 }
 
 static FILE *open_in(const char *dir, const char *name, char *path, size_t len) {
@@ -255,25 +295,21 @@ static FILE *reopen_at(hf_scene *sc, const char *dir, const char *name, int64_t 
 
 /* Load DIR/checkpoint into st and reopen the output files where it was written. */
 static int resume_from(run_ctx *ctx, hf_scene *sc, hf_stepper *st, const char *outdir, double *t) {
-  void *extra = NULL;
+  unsigned char b[CK_SCENE_SIZE];
   size_t ne = 0;
-  int rc = hf__stepper_checkpoint_load(st, t, ctx->ck_path, &extra, &ne);
-  if (rc != HF_OK) {
+  int rc = hf_stepper_load_checkpoint_extra(st, t, ctx->ck_path, b, sizeof b, &ne);
+  if (rc != HF_OK && !(rc == HF_EDIM && ne > sizeof b)) {
     const char *m;
     hf_stepper_last_error(st, &m);
     return hf__fail(&sc->err, rc, "cannot resume: %s", m);
   }
-  if (ne != CK_SCENE_SIZE || memcmp(extra, CK_SCENE_MAGIC, 8) != 0) {
-    free(extra);
+  if (ne != CK_SCENE_SIZE || memcmp(b, CK_SCENE_MAGIC, 8) != 0)
     return hf__fail(&sc->err, HF_EPARSE, "cannot resume: %s was not written by a scene run", ctx->ck_path);
-  }
   ck_scene ck;
-  const unsigned char *b = extra;
   memcpy(&ck.fingerprint, b + 8, 8);
   memcpy(&ck.csv_len, b + 16, 8);
   memcpy(&ck.xyz_len, b + 24, 8);
   memcpy(&ck.cpu_seconds, b + 32, 8);
-  free(extra);
   if (ck.fingerprint != ctx->fingerprint)
     return hf__fail(&sc->err, HF_EINVAL,
                     "cannot resume: %s was written by a run of another scene or with other settings "
@@ -291,111 +327,342 @@ static int resume_from(run_ctx *ctx, hf_scene *sc, hf_stepper *st, const char *o
   return HF_OK;
 }
 
-static int run_scene(hf_scene *sc, const char *outdir, hf_progress_fn progress, void *user_data,
-                     double *t_final, int *stop, int resume) {
+/* ---- checks before a run ---- */
+
+/* The files a run writes into its directory (pairs.csv and progress included,
+ * for the versions that write them): what "a previous run" means. */
+static const char *const run_files[] = {"observables.csv", "trajectory.xyz", "run.txt",  "final.scene",
+                                        "checkpoint",      "checkpoint.tmp", "pairs.csv", "progress"};
+#define N_RUN_FILES (sizeof run_files / sizeof run_files[0])
+
+static int file_exists(const char *dir, const char *name) {
+  char path[4096];
+  struct stat sb;
+  snprintf(path, sizeof path, "%s/%s", dir, name);
+  return lstat(path, &sb) == 0;
+}
+
+/* Refuse (HF_EEXIST, listing them) or remove the previous run's files in dir. */
+static int check_previous_run(hf_scene *sc, const char *dir, int overwrite) {
+  char list[512] = "";
+  size_t nfound = 0;
+  for (size_t i = 0; i < N_RUN_FILES; i++) {
+    if (!file_exists(dir, run_files[i])) continue;
+    if (overwrite) {
+      char path[4096];
+      snprintf(path, sizeof path, "%s/%s", dir, run_files[i]);
+      if (remove(path) != 0)
+        return hf__fail(&sc->err, HF_EIO, "cannot remove %s of the previous run: %s", path, strerror(errno));
+      continue;
+    }
+    const size_t l = strlen(list);
+    snprintf(list + l, sizeof list - l, "%s%s", nfound ? ", " : "", run_files[i]);
+    nfound++;
+  }
+  if (nfound > 0)
+    return hf__fail(&sc->err, HF_EEXIST,
+                    "%s holds the files of a previous run (%s): they are kept; continue that run from its "
+                    "checkpoint or replace its files explicitly",
+                    dir, list);
+  return HF_OK;
+}
+
+static size_t scene_beads(const hf_scene *sc) {
+  size_t n = 0;
+  for (size_t i = 0; i < sc->nfib; i++) n += sc->fib[i].nbeads;
+  return n;
+}
+
+/* Bytes of one value in observables.csv (%.12g and a comma) and of one bead
+ * line of trajectory.xyz: typical sizes, for the plan only. */
+#define CSV_VALUE_BYTES 16.0
+#define XYZ_BEAD_BYTES 80.0
+
+int hf_scene_planned_output(const hf_scene *sc, double *rows, double *bytes) {
+  if (sc == NULL) return HF_EINVAL;
+  const double span = sc->p.t_end - sc->p.t_start;
+  const double r = sc->p.dt_out > 0.0 && span > 0.0 ? floor(span / sc->p.dt_out) + 2.0 : 2.0;
+  const double nf = (double)sc->nfib;
+  const double cols = 1.0 + 6.0 * nf + (nf == 2 ? 8.0 : 0.0);
+  double b = r * cols * CSV_VALUE_BYTES;
+  if (sc->p.trajectory) b += r * (80.0 + XYZ_BEAD_BYTES * (double)scene_beads(sc));
+  if (rows) *rows = r;
+  if (bytes) *bytes = b;
+  return HF_OK;
+}
+
+static int check_output_size(hf_scene *sc, const char *dir) {
+  double rows, bytes;
+  hf_scene_planned_output(sc, &rows, &bytes);
+  struct statvfs vfs;
+  const double avail = statvfs(dir, &vfs) == 0 ? (double)vfs.f_bavail * (double)vfs.f_frsize : INFINITY;
+  if (bytes <= HF_OUTPUT_LARGE_BYTES && bytes <= avail) return HF_OK;
+  return hf__fail(&sc->err, HF_ENOSPC,
+                  "the planned output is %.4g rows (t_end - t_start = %g over dt_out = %g), about %.3g GB%s, "
+                  "more than %s (%.3g GB); raise dt_out, or allow it explicitly",
+                  rows, sc->p.t_end - sc->p.t_start, sc->p.dt_out, bytes / 1e9,
+                  sc->p.trajectory ? " with trajectory.xyz" : "",
+                  bytes > avail ? "the free space in the output directory" : "the 1 GB limit",
+                  (bytes > avail ? avail : HF_OUTPUT_LARGE_BYTES) / 1e9);
+}
+
+/* Parameters that make the run impossible, named for what they are (radius,
+ * bead weight), before the system is built. */
+static int check_parameters(hf_scene *sc) {
+  const hf__scene_params *p = &sc->p;
+  if (strcmp(p->stretching, "fene") == 0 && p->delta <= 0.0 && !(2.0 * p->radius < p->l0))
+    return hf__fail(&sc->err, HF_EDOMAIN,
+                    "radius = %g is too large for the bond length l0 = %g: the bead diameter 2 radius must be "
+                    "below l0 (the finite-extension window delta = l0 - 2 radius is then positive)",
+                    p->radius, p->l0);
+  /* a bead settles one radius in a / v, v = w / (6 pi eta a): below ~1e3 dt_min
+   * (the stepper's default 1e-12) no step resolves the motion */
+  const double v = p->bead_weight / (6.0 * HF_PI * p->viscosity * p->radius), t_a = p->radius / fabs(v);
+  if (p->bead_weight != 0.0 && !(t_a >= 1e-9))
+    return hf__fail(&sc->err, HF_EDOMAIN,
+                    "bead_weight = %g makes a bead settle one radius in %.3g time units (speed %.3g), too fast "
+                    "for any step size to resolve: reduce bead_weight or rescale the units",
+                    p->bead_weight, t_a, v);
+  return HF_OK;
+}
+
+/* "fiber F bead B" (both from 1) of system bead b. */
+static void name_bead(const hf_system *sys, size_t b, char *buf, size_t len) {
+  size_t f = 0, first = 0, count = 0;
+  for (; f < hf_system_num_fibers(sys); f++) {
+    hf_system_fiber_range(sys, f, &first, &count);
+    if (b < first + count) break;
+  }
+  snprintf(buf, len, "fiber %zu bead %zu", f + 1, b - first + 1);
+}
+
+/* An initial state the model cannot run is an input error, not a physical
+ * stop at t = 0. */
+static int check_initial_state(hf_scene *sc, const hf_system *sys, const hf_mobility *mob, const hf_stepper *st) {
+  const size_t n = hf_system_num_beads(sys), nf = hf_system_num_fibers(sys);
+  const double *x = hf_system_positions(sys), a = hf_system_radius(sys), dia = 2.0 * a;
+  const int fene = strcmp(sc->p.stretching, "fene") == 0;
+  const double l0 = sc->p.l0, delta = hf__scene_delta(sc);
+  char b1[64], b2[64];
+  /* coordinates: a bond must be resolved to 1e-3 of the window (FENE) or of l0 */
+  const double scale = fene ? delta : l0;
+  for (size_t i = 0; i < n; i++) {
+    const double m = fmax(fabs(x[3 * i]), fmax(fabs(x[3 * i + 1]), fabs(x[3 * i + 2])));
+    if (!(4.0 * DBL_EPSILON * m <= 1e-3 * scale)) {
+      name_bead(sys, i, b1, sizeof b1);
+      return hf__fail(&sc->err, HF_EDOMAIN,
+                      "%s has a coordinate of %g: too large for its bonds (length %g%s) to be resolved in "
+                      "double precision; place the fibers nearer the origin (|x| below %.3g)",
+                      b1, m, l0, fene ? ", window half-width delta" : "", 1e-3 * scale / (4.0 * DBL_EPSILON));
+    }
+  }
+  /* bonds inside the finite-extension window */
+  for (size_t f = 0; fene && f < nf; f++) {
+    size_t first, count;
+    hf_system_fiber_range(sys, f, &first, &count);
+    for (size_t b = first; b + 1 < first + count; b++) {
+      const double dx = x[3 * b + 3] - x[3 * b], dy = x[3 * b + 4] - x[3 * b + 1], dz = x[3 * b + 5] - x[3 * b + 2];
+      const double r = sqrt(dx * dx + dy * dy + dz * dz);
+      if (!(fabs(r - l0) < delta))
+        return hf__fail(&sc->err, HF_EDOMAIN,
+                        "the bond between beads %zu and %zu of fiber %zu (from 1) has length %.17g, outside the "
+                        "finite-extension window (%.17g, %.17g) = l0 -/+ delta",
+                        b - first + 1, b - first + 2, f + 1, r, l0 - delta, l0 + delta);
+    }
+  }
+  /* overlaps: none under the multipole model, coincident beads under none,
+   * and no non-bonded gap already below the gap floor */
+  const int multipole = strcmp(hf_mobility_name(mob), "multipole") == 0;
+  const double gfloor = hf_stepper_gap_floor(st);
+  for (size_t f = 0; f < nf; f++) {
+    size_t first, count;
+    hf_system_fiber_range(sys, f, &first, &count);
+    for (size_t i = first; i < first + count; i++)
+      for (size_t j = i + 1; j < n; j++) {
+        const double dx = x[3 * i] - x[3 * j], dy = x[3 * i + 1] - x[3 * j + 1], dz = x[3 * i + 2] - x[3 * j + 2];
+        const double d = sqrt(dx * dx + dy * dy + dz * dz);
+        const int bonded = j == i + 1 && j < first + count;
+        const char *why = NULL;
+        if (!(d > 1e-12 * dia))
+          why = "coincide: no model is defined for beads at one place";
+        else if (multipole && !(d > dia))
+          why = "overlap or touch: the multipole model needs separate spheres";
+        else if (!bonded && gfloor > 0.0 && d - dia < gfloor)
+          why = "overlap or touch at the start: their surface gap is already below the gap floor (with "
+                "mobility = rp, gap_floor = 0 allows overlapping beads)";
+        if (why) {
+          name_bead(sys, i, b1, sizeof b1);
+          name_bead(sys, j, b2, sizeof b2);
+          return hf__fail(&sc->err, HF_EDOMAIN,
+                          "invalid initial state: %s and %s %s (centre distance %.6g, bead diameter %g, surface "
+                          "gap %.6g, gap floor %g)",
+                          b1, b2, why, d, dia, d - dia, gfloor);
+        }
+      }
+  }
+  return HF_OK;
+}
+
+/* A stepper that did not fit in memory: say how much it needed and what needs none. */
+static void explain_stepper_failure(hf_scene *sc, const hf_system *sys, const hf_mobility *mob, int rc) {
+  if (rc != HF_ENOMEM || strcmp(sc->p.stepper, "ros34pw2") != 0) return;
+  const double n3 = 3.0 * (double)hf_system_num_beads(sys), gb = 4.0 * n3 * n3 * 8.0 / 1e9;
+  const int matrix_free = strcmp(hf_mobility_name(mob), "multipole") != 0;
+  char prev[HF_ERRMSG_LEN];
+  snprintf(prev, sizeof prev, "%s", sc->err.msg);
+  hf__fail(&sc->err, rc,
+           "%s: stepper 'ros34pw2' needs four dense %.0f x %.0f matrices (3 x %zu beads), %.3g GB%s", prev, n3, n3,
+           hf_system_num_beads(sys), gb,
+           matrix_free ? "; stepper = dopri5 needs none under this mobility (matrix-free; "
+                         "hydrofiber run --stepper dopri5)"
+                       : "");
+}
+
+/* ---- the run ---- */
+
+/* What run.txt says the run stopped by. */
+static const char *stop_name(int r, int interrupted) {
+  static const char *const reasons[] = {"failed", "t_end", "stop_dend", "observer", "gap_floor", "signal"};
+  if (r == HF_STOP_CALLBACK) return interrupted ? "signal" : "observer";
+  return reasons[r >= 0 && r <= 4 ? r : 0];
+}
+
+static void write_run_txt(run_ctx *ctx, hf_scene *sc, const char *outdir, hf_system *sys, hf_mobility *mob,
+                          hf_stepper *st, double t, double cpu, int *rc) {
+  char path[4096];
+  FILE *info = open_in(outdir, "run.txt", path, sizeof path);
+  if (info == NULL) {
+    if (*rc == HF_OK) *rc = hf__fail(&sc->err, HF_EIO, "cannot write %s", path);
+    return;
+  }
+  const int r = hf_stepper_stop_reason(st);
+  fprintf(info, "# hydrofiber %s run record\n", hf_version_string());
+  fprintf(info, "library_version = %s\n", hf_version_string());
+  hf__scene_write_keys(sc, info);
+  fprintf(info, "delta_resolved = %.17g\n", hf__scene_delta(sc));
+  fprintf(info, "mobility_model = %s\nstepper_name = %s\nstepper_order = %d\n", hf_mobility_name(mob),
+          hf_stepper_name(st), hf_stepper_order(st));
+  if (hf_mobility_order(mob) > 0)
+    fprintf(info, "multipole_order = %d\nlubrication_on = %d\nlubrication_cutoff_radii = %.6g\n",
+            hf_mobility_order(mob), hf_mobility_lubrication(mob), hf_mobility_lubrication_cutoff(mob));
+  fprintf(info, "fibers = %zu\nbeads = %zu\n", hf_system_num_fibers(sys), hf_system_num_beads(sys));
+  fprintf(info, "status = %d (%s)\nstop_reason = %s\nt_final = %.17g\n", *rc, hf_strerror(*rc),
+          stop_name(r, ctx->interrupted), t);
+  if (ctx->interrupted) fprintf(info, "interrupt = %d\n", ctx->interrupted);
+  if (*rc != HF_OK) fprintf(info, "message = %s\n", sc->err.msg);
+  size_t gi, gj;
+  double gap, gt;
+  const char *gmsg;
+  if (hf_stepper_gap_stop(st, &gi, &gj, &gap, &gt, &gmsg) == HF_OK)
+    fprintf(info, "gap_pair = %zu %zu\ngap = %.17g\nmessage = %s\n", gi, gj, gap, gmsg);
+  fprintf(info,
+          "steps = %zu\nrejected = %zu\nforce_evals = %zu\nmobility_evals = %zu\nmobility_matrices = %zu\n"
+          "mobility_reuses = %zu\njacobian_evals = %zu\nlinear_solves = %zu\ncpu_seconds = %.3f\n",
+          hf_stepper_num_steps(st), hf_stepper_num_rejected(st), hf_stepper_num_force_evals(st),
+          hf_stepper_num_mobility_evals(st), hf_stepper_num_mobility_matrices(st), hf_stepper_num_mobility_reuses(st),
+          hf_stepper_num_jacobian_evals(st), hf_stepper_num_linear_solves(st), cpu);
+  if (fclose(info) != 0 && *rc == HF_OK) *rc = hf__fail(&sc->err, HF_EIO, "write error in run.txt");
+}
+
+/* mode: 0 fresh run, 1 resume; checked: the policy of hf_scene_run_checked() (-1: hf_scene_run()). */
+static int run_scene(hf_scene *sc, const char *outdir, run_ctx *ctx, double *t_final, int *stop, int resume,
+                     int checked) {
   if (sc == NULL) return HF_EINVAL;
   if (outdir == NULL) return hf__fail(&sc->err, HF_EINVAL, "output directory is NULL");
   if (!(sc->p.t_end >= sc->p.t_start))
     return hf__fail(&sc->err, HF_EINVAL, "t_end (%g) is before t_start (%g)", sc->p.t_end, sc->p.t_start);
-  if (make_dir(outdir) != 0)
-    return hf__fail(&sc->err, HF_EIO, "cannot create output directory '%s': %s", outdir, strerror(errno));
+  int rc;
+  if ((rc = check_parameters(sc)) != HF_OK) return rc;
   hf_system *sys = NULL;
   hf_mobility *mob = NULL;
   hf_stepper *st = NULL;
-  run_ctx ctx = {.sc = sc, .progress = progress, .user_data = user_data, .t_end = sc->p.t_end};
   char path[4096], ck_path[4096];
   snprintf(ck_path, sizeof ck_path, "%s/checkpoint", outdir);
-  ctx.ck_path = ck_path;
-  ctx.ck_every = sc->p.checkpoint_every;
-  ctx.dt_out = sc->p.dt_out;
-  ctx.fingerprint = hf__scene_fingerprint(sc);
+  ctx->sc = sc;
+  ctx->t_end = sc->p.t_end;
+  ctx->ck_path = ck_path;
+  ctx->ck_every = sc->p.checkpoint_every;
+  ctx->dt_out = sc->p.dt_out;
+  ctx->fingerprint = hf__scene_fingerprint(sc);
   double t = sc->p.t_start;
-  int rc;
-  if ((rc = hf_scene_build_system(sc, &sys)) || (rc = hf_scene_build_mobility(sc, &mob)) ||
-      (rc = hf_scene_build_stepper(sc, sys, mob, &st)))
+  if ((rc = hf_scene_build_system(sc, &sys)) || (rc = hf_scene_build_mobility(sc, &mob))) goto done;
+  if ((rc = hf_scene_build_stepper(sc, sys, mob, &st)) != HF_OK) {
+    explain_stepper_failure(sc, sys, mob, rc);
     goto done;
-  ctx.st = st;
+  }
+  ctx->st = st;
+  ctx->sys = sys;
+  if (!resume && (rc = check_initial_state(sc, sys, mob, st)) != HF_OK) goto done;
+  if ((rc = make_dir(sc, outdir)) != HF_OK) goto done;
+  if (checked >= 0) {
+    if (!resume && (rc = check_previous_run(sc, outdir, (checked & 3) == HF_OUTPUT_OVERWRITE)) != HF_OK) goto done;
+    if (!(checked & HF_OUTPUT_ALLOW_LARGE) && (rc = check_output_size(sc, outdir)) != HF_OK) goto done;
+  }
   if (resume) {
-    if ((rc = resume_from(&ctx, sc, st, outdir, &t)) != HF_OK) goto done;
-    setvbuf(ctx.csv, NULL, _IOLBF, 0);
+    if ((rc = resume_from(ctx, sc, st, outdir, &t)) != HF_OK) goto done;
+    setvbuf(ctx->csv, NULL, _IOLBF, 0);
     goto integrate;
   }
   /* a checkpoint of an earlier run in outdir no longer matches its files */
   remove(ck_path);
   snprintf(path, sizeof path, "%s/checkpoint.tmp", outdir);
   remove(path);
-  ctx.csv = open_in(outdir, "observables.csv", path, sizeof path);
-  if (ctx.csv == NULL) {
+  ctx->csv = open_in(outdir, "observables.csv", path, sizeof path);
+  if (ctx->csv == NULL) {
     rc = hf__fail(&sc->err, HF_EIO, "cannot write %s: %s", path, strerror(errno));
     goto done;
   }
   /* whole rows only: a run killed from outside keeps every row it wrote */
-  setvbuf(ctx.csv, NULL, _IOLBF, 0);
-  write_header(ctx.csv, hf_system_num_fibers(sys));
+  setvbuf(ctx->csv, NULL, _IOLBF, 0);
+  write_header(ctx->csv, hf_system_num_fibers(sys));
   if (sc->p.trajectory) {
-    ctx.xyz = open_in(outdir, "trajectory.xyz", path, sizeof path);
-    if (ctx.xyz == NULL) {
+    ctx->xyz = open_in(outdir, "trajectory.xyz", path, sizeof path);
+    if (ctx->xyz == NULL) {
       rc = hf__fail(&sc->err, HF_EIO, "cannot write %s: %s", path, strerror(errno));
       goto done;
     }
   }
 integrate:
-  if (ctx.ck_every > 0.0 && ctx.dt_out > 0.0) plan_checkpoint(&ctx, t);
-  ctx.c0 = clock();
-  rc = hf_stepper_integrate(st, &t, sc->p.t_end, sc->p.dt_out, observe, &ctx);
+  if (ctx->ck_every > 0.0) ctx->ck_next = ck_next_after(ctx, t);
+  ctx->status = (hf_run_status){.struct_size = sizeof(hf_run_status), .t_start = t, .t_end = sc->p.t_end,
+                                .beads = hf_system_num_beads(sys), .stop_dend = sc->p.stop_dend};
+  ctx->c0 = clock();
+  hf_stepper_set_step_callback(st, on_step, ctx);
+  if (ctx->interrupt && *ctx->interrupt) {
+    ctx->interrupted = (int)*ctx->interrupt;
+    rc = HF_OK;
+  } else if (report_progress(ctx, st, t) != 0) {
+    rc = hf__fail(&sc->err, HF_EUSER, "the progress callback asked to stop");
+  } else {
+    rc = hf_stepper_integrate(st, &t, sc->p.t_end, sc->p.dt_out, observe, ctx);
+  }
+  /* interrupted: a checkpoint at this step's end, to resume from */
+  if (rc == HF_OK && ctx->interrupted && ctx->ck_every > 0.0 && checkpoint_allowed(ctx, t) &&
+      write_checkpoint(ctx, t) != 0)
+    rc = HF_EIO;
   /* cumulative over the resumed runs (the time lost after the last checkpoint is not counted) */
-  const double cpu = ctx.cpu_before + (double)(clock() - ctx.c0) / CLOCKS_PER_SEC;
+  const double cpu = ctx->cpu_before + (double)(clock() - ctx->c0) / CLOCKS_PER_SEC;
   if (rc != HF_OK) {
     const char *m;
     hf_stepper_last_error(st, &m);
-    if (ctx.ck_error)
-      rc = hf__fail(&sc->err, ctx.ck_status, "checkpoint at t = %.12g failed: %s", t, ctx.ck_msg);
-    else if (ctx.io_error)
+    if (ctx->ck_error)
+      rc = hf__fail(&sc->err, ctx->ck_status, "checkpoint at t = %.12g failed: %s", t, ctx->ck_msg);
+    else if (ctx->io_error)
       rc = hf__fail(&sc->err, HF_EIO, "write error in %s", outdir);
-    else
+    else if (rc != HF_EUSER || sc->err.status != HF_EUSER)
       rc = hf__fail(&sc->err, rc, "run stopped at t = %.12g: %s", t, m);
   }
   if (t_final) *t_final = t;
-  if (stop) *stop = hf_stepper_stop_reason(st);
+  if (stop) *stop = ctx->interrupted ? HF_STOP_CALLBACK : hf_stepper_stop_reason(st);
   /* run.txt and final.scene are written whatever happened, for the record and to resume */
-  FILE *info = open_in(outdir, "run.txt", path, sizeof path);
-  if (info != NULL) {
-    static const char *const reasons[] = {"failed", "t_end", "stop_dend", "observer", "gap_floor"};
-    const int r = hf_stepper_stop_reason(st);
-    fprintf(info, "# hydrofiber %s run record\n", hf_version_string());
-    fprintf(info, "library_version = %s\n", hf_version_string());
-    hf__scene_write_keys(sc, info);
-    fprintf(info, "delta_resolved = %.17g\n", hf__scene_delta(sc));
-    fprintf(info, "mobility_model = %s\nstepper_name = %s\nstepper_order = %d\n", hf_mobility_name(mob),
-            hf_stepper_name(st), hf_stepper_order(st));
-    if (hf_mobility_order(mob) > 0)
-      fprintf(info, "multipole_order = %d\nlubrication_on = %d\nlubrication_cutoff_radii = %.6g\n",
-              hf_mobility_order(mob), hf_mobility_lubrication(mob), hf_mobility_lubrication_cutoff(mob));
-    fprintf(info, "fibers = %zu\nbeads = %zu\n", hf_system_num_fibers(sys), hf_system_num_beads(sys));
-    fprintf(info, "status = %d (%s)\nstop_reason = %s\nt_final = %.17g\n", rc, hf_strerror(rc),
-            reasons[r >= 0 && r <= 4 ? r : 0], t);
-    if (rc != HF_OK) fprintf(info, "message = %s\n", sc->err.msg);
-    size_t gi, gj;
-    double gap, gt;
-    const char *gmsg;
-    if (hf_stepper_gap_stop(st, &gi, &gj, &gap, &gt, &gmsg) == HF_OK)
-      fprintf(info, "gap_pair = %zu %zu\ngap = %.17g\nmessage = %s\n", gi, gj, gap, gmsg);
-    fprintf(info,
-            "steps = %zu\nrejected = %zu\nforce_evals = %zu\nmobility_evals = %zu\nmobility_matrices = %zu\n"
-            "mobility_reuses = %zu\njacobian_evals = %zu\nlinear_solves = %zu\ncpu_seconds = %.3f\n",
-            hf_stepper_num_steps(st), hf_stepper_num_rejected(st), hf_stepper_num_force_evals(st),
-            hf_stepper_num_mobility_evals(st), hf_stepper_num_mobility_matrices(st), hf_stepper_num_mobility_reuses(st),
-            hf_stepper_num_jacobian_evals(st), hf_stepper_num_linear_solves(st), cpu);
-    if (fclose(info) != 0 && rc == HF_OK) rc = hf__fail(&sc->err, HF_EIO, "write error in run.txt");
-  } else if (rc == HF_OK) {
-    rc = hf__fail(&sc->err, HF_EIO, "cannot write %s", path);
-  }
+  write_run_txt(ctx, sc, outdir, sys, mob, st, t, cpu, &rc);
   snprintf(path, sizeof path, "%s/final.scene", outdir);
   int frc = write_final(sc, sys, t, path);
   if (frc != HF_OK && rc == HF_OK) rc = hf__fail(&sc->err, frc, "cannot write %s", path);
 done:
-  if (ctx.csv && fclose(ctx.csv) != 0 && rc == HF_OK) rc = hf__fail(&sc->err, HF_EIO, "write error in observables.csv");
-  if (ctx.xyz && fclose(ctx.xyz) != 0 && rc == HF_OK) rc = hf__fail(&sc->err, HF_EIO, "write error in trajectory.xyz");
+  if (ctx->csv && fclose(ctx->csv) != 0 && rc == HF_OK) rc = hf__fail(&sc->err, HF_EIO, "write error in observables.csv");
+  if (ctx->xyz && fclose(ctx->xyz) != 0 && rc == HF_OK) rc = hf__fail(&sc->err, HF_EIO, "write error in trajectory.xyz");
+  ctx->csv = ctx->xyz = NULL;
   hf_stepper_destroy(&st);
   hf_mobility_destroy(&mob);
   hf_system_destroy(&sys);
@@ -404,10 +671,22 @@ done:
 
 int hf_scene_run(hf_scene *sc, const char *outdir, hf_progress_fn progress, void *user_data,
                  double *t_final, int *stop) {
-  return run_scene(sc, outdir, progress, user_data, t_final, stop, 0);
+  run_ctx ctx = {.progress = progress, .user_data = user_data};
+  return run_scene(sc, outdir, &ctx, t_final, stop, 0, -1);
 }
 
 int hf_scene_resume(hf_scene *sc, const char *outdir, hf_progress_fn progress, void *user_data,
                     double *t_final, int *stop) {
-  return run_scene(sc, outdir, progress, user_data, t_final, stop, 1);
+  run_ctx ctx = {.progress = progress, .user_data = user_data};
+  return run_scene(sc, outdir, &ctx, t_final, stop, 1, -1);
+}
+
+int hf_scene_run_checked(hf_scene *sc, const char *outdir, int policy, const volatile sig_atomic_t *interrupt,
+                         hf_run_progress_fn progress, void *user_data, double *t_final, int *stop) {
+  if (sc == NULL) return HF_EINVAL;
+  const int mode = policy & ~HF_OUTPUT_ALLOW_LARGE;
+  if (mode != HF_OUTPUT_REFUSE && mode != HF_OUTPUT_OVERWRITE && mode != HF_OUTPUT_RESUME)
+    return hf__fail(&sc->err, HF_EINVAL, "unknown output policy %d", policy);
+  run_ctx ctx = {.step_progress = progress, .user_data = user_data, .interrupt = interrupt};
+  return run_scene(sc, outdir, &ctx, t_final, stop, mode == HF_OUTPUT_RESUME, policy);
 }

@@ -452,11 +452,11 @@ int hf_scene_load_file(hf_scene *sc, const char *path) {
     n += got;
     if (got == 0) break;
   }
-  int bad = ferror(f);
+  int bad = ferror(f), err = errno;
   fclose(f);
   if (bad) {
     free(text);
-    return hf__fail(&sc->err, HF_EIO, "%s: read error", path);
+    return hf__fail(&sc->err, HF_EIO, "%s: cannot read: %s", path, strerror(err));
   }
   text[n] = '\0';
   if (memchr(text, '\0', n) != NULL) {

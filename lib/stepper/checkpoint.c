@@ -7,7 +7,8 @@
  *            and extra section, fingerprints of the system and the mobility,
  *            the mobility's name;
  *   payload  the stepper state (fields in the order of put_state());
- *   extra    bytes of the caller (hf_scene_run(): output file lengths);
+ *   extra    bytes of the caller (hf_stepper_save_checkpoint_extra(); hf_scene_run():
+ *            output file lengths);
  *   trailer  FNV-1a 64 of every byte before it.
  * Not saved, because each is overwritten before it is read: ynew, ytmp, force,
  * xscratch, and of implicit steppers jac (only feeds W), lu and ipiv (I - h
@@ -200,8 +201,7 @@ static int sync_dir(const char *path) {
   return rc;
 }
 
-int hf__stepper_checkpoint_save(hf_stepper *st, double t, const char *path, const void *extra,
-                                size_t nextra) {
+static int checkpoint_save(hf_stepper *st, double t, const char *path, const void *extra, size_t nextra) {
   if (path == NULL || path[0] == '\0') return hf__fail(&st->err, HF_EINVAL, "checkpoint path is NULL or empty");
   if (!isfinite(t)) return hf__fail(&st->err, HF_EINVAL, "checkpoint time must be finite (got %g)", t);
   if (extra == NULL && nextra > 0) return hf__fail(&st->err, HF_EINVAL, "extra data is NULL");
@@ -277,10 +277,11 @@ static int get_name(ck_buf *r, char out[CK_NAME]) {
   return 1;
 }
 
-int hf__stepper_checkpoint_load(hf_stepper *st, double *t, const char *path, void **extra,
-                                size_t *nextra) {
-  if (extra) *extra = NULL;
+/* skip_extra: the caller's bytes are not wanted (hf_stepper_load_checkpoint()). */
+static int checkpoint_load(hf_stepper *st, double *t, const char *path, void *extra, size_t capacity,
+                           size_t *nextra, int skip_extra) {
   if (nextra) *nextra = 0;
+  if (extra == NULL && capacity > 0) return hf__fail(&st->err, HF_EINVAL, "extra buffer is NULL");
   if (t == NULL) return hf__fail(&st->err, HF_EINVAL, "time pointer is NULL");
   if (path == NULL || path[0] == '\0') return hf__fail(&st->err, HF_EINVAL, "checkpoint path is NULL or empty");
   FILE *f = fopen(path, "rb");
@@ -292,7 +293,7 @@ int hf__stepper_checkpoint_load(hf_stepper *st, double *t, const char *path, voi
   struct stat sb;
   const size_t got = fread(head, 1, sizeof head, f);
   if (got < sizeof head) {
-    rc = ferror(f) ? hf__fail(&st->err, HF_EIO, "%s: read error", path)
+    rc = ferror(f) ? hf__fail(&st->err, HF_EIO, "%s: cannot read: %s", path, strerror(errno))
          : got >= sizeof ck_magic && memcmp(head, ck_magic, sizeof ck_magic) != 0
              ? hf__fail(&st->err, HF_EPARSE, "%s is not a hydrofiber checkpoint (bad magic)", path)
              : hf__fail(&st->err, HF_EIO, "%s: truncated checkpoint (%zu bytes, the header alone has %d)",
@@ -434,15 +435,13 @@ int hf__stepper_checkpoint_load(hf_stepper *st, double *t, const char *path, voi
     rc = hf__fail(&st->err, HF_EPARSE, "%s: invalid values in the checkpoint (corrupt, or not written by this library)", path);
     goto out;
   }
-  if (ne > 0 && extra != NULL) {
-    *extra = malloc((size_t)ne);
-    if (*extra == NULL) {
-      rc = hf__fail(&st->err, HF_ENOMEM, "out of memory");
-      goto out;
-    }
-    memcpy(*extra, all + CK_HEADER + np, (size_t)ne);
-    if (nextra) *nextra = (size_t)ne;
+  if (nextra) *nextra = (size_t)ne;
+  if (ne > capacity && !skip_extra) {
+    rc = hf__fail(&st->err, HF_EDIM, "%s holds %llu bytes of the caller's, more than the %zu the buffer takes",
+                  path, (unsigned long long)ne, capacity);
+    goto out;
   }
+  if (ne > 0 && !skip_extra) memcpy(extra, all + CK_HEADER + np, (size_t)ne);
   /* commit */
   *t = t0;
   memcpy(st->origin, origin, sizeof origin);
@@ -494,10 +493,22 @@ out:
 
 int hf_stepper_save_checkpoint(hf_stepper *st, double t, const char *path) {
   if (st == NULL) return HF_EINVAL;
-  return hf__stepper_checkpoint_save(st, t, path, NULL, 0);
+  return checkpoint_save(st, t, path, NULL, 0);
 }
 
 int hf_stepper_load_checkpoint(hf_stepper *st, double *t, const char *path) {
   if (st == NULL) return HF_EINVAL;
-  return hf__stepper_checkpoint_load(st, t, path, NULL, NULL);
+  return checkpoint_load(st, t, path, NULL, 0, NULL, 1); /* the caller's bytes, if any, skipped */
+}
+
+int hf_stepper_save_checkpoint_extra(hf_stepper *st, double t, const char *path, const void *extra,
+                                     size_t nextra) {
+  if (st == NULL) return HF_EINVAL;
+  return checkpoint_save(st, t, path, extra, nextra);
+}
+
+int hf_stepper_load_checkpoint_extra(hf_stepper *st, double *t, const char *path, void *extra, size_t capacity,
+                                     size_t *nextra) {
+  if (st == NULL) return HF_EINVAL;
+  return checkpoint_load(st, t, path, extra, capacity, nextra, 0);
 }

@@ -188,7 +188,6 @@ int hf_stepper_integrate(hf_stepper *st, double *t, double t_end, double dt_out,
   while (*t < t_end) {
     const double t_out = have_out ? (double)k * dt_out : t_end;
     double t_max = dense ? t_end : fmin(t_out, t_end);
-    if (dense && st->land_at > *t && st->land_at < t_max) t_max = st->land_at;
     const double t0 = *t;
     double g0 = 1.0, origin0[3] = {st->origin[0], st->origin[1], st->origin[2]};
     if (event || dense) {
@@ -265,6 +264,14 @@ int hf_stepper_integrate(hf_stepper *st, double *t, double t_end, double dt_out,
     if (floored) {
       record_gap_stop(st, gi, gj, gap, gfloor, *t);
       return HF_OK;
+    }
+    if (st->step_fn) {
+      const int src = st->step_fn(st, *t, st->step_ud);
+      if (src < 0) return hf__fail(&st->err, HF_EUSER, "step callback asked to stop (%d)", src);
+      if (src > 0) {
+        st->stop_reason = HF_STOP_CALLBACK;
+        return HF_OK;
+      }
     }
   }
   st->stop_reason = HF_STOP_TEND;

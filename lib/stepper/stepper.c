@@ -127,7 +127,12 @@ int hf_stepper_set_dense_output(hf_stepper *st, int on) {
 
 int hf_stepper_dense_output(const hf_stepper *st) { return st ? st->dense : 0; }
 
-void hf__stepper_set_landing(hf_stepper *st, double t_land) { st->land_at = t_land; }
+int hf_stepper_set_step_callback(hf_stepper *st, hf_step_fn fn, void *user_data) {
+  if (st == NULL) return HF_EINVAL;
+  st->step_fn = fn;
+  st->step_ud = user_data;
+  return HF_OK;
+}
 
 int hf_stepper_set_stop_end_distance(hf_stepper *st, double dend) {
   if (st == NULL) return HF_EINVAL;
