@@ -44,7 +44,7 @@ int cli_read_positions(FILE *f, double **x, size_t *n, char *err, size_t errlen)
 int cli_parse_positions(const char *text, size_t len, double **x, size_t *n, char *err,
                         size_t errlen);
 
-/* Progress line with ETA on stderr, only when stderr is a terminal. */
+/* Progress line with ETA on stderr, only when stderr is a terminal (demo). */
 typedef struct cli_progress {
   int enabled;
   double wall0, last;

@@ -43,7 +43,7 @@ static const key_info keys[] = {
     {"atol", K_NONNEG, OFF(atol), "absolute tolerance (adaptive steppers, length)"},
     {"dt", K_NONNEG, OFF(dt), "fixed step, or first trial step of adaptive steppers (0: automatic)"},
     {"trajectory", K_BOOL, OFF(trajectory), "write trajectory.xyz (0 or 1)"},
-    {"checkpoint_every", K_NONNEG, OFF(checkpoint_every), "write DIR/checkpoint at the first output time after every multiple of this time (0: never)"},
+    {"checkpoint_every", K_NONNEG, OFF(checkpoint_every), "write DIR/checkpoint at the first step end after every multiple of this time (0: never)"},
     {"repulsion_force", K_NONNEG, OFF(repulsion_force), "contact repulsion between fibers, force at contact (0: off, the paper's model)"},
     {"repulsion_range", K_POSREAL, OFF(repulsion_range), "range of the contact repulsion (length)"},
     {"gap_floor", K_NONNEG, OFF(gap_floor), "stop when a gap between beads not bonded falls below this (length; 0: never)"},
