@@ -9,6 +9,16 @@
 #include "cli.h"
 #include "test_util.h"
 
+/* ASan reserves far more address space than ulimit -v allows */
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define HF_TEST_ASAN 1
+#endif
+#endif
+#ifndef HF_TEST_ASAN
+#define HF_TEST_ASAN 0
+#endif
+
 /* Run a shell command; capture stdout into out (may be NULL); return the exit status. */
 static int run(const char *cmd, char *out, size_t len) {
   FILE *p = popen(cmd, "r");
@@ -226,6 +236,167 @@ static void test_run_options_and_stop(void **state) {
   assert_int_equal(system(cmd), 0);
 }
 
+/* Run `hydrofiber run` on a scene text in dir (scene file NAME.scene, output
+ * dir/NAME) with extra options; stderr into out; the exit status. */
+static int run_scene_text(const char *dir, const char *name, const char *text, const char *opts, char *out,
+                          size_t len) {
+  char path[600], cmd[2048];
+  snprintf(path, sizeof path, "%s/%s.scene", dir, name);
+  FILE *f = fopen(path, "w");
+  assert_non_null(f);
+  fputs(text, f);
+  fclose(f);
+  snprintf(cmd, sizeof cmd, HF_CLI " run %s --out %s/%s %s 2>&1", path, dir, name, opts);
+  return run(cmd, out, len);
+}
+
+static int dir_has(const char *dir, const char *name, const char *file) {
+  char path[700];
+  snprintf(path, sizeof path, "%s/%s/%s", dir, name, file);
+  return access(path, F_OK) == 0;
+}
+
+/* A previous run's files are never replaced without --overwrite or --resume;
+ * --overwrite removes only them; final.scene says how to continue it. */
+static void test_previous_run_kept(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hf_cli_prev_XXXXXX";
+  assert_non_null(mkdtemp(dir));
+  static char out[8192];
+  char cmd[2048], csv[600], mine[600];
+  const char *scene = "mobility = rp\nt_end = 2\nfiber 4 0 0 0 90 0\nfiber 4 5 0 0 90 0\n";
+  assert_int_equal(run_scene_text(dir, "a", scene, "", out, sizeof out), 0);
+  snprintf(csv, sizeof csv, "%s/a/observables.csv", dir);
+  size_t rows;
+  last_value(csv, "t", &rows);
+  assert_int_equal(rows, 3);
+  /* the same command again: refused, naming both options, nothing changed */
+  assert_int_equal(run_scene_text(dir, "a", "mobility = rp\nt_end = 1\nfiber 4 0 0 0 90 0\n", "", out, sizeof out), 2);
+  assert_non_null(strstr(out, "--resume"));
+  assert_non_null(strstr(out, "--overwrite"));
+  assert_non_null(strstr(out, "observables.csv"));
+  last_value(csv, "t", &rows);
+  assert_int_equal(rows, 3);
+  /* final.scene into the same folder, as the old help suggested: refused */
+  snprintf(cmd, sizeof cmd, HF_CLI " run %s/a/final.scene --out %s/a --t-end 3 2>&1", dir, dir);
+  assert_int_equal(run(cmd, out, sizeof out), 2);
+  last_value(csv, "t", &rows);
+  assert_int_equal(rows, 3);
+  /* final.scene as printed: says what to do instead of doing nothing */
+  snprintf(cmd, sizeof cmd, HF_CLI " run %s/a/final.scene --out %s/cont 2>&1", dir, dir);
+  assert_int_equal(run(cmd, out, sizeof out), 2);
+  assert_non_null(strstr(out, "--t-end"));
+  snprintf(cmd, sizeof cmd, HF_CLI " run %s/a/final.scene --out %s/cont --t-end 3 2>&1", dir, dir);
+  assert_int_equal(run(cmd, out, sizeof out), 0);
+  snprintf(csv, sizeof csv, "%s/cont/observables.csv", dir);
+  assert_close(last_value(csv, "t", &rows), 3.0, 0);
+  /* --overwrite: the run's files replaced, the user's own file kept */
+  snprintf(mine, sizeof mine, "%s/a/mine.txt", dir);
+  FILE *f = fopen(mine, "w");
+  assert_non_null(f);
+  fclose(f);
+  assert_int_equal(run_scene_text(dir, "a", "mobility = rp\nt_end = 1\nfiber 4 0 0 0 90 0\n", "--overwrite", out, sizeof out), 0);
+  snprintf(csv, sizeof csv, "%s/a/observables.csv", dir);
+  last_value(csv, "t", &rows);
+  assert_int_equal(rows, 2);
+  assert_int_equal(access(mine, F_OK), 0);
+  /* an existing empty folder, or one with other files only, is fine */
+  snprintf(cmd, sizeof cmd, "mkdir %s/empty && touch %s/empty/notes.txt", dir, dir);
+  assert_int_equal(system(cmd), 0);
+  assert_int_equal(run_scene_text(dir, "empty", scene, "", out, sizeof out), 0);
+  assert_int_equal(run_scene_text(dir, "empty", scene, "--resume --overwrite", out, sizeof out), 2);
+  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+  assert_int_equal(system(cmd), 0);
+}
+
+/* Output that would fill the disk is refused up front with its size; ordinary output is not. */
+static void test_output_size(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hf_cli_size_XXXXXX";
+  assert_non_null(mkdtemp(dir));
+  static char out[8192];
+  const char *scene = "mobility = rp\nt_end = 2\nfiber 4 0 0 0 90 0\nfiber 4 5 0 0 90 0\n";
+  assert_int_equal(run_scene_text(dir, "tiny", scene, "--dt-out 1e-9", out, sizeof out), 2);
+  assert_non_null(strstr(out, "2e+09 rows"));
+  assert_non_null(strstr(out, "GB"));
+  assert_non_null(strstr(out, "--force-output"));
+  assert_false(dir_has(dir, "tiny", "observables.csv"));
+  /* 100 000 rows (about 30 MB) are ordinary: the plan passes (t_end 0 keeps the run short) */
+  assert_int_equal(run_scene_text(dir, "ok", scene, "--dt-out 1e-5 --t-end 1e-5", out, sizeof out), 0);
+  char cmd[2048];
+  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+  assert_int_equal(system(cmd), 0);
+}
+
+/* The newcomer battery's rows that pointed the wrong way. */
+static void test_battery_messages(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hf_cli_batt_XXXXXX";
+  assert_non_null(mkdtemp(dir));
+  static char out[8192];
+  char cmd[2048];
+  const char *base = "mobility = rp\nt_end = 2\n";
+  char scene[1024];
+#define SCENE(lines) (snprintf(scene, sizeof scene, "%s%s", base, lines), scene)
+  /* invalid initial states: exit 1, named (1-based), no outputs */
+  assert_int_equal(run_scene_text(dir, "same", SCENE("fiber 4 0 0 0 90 0\nfiber 4 0 0 0 90 0\n"), "", out, sizeof out), 1);
+  assert_non_null(strstr(out, "fiber 1 bead 1 and fiber 2 bead 1 coincide"));
+  assert_false(dir_has(dir, "same", "observables.csv"));
+  assert_int_equal(run_scene_text(dir, "same0", SCENE("fiber 4 0 0 0 90 0\nfiber 4 0 0 0 90 0\n"), "--gap-floor 0", out, sizeof out), 1);
+  assert_non_null(strstr(out, "coincide"));
+  assert_int_equal(run_scene_text(dir, "ov", SCENE("fiber 4 0 0 0 90 0\nfiber 4 0 0.3 0 90 0\n"), "", out, sizeof out), 1);
+  assert_non_null(strstr(out, "below the gap floor"));
+  assert_null(strstr(out, "stopped at the gap floor"));
+  assert_int_equal(run_scene_text(dir, "ovmp", SCENE("fiber 4 0 0 0 90 0\nfiber 4 0 0.3 0 90 0\n"),
+                                  "--gap-floor 0 --mobility multipole", out, sizeof out), 1);
+  assert_non_null(strstr(out, "multipole model needs separate spheres"));
+  assert_non_null(strstr(out, "fiber 1 bead 1 and fiber 2 bead 1"));
+  /* Rotne-Prager is defined for overlapping beads: allowed without a gap floor */
+  assert_int_equal(run_scene_text(dir, "ovrp", SCENE("fiber 4 0 0 0 90 0\nfiber 4 0 0.3 0 90 0\n"), "--gap-floor 0", out, sizeof out), 0);
+  assert_int_equal(run_scene_text(dir, "far", SCENE("fiber 4 1e200 0 0 90 0\n"), "", out, sizeof out), 1);
+  assert_non_null(strstr(out, "fiber 1 bead 1 has a coordinate of 1e+200: too large"));
+  assert_false(dir_has(dir, "far", "observables.csv"));
+  assert_int_equal(run_scene_text(dir, "bond", SCENE("beads 3\n0 0 0\n1.01 0 0\n2.06 0 0\n"), "", out, sizeof out), 1);
+  assert_non_null(strstr(out, "bond between beads 2 and 3 of fiber 1 (from 1) has length 1.05"));
+  /* parameters named for what they are */
+  assert_int_equal(run_scene_text(dir, "rad", SCENE("radius = 1e308\nfiber 4 0 0 0 90 0\n"), "", out, sizeof out), 1);
+  assert_non_null(strstr(out, "radius = 1e+308 is too large"));
+  assert_int_equal(run_scene_text(dir, "bw", SCENE("bead_weight = 1e308\nfiber 4 0 0 0 90 0\n"), "", out, sizeof out), 1);
+  assert_non_null(strstr(out, "bead_weight = 1e+308"));
+  assert_null(strstr(out, "step size"));
+  assert_false(dir_has(dir, "bw", "run.txt"));
+  /* files and folders */
+  snprintf(cmd, sizeof cmd, "mkdir %s/d.scene && " HF_CLI " run %s/d.scene --out %s/x 2>&1", dir, dir, dir);
+  assert_int_equal(run(cmd, out, sizeof out), 1);
+  assert_non_null(strstr(out, "Is a directory"));
+  assert_int_equal(run_scene_text(dir, "full", SCENE("fiber 4 0 0 0 90 0\n"), "--out /dev/full", out, sizeof out), 1);
+  assert_non_null(strstr(out, "'/dev/full'"));
+  assert_non_null(strstr(out, "not a directory"));
+  assert_null(strstr(out, "File exists"));
+  assert_int_equal(run(HF_CLI " mobility /nonexistent/pos.txt 2>&1", out, sizeof out), 1);
+  assert_non_null(strstr(out, "hydrofiber mobility: cannot open /nonexistent/pos.txt"));
+  snprintf(cmd, sizeof cmd, HF_CLI " mobility %s/d.scene 2>&1", dir);
+  assert_int_equal(run(cmd, out, sizeof out), 1);
+  assert_non_null(strstr(out, "hydrofiber mobility:"));
+  assert_non_null(strstr(out, "Is a directory"));
+  /* a finite 1e308 is not called non-finite */
+  assert_int_equal(run("echo '1e308 0 0' | " HF_CLI " mobility --model multipole 2>&1", out, sizeof out), 1);
+  assert_null(strstr(out, "non-finite"));
+  assert_non_null(strstr(out, "cannot be resolved"));
+#if !defined(__SANITIZE_ADDRESS__) && !HF_TEST_ASAN
+  /* a stepper that does not fit says how much it needs and what needs none
+   * (2 GB of address space; ros34pw2 needs 2.6 GB for 3000 beads) */
+  snprintf(cmd, sizeof cmd, "ulimit -v 2000000 && printf 'mobility = rp\\nt_end = 0.01\\nfiber 3000 0 0 0 90 0\\n' > %s/big.scene && "
+           "OPENBLAS_NUM_THREADS=1 " HF_CLI " run %s/big.scene --out %s/big 2>&1", dir, dir, dir);
+  assert_int_equal(run(cmd, out, sizeof out), 1);
+  assert_non_null(strstr(out, "2.59 GB"));
+  assert_non_null(strstr(out, "--stepper dopri5"));
+#endif
+#undef SCENE
+  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+  assert_int_equal(system(cmd), 0);
+}
+
 static void test_positions_parser(void **state) {
   (void)state;
   double *x;
@@ -252,6 +423,8 @@ int main(void) {
       cmocka_unit_test(test_mobility_multipole),   cmocka_unit_test(test_paper_parts),
       cmocka_unit_test(test_unwritable_output),
       cmocka_unit_test(test_run_options_and_stop), cmocka_unit_test(test_positions_parser),
+      cmocka_unit_test(test_previous_run_kept),    cmocka_unit_test(test_output_size),
+      cmocka_unit_test(test_battery_messages),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

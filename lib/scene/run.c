@@ -421,7 +421,7 @@ static int check_parameters(hf_scene *sc) {
   if (p->bead_weight != 0.0 && !(t_a >= 1e-9))
     return hf__fail(&sc->err, HF_EDOMAIN,
                     "bead_weight = %g makes a bead settle one radius in %.3g time units (speed %.3g), too fast "
-                    "for any step size to resolve: reduce bead_weight or rescale the units",
+                    "for the integrator to resolve: reduce bead_weight or rescale the units",
                     p->bead_weight, t_a, v);
   return HF_OK;
 }
@@ -451,9 +451,10 @@ static int check_initial_state(hf_scene *sc, const hf_system *sys, const hf_mobi
     if (!(4.0 * DBL_EPSILON * m <= 1e-3 * scale)) {
       name_bead(sys, i, b1, sizeof b1);
       return hf__fail(&sc->err, HF_EDOMAIN,
-                      "%s has a coordinate of %g: too large for its bonds (length %g%s) to be resolved in "
-                      "double precision; place the fibers nearer the origin (|x| below %.3g)",
-                      b1, m, l0, fene ? ", window half-width delta" : "", 1e-3 * scale / (4.0 * DBL_EPSILON));
+                      "%s has a coordinate of %g: too large for its bonds (length %g, %s %g) to be resolved "
+                      "in double precision; place the fibers nearer the origin (|x| below %.3g)",
+                      b1, m, l0, fene ? "finite-extension window half-width" : "bond length", scale,
+                      1e-3 * scale / (4.0 * DBL_EPSILON));
     }
   }
   /* bonds inside the finite-extension window */
