@@ -229,9 +229,74 @@ static void test_sigkill_and_resume(void **state) {
   assert_int_equal(system(cmd), 0);
 }
 
+/* The value of KEY in DIR/run.txt (static buffer; "" when absent). */
+static const char *run_key(const char *dir, const char *key) {
+  static char val[256];
+  char path[512], line[1024];
+  snprintf(path, sizeof path, "%s/run.txt", dir);
+  FILE *f = fopen(path, "r");
+  val[0] = '\0';
+  const size_t kl = strlen(key);
+  while (f && fgets(line, sizeof line, f))
+    if (strncmp(line, key, kl) == 0 && strncmp(line + kl, " = ", 3) == 0) {
+      snprintf(val, sizeof val, "%s", line + kl + 3);
+      val[strcspn(val, "\n")] = '\0';
+    }
+  if (f) fclose(f);
+  return val;
+}
+
+/* SIGTERM (batch schedulers, timeout) and SIGINT (Ctrl-C): the run ends after
+ * its current step with run.txt (stop_reason = signal), final.scene and a
+ * checkpoint at that step's end, exit 128 + N; --resume continues it to the
+ * same files as an uninterrupted run. */
+static void test_signals_and_resume(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hf_cli_sig_XXXXXX";
+  assert_non_null(mkdtemp(dir));
+  char sig[128], full[128], ck[160], path[200];
+  snprintf(sig, sizeof sig, "%s/sig", dir);
+  snprintf(full, sizeof full, "%s/full", dir);
+  snprintf(ck, sizeof ck, "%s/checkpoint", sig);
+  const int sigs[2] = {SIGTERM, SIGINT};
+  double prev = -1.0;
+  for (int round = 0; round < 2; round++) {
+    const pid_t pid = start_run(sig, "100000", round > 0);
+    const double t0 = now();
+    /* a row beyond the last checkpoint, so that the signal's own checkpoint is newer */
+    while (now() - t0 < 120.0 && !(last_row_time(sig) > prev + 1.0)) sleep_ms(2);
+    assert_int_equal(kill(pid, sigs[round]), 0);
+    assert_int_equal(wait_exit(pid), 128 + sigs[round]);
+    assert_string_equal(run_key(sig, "stop_reason"), "signal");
+    char want[16];
+    snprintf(want, sizeof want, "%d", sigs[round]);
+    assert_string_equal(run_key(sig, "interrupt"), want);
+    const double tf = atof(run_key(sig, "t_final"));
+    snprintf(path, sizeof path, "%s/final.scene", sig);
+    assert_true(exists(path));
+    /* the checkpoint is the state the run stopped at, and no row is lost */
+    assert_true(checkpoint_time(sig) == tf);
+    assert_true(last_row_time(sig) <= tf && last_row_time(sig) > tf - DT_OUT - 1e-9);
+    fprintf(stderr, "signal %d: stopped at t = %.17g\n", sigs[round], tf);
+    assert_true(tf > prev);
+    prev = tf;
+  }
+  assert_true(prev < atof(T_END));
+  assert_int_equal(wait_exit(start_run(sig, T_END, 1)), 0);
+  assert_int_equal(wait_exit(start_run(full, T_END, 0)), 0);
+  expect_same(sig, full, "observables.csv", 0);
+  expect_same(sig, full, "trajectory.xyz", 0);
+  expect_same(sig, full, "final.scene", 0);
+  expect_same(sig, full, "run.txt", 1);
+  char cmd[300];
+  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+  assert_int_equal(system(cmd), 0);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_sigkill_and_resume),
+      cmocka_unit_test(test_signals_and_resume),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

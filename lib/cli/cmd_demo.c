@@ -24,7 +24,8 @@ static void help(FILE *f) {
           "of S1 and S2), DIR/dH.png and DIR/dZ.png (S1-S4) and DIR/S?/observables.png.\n"
           "Prints the time each scene needs to fall 250 d and the wall time.\n"
           "\n"
-          "  --out DIR         output directory (default: hydrofiber-demo)\n"
+          "  --out DIR         output directory (default: hydrofiber-demo); the demo\n"
+          "                    replaces its own DIR/S1..S4 and figures there\n"
           "  --t-end T         end time (default 1600)\n"
           "  --mobility MODEL  multipole, rp or free (default multipole)\n"
           "  --paper [...]     the paper's full reproduction instead (= hydrofiber paper [...])\n");
@@ -137,7 +138,8 @@ int cmd_demo(int argc, char **argv) {
   const char *names[4] = {"S1", "S2", "S3", "S4"};
   const char *texts[4] = {demo_scene_S1, demo_scene_S2, demo_scene_S3, demo_scene_S4};
   const double w0 = wall();
-  printf("hydrofiber %s demo: scenes S1-S4, mobility %s, t_end %s tau\n", hf_version_string(), mobility, t_end);
+  printf("hydrofiber %s demo: scenes S1-S4, mobility %s, t_end %s tau (replacing %s/S1..S4 of an earlier demo)\n",
+         hf_version_string(), mobility, t_end, outdir);
   printf("%-5s %-16s %-14s %s\n", "scene", "fall 250 d (tau)", "wall time (s)", "outputs");
   int status = 0;
   for (int s = 0; s < 4; s++) {
