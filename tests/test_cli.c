@@ -250,6 +250,12 @@ static int run_scene_text(const char *dir, const char *name, const char *text, c
   return run(cmd, out, len);
 }
 
+static void rm_dir(const char *dir) {
+  char cmd[700];
+  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+  assert_int_equal(system(cmd), 0);
+}
+
 static int dir_has(const char *dir, const char *name, const char *file) {
   char path[700];
   snprintf(path, sizeof path, "%s/%s/%s", dir, name, file);
@@ -305,8 +311,7 @@ static void test_previous_run_kept(void **state) {
   assert_int_equal(system(cmd), 0);
   assert_int_equal(run_scene_text(dir, "empty", scene, "", out, sizeof out), 0);
   assert_int_equal(run_scene_text(dir, "empty", scene, "--resume --overwrite", out, sizeof out), 2);
-  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-  assert_int_equal(system(cmd), 0);
+  rm_dir(dir);
 }
 
 /* Output that would fill the disk is refused up front with its size; ordinary output is not. */
@@ -321,11 +326,14 @@ static void test_output_size(void **state) {
   assert_non_null(strstr(out, "GB"));
   assert_non_null(strstr(out, "--force-output"));
   assert_false(dir_has(dir, "tiny", "observables.csv"));
-  /* 100 000 rows (about 30 MB) are ordinary: the plan passes (t_end 0 keeps the run short) */
-  assert_int_equal(run_scene_text(dir, "ok", scene, "--dt-out 1e-5 --t-end 1e-5", out, sizeof out), 0);
-  char cmd[2048];
-  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-  assert_int_equal(system(cmd), 0);
+  /* 100 000 rows (about 30 MB) are ordinary */
+  assert_int_equal(run_scene_text(dir, "ok", scene, "--dt-out 1e-5 --t-end 1", out, sizeof out), 0);
+  char csv[600];
+  snprintf(csv, sizeof csv, "%s/ok/observables.csv", dir);
+  size_t rows;
+  assert_close(last_value(csv, "t", &rows), 1.0, 1e-12);
+  assert_int_equal(rows, 100001);
+  rm_dir(dir);
 }
 
 /* The newcomer battery's rows that pointed the wrong way. */
@@ -393,8 +401,7 @@ static void test_battery_messages(void **state) {
   assert_non_null(strstr(out, "--stepper dopri5"));
 #endif
 #undef SCENE
-  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-  assert_int_equal(system(cmd), 0);
+  rm_dir(dir);
 }
 
 static void test_positions_parser(void **state) {

@@ -141,6 +141,14 @@ static void expect_same(const char *d1, const char *d2, const char *name, int sk
   free(b);
 }
 
+/* Every output of the two runs the same (run.txt but for its CPU time). */
+static void expect_same_run(const char *d1, const char *d2) {
+  expect_same(d1, d2, "observables.csv", 0);
+  expect_same(d1, d2, "trajectory.xyz", 0);
+  expect_same(d1, d2, "final.scene", 0);
+  expect_same(d1, d2, "run.txt", 1);
+}
+
 static void test_sigkill_and_resume(void **state) {
   (void)state;
   char dir[] = "/tmp/hf_cli_ckpt_XXXXXX";
@@ -196,10 +204,7 @@ static void test_sigkill_and_resume(void **state) {
   /* resume to T_END (t_end may change on resume), and the same run uninterrupted */
   assert_int_equal(wait_exit(start_run(killed, T_END, 1)), 0);
   assert_int_equal(wait_exit(start_run(full, T_END, 0)), 0);
-  expect_same(killed, full, "observables.csv", 0);
-  expect_same(killed, full, "trajectory.xyz", 0);
-  expect_same(killed, full, "final.scene", 0);
-  expect_same(killed, full, "run.txt", 1);
+  expect_same_run(killed, full);
   assert_true(last_row_time(full) == atof(T_END));
 
   /* refusals: another scene setting, no checkpoint */
@@ -284,10 +289,7 @@ static void test_signals_and_resume(void **state) {
   assert_true(prev < atof(T_END));
   assert_int_equal(wait_exit(start_run(sig, T_END, 1)), 0);
   assert_int_equal(wait_exit(start_run(full, T_END, 0)), 0);
-  expect_same(sig, full, "observables.csv", 0);
-  expect_same(sig, full, "trajectory.xyz", 0);
-  expect_same(sig, full, "final.scene", 0);
-  expect_same(sig, full, "run.txt", 1);
+  expect_same_run(sig, full);
   char cmd[300];
   snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
   assert_int_equal(system(cmd), 0);
