@@ -5,6 +5,7 @@
  * status and a message, and leave the stepper unchanged; the scene-level
  * resume continues the output files byte for byte. */
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -535,8 +536,152 @@ static void test_scene_checkpoints_inert(void **state) {
   rm_rf(dir);
 }
 
+/* The step callback: once per accepted step, with the step's end; > 0 stops there. */
+typedef struct step_count {
+  size_t calls, stop_at;
+  double last_t;
+} step_count;
+
+static int count_steps(hf_stepper *st, double t, void *ud) {
+  step_count *c = ud;
+  c->calls++;
+  assert_true(t > c->last_t);
+  c->last_t = t;
+  assert_int_equal(hf_stepper_num_steps(st), c->calls);
+  return c->stop_at && c->calls == c->stop_at ? 1 : 0;
+}
+
+static void test_step_callback_and_extra(void **state) {
+  (void)state;
+  run a;
+  make_run(&a, "rp", "ros34pw2", "");
+  step_count c = {0, 0, -1.0};
+  assert_int_equal(hf_stepper_set_step_callback(a.st, count_steps, &c), HF_OK);
+  double t = 0.0;
+  assert_int_equal(hf_stepper_integrate(a.st, &t, 20.0, 0.5, NULL, NULL), HF_OK);
+  assert_int_equal(hf_stepper_stop_reason(a.st), HF_STOP_TEND);
+  assert_int_equal(c.calls, hf_stepper_num_steps(a.st));
+  assert_true(c.last_t == 20.0);
+  /* stopping: at the end of the 3rd further step, a clean state */
+  const size_t before = c.calls;
+  c.stop_at = before + 3;
+  assert_int_equal(hf_stepper_integrate(a.st, &t, 40.0, 0.5, NULL, NULL), HF_OK);
+  assert_int_equal(hf_stepper_stop_reason(a.st), HF_STOP_CALLBACK);
+  assert_int_equal(c.calls, before + 3);
+  assert_true(t == c.last_t && t < 40.0);
+  /* the caller's bytes round-trip; a too small buffer changes nothing */
+  char dir[64], ck[128];
+  tmp_dir(dir, sizeof dir);
+  snprintf(ck, sizeof ck, "%s/ck", dir);
+  const unsigned char mine[5] = {1, 2, 3, 4, 5};
+  assert_int_equal(hf_stepper_save_checkpoint_extra(a.st, t, ck, mine, sizeof mine), HF_OK);
+  unsigned char back[8] = {0};
+  size_t ne = 0;
+  double t2 = -1.0;
+  assert_int_equal(hf_stepper_load_checkpoint_extra(a.st, &t2, ck, back, 4, &ne), HF_EDIM);
+  assert_int_equal(ne, 5);
+  assert_true(t2 == -1.0);
+  assert_int_equal(hf_stepper_load_checkpoint_extra(a.st, &t2, ck, back, sizeof back, &ne), HF_OK);
+  assert_int_equal(ne, 5);
+  assert_memory_equal(back, mine, 5);
+  assert_true(t2 == t);
+  /* the plain load skips them; the extra load of a plain checkpoint has none */
+  assert_int_equal(hf_stepper_load_checkpoint(a.st, &t2, ck), HF_OK);
+  assert_int_equal(hf_stepper_save_checkpoint(a.st, t, ck), HF_OK);
+  assert_int_equal(hf_stepper_load_checkpoint_extra(a.st, &t2, ck, NULL, 0, &ne), HF_OK);
+  assert_int_equal(ne, 0);
+  free_run(&a);
+  rm_rf(dir);
+}
+
+/* A progress callback that raises the interrupt flag after some steps, as a
+ * signal handler would between two steps. */
+typedef struct raise_flag {
+  volatile sig_atomic_t *flag;
+  size_t after, seen;
+} raise_flag;
+
+static int raise_after(const hf_run_status *s, void *ud) {
+  raise_flag *r = ud;
+  assert_int_equal(s->struct_size, sizeof(hf_run_status));
+  assert_true(s->t >= s->t_start && s->t <= s->t_end && s->beads == 8);
+  r->seen++;
+  if (s->steps >= r->after) *r->flag = 15;
+  return 0;
+}
+
+static void test_scene_run_checked(void **state) {
+  (void)state;
+  char dir[64], full[128], part[128], other[160];
+  tmp_dir(dir, sizeof dir);
+  snprintf(full, sizeof full, "%s/full", dir);
+  snprintf(part, sizeof part, "%s/part", dir);
+  hf_scene *sc;
+  scene_for(&sc, "30");
+  double rows, bytes;
+  assert_int_equal(hf_scene_planned_output(sc, &rows, &bytes), HF_OK);
+  assert_true(rows == 62.0); /* t = 0, 0.5, ..., 30 and a stop row */
+  assert_true(bytes > 62.0 * 21 * 8 && bytes < 62.0 * (21 * 20 + 8 * 100 + 100));
+  assert_int_equal(hf_scene_run_checked(sc, full, HF_OUTPUT_REFUSE, NULL, NULL, NULL, NULL, NULL), HF_OK);
+  /* a previous run: refused, its files unchanged */
+  char csv[200];
+  snprintf(csv, sizeof csv, "%s/observables.csv", full);
+  const long n0 = file_size(csv);
+  assert_int_equal(hf_scene_run_checked(sc, full, HF_OUTPUT_REFUSE, NULL, NULL, NULL, NULL, NULL), HF_EEXIST);
+  const char *msg;
+  hf_scene_last_error(sc, &msg);
+  assert_non_null(strstr(msg, "observables.csv"));
+  assert_non_null(strstr(msg, "checkpoint"));
+  assert_int_equal(file_size(csv), n0);
+  /* overwrite: only the run's files go */
+  snprintf(other, sizeof other, "%s/notes.txt", full);
+  FILE *f = fopen(other, "w");
+  assert_non_null(f);
+  fclose(f);
+  assert_int_equal(hf_scene_run_checked(sc, full, HF_OUTPUT_OVERWRITE, NULL, NULL, NULL, NULL, NULL), HF_OK);
+  assert_int_equal(access(other, F_OK), 0);
+  assert_int_equal(file_size(csv), n0);
+  /* interrupted after 20 steps: a clean stop with run.txt, final.scene and a checkpoint there */
+  volatile sig_atomic_t flag = 0;
+  raise_flag r = {&flag, 20, 0};
+  double tf = 0;
+  int stop = 0;
+  assert_int_equal(hf_scene_run_checked(sc, part, HF_OUTPUT_REFUSE, &flag, raise_after, &r, &tf, &stop), HF_OK);
+  assert_int_equal(stop, HF_STOP_CALLBACK);
+  assert_true(tf > 0.0 && tf < 30.0);
+  char *txt = run_txt(part);
+  assert_non_null(strstr(txt, "\nstop_reason = signal\n"));
+  assert_non_null(strstr(txt, "\ninterrupt = 15\n"));
+  free(txt);
+  run a;
+  make_run(&a, "rp", "ros34pw2", "rtol = 1e-7\natol = 1e-9\n");
+  char ck[200];
+  snprintf(ck, sizeof ck, "%s/checkpoint", part);
+  double tck = -1.0;
+  assert_int_equal(hf_stepper_load_checkpoint(a.st, &tck, ck), HF_OK);
+  assert_true(tck == tf);
+  free_run(&a);
+  /* resumed: the files of the uninterrupted run */
+  flag = 0;
+  assert_int_equal(hf_scene_run_checked(sc, part, HF_OUTPUT_RESUME, &flag, NULL, NULL, &tf, &stop), HF_OK);
+  assert_int_equal(stop, HF_STOP_TEND);
+  expect_same_file(full, part, "observables.csv");
+  expect_same_file(full, part, "trajectory.xyz");
+  expect_same_file(full, part, "final.scene");
+  /* output too large: refused unless allowed */
+  assert_int_equal(hf_scene_set(sc, "dt_out", "1e-9"), HF_OK);
+  snprintf(other, sizeof other, "%s/big", dir);
+  assert_int_equal(hf_scene_run_checked(sc, other, HF_OUTPUT_REFUSE, NULL, NULL, NULL, NULL, NULL), HF_ENOSPC);
+  hf_scene_last_error(sc, &msg);
+  assert_non_null(strstr(msg, "3e+10 rows"));
+  hf_scene_destroy(&sc);
+  rm_rf(dir);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_step_callback_and_extra),
+      cmocka_unit_test(test_scene_run_checked),
       cmocka_unit_test(test_dopri5_rp),
       cmocka_unit_test(test_dopri5_multipole),
       cmocka_unit_test(test_ros34pw2_rp),

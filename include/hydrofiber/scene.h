@@ -30,9 +30,10 @@ extern "C" {
 typedef struct hf_scene hf_scene;
 
 /**
- * @brief Progress callback of hf_scene_run(): called after accepted steps
- * (at most about ten times a second of work is not guaranteed; the caller
- * throttles). Return nonzero to stop the run (::HF_EUSER).
+ * @brief Progress callback of hf_scene_run(): called at every output time (a
+ * row of observables.csv); the caller throttles. Return nonzero to stop the
+ * run (::HF_EUSER). hf_scene_run_checked() reports after every step instead
+ * (::hf_run_progress_fn).
  */
 typedef int (*hf_progress_fn)(double t, double t_end, void *user_data);
 
