@@ -314,6 +314,28 @@ static void test_previous_run_kept(void **state) {
   rm_dir(dir);
 }
 
+/* Progress reaches logs (stderr not a terminal): t, steps, the stop distance
+ * against its threshold, an ETA saying what it assumes; no "ETA 0.0 s". */
+static void test_progress_in_logs(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hf_cli_prog_XXXXXX";
+  assert_non_null(mkdtemp(dir));
+  static char out[1 << 16];
+  char cmd[2048];
+  /* S1's end beads approach from 4 d */
+  snprintf(cmd, sizeof cmd, HF_CLI " run %s/examples/scenes/S1.scene --mobility rp --out %s/p --stop-dend 3.99 --progress-every 0 2>&1",
+           HF_SOURCE_DIR, dir);
+  assert_int_equal(run(cmd, out, sizeof out), 0);
+  assert_non_null(strstr(out, ": t = "));
+  assert_non_null(strstr(out, " steps, dend "));
+  assert_non_null(strstr(out, "(stops at 3.99)"));
+  assert_non_null(strstr(out, "ETA not known yet")); /* the first steps: no number yet */
+  assert_null(strstr(out, "ETA 0.0 s"));
+  assert_null(strstr(out, "\r"));
+  assert_int_equal(run_scene_text(dir, "q", "fiber 4 0 0 0 90 0\n", "--progress-every -1", out, sizeof out), 2);
+  rm_dir(dir);
+}
+
 /* Output that would fill the disk is refused up front with its size; ordinary output is not. */
 static void test_output_size(void **state) {
   (void)state;
@@ -431,7 +453,7 @@ int main(void) {
       cmocka_unit_test(test_unwritable_output),
       cmocka_unit_test(test_run_options_and_stop), cmocka_unit_test(test_positions_parser),
       cmocka_unit_test(test_previous_run_kept),    cmocka_unit_test(test_output_size),
-      cmocka_unit_test(test_battery_messages),
+      cmocka_unit_test(test_battery_messages),     cmocka_unit_test(test_progress_in_logs),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -68,6 +68,8 @@ static void help(FILE *f) {
           "                     checkpoint, pairs.csv, progress), then run afresh\n"
           "  --force-output     run even when the planned output exceeds 1 GB or the free\n"
           "                     space (refused otherwise, with the row count and size)\n"
+          "  --progress-every S seconds between progress lines on stderr (default 0.5 on a\n"
+          "                     terminal, 5 otherwise; 0: after every step)\n"
           "  --set KEY=VALUE    set any scene key (see docs/guide.md, section 5)\n"
           "\n"
           "Exit status: 0 when the run reached t_end or the stop distance; 1 for an\n"
@@ -228,7 +230,8 @@ static void gap_message(const char *outdir, char *line, size_t len) {
 }
 
 /* Run the scene with the policy, report on stderr; the exit status. */
-static int run_and_report(hf_scene *sc, const char *scene_path, const char *outdir, int policy) {
+static int run_and_report(hf_scene *sc, const char *scene_path, const char *outdir, int policy,
+                          double progress_every) {
   char model[64] = "?", stepper[64] = "?", t_start[64] = "0", t_end[64] = "0";
   hf_scene_get(sc, "mobility", model, sizeof model);
   hf_scene_get(sc, "stepper", stepper, sizeof stepper);
@@ -245,6 +248,7 @@ static int run_and_report(hf_scene *sc, const char *scene_path, const char *outd
   }
   cli_run_progress prog;
   cli_run_progress_init(&prog, scene_path, model, stepper);
+  if (progress_every >= 0.0) prog.interval = progress_every;
   struct sigaction old[2];
   stop_signal = 0;
   catch_signals(old);
@@ -298,6 +302,7 @@ int cmd_run(int argc, char **argv) {
   char(*keybuf)[64] = calloc((size_t)argc + 1, sizeof *keybuf);
   size_t nov = 0;
   int status = 2, resume = 0, overwrite = 0, force_output = 0;
+  double progress_every = -1.0; /* < 0: 0.5 s on a terminal, 5 s otherwise */
   if (!ok || !ov || !keybuf) {
     fprintf(stderr, "hydrofiber run: out of memory\n");
     goto out;
@@ -347,6 +352,13 @@ int cmd_run(int argc, char **argv) {
     }
     if (strcmp(name, "--out") == 0) {
       outdir = val;
+      continue;
+    }
+    if (strcmp(name, "--progress-every") == 0) {
+      if (!cli_real("--progress-every", val, &progress_every) || progress_every < 0.0) {
+        fprintf(stderr, "hydrofiber run: --progress-every needs seconds >= 0, got '%s'\n", val);
+        goto out;
+      }
       continue;
     }
     if (strcmp(name, "--set") == 0) {
@@ -403,7 +415,8 @@ int cmd_run(int argc, char **argv) {
   }
   status = run_and_report(sc, scene_path, outdir,
                           (resume ? HF_OUTPUT_RESUME : overwrite ? HF_OUTPUT_OVERWRITE : HF_OUTPUT_REFUSE) |
-                              (force_output ? HF_OUTPUT_ALLOW_LARGE : 0));
+                              (force_output ? HF_OUTPUT_ALLOW_LARGE : 0),
+                          progress_every);
   hf_scene_destroy(&sc);
 out:
   free(ok);
