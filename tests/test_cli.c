@@ -296,6 +296,12 @@ static void test_previous_run_kept(void **state) {
   assert_int_equal(run(cmd, out, sizeof out), 0);
   snprintf(csv, sizeof csv, "%s/cont/observables.csv", dir);
   assert_close(last_value(csv, "t", &rows), 3.0, 0);
+  /* --overwrite with an invalid scene: refused, the previous run kept */
+  assert_int_equal(run_scene_text(dir, "a", "mobility = rp\nt_end = 1\nfiber 4 0 0 0 90 0\nfiber 4 0 0 0 90 0\n",
+                                  "--overwrite", out, sizeof out), 1);
+  snprintf(csv, sizeof csv, "%s/a/observables.csv", dir);
+  last_value(csv, "t", &rows);
+  assert_int_equal(rows, 3);
   /* --overwrite: the run's files replaced, the user's own file kept */
   snprintf(mine, sizeof mine, "%s/a/mine.txt", dir);
   FILE *f = fopen(mine, "w");

@@ -574,6 +574,9 @@ static int run_scene(hf_scene *sc, const char *outdir, run_ctx *ctx, double *t_f
     return hf__fail(&sc->err, HF_EINVAL, "t_end (%g) is before t_start (%g)", sc->p.t_end, sc->p.t_start);
   int rc;
   if ((rc = check_parameters(sc)) != HF_OK) return rc;
+  /* a previous run is refused before anything costly (the stepper's matrices) */
+  if (checked >= 0 && (checked & 3) == HF_OUTPUT_REFUSE && (rc = check_previous_run(sc, outdir, 0)) != HF_OK)
+    return rc;
   hf_system *sys = NULL;
   hf_mobility *mob = NULL;
   hf_stepper *st = NULL;
@@ -596,7 +599,8 @@ static int run_scene(hf_scene *sc, const char *outdir, run_ctx *ctx, double *t_f
   if (!resume && (rc = check_initial_state(sc, sys, mob, st)) != HF_OK) goto done;
   if ((rc = make_dir(sc, outdir)) != HF_OK) goto done;
   if (checked >= 0) {
-    if (!resume && (rc = check_previous_run(sc, outdir, (checked & 3) == HF_OUTPUT_OVERWRITE)) != HF_OK) goto done;
+    /* removed only now that the new run is known to be valid */
+    if ((checked & 3) == HF_OUTPUT_OVERWRITE && (rc = check_previous_run(sc, outdir, 1)) != HF_OK) goto done;
     if (!(checked & HF_OUTPUT_ALLOW_LARGE) && (rc = check_output_size(sc, outdir)) != HF_OK) goto done;
   }
   if (resume) {
