@@ -474,14 +474,16 @@ static int check_initial_state(hf_scene *sc, const hf_system *sys, const hf_mobi
   /* overlaps: none under the multipole model, coincident beads under none,
    * and no non-bonded gap already below the gap floor */
   const int multipole = strcmp(hf_mobility_name(mob), "multipole") == 0;
-  const double gfloor = hf_stepper_gap_floor(st);
+  const double gfloor = hf_stepper_gap_floor(st), lim = dia + fmax(gfloor, 0.0), lim2 = 1.0000001 * lim * lim;
   for (size_t f = 0; f < nf; f++) {
     size_t first, count;
     hf_system_fiber_range(sys, f, &first, &count);
     for (size_t i = first; i < first + count; i++)
       for (size_t j = i + 1; j < n; j++) {
         const double dx = x[3 * i] - x[3 * j], dy = x[3 * i + 1] - x[3 * j + 1], dz = x[3 * i + 2] - x[3 * j + 2];
-        const double d = sqrt(dx * dx + dy * dy + dz * dz);
+        const double d2 = dx * dx + dy * dy + dz * dz;
+        if (d2 > lim2) continue; /* clear of every rule below: no sqrt */
+        const double d = sqrt(d2);
         const int bonded = j == i + 1 && j < first + count;
         const char *why = NULL;
         if (!(d > 1e-12 * dia))
