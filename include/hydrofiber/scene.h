@@ -30,10 +30,11 @@ extern "C" {
 typedef struct hf_scene hf_scene;
 
 /**
- * @brief Progress callback of hf_scene_run(): called at every output time (a
- * row of observables.csv); the caller throttles. Return nonzero to stop the
- * run (::HF_EUSER). hf_scene_run_checked() reports after every step instead
- * (::hf_run_progress_fn).
+ * @brief Progress callback of hf_scene_run(): called after each output row
+ * is written (every dt_out of simulated time), however often that is; a
+ * caller that wants fewer reports throttles them itself. Return nonzero to
+ * stop the run (::HF_EUSER). hf_scene_run_checked() reports after every step
+ * instead (::hf_run_progress_fn).
  */
 typedef int (*hf_progress_fn)(double t, double t_end, void *user_data);
 

@@ -548,6 +548,8 @@ static void write_run_txt(run_ctx *ctx, hf_scene *sc, const char *outdir, hf_sys
   if (hf_mobility_order(mob) > 0)
     fprintf(info, "multipole_order = %d\nlubrication_on = %d\nlubrication_cutoff_radii = %.6g\n",
             hf_mobility_order(mob), hf_mobility_lubrication(mob), hf_mobility_lubrication_cutoff(mob));
+  if (hf_mobility_lubrication(mob))
+    fprintf(info, "lubrication_achieved_tolerance = %.3g\n", hf_mobility_lubrication_achieved_tolerance(mob));
   fprintf(info, "fibers = %zu\nbeads = %zu\n", hf_system_num_fibers(sys), hf_system_num_beads(sys));
   fprintf(info, "status = %d (%s)\nstop_reason = %s\nt_final = %.17g\n", *rc, hf_strerror(*rc),
           stop_name(r, ctx->interrupted), t);
