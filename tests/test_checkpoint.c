@@ -668,6 +668,17 @@ static void test_scene_run_checked(void **state) {
   expect_same_file(full, part, "observables.csv");
   expect_same_file(full, part, "trajectory.xyz");
   expect_same_file(full, part, "final.scene");
+  /* a flag raised before the first step: no step, the record written */
+  char early[160];
+  snprintf(early, sizeof early, "%s/early", dir);
+  flag = 2;
+  assert_int_equal(hf_scene_run_checked(sc, early, HF_OUTPUT_REFUSE, &flag, NULL, NULL, &tf, &stop), HF_OK);
+  assert_int_equal(stop, HF_STOP_CALLBACK);
+  assert_true(tf == 0.0);
+  txt = run_txt(early);
+  assert_non_null(strstr(txt, "\nstop_reason = signal\n"));
+  assert_non_null(strstr(txt, "\nsteps = 0\n"));
+  free(txt);
   /* output too large: refused unless allowed */
   assert_int_equal(hf_scene_set(sc, "dt_out", "1e-9"), HF_OK);
   snprintf(other, sizeof other, "%s/big", dir);

@@ -525,8 +525,9 @@ static void explain_stepper_failure(hf_scene *sc, const hf_system *sys, const hf
 
 /* What run.txt says the run stopped by. */
 static const char *stop_name(int r, int interrupted) {
-  static const char *const reasons[] = {"failed", "t_end", "stop_dend", "observer", "gap_floor", "signal"};
-  if (r == HF_STOP_CALLBACK) return interrupted ? "signal" : "observer";
+  static const char *const reasons[] = {"failed", "t_end", "stop_dend", "observer", "gap_floor"};
+  if (interrupted) return "signal"; /* also before the first step */
+  if (r == HF_STOP_CALLBACK) return "observer";
   return reasons[r >= 0 && r <= 4 ? r : 0];
 }
 
