@@ -13,6 +13,7 @@ set(HF_SOURCES
   stepper/stepper.c
   stepper/explicit_rk.c
   stepper/driver.c
+  stepper/interpolant.c
   scene/scene.c
   scene/run.c
 )

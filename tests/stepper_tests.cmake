@@ -32,3 +32,23 @@ endforeach()
 # hydrofiber run stops at the gap floor with exit status 3 and says why.
 add_test(NAME cli_gap_floor COMMAND sh -c "rm -rf cli-gap-floor && printf 'mobility = rp\\nt_end = 50\\ngap_floor = 1e-3\\nbeads 4\\n0 0 0\\n1.01 0 0\\n2.02 0 0\\n3.03 0 0\\nbeads 1\\n1.01 0 1.05\\n' > cli-gap-floor.scene && \"$0\" run cli-gap-floor.scene --out cli-gap-floor 2> cli-gap-floor.err; s=$?; cat cli-gap-floor.err; test $s -eq 3 && grep -q 'stopped at the gap floor at t = .*fiber 1 bead 2 and fiber 2 bead 1' cli-gap-floor.err && grep -q '^stop_reason = gap_floor$' cli-gap-floor/run.txt && grep -q '^gap_pair = 1 4$' cli-gap-floor/run.txt" $<TARGET_FILE:hydrofiber_cli>)
 set_tests_properties(cli_gap_floor PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1" LABELS "cli")
+# Stop events inside a step (a grazing pass whose dip lasts less than a step):
+# the stop time against the first row below the threshold of a fine-output run.
+# Quick cases in CI (label grazing); the full matrix of thresholds, tolerances
+# and steppers under the label grazing-long (with -DHF_LONG_TESTS=ON).
+set(_hf_graze ${CMAKE_CURRENT_SOURCE_DIR}/grazing_stop.sh $<TARGET_FILE:hydrofiber_cli>)
+add_test(NAME grazing_stop_ros34pw2 COMMAND sh ${_hf_graze} ros34pw2 1e-4 1e-6 118 1.461 1.460 +1e-4 +1e-6)
+add_test(NAME grazing_stop_ros34pw2_default COMMAND sh ${_hf_graze} ros34pw2 1e-6 1e-8 118 1.461 +1e-6)
+add_test(NAME grazing_stop_dopri5 COMMAND sh ${_hf_graze} dopri5 1e-4 1e-6 118 +1e-6)
+set_tests_properties(grazing_stop_ros34pw2 grazing_stop_ros34pw2_default grazing_stop_dopri5
+                     PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1" LABELS "cli;grazing" TIMEOUT 120)
+if(HF_LONG_TESTS)
+foreach(_c "ros34pw2;1e-6;1e-8" "ros34pw2;1e-3;1e-5" "dopri5;1e-6;1e-8" "dopri5;1e-3;1e-5")
+  list(GET _c 0 _s)
+  list(GET _c 1 _r)
+  list(GET _c 2 _a)
+  add_test(NAME grazing_stop_${_s}_${_r}_long COMMAND sh ${_hf_graze} ${_s} ${_r} ${_a} 118 1.461 1.460 +1e-4 +1e-5 +1e-6)
+  set_tests_properties(grazing_stop_${_s}_${_r}_long PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1"
+                       LABELS "grazing-long" TIMEOUT 1200)
+endforeach()
+endif()

@@ -3,6 +3,7 @@
  * off at 0. Rotne-Prager lets beads approach through contact (it has an
  * overlap form), so a bead above a fiber, dragged down by the fiber's flow,
  * reaches it in about 10 tau. */
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -195,12 +196,99 @@ static void test_scene(void **state) {
   hf_scene_destroy(&sc);
 }
 
+/* A gap that dips below the floor inside a step and recovers before its end
+ * (issue 10 section 1): the grazing pass of an 8-bead fiber past a 2-bead one
+ * 1.05 d to its side; at rtol 1e-4 the steps (~4 tau) outlast the closest
+ * approach (~3 tau). Each floor just above the smallest gap must stop the run
+ * (dt_out 10: no output in the dip) within 0.05 tau of the first row below it
+ * of a dt_out 0.002 run of the same scene, with the gap at the stop at the
+ * floor. Before the search on the interpolant, these ran to t_end. */
+#define GRAZE_SCENE                                                                                     \
+  "radius = 0.5\nviscosity = 0.3183098861837907\nbead_weight = 0.25\nk = 14.544\nA = 0.91809\n"         \
+  "l0 = 1.01\nstretching = fene\nmobility = multipole\norder = 3\nlubrication = on\n"                  \
+  "stepper = ros34pw2\nrtol = 1e-4\natol = 1e-6\nfiber 8 0 0 0 0 0\nfiber 2 1.05 0 -12 0 0\n"
+
+/* Smallest surface gap between beads that are not bonded neighbours. */
+static double min_gap(const hf_system *sys) {
+  const size_t nf = hf_system_num_fibers(sys), n = hf_system_num_beads(sys);
+  double best = INFINITY;
+  for (size_t f = 0; f < nf; f++) {
+    size_t first, cnt;
+    assert_int_equal(hf_system_fiber_range(sys, f, &first, &cnt), HF_OK);
+    for (size_t i = first; i < first + cnt; i++)
+      for (size_t j = i + 1; j < n; j++)
+        if (!(j == i + 1 && j < first + cnt)) best = fmin(best, gap_of(sys, i, j));
+  }
+  return best;
+}
+
+typedef struct gap_rows {
+  double floor, t_first, g_min;
+} gap_rows;
+
+static int watch_gap(const hf_system *sys, double t, size_t k, void *ud) {
+  (void)k;
+  gap_rows *r = ud;
+  const double g = min_gap(sys);
+  if (g < r->g_min) r->g_min = g;
+  if (g < r->floor && !(r->t_first >= 0.0)) r->t_first = t;
+  return 0;
+}
+
+/* Integrate the grazing scene to t = 118 with the gap floor gfloor (0: off). */
+static int graze(double gfloor, double dt_out, gap_rows *rows, double *t, size_t *bi, size_t *bj, double *gap) {
+  hf_scene *sc;
+  hf_system *sys;
+  hf_mobility *mob;
+  hf_stepper *st;
+  assert_int_equal(hf_scene_create(&sc), HF_OK);
+  assert_int_equal(hf_scene_parse_string(sc, GRAZE_SCENE, "graze"), HF_OK);
+  assert_int_equal(hf_scene_build_system(sc, &sys), HF_OK);
+  assert_int_equal(hf_scene_build_mobility(sc, &mob), HF_OK);
+  assert_int_equal(hf_scene_build_stepper(sc, sys, mob, &st), HF_OK);
+  assert_int_equal(hf_stepper_set_gap_floor(st, gfloor), HF_OK);
+  *t = 0.0;
+  assert_int_equal(hf_stepper_integrate(st, t, 118.0, dt_out, rows ? watch_gap : NULL, rows), HF_OK);
+  const int reason = hf_stepper_stop_reason(st);
+  if (reason == HF_STOP_GAP_FLOOR) {
+    assert_int_equal(hf_stepper_gap_stop(st, bi, bj, gap, NULL, NULL), HF_OK);
+    assert_true(fabs(gap_of(sys, *bi, *bj) - *gap) < 1e-12); /* the state is the stop's */
+  }
+  hf_stepper_destroy(&st);
+  hf_mobility_destroy(&mob);
+  hf_system_destroy(&sys);
+  hf_scene_destroy(&sc);
+  return reason;
+}
+
+static void test_grazing(void **state) {
+  (void)state;
+  gap_rows fine = {-1.0, -1.0, INFINITY};
+  double t, gap;
+  size_t bi, bj;
+  assert_int_equal(graze(0.0, 0.002, &fine, &t, &bi, &bj, &gap), HF_STOP_TEND);
+  print_message("grazing pass: smallest gap %.10f d\n", fine.g_min);
+  assert_true(fine.g_min > 0.4 && fine.g_min < 0.5);
+  const double offsets[] = {1e-3, 1e-6};
+  for (int o = 0; o < 2; o++) {
+    gap_rows rows = {fine.g_min + offsets[o], -1.0, INFINITY};
+    assert_int_equal(graze(0.0, 0.002, &rows, &t, &bi, &bj, &gap), HF_STOP_TEND);
+    assert_true(rows.t_first > 0.0);
+    assert_int_equal(graze(rows.floor, 10.0, NULL, &t, &bi, &bj, &gap), HF_STOP_GAP_FLOOR);
+    print_message("  floor %.10f: stop at t = %.6f (first row below at %.3f), gap %.12f, beads %zu %zu\n",
+                  rows.floor, t, rows.t_first, gap, bi, bj);
+    assert_true(fabs(t - rows.t_first) <= 0.05);
+    assert_true(gap <= rows.floor && gap > rows.floor - 1e-9);
+  }
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_default),
       cmocka_unit_test(test_stop),
       cmocka_unit_test(test_pairs),
       cmocka_unit_test(test_scene),
+      cmocka_unit_test(test_grazing),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

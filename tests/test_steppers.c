@@ -244,7 +244,7 @@ static void test_dense_output(void **state) {
     assert_int_equal(steps[0], steps[2]); /* the outputs do not touch the steps */
     assert_memory_equal(xend[0], xend[2], sizeof xend[0]); /* nor the result, to the bit */
     assert_true(steps[1] > steps[0]);
-    assert_true(worst < 1e-5);
+    assert_true(worst < 5e-8); /* measured 4.6e-9 (dopri5), 2.8e-9 (ros34pw2) */
   }
   /* fixed-step steppers land on their outputs */
   rig r;
@@ -252,6 +252,90 @@ static void test_dense_output(void **state) {
   assert_int_equal(hf_stepper_dense_output(r.st), 0);
   assert_int_equal(hf_stepper_set_dense_output(r.st, 1), HF_ENOTSUP);
   rig_free(&r);
+}
+
+
+/* The exact flow of the spin field over a time tau from state y. */
+static void spin_flow(const double *y, double tau, double *out) {
+  for (int i = 0; i < 2; i++) {
+    const double *p = y + 3 * i;
+    out[3 * i] = cos(W * tau) * p[0] - sin(W * tau) * p[1];
+    out[3 * i + 1] = sin(W * tau) * p[0] + cos(W * tau) * p[1];
+    out[3 * i + 2] = exp(-LAM * tau) * p[2];
+  }
+}
+
+#define DENSE_MAX_STEPS 4096
+/* The accepted steps of a run and the interpolation error of its dense output
+ * at the rows nearest their midpoints, against the exact flow from each step's
+ * start (so the error is the step's own, not the accumulated one). */
+typedef struct mids {
+  size_t n;
+  double t[DENSE_MAX_STEPS + 1], y[DENSE_MAX_STEPS + 1][6];
+  double rtol, atol, dt_out, worst;
+  size_t seen, step;
+} mids;
+
+static int midpoint_error(const hf_system *sys, double t, size_t k, void *ud) {
+  (void)k;
+  mids *m = ud;
+  while (m->step + 1 < m->n && m->t[m->step + 1] <= t) m->step++;
+  const size_t s = m->step;
+  if (s + 1 >= m->n || fabs(t - 0.5 * (m->t[s] + m->t[s + 1])) > 0.5 * m->dt_out) return 0;
+  double ref[6];
+  spin_flow(m->y[s], t - m->t[s], ref);
+  const double *x = hf_system_positions(sys);
+  double e = 0.0, size = 0.0;
+  for (int c = 0; c < 6; c++) {
+    e = fmax(e, fabs(x[c] - ref[c]));
+    size = fmax(size, fabs(ref[c]));
+  }
+  m->worst = fmax(m->worst, e / (m->atol + m->rtol * size));
+  m->seen++;
+  return 0;
+}
+
+/* Dense output of the method's own order (issue 10 section 5): at the step
+ * midpoints the interpolant's error stays below the tolerance (atol + rtol
+ * |y|_max) as rtol falls. Measured: dopri5's 4th-order continuous extension
+ * 0.18, 0.16, 0.16 at rtol 1e-5, 1e-7, 1e-9 (0.16 at 1e-11); ROS34PW2's
+ * cubic Hermite, of its own order, 0.027, 0.0056, 0.0013. The cubic Hermite
+ * on dopri5's steps grew like rtol^(-1/5): 4.1, 10.2, 25.7 (64 at 1e-11). */
+static void test_dense_order(void **state) {
+  (void)state;
+  const char *names[2] = {"dopri5", "ros34pw2"};
+  const double rtols[3] = {1e-5, 1e-7, 1e-9};
+  static mids m;
+  for (int s = 0; s < 2; s++)
+    for (int q = 0; q < 3; q++) {
+      memset(&m, 0, sizeof m);
+      m.rtol = rtols[q];
+      m.atol = 1e-2 * rtols[q];
+      m.dt_out = 1e-4;
+      rig r;
+      rig_make(&r, names[s]);
+      hf_stepper_set_tolerances(r.st, m.rtol, m.atol);
+      double t = 0.0;
+      memcpy(m.y[0], x0, sizeof m.y[0]);
+      for (m.n = 1; t < 3.0; m.n++) {
+        assert_true(m.n <= DENSE_MAX_STEPS);
+        assert_int_equal(hf_stepper_step(r.st, &t, 3.0), HF_OK);
+        m.t[m.n] = t;
+        memcpy(m.y[m.n], hf_system_positions(r.sys), sizeof m.y[0]);
+      }
+      rig_free(&r);
+      /* the same steps again, with dense output rows every 1e-4 */
+      rig_make(&r, names[s]);
+      hf_stepper_set_tolerances(r.st, m.rtol, m.atol);
+      t = 0.0;
+      assert_int_equal(hf_stepper_integrate(r.st, &t, 3.0, m.dt_out, midpoint_error, &m), HF_OK);
+      assert_int_equal(hf_stepper_num_steps(r.st), m.n - 1);
+      rig_free(&r);
+      print_message("%s rtol %g: %zu steps, interpolation error at %zu midpoints <= %.3g rtol-units\n", names[s],
+                    m.rtol, m.n - 1, m.seen, m.worst);
+      assert_true(m.seen + 2 >= m.n - 1); /* nearly every step has a row near its midpoint */
+      assert_true(m.worst <= 1.0);
+    }
 }
 
 static void test_output_times(void **state) {
@@ -362,6 +446,7 @@ int main(void) {
       cmocka_unit_test(test_rejected_steps_are_retried), cmocka_unit_test(test_fixed_step_refused),
       cmocka_unit_test(test_max_steps_per_step),
       cmocka_unit_test(test_dense_output),
+      cmocka_unit_test(test_dense_order),
       cmocka_unit_test(test_output_times),    cmocka_unit_test(test_stop_event),
       cmocka_unit_test(test_stepper_errors),
   };

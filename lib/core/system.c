@@ -151,6 +151,14 @@ int hf_system_set_positions(hf_system *sys, const double *x) {
   return HF_OK;
 }
 
+int hf__system_publish_positions(hf_system *sys, const double *x, size_t n3) {
+  if (n3 != 3 * sys->nbeads)
+    return hf__fail(&sys->err, HF_EDIM, "%zu coordinates published for a system of %zu beads", n3, sys->nbeads);
+  if (!hf__all_finite(x, n3)) return hf__fail(&sys->err, HF_EDOMAIN, "published positions are not finite");
+  if (n3) memcpy(sys->x, x, n3 * sizeof *x);
+  return HF_OK;
+}
+
 int hf_system_set_force_fn(hf_system *sys, hf_force_fn fn, void *user_data) {
   if (sys == NULL) return HF_EINVAL;
   sys->user_fn = fn;

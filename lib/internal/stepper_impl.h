@@ -24,7 +24,23 @@ typedef struct hf__stepper_ops {
   /* 1 for linearly implicit steppers: they use the force Jacobian and the
    * mobility matrix (lib/stepper/rosenbrock.c). */
   int implicit;
+  /* The method's own continuous extension, as the term r5 theta^2 (1 - theta)^2
+   * added to the cubic Hermite interpolant (lib/stepper/interpolant.c), from
+   * the stages of the step of size h just accepted and the velocities f0, f1
+   * at its ends; NULL: the cubic Hermite interpolant is the method's (its
+   * error is of the order of the method's local error). */
+  void (*dense_r5)(const hf_stepper *st, double h, const double *f0, const double *f1, double *r5);
 } hf__stepper_ops;
+
+/* The interpolant of the last accepted step from t0 to t1, relative to the
+ * origin at t1 (lib/stepper/interpolant.c): end points, end velocities, the
+ * method's own term r5 (when own), and its powers of theta p[k] = p_{k+1}. */
+typedef struct hf__interp {
+  double t0, t1, origin[3];
+  double *y0, *y1, *f0, *f1, *r5;
+  double *p[4];
+  int own;
+} hf__interp;
 
 /* Coefficients of an s-stage Rosenbrock-W method in the form
  *   (I - h gamma W) K_i = h f(t + alpha_i h, y + sum_{j<i} a_ij K_j) + h W sum_{j<i} g_ij K_j,
@@ -59,7 +75,7 @@ struct hf_stepper {
   double *k[HF__MAX_STAGES]; /* stage derivatives; k[0] = y'(t, y) */
   double *k_last;            /* FSAL: y'(t+h, ynew) of the last trial */
   double *ev_y0, *ev_k0;     /* start of the last step, kept for event location */
-  double *dense_y1, *dense_f1; /* end of the last step and y' there, for the interpolant */
+  hf__interp interp;         /* the last step's interpolant (dense output, events inside steps) */
   int dense;                 /* outputs by interpolation (adaptive steppers) */
   double land_at;            /* an extra time steps land on (0: none; hf__stepper_set_landing) */
   int have_k0;               /* k[0] is valid for y at t_k0 */
@@ -105,11 +121,29 @@ int hf__stepper_rhs(hf_stepper *st, double t, const double *y, double *dydt);
 /* Make st->y the system's state at t and st->k[0] its derivative. */
 int hf__stepper_sync(hf_stepper *st, double t);
 
-/* Make y (relative to the origin) the accepted state and publish it. */
-void hf__stepper_set_state(hf_stepper *st, const double *y);
+/* Make y (relative to the origin) the accepted state and publish it into the
+ * system (hf__system_publish_positions); HF_OK or its failure. */
+int hf__stepper_set_state(hf_stepper *st, const double *y);
 
 /* x = origin + y. */
 void hf__stepper_absolute(const hf_stepper *st, const double *y, double *x);
+
+/* Build st->interp for the step just accepted from (t0, ev_y0, ev_k0) with
+ * origin0 to (t1, y, k[0]) (k[0] = y'(t1) must be valid). */
+void hf__interp_build(hf_stepper *st, double t0, double t1, const double *origin0);
+
+/* Positions at tq in [t0, t1] on the interpolant, relative to its origin
+ * (st->interp.origin, the stepper's origin at t1). */
+void hf__interp_eval(const hf_stepper *st, double tq, double *y);
+
+/* Does |y_i - y_j| fall below L on the interpolant? 1 and *theta (the first
+ * such point's step fraction, pinned to ~1e-15), else 0. Rigorous up to
+ * rounding: Bernstein bounds with subdivision, no sampling. */
+int hf__interp_first_below(const hf_stepper *st, size_t i, size_t j, double L, double *theta);
+
+/* Cheap filter: 0 when beads i and j stay at least L apart over the step,
+ * from a bound of their relative motion on the interpolant; 1 if they may not. */
+int hf__interp_may_come_within(const hf_stepper *st, size_t i, size_t j, double L);
 
 /* Statuses after which a trial step may be retried with a smaller step. */
 int hf__is_recoverable(int status);

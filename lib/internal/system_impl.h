@@ -39,6 +39,14 @@ struct hf_system {
   void *user_data;
 };
 
+/* The positions sys->x belong to the system; besides hf_system_set_positions()
+ * and the system's own builders, this is the one way to write them, used by a
+ * stepper to publish its state (lib/stepper): the accepted state after each
+ * step, the interpolated state during an observer call (restored after), the
+ * state at a stop. Copies n3 = 3M finite coordinates; HF_EDIM (wrong count) or
+ * HF_EDOMAIN (not finite) leave them unchanged. */
+int hf__system_publish_positions(hf_system *sys, const double *x, size_t n3);
+
 /* Add the forces (f may be NULL) and energy (U may be NULL) of one potential
  * at positions x into f and *U. Returns HF_OK or HF_EDOMAIN (message in err). */
 int hf__potential_eval(const hf__potential *p, const hf_system *sys, const double *x,

@@ -1,5 +1,12 @@
 /* The integration driver: output times, the closest-end-bead stopping event,
- * the gap floor. */
+ * the gap floor. Both events are searched on each step's whole interpolant
+ * (lib/stepper/interpolant.c), not only at the step's ends: steps run free of
+ * the output times and can be much longer than a brief dip.
+ *
+ * The positions belong to the system; during an integration the stepper is
+ * their one writer (hf__system_publish_positions): the accepted state after a
+ * step, the interpolated state during an observer call (restored after), the
+ * state at a stop. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -8,16 +15,76 @@
 #include "internal/stepper_impl.h"
 #include "internal/system_impl.h"
 
-/* Closest end-bead distance over all pairs of fibers at the system's positions. */
-static double min_end_distance(const hf_system *sys) {
+/* The two end beads of fiber f (the same bead for a single-bead fiber). */
+static void end_beads(const hf_system *sys, size_t f, size_t e[2]) {
+  e[0] = sys->fiber_off[f];
+  e[1] = sys->fiber_off[f + 1] - 1;
+}
+
+/* Closest end-bead distance over all pairs of fibers at positions x (relative
+ * or absolute: differences only), as hf_pair_end_distance(). */
+static double min_end_distance(const hf_system *sys, const double *x) {
   double best = INFINITY;
   for (size_t i = 0; i < sys->nfibers; i++)
     for (size_t j = i + 1; j < sys->nfibers; j++) {
-      double d;
-      hf_pair_end_distance(sys, i, j, &d);
-      if (d < best) best = d;
+      size_t ei[2], ej[2];
+      end_beads(sys, i, ei);
+      end_beads(sys, j, ej);
+      for (int a = 0; a < 2; a++)
+        for (int b = 0; b < 2; b++) {
+          const double *p = x + 3 * ei[a], *q = x + 3 * ej[b];
+          const double d = sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
+                                (p[2] - q[2]) * (p[2] - q[2]));
+          if (d < best) best = d;
+        }
     }
   return best;
+}
+
+/* The first time in the last step (st->interp) at which two end beads of
+ * different fibers come closer than D: 1 and the step fraction *theta, else 0. */
+static int dend_inside(const hf_stepper *st, double D, double *theta) {
+  const hf_system *sys = st->sys;
+  int found = 0;
+  for (size_t i = 0; i < sys->nfibers; i++)
+    for (size_t j = i + 1; j < sys->nfibers; j++) {
+      size_t ei[2], ej[2];
+      end_beads(sys, i, ei);
+      end_beads(sys, j, ej);
+      for (int a = 0; a < 2; a++)
+        for (int b = 0; b < 2; b++) {
+          double th;
+          if (hf__interp_first_below(st, ei[a], ej[b], D, &th) && (!found || th < *theta)) {
+            *theta = th;
+            found = 1;
+          }
+        }
+    }
+  return found;
+}
+
+/* The first time in the last step at which a surface gap between beads that
+ * are not bonded neighbours falls below gfloor: 1, the step fraction and the
+ * pair, else 0. Only the pairs whose relative motion over the step could bring
+ * them that close are examined. */
+static int gap_inside(const hf_stepper *st, double gfloor, double *theta, size_t *bi, size_t *bj) {
+  const hf_system *sys = st->sys;
+  const double L = 2.0 * sys->radius + gfloor;
+  int found = 0;
+  for (size_t f = 0; f < sys->nfibers; f++)
+    for (size_t i = sys->fiber_off[f]; i < sys->fiber_off[f + 1]; i++)
+      for (size_t j = i + 1; j < sys->nbeads; j++) {
+        if (j == i + 1 && j < sys->fiber_off[f + 1]) continue; /* bonded */
+        if (!hf__interp_may_come_within(st, i, j, L)) continue;
+        double th;
+        if (hf__interp_first_below(st, i, j, L, &th) && (!found || th < *theta)) {
+          *theta = th;
+          *bi = i;
+          *bj = j;
+          found = 1;
+        }
+      }
+  return found;
 }
 
 /* Is a surface gap between beads that are not bonded neighbours below gfloor
@@ -87,8 +154,7 @@ static int locate_event(hf_stepper *st, double t0, double t1, double g0, double 
     double err;
     int rc = st->ops->trial(st, t0, st->y, h, ynew_save, &err);
     if (rc != HF_OK) return rc;
-    hf__stepper_absolute(st, ynew_save, st->sys->x);
-    g = min_end_distance(st->sys) - D;
+    g = min_end_distance(st->sys, ynew_save) - D;
     if (g > 0.0) {
       a = h;
       ga = g;
@@ -104,38 +170,30 @@ static int locate_event(hf_stepper *st, double t0, double t1, double g0, double 
   }
   if (fabs(g) > tol && fabs(g) > 1e-9)
     return hf__fail(&st->err, HF_ENOCONV, "could not locate the stop event (|dend - D| = %.3g)", fabs(g));
-  hf__stepper_set_state(st, ynew_save);
   *t = t0 + h;
-  return HF_OK;
+  return hf__stepper_set_state(st, ynew_save);
 }
 
-/* Positions at time tq inside the step from (t0, ev_y0, ev_k0) (y0 relative to
- * origin0) to (t1, dense_y1, dense_f1) (relative to origin1) by the cubic
- * Hermite interpolant, relative to origin1, into y. */
-static void interpolate(const hf_stepper *st, double t0, double t1, const double *origin0, const double *origin1,
-                        double tq, double *y) {
-  const double h = t1 - t0, th = (tq - t0) / h;
-  const double h00 = (1.0 + 2.0 * th) * (1.0 - th) * (1.0 - th), h10 = th * (1.0 - th) * (1.0 - th);
-  const double h01 = th * th * (3.0 - 2.0 * th), h11 = th * th * (th - 1.0);
-  const double *y0 = st->ev_y0, *f0 = st->ev_k0, *y1 = st->dense_y1, *f1 = st->dense_f1;
-  for (size_t i = 0; i < st->n3; i++) {
-    const int a = (int)(i % 3);
-    /* y0 in origin1's frame: the differences stay small */
-    const double y0c = y0[i] + (origin0[a] - origin1[a]);
-    y[i] = h00 * y0c + h01 * y1[i] + h * (h10 * f0[i] + h11 * f1[i]);
-  }
-}
-
-/* The observer at an interpolated time tq: the positions written into the
- * system for the call, the stepper's published state restored after it. */
-static int observe_interpolated(hf_stepper *st, double t0, double t1, const double *origin0, const double *origin1,
-                                double tq, size_t k, hf_observer_fn obs, void *user_data) {
-  double *y = st->xscratch;
-  interpolate(st, t0, t1, origin0, origin1, tq, y);
-  for (size_t i = 0; i < st->n3; i++) st->sys->x[i] = origin1[i % 3] + y[i];
+/* The observer at an interpolated time tq of the last step: the interpolated
+ * positions published for the call, the stepper's accepted state after it. */
+static int observe_interpolated(hf_stepper *st, double tq, size_t k, hf_observer_fn obs, void *user_data) {
+  double *x = st->xscratch;
+  hf__interp_eval(st, tq, x);
+  for (size_t i = 0; i < st->n3; i++) x[i] += st->interp.origin[i % 3];
+  int rc = hf__system_publish_positions(st->sys, x, st->n3);
+  if (rc != HF_OK) return hf__propagate(&st->err, &st->sys->err);
   const int orc = obs(st->sys, tq, k, user_data);
-  memcpy(st->sys->x, st->xabs, st->n3 * sizeof(double));
-  return orc;
+  rc = hf__system_publish_positions(st->sys, st->xabs, st->n3);
+  if (rc != HF_OK) return hf__propagate(&st->err, &st->sys->err);
+  return orc < 0 ? hf__fail(&st->err, HF_EUSER, "observer asked to stop (%d)", orc) : orc;
+}
+
+/* Stop at time tq inside the last step: the interpolated state there becomes
+ * the accepted one. */
+static int stop_inside(hf_stepper *st, double tq, double *t) {
+  hf__interp_eval(st, tq, st->ytmp);
+  *t = tq;
+  return hf__stepper_set_state(st, st->ytmp);
 }
 
 int hf_stepper_integrate(hf_stepper *st, double *t, double t_end, double dt_out,
@@ -172,7 +230,7 @@ int hf_stepper_integrate(hf_stepper *st, double *t, double t_end, double dt_out,
     if (rc > 0) { st->stop_reason = HF_STOP_OBSERVER; return HF_OK; }
     k = 1;
   }
-  if (event && min_end_distance(st->sys) <= st->stop_dend) {
+  if (event && min_end_distance(st->sys, st->sys->x) <= st->stop_dend) {
     st->stop_reason = HF_STOP_EVENT;
     return HF_OK;
   }
@@ -185,73 +243,93 @@ int hf_stepper_integrate(hf_stepper *st, double *t, double t_end, double dt_out,
   }
   /* dense output: steps run free of the output times (adaptive steppers) */
   const int dense = st->dense && st->ops->adaptive && have_out;
+  /* the step's interpolant is needed for outputs inside it and for the events */
+  const int need_interp = dense || event || gfloor > 0.0;
   while (*t < t_end) {
     const double t_out = have_out ? (double)k * dt_out : t_end;
     double t_max = dense ? t_end : fmin(t_out, t_end);
     if (dense && st->land_at > *t && st->land_at < t_max) t_max = st->land_at;
     const double t0 = *t;
     double g0 = 1.0, origin0[3] = {st->origin[0], st->origin[1], st->origin[2]};
-    if (event || dense) {
+    if (need_interp) {
       int rc = hf__stepper_sync(st, t0);
       if (rc != HF_OK) return rc;
       memcpy(st->ev_y0, st->y, st->n3 * sizeof(double));
       memcpy(st->ev_k0, st->k[0], st->n3 * sizeof(double));
       memcpy(origin0, st->origin, sizeof origin0);
-      if (event) g0 = min_end_distance(st->sys) - st->stop_dend;
+      if (event) g0 = min_end_distance(st->sys, st->y) - st->stop_dend;
     }
     int rc = hf_stepper_step(st, t, t_max);
     if (rc != HF_OK) return rc;
     const double t1 = *t;
-    /* the interpolant needs y' at the step's end: the next step's first
-     * derivative, computed now (FSAL steppers have it already) */
     const int inside = dense && obs && (double)k * dt_out <= t1;
-    if (inside) {
+    if (need_interp) {
+      /* the interpolant needs y' at the step's end: the next step's first
+       * derivative, computed now (FSAL steppers have it already) */
       rc = hf__stepper_sync(st, t1);
       if (rc != HF_OK) return rc;
-      memcpy(st->dense_y1, st->y, st->n3 * sizeof(double));
-      memcpy(st->dense_f1, st->k[0], st->n3 * sizeof(double));
+      hf__interp_build(st, t0, t1, origin0);
     }
-    if (event) {
-      const double g1 = min_end_distance(st->sys) - st->stop_dend;
-      if (g1 <= 0.0) {
-        const double o1[3] = {st->origin[0], st->origin[1], st->origin[2]};
-        rc = locate_event(st, t0, t1, g0, g1, t, st->ev_y0, st->ev_k0, origin0);
-        if (rc != HF_OK) return rc;
-        /* outputs before the event: this step's interpolant (dense_y1 keeps its end) */
-        for (; inside && (double)k * dt_out < *t; k++) {
-          const int orc = observe_interpolated(st, t0, t1, origin0, o1, (double)k * dt_out, k, obs, user_data);
-          if (orc < 0) return hf__fail(&st->err, HF_EUSER, "observer asked to stop (%d)", orc);
-        }
-        st->stop_reason = HF_STOP_EVENT;
-        if (obs) {
-          int orc = obs(st->sys, *t, k, user_data);
-          if (orc < 0) return hf__fail(&st->err, HF_EUSER, "observer asked to stop (%d)", orc);
-        }
-        return HF_OK;
+    const double g1 = event ? min_end_distance(st->sys, st->y) - st->stop_dend : 1.0;
+    if (g1 <= 0.0) {
+      /* the step ends past the distance: land a re-taken step on it */
+      rc = locate_event(st, t0, t1, g0, g1, t, st->ev_y0, st->ev_k0, origin0);
+      if (rc != HF_OK) return rc;
+      /* outputs before the event: this step's interpolant (st->interp keeps it) */
+      for (; inside && (double)k * dt_out < *t; k++)
+        if ((rc = observe_interpolated(st, (double)k * dt_out, k, obs, user_data)) < 0) return rc;
+      st->stop_reason = HF_STOP_EVENT;
+      if (obs) {
+        int orc = obs(st->sys, *t, k, user_data);
+        if (orc < 0) return hf__fail(&st->err, HF_EUSER, "observer asked to stop (%d)", orc);
       }
+      return HF_OK;
     }
     /* gaps from the relative state: resolved to round-off of the configuration,
      * not of the distance fallen */
     const int floored = gfloor > 0.0 && below_gap_floor(st->sys, st->y, gfloor, &gi, &gj, &gap);
+    /* a dip below the stop distance or the gap floor that recovers within the
+     * step: the first one on the interpolant */
+    double th_d = 2.0, th_g = 2.0;
+    size_t pi = 0, pj = 0;
+    if (event && !dend_inside(st, st->stop_dend, &th_d)) th_d = 2.0;
+    if (gfloor > 0.0 && !floored && !gap_inside(st, gfloor, &th_g, &pi, &pj)) th_g = 2.0;
+    const int dip = th_d <= 1.0 || th_g <= 1.0;
+    const double t_dip = t0 + fmin(th_d, th_g) * (t1 - t0);
     int observed_t1 = 0;
     if (inside) {
-      for (; (double)k * dt_out <= t1 && (double)k * dt_out <= t_end; k++) {
+      for (; (double)k * dt_out <= t1 && (double)k * dt_out <= t_end && !(dip && (double)k * dt_out >= t_dip); k++) {
         const double tq = (double)k * dt_out;
-        const int orc = tq == t1 ? obs(st->sys, tq, k, user_data)
-                                 : observe_interpolated(st, t0, t1, origin0, st->origin, tq, k, obs, user_data);
+        const int orc = tq == t1 ? obs(st->sys, tq, k, user_data) : observe_interpolated(st, tq, k, obs, user_data);
         if (tq == t1) observed_t1 = 1;
-        if (orc < 0) return hf__fail(&st->err, HF_EUSER, "observer asked to stop (%d)", orc);
+        if (orc < 0) return tq == t1 ? hf__fail(&st->err, HF_EUSER, "observer asked to stop (%d)", orc) : orc;
         if (orc > 0 && !floored) {
           /* stopped at an interpolated time: that becomes the state */
-          if (tq != t1) {
-            interpolate(st, t0, t1, origin0, st->origin, tq, st->ytmp);
-            hf__stepper_set_state(st, st->ytmp);
-            *t = tq;
-          }
+          if (tq != t1 && (rc = stop_inside(st, tq, t)) != HF_OK) return rc;
           st->stop_reason = HF_STOP_OBSERVER;
           return HF_OK;
         }
       }
+    }
+    if (dip) {
+      if ((rc = stop_inside(st, t_dip, t)) != HF_OK) return rc;
+      const double D = st->stop_dend, miss = th_d <= th_g ? fabs(min_end_distance(st->sys, st->y) - D) : 0.0;
+      if (miss > 1e-10 * fmax(1.0, D))
+        return hf__fail(&st->err, HF_ENOCONV, "could not locate the stop event inside the step (|dend - D| = %.3g)",
+                        miss);
+      if (th_g < th_d) {
+        const double *p = st->y + 3 * pi, *q = st->y + 3 * pj;
+        gap = sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2])) -
+              2.0 * st->sys->radius;
+        record_gap_stop(st, pi, pj, gap, gfloor, *t);
+      } else {
+        st->stop_reason = HF_STOP_EVENT;
+      }
+      if (obs) {
+        int orc = obs(st->sys, *t, k, user_data);
+        if (orc < 0) return hf__fail(&st->err, HF_EUSER, "observer asked to stop (%d)", orc);
+      }
+      return HF_OK;
     }
     const int at_out = !dense && have_out && *t == t_out;
     if (!observed_t1 && (at_out || *t == t_end || floored)) {

@@ -73,6 +73,25 @@ static int dopri5_trial(hf_stepper *st, double t, const double *y, double h, dou
   return HF_OK;
 }
 
-const hf__stepper_ops hf__euler_ops = {"euler", 1, 0, euler_trial, 0, 0};
-const hf__stepper_ops hf__rk4_ops = {"rk4", 4, 0, rk4_trial, 0, 0};
-const hf__stepper_ops hf__dopri5_ops = {"dopri5", 5, 1, dopri5_trial, 1, 0};
+/* Dormand & Prince's continuous extension of order 4 (Hairer, Norsett & Wanner
+ * I, II.6; Shampine 1986): the cubic Hermite interpolant plus
+ * theta^2 (1 - theta)^2 h sum_i dp_d[i] k_i, over the stages of the accepted
+ * step (k_7 = y'(t + h)). tests/test_steppers.c measures its order at the
+ * step midpoints. */
+static const double dp_d[7] = {-12715105075.0 / 11282082432.0, 0.0, 87487479700.0 / 32700410799.0,
+                               -10690763975.0 / 1880347072.0, 701980252875.0 / 199316789632.0,
+                               -1453857185.0 / 822651844.0, 69997945.0 / 29380423.0};
+
+/* Valid right after the accepted trial: the FSAL swap left k[1..5] alone and
+ * moved k_1 = f0 and k_7 = f1 out of them, so they come as arguments. */
+static void dopri5_dense_r5(const hf_stepper *st, double h, const double *f0, const double *f1, double *r5) {
+  for (size_t i = 0; i < st->n3; i++) {
+    double s = dp_d[0] * f0[i] + dp_d[6] * f1[i];
+    for (int j = 2; j < 6; j++) s += dp_d[j] * st->k[j][i];
+    r5[i] = h * s;
+  }
+}
+
+const hf__stepper_ops hf__euler_ops = {"euler", 1, 0, euler_trial, 0, 0, NULL};
+const hf__stepper_ops hf__rk4_ops = {"rk4", 4, 0, rk4_trial, 0, 0, NULL};
+const hf__stepper_ops hf__dopri5_ops = {"dopri5", 5, 1, dopri5_trial, 1, 0, dopri5_dense_r5};

@@ -143,4 +143,7 @@ static int ros_trial(hf_stepper *st, double t, const double *y, double h, double
   return HF_OK;
 }
 
-const hf__stepper_ops hf__ros34pw2_ops = {"ros34pw2", 3, 1, ros_trial, 0, 1};
+/* No continuous extension of its own (none is published with the method): the
+ * cubic Hermite interpolant's error, O(h^4), is of the order of the step's own
+ * local error (order 3), as tests/test_steppers.c measures at the midpoints. */
+const hf__stepper_ops hf__ros34pw2_ops = {"ros34pw2", 3, 1, ros_trial, 0, 1, NULL};

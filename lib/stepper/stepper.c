@@ -29,8 +29,9 @@ int hf_stepper_create(hf_stepper **out, const char *name, hf_system *sys, hf_mob
   st->sys = sys;
   st->mob = mob;
   st->n3 = 3 * sys->nbeads;
-  /* one block: y, ynew, ytmp, force, k_last, k[0..6] */
-  double *buf = calloc((11 + HF__MAX_STAGES) * st->n3, sizeof *buf);
+  /* one block: y, ynew, ytmp, force, k_last, k[0..6], ev_y0, ev_k0, xabs,
+   * xscratch, the interpolant's y0, y1, f0, f1, r5 and p[0..3] */
+  double *buf = calloc((18 + HF__MAX_STAGES) * st->n3, sizeof *buf);
   if (buf == NULL) {
     free(st);
     return HF_ENOMEM;
@@ -45,8 +46,10 @@ int hf_stepper_create(hf_stepper **out, const char *name, hf_system *sys, hf_mob
   st->ev_k0 = st->ev_y0 + st->n3;
   st->xabs = st->ev_k0 + st->n3;
   st->xscratch = st->xabs + st->n3;
-  st->dense_y1 = st->xscratch + st->n3;
-  st->dense_f1 = st->dense_y1 + st->n3;
+  double *ip = st->xscratch + st->n3;
+  double **ipv[5] = {&st->interp.y0, &st->interp.y1, &st->interp.f0, &st->interp.f1, &st->interp.r5};
+  for (int v = 0; v < 5; v++, ip += st->n3) *ipv[v] = ip;
+  for (int v = 0; v < 4; v++, ip += st->n3) st->interp.p[v] = ip;
   st->dense = ops->adaptive; /* outputs interpolated, not landed on */
   st->dt = 0.01;
   st->rtol = 1e-6;
@@ -242,10 +245,16 @@ double hf__error_norm(const hf_stepper *st, const double *e, const double *y0, c
   return isfinite(r) ? r : INFINITY;
 }
 
-/* Write origin + y into the system (and remember what was written). */
-static void publish(hf_stepper *st) {
+/* Publish origin + y as the system's positions (and remember what was
+ * written: hf__stepper_sync() restarts from the positions when someone else
+ * changed them since). */
+static int publish(hf_stepper *st) {
   for (size_t i = 0; i < st->n3; i++) st->xabs[i] = st->origin[i % 3] + st->y[i];
-  memcpy(st->sys->x, st->xabs, st->n3 * sizeof(double));
+  if (hf__system_publish_positions(st->sys, st->xabs, st->n3) != HF_OK) {
+    st->have_state = 0;
+    return hf__propagate(&st->err, &st->sys->err);
+  }
+  return HF_OK;
 }
 
 /* Move the origin to the centroid of y (differences in y are unchanged up to
@@ -289,10 +298,11 @@ int hf__stepper_sync(hf_stepper *st, double t) {
 }
 
 /* Accept ynew at t_new: it becomes the system's state. */
-static void accept(hf_stepper *st, double t_new, double h) {
+static int accept(hf_stepper *st, double t_new, double h) {
   memcpy(st->y, st->ynew, st->n3 * sizeof(double));
   rebase(st); /* the derivatives are translation invariant: k_last stays valid */
-  publish(st);
+  const int rc = publish(st);
+  if (rc != HF_OK) return rc;
   if (st->ops->fsal) {
     double *tmp = st->k[0];
     st->k[0] = st->k_last;
@@ -304,17 +314,38 @@ static void accept(hf_stepper *st, double t_new, double h) {
   }
   st->nsteps++;
   st->last_dt = h;
+  return HF_OK;
 }
 
-void hf__stepper_set_state(hf_stepper *st, const double *y) {
+int hf__stepper_set_state(hf_stepper *st, const double *y) {
   memcpy(st->y, y, st->n3 * sizeof(double));
-  publish(st);
   st->have_k0 = 0;
+  return publish(st);
 }
 
 void hf__stepper_absolute(const hf_stepper *st, const double *y, double *x) {
   for (size_t i = 0; i < st->n3; i++) x[i] = st->origin[i % 3] + y[i];
 }
+
+/* The step-size controller's constants. */
+/* Step factor after a refused evaluation (a bond out of its window, a singular
+ * W): no error estimate says by how much, so shrink hard but not to nothing. */
+#define CTRL_SHRINK_REFUSED 0.25
+/* Smallest step factor: one bad estimate may not collapse the step. */
+#define CTRL_FAC_MIN 0.2
+/* Aim at 90 % of the tolerance, so the next step is rarely rejected. */
+#define CTRL_SAFETY 0.9
+/* Weight of the previous error in the PI controller (Gustafsson's beta): damps
+ * the step-size oscillation of a pure I controller on stiff problems. */
+#define CTRL_BETA 0.04
+/* Largest step factor after an accepted step: the error model is local. */
+#define CTRL_FAC_MAX 10.0
+/* An error estimate below this is treated as this: no infinite growth on an
+ * exact step (the factor is capped anyway). */
+#define CTRL_ERR_FLOOR 1e-10
+/* The previous error assumed for the first step, and its floor: keeps the PI
+ * term from boosting the step after a lucky tiny estimate. */
+#define CTRL_ERR_PREV_MIN 1e-4
 
 /* Hairer's starting step for an adaptive method of order p. */
 static double initial_step(hf_stepper *st, double t, double t_max) {
@@ -378,7 +409,7 @@ int hf_stepper_step(hf_stepper *st, double *t, double t_max) {
     }
     if (!hf__all_finite(st->ynew, st->n3))
       return hf__fail(&st->err, HF_ESTEP, "fixed step %.6g at t = %.17g gave non-finite positions", h, t0);
-    accept(st, last ? t_max : t0 + h, h);
+    if ((rc = accept(st, last ? t_max : t0 + h, h)) != HF_OK) return rc;
     *t = last ? t_max : t0 + h;
     return HF_OK;
   }
@@ -409,25 +440,25 @@ int hf_stepper_step(hf_stepper *st, double *t, double t_max) {
       rejected_before = 1;
       /* refused evaluation: shrink hard; too large an error: controller */
       const double fac = (rc != HF_OK || !isfinite(err))
-                             ? 0.25
-                             : fmax(0.2, 0.9 * pow(err, -1.0 / st->ops->order));
+                             ? CTRL_SHRINK_REFUSED
+                             : fmax(CTRL_FAC_MIN, CTRL_SAFETY * pow(err, -1.0 / st->ops->order));
       h = hh * fac;
       continue;
     }
-    /* PI controller (Hairer, Norsett & Wanner II.4, beta = 0.04) */
+    /* PI controller (Hairer, Norsett & Wanner II.4): alpha = 1/p - 0.75 beta */
     const double p = st->ops->order;
-    const double e = fmax(err, 1e-10);
-    const double eprev = st->err_prev > 0.0 ? st->err_prev : 1e-4;
-    double fac = 0.9 * pow(e, -(1.0 / p - 0.75 * 0.04)) * pow(eprev, 0.04);
-    fac = fmin(fac, rejected_before ? 1.0 : 10.0);
-    fac = fmax(fac, 0.2);
-    st->err_prev = fmax(err, 1e-4);
+    const double e = fmax(err, CTRL_ERR_FLOOR);
+    const double eprev = st->err_prev > 0.0 ? st->err_prev : CTRL_ERR_PREV_MIN;
+    double fac = CTRL_SAFETY * pow(e, -(1.0 / p - 0.75 * CTRL_BETA)) * pow(eprev, CTRL_BETA);
+    fac = fmin(fac, rejected_before ? 1.0 : CTRL_FAC_MAX);
+    fac = fmax(fac, CTRL_FAC_MIN);
+    st->err_prev = fmax(err, CTRL_ERR_PREV_MIN);
     double hn = hh * fac;
     if (last && hn < h) hn = fmax(hn, h); /* a step shortened to land on t_max says little */
     if (st->dt_max > 0.0) hn = fmin(hn, st->dt_max);
     st->h_next = hn;
     const double t_new = last ? t_max : t0 + hh;
-    accept(st, t_new, hh);
+    if ((rc = accept(st, t_new, hh)) != HF_OK) return rc;
     *t = t_new;
     return HF_OK;
   }
