@@ -26,6 +26,14 @@
  * The stepper keeps references (not copies) to the system and the mobility:
  * destroy the stepper before them, and call hf_stepper_reset() after changing
  * the system (positions, potentials, callback data) behind its back.
+ *
+ * Positions: the system owns them (hf_system_positions()); inside
+ * hf_stepper_step() and hf_stepper_integrate() the stepper is their only
+ * writer. Between calls they hold the last accepted state (or the stop state);
+ * during an observer call they hold the positions at the observer's time (an
+ * interpolated state when that time is inside a step), and the accepted state
+ * is put back after the call. Setting them between calls
+ * (hf_system_set_positions()) is allowed: the next step starts from them.
  */
 #ifndef HYDROFIBER_STEPPER_H
 #define HYDROFIBER_STEPPER_H
@@ -109,8 +117,13 @@ HF_API int hf_stepper_set_dt_limits(hf_stepper *st, double dt_min, double dt_max
 HF_API int hf_stepper_set_max_steps(hf_stepper *st, size_t max_steps);
 /**
  * @brief Stop integration when the closest end-bead distance between any two
- * fibers falls to @p dend (0 disables). The event time is located so that the
- * distance is within 1e-9 (length units) of dend.
+ * fibers falls to @p dend (0 disables). The event is searched on each step's
+ * whole interpolant (hf_stepper_set_dense_output()), not only at the step's
+ * ends, so a dip below dend that recovers within one step stops the run too
+ * (the first crossing, found from rigorous bounds, not by sampling). The stop
+ * is located so that the distance is within 1e-10 max(1, dend) of dend: by
+ * re-taking the step when the step's end is past dend, else on the interpolant
+ * (that state becomes the accepted one).
  */
 HF_API int hf_stepper_set_stop_end_distance(hf_stepper *st, double dend);
 
@@ -118,13 +131,18 @@ HF_API int hf_stepper_set_stop_end_distance(hf_stepper *st, double dend);
  * @brief Dense output of hf_stepper_integrate() (adaptive steppers; on by default).
  *
  * On: steps are not shortened to land on the output times; the positions the
- * observer sees at an output time inside a step come from the cubic Hermite
- * interpolant of the step (its end points and their velocities; local error
- * O(h^4), below the step's own error for dopri5 and ros34pw2), while the
- * stepper's state stays at the step's end. So the output interval does not
- * limit the step size (the paper's long runs take steps of 10 tau and more).
+ * observer sees at an output time inside a step come from the step's
+ * interpolant of the method's own order, while the stepper's state stays at
+ * the step's end: for dopri5 its 4th-order continuous extension (Dormand &
+ * Prince), for ros34pw2 the cubic Hermite interpolant of the step's end points
+ * and velocities (error O(h^4), the order of its local error). Measured at step
+ * midpoints, the interpolation error stays below the tolerance (tests). So the
+ * output interval does not limit the step size (the paper's long runs take
+ * steps of 10 tau and more).
  * Off: every output time is the end of a step (exact positions, more steps).
- * The stop time, t_end and the gap-floor stop are always ends of steps.
+ * t_end and stops past which a step ended are ends of steps; a stop event or a
+ * gap-floor crossing inside a step that recovers by its end stops at a point
+ * of that step's interpolant (also with dense output off).
  * @param on 1 or 0
  * @return ::HF_OK, ::HF_EINVAL (NULL, on not 0/1), ::HF_ENOTSUP (on for a fixed-step stepper)
  */
@@ -145,10 +163,14 @@ HF_API int hf_stepper_dense_output(const hf_stepper *st);
  * stop: after an accepted step whose smallest such gap is below the floor,
  * the driver calls the observer at that time (if it was not an output time
  * already) and returns ::HF_OK with stop reason ::HF_STOP_GAP_FLOOR, the system
- * at that accepted state; hf_stepper_gap_stop() names the pair. The check runs
- * after every accepted step of hf_stepper_integrate() (and on its starting
- * state), O(M^2) in the number of beads M and skipped when the floor is 0; it
- * is not applied by hf_stepper_step(). Bonded neighbours (gaps ~ l0 - 2a) are
+ * at that accepted state; hf_stepper_gap_stop() names the pair. A gap that
+ * dips below the floor inside a step and recovers by its end is found on the
+ * step's interpolant (its first crossing, from rigorous bounds): the run stops
+ * there, at that interpolated state, with the gap at the floor. The check runs
+ * on every accepted step of hf_stepper_integrate() (and on its starting
+ * state), O(M^2) in the number of beads M (only pairs whose relative motion
+ * over the step could reach the floor are searched) and skipped when the floor
+ * is 0; it is not applied by hf_stepper_step(). Bonded neighbours (gaps ~ l0 - 2a) are
  * kept apart by their bond and are not checked.
  * Default: ::HF_GAP_FLOOR_DEFAULT x 2a (1e-10 d; a is the system's radius when the check runs).
  * @param st         the stepper

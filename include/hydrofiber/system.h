@@ -103,6 +103,12 @@ HF_API int hf_system_fiber_range(const hf_system *sys, size_t k, size_t *first, 
 /**
  * @brief View of the bead centres `double[3M]`; valid until the system's
  * beads are changed (add_fiber, set_positions, a stepper step). NULL if empty.
+ *
+ * The system owns the positions. While a stepper integrates it (inside
+ * hf_stepper_step() and hf_stepper_integrate()) the stepper is their only
+ * writer: they hold its last accepted state, and during an observer call the
+ * positions at the observer's time (see stepper.h). Between those calls the
+ * caller may change them with hf_system_set_positions().
  */
 HF_API const double *hf_system_positions(const hf_system *sys);
 
