@@ -15,52 +15,61 @@
 #include "internal/stepper_impl.h"
 #include "internal/system_impl.h"
 
-/* The two end beads of fiber f (the same bead for a single-bead fiber). */
-static void end_beads(const hf_system *sys, size_t f, size_t e[2]) {
-  e[0] = sys->fiber_off[f];
-  e[1] = sys->fiber_off[f + 1] - 1;
+/* Call visit for every pair of end beads of two different fibers (a
+ * single-bead fiber's one bead is both its ends). */
+static void each_end_pair(const hf_system *sys, void (*visit)(size_t bi, size_t bj, void *ctx), void *ctx) {
+  for (size_t i = 0; i < sys->nfibers; i++)
+    for (size_t j = i + 1; j < sys->nfibers; j++) {
+      const size_t ei[2] = {sys->fiber_off[i], sys->fiber_off[i + 1] - 1};
+      const size_t ej[2] = {sys->fiber_off[j], sys->fiber_off[j + 1] - 1};
+      for (int a = 0; a < 2; a++)
+        for (int b = 0; b < 2; b++) visit(ei[a], ej[b], ctx);
+    }
+}
+
+typedef struct closest {
+  const double *x;
+  double best;
+} closest;
+
+static void closer(size_t bi, size_t bj, void *ctx) {
+  closest *c = ctx;
+  const double *p = c->x + 3 * bi, *q = c->x + 3 * bj;
+  const double d =
+      sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]));
+  if (d < c->best) c->best = d;
 }
 
 /* Closest end-bead distance over all pairs of fibers at positions x (relative
  * or absolute: differences only), as hf_pair_end_distance(). */
 static double min_end_distance(const hf_system *sys, const double *x) {
-  double best = INFINITY;
-  for (size_t i = 0; i < sys->nfibers; i++)
-    for (size_t j = i + 1; j < sys->nfibers; j++) {
-      size_t ei[2], ej[2];
-      end_beads(sys, i, ei);
-      end_beads(sys, j, ej);
-      for (int a = 0; a < 2; a++)
-        for (int b = 0; b < 2; b++) {
-          const double *p = x + 3 * ei[a], *q = x + 3 * ej[b];
-          const double d = sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
-                                (p[2] - q[2]) * (p[2] - q[2]));
-          if (d < best) best = d;
-        }
-    }
-  return best;
+  closest c = {x, INFINITY};
+  each_end_pair(sys, closer, &c);
+  return c.best;
+}
+
+typedef struct first_dip {
+  const hf_stepper *st;
+  double D, theta;
+  int found;
+} first_dip;
+
+static void earlier_dip(size_t bi, size_t bj, void *ctx) {
+  first_dip *f = ctx;
+  double th;
+  if (hf__interp_first_below(f->st, bi, bj, f->D, &th) && (!f->found || th < f->theta)) {
+    f->theta = th;
+    f->found = 1;
+  }
 }
 
 /* The first time in the last step (st->interp) at which two end beads of
  * different fibers come closer than D: 1 and the step fraction *theta, else 0. */
 static int dend_inside(const hf_stepper *st, double D, double *theta) {
-  const hf_system *sys = st->sys;
-  int found = 0;
-  for (size_t i = 0; i < sys->nfibers; i++)
-    for (size_t j = i + 1; j < sys->nfibers; j++) {
-      size_t ei[2], ej[2];
-      end_beads(sys, i, ei);
-      end_beads(sys, j, ej);
-      for (int a = 0; a < 2; a++)
-        for (int b = 0; b < 2; b++) {
-          double th;
-          if (hf__interp_first_below(st, ei[a], ej[b], D, &th) && (!found || th < *theta)) {
-            *theta = th;
-            found = 1;
-          }
-        }
-    }
-  return found;
+  first_dip f = {st, D, 2.0, 0};
+  each_end_pair(st->sys, earlier_dip, &f);
+  *theta = f.theta;
+  return f.found;
 }
 
 /* The first time in the last step at which a surface gap between beads that
