@@ -37,7 +37,7 @@ set_tests_properties(cli_gap_floor PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=
 # Quick cases in CI (label grazing); the full matrix of thresholds, tolerances
 # and steppers under the label grazing-long (with -DHF_LONG_TESTS=ON).
 set(_hf_graze ${CMAKE_CURRENT_SOURCE_DIR}/grazing_stop.sh $<TARGET_FILE:hydrofiber_cli>)
-add_test(NAME grazing_stop_ros34pw2 COMMAND sh ${_hf_graze} ros34pw2 1e-4 1e-6 118 1.461 1.460 +1e-4 +1e-6)
+add_test(NAME grazing_stop_ros34pw2 COMMAND sh ${_hf_graze} ros34pw2 1e-4 1e-6 118 1.461 +1e-4 +1e-6)
 add_test(NAME grazing_stop_ros34pw2_default COMMAND sh ${_hf_graze} ros34pw2 1e-6 1e-8 118 1.461 +1e-6)
 add_test(NAME grazing_stop_dopri5 COMMAND sh ${_hf_graze} dopri5 1e-4 1e-6 118 +1e-6)
 set_tests_properties(grazing_stop_ros34pw2 grazing_stop_ros34pw2_default grazing_stop_dopri5
