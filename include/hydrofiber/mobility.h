@@ -15,6 +15,16 @@
  *    spheres are outside the method (::HF_EDOMAIN). Defaults: L = 3,
  *    lubrication on, lubrication tolerance 1e-6.
  *
+ * Own models plug in through the table of operations of evaluator.h.
+ *
+ * Radius and viscosity are owned by the system (hf_system_set_radius()); an
+ * evaluator carries a copy for its own use, and hf_stepper_create() refuses an
+ * evaluator whose values differ from the system's.
+ *
+ * Settings: every successful setter (order, lubrication, tolerance) bumps the
+ * evaluator's settings generation (hf_mobility_settings_generation()), so that
+ * a stepper never keeps a matrix computed with the old settings.
+ *
  * Thread safety: one evaluator must not be used by two threads at once
  * (it owns work buffers); separate evaluators are independent.
  */
@@ -46,11 +56,30 @@ typedef struct hf_mobility hf_mobility;
 HF_API int hf_mobility_create(hf_mobility **out, const char *model, double radius,
                               double viscosity);
 
+/**
+ * @brief As hf_mobility_create(), and on failure a message saying why (the
+ * unknown model name and the known ones, the bad radius, a multipole set-up
+ * failure) in the caller's buffer: create-time failures have no handle whose
+ * hf_mobility_last_error() could tell. Thread-safe (no shared state).
+ * @param errbuf  buffer of errlen chars (may be NULL when errlen is 0); always
+ *                NUL-terminated when errlen > 0, "" on success; a longer message
+ *                is truncated
+ * @param errlen  size of errbuf (512 holds every message)
+ */
+HF_API int hf_mobility_create_ex(hf_mobility **out, const char *model, double radius,
+                                 double viscosity, char *errbuf, size_t errlen);
+
 /** @brief Destroy an evaluator and set *m to NULL. Accepts NULL. */
 HF_API void hf_mobility_destroy(hf_mobility **m);
 
 /** @brief Canonical model name ("rp", "free", ...); "" for NULL. */
 HF_API const char *hf_mobility_name(const hf_mobility *m);
+
+/** @brief Bead radius the evaluator was created with (0 for NULL). */
+HF_API double hf_mobility_radius(const hf_mobility *m);
+
+/** @brief Fluid viscosity the evaluator was created with (0 for NULL). */
+HF_API double hf_mobility_viscosity(const hf_mobility *m);
 
 /** @brief Status and message of the last failure (see hf_system_last_error()). */
 HF_API int hf_mobility_last_error(const hf_mobility *m, const char **msg);
@@ -90,7 +119,10 @@ HF_API int hf_mobility_grand_matrix(hf_mobility *m, size_t n, const double *x, d
 /**
  * @brief Multipole order L of a "multipole" evaluator (1..HF_MULTIPOLE_MAX_ORDER).
  * Rebuilds the evaluator's tables (a few ms at L = 3, longer at high L).
- * @return ::HF_OK, ::HF_EINVAL (out of range), ::HF_ENOTSUP (other models)
+ * @return ::HF_OK, ::HF_EINVAL (out of range, or a user-set lubrication
+ *         tolerance this order cannot meet), ::HF_ENUMERIC (the lubrication
+ *         table did not converge), ::HF_ENOTSUP (other models); when refused,
+ *         the previous settings stay
  */
 HF_API int hf_mobility_set_order(hf_mobility *m, int order);
 
@@ -113,14 +145,33 @@ HF_API int hf_mobility_lubrication(const hf_mobility *m);
  * units) stays below tol beyond a centre distance s_t skip the correction
  * there; it is tapered to zero by a C2 step over [s_t, s_t + 0.5 a], so that it
  * is continuous in distance. Smaller tolerances correct more pairs.
+ * @return ::HF_OK, ::HF_ENOTSUP (other models), ::HF_EINVAL (tol outside
+ *         (0, 1), or not met at this order: the correction still above it
+ *         beyond s = 4000, or below the pair table's accuracy, ~1e-14; the
+ *         message names it; the previous settings stay). The default is met at
+ *         every order.
  */
 HF_API int hf_mobility_set_lubrication_tolerance(hf_mobility *m, double tol);
 
 /**
  * @brief Centre distance (in units of the radius a) beyond which no
  * lubrication correction is applied; 0 when the correction is off.
+ *
+ * It is as far out as the tolerance needs: the correction decays
+ * algebraically (about s^-4 at L = 1), so at L = 1 and the default 1e-6 it
+ * lies beyond s = 40. A tolerance that cannot be met within s = 4000 is
+ * refused (HF_EINVAL) by the setter that asked for it.
  */
 HF_API double hf_mobility_lubrication_cutoff(const hf_mobility *m);
+
+/**
+ * @brief The tolerance the lubrication correction achieves: the largest
+ * correction scalar (Jeffrey–Onishi units) left out beyond the cut-off, or the
+ * accuracy of the tabulated multipole pair functions if larger. Never above
+ * the set tolerance; 0 when the correction is off or the evaluator is not
+ * "multipole".
+ */
+HF_API double hf_mobility_lubrication_achieved_tolerance(const hf_mobility *m);
 
 /** @brief Number of evaluations (apply or matrix) since creation. */
 HF_API size_t hf_mobility_num_evaluations(const hf_mobility *m);

@@ -6,7 +6,7 @@
  * into fibers that are contiguous bead ranges, the bead radius a and the fluid
  * viscosity eta, a list of potentials (potential.h) and an optional user force
  * callback. Units are any consistent set; the paper's scenes use d = 2a = 1,
- * N m g = 1 and pi eta = 1 (model.md §3).
+ * N m g = 1 and pi eta = 1 (docs/model.md §4).
  *
  * Thread safety: a system must not be used by two threads at once; separate
  * systems are independent.
@@ -46,14 +46,23 @@ typedef int (*hf_force_fn)(double t, size_t nbeads, const double *x, double *f_a
  */
 HF_API int hf_system_create(hf_system **out);
 
+/**
+ * @brief As hf_system_create(), and on failure a message saying why in the
+ * caller's buffer (see hf_mobility_create_ex()).
+ * @param errbuf  buffer of errlen chars (may be NULL when errlen is 0),
+ *                NUL-terminated when errlen > 0, "" on success
+ */
+HF_API int hf_system_create_ex(hf_system **out, char *errbuf, size_t errlen);
+
 /** @brief Destroy a system and set *sys to NULL. Accepts NULL and *sys == NULL. */
 HF_API void hf_system_destroy(hf_system **sys);
 
 /**
- * @brief Status and message of the last failure on this system.
+ * @brief Status and message of the most recent fallible call on this system.
  * @param[in]  sys  the system (NULL gives ::HF_EINVAL and "NULL handle")
  * @param[out] msg  if not NULL, a view of the message, valid until the next call on sys
- * @return the status of the last failed call, or ::HF_OK
+ * @return the status that call returned: its failure, or ::HF_OK after a
+ *         success (common.h)
  */
 HF_API int hf_system_last_error(const hf_system *sys, const char **msg);
 
@@ -76,7 +85,7 @@ HF_API double hf_system_viscosity(const hf_system *sys);
 HF_API int hf_system_add_fiber(hf_system *sys, size_t nbeads, const double *x);
 
 /**
- * @brief Append a straight fiber (model.md §4).
+ * @brief Append a straight fiber (docs/model.md §5).
  *
  * Beads r_n = c + (n - (N+1)/2) l u, n = 1..N, with
  * u = (sin theta cos phi, sin theta sin phi, cos theta): theta from +z to the
@@ -130,8 +139,8 @@ HF_API int hf_system_set_force_fn(hf_system *sys, hf_force_fn fn, void *user_dat
  * Sum of all potentials' forces (-dU/dx) plus the user callback.
  * @param x  centres `double[3M]` (NULL: the system's own positions)
  * @param f  output `double[3M]`
- * @return ::HF_OK; ::HF_EDOMAIN when a bond is outside its window (model.md
- *         §2) or a force is not finite; ::HF_ESTEP when the callback asked for a
+ * @return ::HF_OK; ::HF_EDOMAIN when a bond is outside its window
+ *         (docs/model.md §2) or a force is not finite; ::HF_ESTEP when the callback asked for a
  *         smaller step; ::HF_EUSER when it asked to stop. On failure f is
  *         unspecified; the message names the bead or bond.
  */
