@@ -5,6 +5,7 @@ set(HF_SOURCES
   core/version.c
   core/system.c
   core/potential.c
+  core/user_potential.c
   core/observables.c
   mobility/mobility.c
   mobility/rpy.c
@@ -13,6 +14,7 @@ set(HF_SOURCES
   stepper/stepper.c
   stepper/explicit_rk.c
   stepper/driver.c
+  stepper/interpolant.c
   scene/scene.c
   scene/run.c
 )

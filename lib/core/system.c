@@ -10,6 +10,10 @@
 #define HF_DEFAULT_RADIUS 0.5
 #define HF_DEFAULT_VISCOSITY 0.31830988618379067 /* 1/pi */
 
+int hf_system_create_ex(hf_system **out, char *errbuf, size_t errlen) {
+  return hf__create_result(hf_system_create(out), out, "hf_system_create", errbuf, errlen);
+}
+
 int hf_system_create(hf_system **out) {
   if (out == NULL) return HF_EINVAL;
   *out = NULL;
@@ -29,6 +33,7 @@ int hf_system_create(hf_system **out) {
 
 void hf_system_destroy(hf_system **sys) {
   if (sys == NULL || *sys == NULL) return;
+  hf__system_release_user_potentials(*sys);
   free((*sys)->x);
   free((*sys)->fiber_off);
   free((*sys)->pot);
@@ -42,6 +47,7 @@ int hf_system_last_error(const hf_system *sys, const char **msg) {
 
 int hf_system_set_radius(hf_system *sys, double radius) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   if (!(isfinite(radius) && radius > 0.0))
     return hf__fail(&sys->err, HF_EINVAL, "radius must be finite and > 0 (got %g)", radius);
   sys->radius = radius;
@@ -50,6 +56,7 @@ int hf_system_set_radius(hf_system *sys, double radius) {
 
 int hf_system_set_viscosity(hf_system *sys, double viscosity) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   if (!(isfinite(viscosity) && viscosity > 0.0))
     return hf__fail(&sys->err, HF_EINVAL, "viscosity must be finite and > 0 (got %g)",
                     viscosity);
@@ -85,6 +92,7 @@ static int reserve(hf_system *s, size_t more) {
 
 int hf_system_add_fiber(hf_system *sys, size_t nbeads, const double *x) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   if (nbeads == 0) return hf__fail(&sys->err, HF_EINVAL, "a fiber needs at least one bead");
   if (x == NULL) return hf__fail(&sys->err, HF_EINVAL, "bead array is NULL");
   if (nbeads > SIZE_MAX / 24) return hf__fail(&sys->err, HF_EINVAL, "too many beads (%zu)", nbeads);
@@ -102,6 +110,7 @@ int hf_system_add_fiber(hf_system *sys, size_t nbeads, const double *x) {
 int hf_system_add_straight_fiber(hf_system *sys, const double *centre, double theta, double phi,
                                  size_t nbeads, double bond_length) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   if (centre == NULL) return hf__fail(&sys->err, HF_EINVAL, "centre is NULL");
   if (!hf__all_finite(centre, 3) || !isfinite(theta) || !isfinite(phi))
     return hf__fail(&sys->err, HF_EINVAL, "centre and angles must be finite");
@@ -144,6 +153,7 @@ const double *hf_system_positions(const hf_system *sys) {
 
 int hf_system_set_positions(hf_system *sys, const double *x) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   if (x == NULL) return hf__fail(&sys->err, HF_EINVAL, "positions array is NULL");
   if (!hf__all_finite(x, 3 * sys->nbeads))
     return hf__fail(&sys->err, HF_EINVAL, "positions must be finite");
@@ -151,8 +161,17 @@ int hf_system_set_positions(hf_system *sys, const double *x) {
   return HF_OK;
 }
 
+int hf__system_publish_positions(hf_system *sys, const double *x, size_t n3) {
+  if (n3 != 3 * sys->nbeads)
+    return hf__fail(&sys->err, HF_EDIM, "%zu coordinates published for a system of %zu beads", n3, sys->nbeads);
+  if (!hf__all_finite(x, n3)) return hf__fail(&sys->err, HF_EDOMAIN, "published positions are not finite");
+  if (n3) memcpy(sys->x, x, n3 * sizeof *x);
+  return HF_OK;
+}
+
 int hf_system_set_force_fn(hf_system *sys, hf_force_fn fn, void *user_data) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   sys->user_fn = fn;
   sys->user_data = fn ? user_data : NULL;
   return HF_OK;
@@ -161,20 +180,23 @@ int hf_system_set_force_fn(hf_system *sys, hf_force_fn fn, void *user_data) {
 int hf__system_forces_at(hf_system *sys, double t, const double *y, const double *origin,
                          double *xabs, double *f) {
   const size_t n3 = 3 * sys->nbeads;
+  hf__clear(&sys->err); /* the record is that of the latest evaluation */
   if (n3 == 0) return HF_OK;
   if (!hf__all_finite(y, n3)) return hf__fail(&sys->err, HF_EDOMAIN, "positions are not finite");
   memset(f, 0, n3 * sizeof *f);
+  /* user potentials and the callback see absolute positions */
+  const double *x = y;
+  if (origin != NULL) {
+    for (size_t i = 0; i < n3; i++) xabs[i] = y[i] + origin[i % 3];
+    x = xabs;
+  }
   /* built-in potentials depend on differences only: evaluate them on y */
   for (size_t i = 0; i < sys->npot; i++) {
-    int rc = hf__potential_eval(&sys->pot[i], sys, y, f, NULL, &sys->err);
+    int rc = sys->pot[i].kind == HF__POT_USER ? hf__user_potential_eval(&sys->pot[i], sys, x, f, NULL, &sys->err)
+                                              : hf__potential_eval(&sys->pot[i], sys, y, f, NULL, &sys->err);
     if (rc != HF_OK) return rc;
   }
   if (sys->user_fn != NULL) {
-    const double *x = y;
-    if (origin != NULL) { /* the callback sees absolute positions */
-      for (size_t i = 0; i < n3; i++) xabs[i] = y[i] + origin[i % 3];
-      x = xabs;
-    }
     int rc = sys->user_fn(t, sys->nbeads, x, f, sys->user_data);
     if (rc > 0)
       return hf__fail(&sys->err, HF_ESTEP, "user force callback asked for a smaller step (%d)", rc);
@@ -189,19 +211,22 @@ int hf__system_forces_at(hf_system *sys, double t, const double *y, const double
 
 int hf_system_forces(hf_system *sys, double t, const double *x, double *f) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   if (f == NULL) return hf__fail(&sys->err, HF_EINVAL, "force array is NULL");
   return hf__system_forces_at(sys, t, x ? x : sys->x, NULL, NULL, f);
 }
 
 int hf_system_energy(hf_system *sys, const double *x, double *energy) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   if (energy == NULL) return hf__fail(&sys->err, HF_EINVAL, "energy pointer is NULL");
   if (x == NULL) x = sys->x;
   if (sys->nbeads && !hf__all_finite(x, 3 * sys->nbeads))
     return hf__fail(&sys->err, HF_EDOMAIN, "positions are not finite");
   double U = 0.0;
   for (size_t i = 0; i < sys->npot; i++) {
-    int rc = hf__potential_eval(&sys->pot[i], sys, x, NULL, &U, &sys->err);
+    int rc = sys->pot[i].kind == HF__POT_USER ? hf__user_potential_eval(&sys->pot[i], sys, x, NULL, &U, &sys->err)
+                                              : hf__potential_eval(&sys->pot[i], sys, x, NULL, &U, &sys->err);
     if (rc != HF_OK) return rc;
   }
   if (!isfinite(U)) return hf__fail(&sys->err, HF_EDOMAIN, "energy is not finite");
@@ -223,6 +248,8 @@ static int push_potential(hf_system *sys, hf__potential p) {
   return HF_OK;
 }
 
+int hf__system_push_potential(hf_system *sys, hf__potential p) { return push_potential(sys, p); }
+
 static int check_stiffness(hf_system *sys, const char *what, double k) {
   if (!(isfinite(k) && k >= 0.0))
     return hf__fail(&sys->err, HF_EINVAL, "%s must be finite and >= 0 (got %g)", what, k);
@@ -236,6 +263,7 @@ static int check_length(hf_system *sys, const char *what, double l) {
 
 int hf_system_add_fene(hf_system *sys, double k, double l0, double delta) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   int rc;
   if ((rc = check_stiffness(sys, "spring constant k", k)) || (rc = check_length(sys, "l0", l0)) ||
       (rc = check_length(sys, "delta", delta)))
@@ -246,6 +274,7 @@ int hf_system_add_fene(hf_system *sys, double k, double l0, double delta) {
 
 int hf_system_add_harmonic(hf_system *sys, double k, double l0) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   int rc;
   if ((rc = check_stiffness(sys, "spring constant k", k)) || (rc = check_length(sys, "l0", l0)))
     return rc;
@@ -254,6 +283,7 @@ int hf_system_add_harmonic(hf_system *sys, double k, double l0) {
 
 int hf_system_add_bending(hf_system *sys, double A, double l0) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   int rc;
   if ((rc = check_stiffness(sys, "bending stiffness A", A)) || (rc = check_length(sys, "l0", l0)))
     return rc;
@@ -262,6 +292,7 @@ int hf_system_add_bending(hf_system *sys, double A, double l0) {
 
 int hf_system_add_constant_force(hf_system *sys, const double *force) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   if (force == NULL) return hf__fail(&sys->err, HF_EINVAL, "force is NULL");
   if (!hf__all_finite(force, 3)) return hf__fail(&sys->err, HF_EINVAL, "force must be finite");
   return push_potential(sys, (hf__potential){HF__POT_CONSTANT_FORCE, {force[0], force[1], force[2]}});
@@ -269,6 +300,7 @@ int hf_system_add_constant_force(hf_system *sys, const double *force) {
 
 int hf_system_add_contact_repulsion(hf_system *sys, double force, double range) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
   int rc;
   if ((rc = check_stiffness(sys, "repulsion force", force)) || (rc = check_length(sys, "repulsion range", range)))
     return rc;
@@ -279,6 +311,8 @@ size_t hf_system_num_potentials(const hf_system *sys) { return sys ? sys->npot :
 
 int hf_system_clear_potentials(hf_system *sys) {
   if (sys == NULL) return HF_EINVAL;
+  hf__clear(&sys->err);
+  hf__system_release_user_potentials(sys);
   sys->npot = 0;
   return HF_OK;
 }

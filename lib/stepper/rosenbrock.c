@@ -70,7 +70,7 @@ static int build_w(hf_stepper *st, const double *y) {
     rc = st->jac_override(st, y, st->wmat, st->jac_override_ctx);
     if (rc != HF_OK) return hf__fail(&st->err, rc, "Jacobian override failed (%d)", rc);
   } else {
-    rc = hf__system_jacobian_at(st->sys, y, NULL, st->jac, NULL);
+    rc = hf__system_jacobian_origin(st->sys, y, st->origin, st->xscratch, NULL, st->jac, NULL);
     if (rc != HF_OK) return hf__propagate(&st->err, &st->sys->err);
     mobility_times_jacobian(n3, st->mob_mat, st->jac, st->wmat);
   }
@@ -143,4 +143,7 @@ static int ros_trial(hf_stepper *st, double t, const double *y, double h, double
   return HF_OK;
 }
 
-const hf__stepper_ops hf__ros34pw2_ops = {"ros34pw2", 3, 1, ros_trial, 0, 1};
+/* No continuous extension of its own (none is published with the method): the
+ * cubic Hermite interpolant's error, O(h^4), is of the order of the step's own
+ * local error (order 3), as tests/test_steppers.c measures at the midpoints. */
+const hf__stepper_ops hf__ros34pw2_ops = {"ros34pw2", 3, 1, ros_trial, 0, 1, NULL};

@@ -17,23 +17,31 @@ static const hf__stepper_ops *find_stepper(const char *name) {
   return NULL;
 }
 
-int hf_stepper_create(hf_stepper **out, const char *name, hf_system *sys, hf_mobility *mob) {
-  if (out == NULL) return HF_EINVAL;
+int hf_stepper_create_ex(hf_stepper **out, const char *name, hf_system *sys, hf_mobility *mob,
+                         char *errbuf, size_t errlen) {
+  hf__errbuf(errbuf, errlen, HF_OK, "%s", ""); /* "" on success */
+  if (out == NULL) return hf__errbuf(errbuf, errlen, HF_EINVAL, "hf_stepper_create: out is NULL");
   *out = NULL;
-  if (name == NULL || sys == NULL || mob == NULL) return HF_EINVAL;
+  if (name == NULL || sys == NULL || mob == NULL)
+    return hf__errbuf(errbuf, errlen, HF_EINVAL, "hf_stepper_create: name, system or mobility is NULL");
   const hf__stepper_ops *ops = find_stepper(name);
-  if (ops == NULL || sys->nbeads == 0) return HF_EINVAL;
+  if (ops == NULL)
+    return hf__errbuf(errbuf, errlen, HF_EINVAL, "unknown stepper \"%s\" (known: euler, rk4, dopri5, ros34pw2)", name);
+  if (sys->nbeads == 0) return hf__errbuf(errbuf, errlen, HF_EINVAL, "the system has no beads");
+  hf__error perr = {HF_OK, ""};
+  if (hf__check_parameters(sys, mob, &perr) != HF_OK) return hf__errbuf(errbuf, errlen, perr.status, "%s", perr.msg);
   hf_stepper *st = calloc(1, sizeof *st);
-  if (st == NULL) return HF_ENOMEM;
+  if (st == NULL) return hf__errbuf(errbuf, errlen, HF_ENOMEM, "out of memory");
   st->ops = ops;
   st->sys = sys;
   st->mob = mob;
   st->n3 = 3 * sys->nbeads;
-  /* one block: y, ynew, ytmp, force, k_last, k[0..6] */
-  double *buf = calloc((11 + HF__MAX_STAGES) * st->n3, sizeof *buf);
+  /* one block: y, ynew, ytmp, force, k_last, k[0..6], ev_y0, ev_k0, xabs,
+   * xscratch, the interpolant's y0, y1, f0, f1, r5 and p[0..3] */
+  double *buf = calloc((18 + HF__MAX_STAGES) * st->n3, sizeof *buf);
   if (buf == NULL) {
     free(st);
-    return HF_ENOMEM;
+    return hf__errbuf(errbuf, errlen, HF_ENOMEM, "out of memory");
   }
   st->y = buf;
   st->ynew = buf + st->n3;
@@ -45,8 +53,10 @@ int hf_stepper_create(hf_stepper **out, const char *name, hf_system *sys, hf_mob
   st->ev_k0 = st->ev_y0 + st->n3;
   st->xabs = st->ev_k0 + st->n3;
   st->xscratch = st->xabs + st->n3;
-  st->dense_y1 = st->xscratch + st->n3;
-  st->dense_f1 = st->dense_y1 + st->n3;
+  double *ip = st->xscratch + st->n3;
+  double **ipv[5] = {&st->interp.y0, &st->interp.y1, &st->interp.f0, &st->interp.f1, &st->interp.r5};
+  for (int v = 0; v < 5; v++, ip += st->n3) *ipv[v] = ip;
+  for (int v = 0; v < 4; v++, ip += st->n3) st->interp.p[v] = ip;
   st->dense = ops->adaptive; /* outputs interpolated, not landed on */
   st->dt = 0.01;
   st->rtol = 1e-6;
@@ -55,13 +65,19 @@ int hf_stepper_create(hf_stepper **out, const char *name, hf_system *sys, hf_mob
   st->dt_max = 0.0;
   st->gap_floor = -1.0; /* the default, relative to the bead diameter */
   st->reuse = ops->implicit;
+  st->mob_generation = hf_mobility_settings_generation(mob);
   if (ops->implicit && hf__stepper_alloc_implicit(st) != HF_OK) {
+    const int rc = hf__errbuf(errbuf, errlen, st->err.status, "%s", st->err.msg);
     free(buf);
     free(st);
-    return HF_ENOMEM;
+    return rc;
   }
   *out = st;
   return HF_OK;
+}
+
+int hf_stepper_create(hf_stepper **out, const char *name, hf_system *sys, hf_mobility *mob) {
+  return hf_stepper_create_ex(out, name, sys, mob, NULL, 0);
 }
 
 void hf_stepper_destroy(hf_stepper **st) {
@@ -82,6 +98,7 @@ int hf_stepper_last_error(const hf_stepper *st, const char **msg) {
 
 int hf_stepper_set_dt(hf_stepper *st, double dt) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   const int ok = st->ops->adaptive ? (isfinite(dt) && dt >= 0.0) : (isfinite(dt) && dt > 0.0);
   if (!ok) return hf__fail(&st->err, HF_EINVAL, "dt must be finite and > 0 (got %g)", dt);
   st->dt = dt;
@@ -91,6 +108,7 @@ int hf_stepper_set_dt(hf_stepper *st, double dt) {
 
 int hf_stepper_set_tolerances(hf_stepper *st, double rtol, double atol) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   if (!(isfinite(rtol) && isfinite(atol) && rtol >= 0.0 && atol >= 0.0 && rtol + atol > 0.0))
     return hf__fail(&st->err, HF_EINVAL,
                     "tolerances must be finite, >= 0 and not both 0 (rtol %g, atol %g)", rtol, atol);
@@ -101,6 +119,7 @@ int hf_stepper_set_tolerances(hf_stepper *st, double rtol, double atol) {
 
 int hf_stepper_set_dt_limits(hf_stepper *st, double dt_min, double dt_max) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   if (!(isfinite(dt_min) && dt_min > 0.0 && isfinite(dt_max) && dt_max >= 0.0 &&
         (dt_max == 0.0 || dt_max >= dt_min)))
     return hf__fail(&st->err, HF_EINVAL, "need 0 < dt_min <= dt_max or dt_max = 0 (got %g, %g)",
@@ -112,12 +131,14 @@ int hf_stepper_set_dt_limits(hf_stepper *st, double dt_min, double dt_max) {
 
 int hf_stepper_set_max_steps(hf_stepper *st, size_t max_steps) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   st->max_steps = max_steps;
   return HF_OK;
 }
 
 int hf_stepper_set_dense_output(hf_stepper *st, int on) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   if (on != 0 && on != 1) return hf__fail(&st->err, HF_EINVAL, "dense output must be 0 or 1 (got %d)", on);
   if (on && !st->ops->adaptive)
     return hf__fail(&st->err, HF_ENOTSUP, "the fixed-step %s stepper lands on its output times", st->ops->name);
@@ -136,6 +157,7 @@ int hf_stepper_set_step_callback(hf_stepper *st, hf_step_fn fn, void *user_data)
 
 int hf_stepper_set_stop_end_distance(hf_stepper *st, double dend) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   if (!(isfinite(dend) && dend >= 0.0))
     return hf__fail(&st->err, HF_EINVAL, "stop distance must be finite and >= 0 (got %g)", dend);
   st->stop_dend = dend;
@@ -144,6 +166,7 @@ int hf_stepper_set_stop_end_distance(hf_stepper *st, double dend) {
 
 int hf_stepper_set_gap_floor(hf_stepper *st, double gap_floor) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   if (!(isfinite(gap_floor) && gap_floor >= 0.0))
     return hf__fail(&st->err, HF_EINVAL, "gap floor must be finite and >= 0 (got %g)", gap_floor);
   st->gap_floor = gap_floor;
@@ -169,6 +192,7 @@ int hf_stepper_gap_stop(const hf_stepper *st, size_t *bead_i, size_t *bead_j, do
 
 int hf_stepper_reset(hf_stepper *st) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   st->have_k0 = 0;
   st->have_state = 0;
   st->h_next = 0.0;
@@ -195,6 +219,7 @@ size_t hf_stepper_num_mobility_reuses(const hf_stepper *st) { return st ? st->nr
 
 int hf_stepper_set_mobility_reuse(hf_stepper *st, int on) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   if (on != 0 && on != 1) return hf__fail(&st->err, HF_EINVAL, "reuse must be 0 or 1 (got %d)", on);
   if (!st->ops->implicit)
     return hf__fail(&st->err, HF_ENOTSUP, "the %s stepper uses no mobility matrix", st->ops->name);
@@ -217,7 +242,7 @@ int hf__stepper_rhs(hf_stepper *st, double t, const double *y, double *dydt) {
   if (st->ops->implicit && st->have_mob) {
     /* velocities from the cached matrix: exact at its own configuration, and
      * within the reuse tolerance when reuse is on */
-    const double ch = st->mob->ops->constant ? 0.0 : hf__config_change(st, y, st->mob_y);
+    const double ch = hf__cache_change(st, y);
     if (ch == 0.0 || ch <= hf__reuse_tol_rhs(st)) {
       st->nreuse++;
       cblas_dgemv(CblasRowMajor, CblasNoTrans, (int)st->n3, (int)st->n3, 1.0, st->mob_mat,
@@ -228,7 +253,7 @@ int hf__stepper_rhs(hf_stepper *st, double t, const double *y, double *dydt) {
     }
   }
   st->nmobility++;
-  rc = hf_mobility_apply(st->mob, st->sys->nbeads, y, st->force, dydt);
+  rc = hf_mobility_apply(st->mob, st->sys->nbeads, hf__mobility_positions(st, y, st->xscratch), st->force, dydt);
   if (rc != HF_OK) {
     hf__propagate(&st->err, &st->mob->err);
     return rc == HF_EINVAL ? hf__fail(&st->err, HF_EDOMAIN, "%s", st->mob->err.msg) : rc;
@@ -247,10 +272,16 @@ double hf__error_norm(const hf_stepper *st, const double *e, const double *y0, c
   return isfinite(r) ? r : INFINITY;
 }
 
-/* Write origin + y into the system (and remember what was written). */
-static void publish(hf_stepper *st) {
+/* Publish origin + y as the system's positions (and remember what was
+ * written: hf__stepper_sync() restarts from the positions when someone else
+ * changed them since). */
+static int publish(hf_stepper *st) {
   for (size_t i = 0; i < st->n3; i++) st->xabs[i] = st->origin[i % 3] + st->y[i];
-  memcpy(st->sys->x, st->xabs, st->n3 * sizeof(double));
+  if (hf__system_publish_positions(st->sys, st->xabs, st->n3) != HF_OK) {
+    st->have_state = 0;
+    return hf__propagate(&st->err, &st->sys->err);
+  }
+  return HF_OK;
 }
 
 /* Move the origin to the centroid of y (differences in y are unchanged up to
@@ -263,14 +294,21 @@ static void rebase(hf_stepper *st) {
   for (int a = 0; a < 3; a++) c[a] /= (double)n;
   for (size_t b = 0; b < n; b++)
     for (int a = 0; a < 3; a++) st->y[3 * b + a] -= c[a];
+  if (st->mob_y != NULL) /* the cached configuration follows the origin (absolute tests) */
+    for (size_t b = 0; b < n; b++)
+      for (int a = 0; a < 3; a++) st->mob_y[3 * b + a] -= c[a];
   for (int a = 0; a < 3; a++) st->origin[a] += c[a];
 }
 
 int hf__stepper_sync(hf_stepper *st, double t) {
   if (st->sys->nbeads * 3 != st->n3)
     return hf__fail(&st->err, HF_EDIM, "the system's bead count changed after the stepper was made");
+  int rc0 = hf__mobility_cache_check(st);
+  if (rc0 != HF_OK) return rc0;
   if (!st->have_state || memcmp(st->xabs, st->sys->x, st->n3 * sizeof(double)) != 0) {
     /* first use, or the positions were changed from outside: start afresh */
+    if (st->mob_y != NULL) /* keep the cached configuration's absolute position */
+      for (size_t i = 0; i < st->n3; i++) st->mob_y[i] += st->origin[i % 3];
     st->origin[0] = st->origin[1] = st->origin[2] = 0.0;
     memcpy(st->y, st->sys->x, st->n3 * sizeof(double));
     rebase(st);
@@ -294,10 +332,11 @@ int hf__stepper_sync(hf_stepper *st, double t) {
 }
 
 /* Accept ynew at t_new: it becomes the system's state. */
-static void accept(hf_stepper *st, double t_new, double h) {
+static int accept(hf_stepper *st, double t_new, double h) {
   memcpy(st->y, st->ynew, st->n3 * sizeof(double));
   rebase(st); /* the derivatives are translation invariant: k_last stays valid */
-  publish(st);
+  const int rc = publish(st);
+  if (rc != HF_OK) return rc;
   if (st->ops->fsal) {
     double *tmp = st->k[0];
     st->k[0] = st->k_last;
@@ -309,17 +348,38 @@ static void accept(hf_stepper *st, double t_new, double h) {
   }
   st->nsteps++;
   st->last_dt = h;
+  return HF_OK;
 }
 
-void hf__stepper_set_state(hf_stepper *st, const double *y) {
+int hf__stepper_set_state(hf_stepper *st, const double *y) {
   memcpy(st->y, y, st->n3 * sizeof(double));
-  publish(st);
   st->have_k0 = 0;
+  return publish(st);
 }
 
 void hf__stepper_absolute(const hf_stepper *st, const double *y, double *x) {
   for (size_t i = 0; i < st->n3; i++) x[i] = st->origin[i % 3] + y[i];
 }
+
+/* The step-size controller's constants. */
+/* Step factor after a refused evaluation (a bond out of its window, a singular
+ * W): no error estimate says by how much, so shrink hard but not to nothing. */
+#define CTRL_SHRINK_REFUSED 0.25
+/* Smallest step factor: one bad estimate may not collapse the step. */
+#define CTRL_FAC_MIN 0.2
+/* Aim at 90 % of the tolerance, so the next step is rarely rejected. */
+#define CTRL_SAFETY 0.9
+/* Weight of the previous error in the PI controller (Gustafsson's beta): damps
+ * the step-size oscillation of a pure I controller on stiff problems. */
+#define CTRL_BETA 0.04
+/* Largest step factor after an accepted step: the error model is local. */
+#define CTRL_FAC_MAX 10.0
+/* An error estimate below this is treated as this: no infinite growth on an
+ * exact step (the factor is capped anyway). */
+#define CTRL_ERR_FLOOR 1e-10
+/* The previous error assumed for the first step, and its floor: keeps the PI
+ * term from boosting the step after a lucky tiny estimate. */
+#define CTRL_ERR_PREV_MIN 1e-4
 
 /* Hairer's starting step for an adaptive method of order p. */
 static double initial_step(hf_stepper *st, double t, double t_max) {
@@ -349,8 +409,8 @@ static double initial_step(hf_stepper *st, double t, double t_max) {
   return fmin(100.0 * h0, h1);
 }
 
-int hf_stepper_step(hf_stepper *st, double *t, double t_max) {
-  if (st == NULL) return HF_EINVAL;
+/* One accepted step; the public call scopes the error record to itself. */
+static int step_once(hf_stepper *st, double *t, double t_max) {
   if (t == NULL || !isfinite(*t) || !isfinite(t_max))
     return hf__fail(&st->err, HF_EINVAL, "time and t_max must be finite");
   if (!(t_max > *t)) return hf__fail(&st->err, HF_EINVAL, "t_max (%.17g) must exceed t (%.17g)", t_max, *t);
@@ -383,7 +443,7 @@ int hf_stepper_step(hf_stepper *st, double *t, double t_max) {
     }
     if (!hf__all_finite(st->ynew, st->n3))
       return hf__fail(&st->err, HF_ESTEP, "fixed step %.6g at t = %.17g gave non-finite positions", h, t0);
-    accept(st, last ? t_max : t0 + h, h);
+    if ((rc = accept(st, last ? t_max : t0 + h, h)) != HF_OK) return rc;
     *t = last ? t_max : t0 + h;
     return HF_OK;
   }
@@ -414,26 +474,35 @@ int hf_stepper_step(hf_stepper *st, double *t, double t_max) {
       rejected_before = 1;
       /* refused evaluation: shrink hard; too large an error: controller */
       const double fac = (rc != HF_OK || !isfinite(err))
-                             ? 0.25
-                             : fmax(0.2, 0.9 * pow(err, -1.0 / st->ops->order));
+                             ? CTRL_SHRINK_REFUSED
+                             : fmax(CTRL_FAC_MIN, CTRL_SAFETY * pow(err, -1.0 / st->ops->order));
       h = hh * fac;
       continue;
     }
-    /* PI controller (Hairer, Norsett & Wanner II.4, beta = 0.04) */
+    /* PI controller (Hairer, Norsett & Wanner II.4): alpha = 1/p - 0.75 beta */
     const double p = st->ops->order;
-    const double e = fmax(err, 1e-10);
-    const double eprev = st->err_prev > 0.0 ? st->err_prev : 1e-4;
-    double fac = 0.9 * pow(e, -(1.0 / p - 0.75 * 0.04)) * pow(eprev, 0.04);
-    fac = fmin(fac, rejected_before ? 1.0 : 10.0);
-    fac = fmax(fac, 0.2);
-    st->err_prev = fmax(err, 1e-4);
+    const double e = fmax(err, CTRL_ERR_FLOOR);
+    const double eprev = st->err_prev > 0.0 ? st->err_prev : CTRL_ERR_PREV_MIN;
+    double fac = CTRL_SAFETY * pow(e, -(1.0 / p - 0.75 * CTRL_BETA)) * pow(eprev, CTRL_BETA);
+    fac = fmin(fac, rejected_before ? 1.0 : CTRL_FAC_MAX);
+    fac = fmax(fac, CTRL_FAC_MIN);
+    st->err_prev = fmax(err, CTRL_ERR_PREV_MIN);
     double hn = hh * fac;
     if (last && hn < h) hn = fmax(hn, h); /* a step shortened to land on t_max says little */
     if (st->dt_max > 0.0) hn = fmin(hn, st->dt_max);
     st->h_next = hn;
     const double t_new = last ? t_max : t0 + hh;
-    accept(st, t_new, hh);
+    if ((rc = accept(st, t_new, hh)) != HF_OK) return rc;
     *t = t_new;
     return HF_OK;
   }
+}
+
+int hf_stepper_step(hf_stepper *st, double *t, double t_max) {
+  if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
+  const int rc = step_once(st, t, t_max);
+  /* trials refused on the way (and retried) are no failure of this call */
+  if (rc == HF_OK) hf__clear(&st->err);
+  return rc;
 }
