@@ -349,7 +349,7 @@ static void remove_run_dir(const char *dir) {
 static const char three[] =
     "radius = 0.5\nviscosity = 0.3183098861837907\nbead_weight = 0.25\nk = 14.544\nA = 0.91809\nl0 = 1.01\n"
     "mobility = rp\nt_end = 4\ndt_out = 1\ntrajectory = 1\n"
-    "fiber 4 0 0 0 100 0\nfiber 4 0.5 -4 1 80 30 A=3\nfiber 5 3 2 -1 60 -40 bead_weight=0.2\n";
+    "fiber 4 0 0 0 100 0\nfiber 4 0.5 -4 1 80 30 A=3\nfiber 5 3 2 -1 60 -40 bead_weight=0.2 l0=1.2\n";
 
 /* pairs.csv for 3 fibers: every row against dH, dZ, dtheta, dend computed here
  * from the positions of trajectory.xyz (same output times). */
@@ -490,7 +490,7 @@ static void test_pairs_csv(void **state) {
   assert_non_null(strstr(run, want));
   assert_non_null(strstr(run, "\nstop_reason = stop_dend\n"));
   assert_null(strstr(run, "warning = ")); /* the scene gives every paper value */
-  assert_non_null(strstr(run, "\nfiber2_material = A=3\nfiber3_material = bead_weight=0.2\n"));
+  assert_non_null(strstr(run, "\nfiber2_material = A=3\nfiber3_material = bead_weight=0.2 l0=1.2\n"));
   free(run);
   hf_scene_destroy(&sc);
   remove_run_dir(dir);

@@ -54,6 +54,10 @@ struct hf_scene {
 /* The resolved half-width of the finite-extension window. */
 double hf__scene_delta(const hf_scene *sc);
 
+/* The bonds fiber k (from 0) runs with: FENE (1) or harmonic (0), rest length
+ * l0 and the FENE window half-width delta (its own material, else the scene's). */
+void hf__scene_fiber_bonds(const hf_scene *sc, size_t k, int *fene, double *l0, double *delta);
+
 /* The fiber's own material as " key=value" fields into buf (empty if none). */
 void hf__scene_fiber_fields(const hf__fiber_spec *f, char *buf, size_t len);
 
@@ -61,6 +65,10 @@ void hf__scene_fiber_fields(const hf__fiber_spec *f, char *buf, size_t len);
  * from 0 a pair) or NULL for none; HF_EINVAL with a message for a pair naming
  * a fiber the scene does not have. */
 int hf__scene_pairs(hf_scene *sc, size_t nf, size_t **pairs, size_t *np);
+
+/* How many pairs pairs.csv will have (as hf__scene_pairs, without checking
+ * the list against the fibers): for the planned output size. */
+size_t hf__scene_num_pairs(const hf_scene *sc);
 
 /* Write all keys "key = value" lines to f (a FILE *), for run.txt and final.scene. */
 int hf__scene_write_keys(const hf_scene *sc, void *file);

@@ -43,7 +43,7 @@ static const key_info keys[] = {
     {"atol", K_NONNEG, OFF(atol), "absolute tolerance (adaptive steppers, length)"},
     {"dt", K_NONNEG, OFF(dt), "fixed step, or first trial step of adaptive steppers (0: automatic)"},
     {"trajectory", K_BOOL, OFF(trajectory), "write trajectory.xyz (0 or 1)"},
-    {"checkpoint_every", K_NONNEG, OFF(checkpoint_every), "write DIR/checkpoint at the first output time after every multiple of this time (0: never)"},
+    {"checkpoint_every", K_NONNEG, OFF(checkpoint_every), "write DIR/checkpoint at the first step end after every multiple of this time (0: never)"},
     {"repulsion_force", K_NONNEG, OFF(repulsion_force), "contact repulsion between fibers, force at contact (0: off, the paper's model)"},
     {"repulsion_range", K_POSREAL, OFF(repulsion_range), "range of the contact repulsion (length)"},
     {"gap_floor", K_NONNEG, OFF(gap_floor), "stop when a gap between beads not bonded falls below this (length; 0: never)"},
@@ -425,6 +425,16 @@ int hf__scene_pairs(hf_scene *sc, size_t nf, size_t **pairs, size_t *np) {
   return HF_OK;
 }
 
+size_t hf__scene_num_pairs(const hf_scene *sc) {
+  const size_t nf = sc->nfib;
+  const char *sel = sc->p.pairs;
+  if (nf < 2 || strcmp(sel, "none") == 0 || (strcmp(sel, "auto") == 0 && nf > 16)) return 0;
+  if (strcmp(sel, "all") == 0 || strcmp(sel, "auto") == 0) return nf * (nf - 1) / 2;
+  size_t n = 1;
+  for (const char *c = sel; *c; c++) n += *c == ',';
+  return n;
+}
+
 int hf_scene_stop_pair(const hf_scene *sc, size_t *i, size_t *j) {
   if (sc == NULL || i == NULL || j == NULL) return HF_EINVAL;
   if (sc->stop_pair[0] == SIZE_MAX) return HF_EUNDEFINED;
@@ -670,11 +680,11 @@ int hf_scene_load_file(hf_scene *sc, const char *path) {
     n += got;
     if (got == 0) break;
   }
-  int bad = ferror(f);
+  int bad = ferror(f), err = errno;
   fclose(f);
   if (bad) {
     free(text);
-    return hf__fail(&sc->err, HF_EIO, "%s: read error", path);
+    return hf__fail(&sc->err, HF_EIO, "%s: cannot read: %s", path, strerror(err));
   }
   text[n] = '\0';
   if (memchr(text, '\0', n) != NULL) {
@@ -769,6 +779,14 @@ static int check_window(hf_scene *sc, const char *stretching, double delta, doub
                   "finite-extension window delta = %g%s must be in (0, l0]; with delta = 0 it is "
                   "l0 - 2 radius, so l0 must exceed the bead diameter",
                   delta, who);
+}
+
+void hf__scene_fiber_bonds(const hf_scene *sc, size_t k, int *fene, double *l0, double *delta) {
+  hf__scene_params q = sc->p;
+  if (k < sc->nfib) fiber_params(sc, &sc->fib[k], &q);
+  *fene = strcmp(q.stretching, "fene") == 0;
+  *l0 = q.l0;
+  *delta = window_of(&q, q.l0, q.radius);
 }
 
 /* The potentials of fiber fi from its own material (keys it does not give: the
