@@ -2,9 +2,12 @@
 hf_add_unit_test(galerkin test_galerkin.c LABELS multipole)
 
 # Benchmark (not a test): galerkin_bench [L] [n] [reps]
-add_executable(galerkin_bench ${PROJECT_SOURCE_DIR}/lib/multipole/galerkin_bench.c)
+add_executable(galerkin_bench ${CMAKE_CURRENT_SOURCE_DIR}/galerkin_bench.c)
 set_target_properties(galerkin_bench PROPERTIES C_EXTENSIONS OFF)
 target_compile_features(galerkin_bench PRIVATE c_std_11)
 target_compile_definitions(galerkin_bench PRIVATE _POSIX_C_SOURCE=200809L)
 target_include_directories(galerkin_bench PRIVATE ${PROJECT_SOURCE_DIR}/lib)
 target_link_libraries(galerkin_bench PRIVATE ${HF_TEST_LIB} hf_build_flags m)
+
+# Matrix-free engine and cell lists against the dense path (lib/multipole/galerkin_matfree.c, cells.c).
+hf_add_unit_test(matfree test_matfree.c LABELS multipole)

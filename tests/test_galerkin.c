@@ -42,7 +42,7 @@ void *realloc(void *p, size_t n) {
 }
 void free(void *p) { __libc_free(p); }
 #endif
-#include "internal/multipole.h"
+#include "internal/galerkin.h"
 
 #define PI 3.14159265358979323846
 

@@ -19,7 +19,7 @@
 
 #include "internal/jeffrey_onishi.h"
 #include "internal/mobility_impl.h"
-#include "internal/multipole.h"
+#include "internal/galerkin.h"
 
 #define TAPER_WIDTH 0.5
 #define S_SCAN_MAX 20.0

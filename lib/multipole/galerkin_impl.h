@@ -3,7 +3,7 @@
 #define HF_MULTIPOLE_GALERKIN_IMPL_H
 
 #include <stddef.h>
-#include "internal/multipole.h"
+#include "internal/galerkin.h"
 
 #define HF__MP_NCACHE 8
 #define HF__MP_NSET 1 /* coaxial blocks kept, keyed by exact distance */

@@ -4,7 +4,7 @@
  * coefficients, and the pair frame. Formulas: multipole.md sections 2 and 4. */
 #include <math.h>
 #include <string.h>
-#include "internal/multipole.h"
+#include "internal/galerkin.h"
 
 #define PI_ 3.14159265358979323846
 

@@ -6,7 +6,7 @@
 #include <stdlib.h>
 #include <time.h>
 #include <lapacke.h>
-#include "internal/multipole.h"
+#include "internal/galerkin.h"
 
 static double now(void) {
   struct timespec t;

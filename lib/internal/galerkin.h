@@ -8,8 +8,8 @@
  * Galerkin projection with identical trial and test spaces gives a real
  * symmetric positive definite matrix G; the grand mobility is the Schur
  * complement of G onto the 6 force/torque-carrying directions per sphere. */
-#ifndef HF_INTERNAL_MULTIPOLE_H
-#define HF_INTERNAL_MULTIPOLE_H
+#ifndef HF_INTERNAL_GALERKIN_H
+#define HF_INTERNAL_GALERKIN_H
 
 #include <stddef.h>
 #include "hydrofiber/common.h"

@@ -1,0 +1,69 @@
+/* Matrix-free Galerkin multipole mobility (order L) with an optional
+ * lubrication correction, for clouds too large for the dense path
+ * (docs/matrix-free.md). Internal API, never exported. Units a = 1, mu = 1.
+ *
+ * Same model and answers as the dense path (internal/galerkin.h plus the
+ * superposition of lib/mobility/multipole.c), but the Galerkin matrix G is
+ * applied pair by pair through the rotated coaxial blocks (D^T K D, the
+ * machinery of galerkin_coax.c), never assembled:
+ *  - no lubrication pairs: preconditioned CG on the SPD block G_hh;
+ *  - with lubrication pairs (12x12 friction corrections Delta, computed by the
+ *    caller): one preconditioned MINRES loop on the symmetric saddle system
+ *      [ G^     -P^T ] [x]   [ 0 ]      G^ = T G T (g rows scaled to physical
+ *      [ -P     -Delta] [V] = [ -F ]     force/torque), P = g components,
+ *    whose solution V is the corrected velocity (M_L^-1 + Delta) V = (F, 0)
+ *    without forming M_L or nesting a solve.
+ * Preconditioner: dense Cholesky blocks on clusters of near beads (fibers).
+ * Lifecycle: create (per order), prepare (per configuration: pair data,
+ * clusters, factors), apply (per force vector; warm-started), destroy.
+ * A handle must not be used by two threads at once; there is no global state. */
+#ifndef HF_INTERNAL_MATFREE_H
+#define HF_INTERNAL_MATFREE_H
+
+#include <stddef.h>
+
+typedef struct hf__mf hf__mf;
+
+/* Defaults: relative residual of the Krylov solve, and the memory allowed for
+ * stored per-pair data (above it the pair data are recomputed every product). */
+#define HF__MF_TOL 1e-10
+#define HF__MF_MEMORY ((size_t)768 << 20)
+/* Beads closer than this (radii) are put in one preconditioner cluster, at
+ * most HF__MF_CLUSTER beads a cluster. */
+#define HF__MF_CLUSTER_DIST 2.5
+#define HF__MF_CLUSTER 8
+
+int hf__mf_create(hf__mf **out, int L);
+void hf__mf_destroy(hf__mf *mf);
+/* Detail of the last failure; never NULL. */
+const char *hf__mf_message(const hf__mf *mf);
+/* Relative residual tolerance of the solve, in (0, 1). */
+int hf__mf_set_tolerance(hf__mf *mf, double tol);
+/* Cap in bytes for stored pair data (0: always recompute). */
+void hf__mf_set_memory(hf__mf *mf, size_t bytes);
+
+/* Set the configuration: n centres x[3n] (radius 1, no two closer than 2:
+ * HF_EDOMAIN otherwise) and the lubrication corrections: npairs pairs
+ * (pi[k] < pj[k]) with 12x12 row-major blocks delta[144 k] (rows and columns
+ * (U_i, Omega_i, U_j, Omega_j) x (F_i, T_i, F_j, T_j) in friction form).
+ * npairs = 0: no correction. Copies what it needs. */
+int hf__mf_prepare(hf__mf *mf, size_t n, const double *x, size_t npairs, const size_t *pi, const size_t *pj,
+                   const double *delta);
+/* Torque-free velocities u[3n] under forces f[3n] for the prepared configuration.
+ * Starts from the previous solution when the configuration size is unchanged. */
+int hf__mf_apply(hf__mf *mf, const double *f, double *u);
+/* Drop the warm start (the next apply starts from zero). */
+void hf__mf_reset(hf__mf *mf);
+
+/* Statistics of the last apply / prepare. */
+int hf__mf_iterations(const hf__mf *mf);
+double hf__mf_residual(const hf__mf *mf);
+size_t hf__mf_bytes(const hf__mf *mf);     /* heap held by the handle */
+int hf__mf_stored(const hf__mf *mf);       /* 1 if pair data are stored */
+size_t hf__mf_clusters(const hf__mf *mf);  /* number of preconditioner clusters */
+
+/* Building block (tests): t = G c for the prepared configuration, c and t of
+ * length n N_L in the unknown order of hf__mp_idx per bead. */
+int hf__mf_galerkin_apply(hf__mf *mf, const double *c, double *t);
+
+#endif

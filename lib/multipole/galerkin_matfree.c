@@ -1,0 +1,841 @@
+/* Matrix-free Galerkin multipole mobility (internal/matfree.h, docs/matrix-free.md).
+ *
+ * Pair interaction G_ij c_j = D^T K(r) D c_j with the real Wigner matrices D of
+ * the pair frame and the coaxial sector blocks K_m of galerkin_coax.c; both
+ * directions of a pair share one D and one K (G_ji = G_ij^T). In the pair frame
+ * the coaxial operator acts, per order q >= 1, as K_q on the even set
+ * {Y^c, Psi^c, Phi^s} and identically on the odd set {Y^s, Psi^s, -Phi^c}
+ * (galerkin_coax.c); the index maps of these sets are tabulated at creation. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <lapacke.h>
+
+#include "galerkin_impl.h"
+#include "internal/cells.h"
+#include "internal/matfree.h"
+
+/* g scalings of the Galerkin unknowns (galerkin.c): g_F = DF F, g_T = DT T */
+static const double DF_ = 0.28209479177387814347;
+static const double DT_ = -0.34549414947133547927;
+
+typedef struct sector {
+  int dm;                    /* kdim[q] */
+  int ei[3 * HF__MP_LMAX];   /* local unknown of even-set entry k */
+  int oi[3 * HF__MP_LMAX];   /* local unknown of odd-set entry k */
+  double os[3 * HF__MP_LMAX];/* sign of the odd-set entry */
+} sector;
+
+struct hf__mf {
+  hf__mp *mp;
+  int L;
+  size_t NL, H, wsize, ksize, psize; /* unknowns, h unknowns, per-pair D, K, D+K */
+  size_t doff[HF__MP_LMAX + 2];      /* Wigner offsets per degree */
+  sector sec[HF__MP_LMAX + 1];
+  int gidx[6];                       /* local unknowns of Fx Fy Fz Tx Ty Tz */
+  unsigned char *ish;                /* NL: 1 for h unknowns */
+  double tol;
+  size_t mem_cap;
+  char msg[256];
+  /* configuration */
+  size_t n, cap_n;
+  double *x;
+  int stored;
+  double *pd;                        /* psize per pair (i < j, lexicographic) when stored */
+  size_t pd_cap;
+  double pbuf[2 * 16 * 33 * 33];     /* one pair's data when recomputed (>= psize) */
+  double *work;                      /* 4 NL pair workspace */
+  double *blk;                       /* NL x NL pair block */
+  /* lubrication */
+  size_t nlub, lub_cap;
+  size_t *li, *lj;
+  double *ld;
+  /* clusters: beads cl_bead[cl_start[c] .. cl_start[c+1]) */
+  size_t ncl;
+  size_t *cl_start, *cl_bead, *bead_cl;
+  double *fac;                       /* Cholesky factors, concatenated */
+  size_t *foff, *zoff;               /* per cluster offsets into fac (G-part, Schur part) */
+  size_t fac_cap;
+  hf__pairs near;
+  /* Krylov work and warm start */
+  double *kv;
+  size_t kv_cap;
+  double *x0;
+  size_t x0_n;
+  int x0_mode;
+  int iters;
+  double resid;
+};
+
+static int fail(hf__mf *mf, int st, const char *what) {
+  snprintf(mf->msg, sizeof mf->msg, "%s", what);
+  return st;
+}
+
+const char *hf__mf_message(const hf__mf *mf) { return mf ? mf->msg : "no matrix-free handle"; }
+int hf__mf_iterations(const hf__mf *mf) { return mf->iters; }
+double hf__mf_residual(const hf__mf *mf) { return mf->resid; }
+int hf__mf_stored(const hf__mf *mf) { return mf->stored; }
+size_t hf__mf_clusters(const hf__mf *mf) { return mf->ncl; }
+void hf__mf_reset(hf__mf *mf) { mf->x0_n = 0; }
+void hf__mf_set_memory(hf__mf *mf, size_t bytes) { mf->mem_cap = bytes; }
+
+int hf__mf_set_tolerance(hf__mf *mf, double tol) {
+  if (!(tol > 0.0 && tol < 1.0)) return fail(mf, HF_EINVAL, "solver tolerance must be in (0, 1)");
+  mf->tol = tol;
+  return HF_OK;
+}
+
+size_t hf__mf_bytes(const hf__mf *mf) {
+  return sizeof *mf + sizeof(double) * (3 * mf->cap_n + mf->pd_cap + 4 * mf->NL + 144 * mf->lub_cap +
+                                        mf->fac_cap + mf->kv_cap + mf->kv_cap / 8) +
+         sizeof(size_t) * (2 * mf->lub_cap + 5 * mf->cap_n + 3) + mf->near.cap * (2 * sizeof(size_t) + sizeof(double));
+}
+
+void hf__mf_destroy(hf__mf *mf) {
+  if (!mf) return;
+  hf__mp_destroy(mf->mp);
+  free(mf->ish);
+  free(mf->x);
+  free(mf->pd);
+  free(mf->work);
+  free(mf->blk);
+  free(mf->li);
+  free(mf->lj);
+  free(mf->ld);
+  free(mf->cl_start);
+  free(mf->cl_bead);
+  free(mf->bead_cl);
+  free(mf->fac);
+  free(mf->foff);
+  free(mf->zoff);
+  hf__pairs_free(&mf->near);
+  free(mf->kv);
+  free(mf->x0);
+  free(mf);
+}
+
+int hf__mf_create(hf__mf **out, int L) {
+  if (!out) return HF_EINVAL;
+  *out = NULL;
+  hf__mf *mf = calloc(1, sizeof *mf);
+  if (!mf) return HF_ENOMEM;
+  int st = hf__mp_create(&mf->mp, L);
+  if (st) {
+    free(mf);
+    return st;
+  }
+  hf__mp *mp = mf->mp;
+  mf->L = L;
+  mf->NL = mp->NL;
+  mf->H = mp->NL - 6;
+  mf->wsize = hf__mp_wigner_size(L);
+  mf->ksize = mp->koff[L + 1];
+  mf->psize = mf->wsize + mf->ksize;
+  mf->tol = HF__MF_TOL;
+  mf->mem_cap = HF__MF_MEMORY;
+  mf->doff[1] = 0;
+  for (int n = 1; n <= L; ++n) mf->doff[n + 1] = mf->doff[n] + (size_t)(2 * n + 1) * (2 * n + 1);
+  mf->ish = malloc(mf->NL);
+  mf->work = malloc(sizeof(double) * 4 * mf->NL);
+  mf->blk = malloc(sizeof(double) * mf->NL * mf->NL);
+  if (!mf->ish || !mf->work || !mf->blk || mf->psize > sizeof mf->pbuf / sizeof(double)) {
+    hf__mf_destroy(mf);
+    return HF_ENOMEM;
+  }
+  for (size_t k = 0; k < mf->NL; ++k) mf->ish[k] = mp->kind[k] == 0;
+  for (int m = -1; m <= 1; ++m) { /* m = 1, -1, 0 are x, y, z */
+    const int c = m == 1 ? 0 : (m == -1 ? 1 : 2);
+    mf->gidx[c] = (int)hf__mp_idx(1, m, 0);
+    mf->gidx[3 + c] = (int)hf__mp_idx(1, m, 2);
+  }
+  for (int q = 0; q <= L; ++q) {
+    sector *s = &mf->sec[q];
+    const int nmin = q > 1 ? q : 1;
+    s->dm = mp->kdim[q];
+    for (int n = nmin; n <= L; ++n)
+      for (int f = 0; f < 3; ++f) {
+        const int k = (n - nmin) * 3 + f;
+        if (q == 0) {
+          s->ei[k] = (int)hf__mp_idx(n, 0, f);
+          s->oi[k] = -1;
+          s->os[k] = 0.0;
+        } else {
+          s->ei[k] = (int)hf__mp_idx(n, f < 2 ? q : -q, f);
+          s->oi[k] = (int)hf__mp_idx(n, f < 2 ? -q : q, f);
+          s->os[k] = f < 2 ? 1.0 : -1.0;
+        }
+      }
+  }
+  snprintf(mf->msg, sizeof mf->msg, "no error");
+  *out = mf;
+  return HF_OK;
+}
+
+/* ---- one pair: data and action ---- */
+
+/* Wigner matrices (wsize) then coaxial blocks (ksize) of the pair with
+ * R_i - R_j = r e. */
+static void pair_data(hf__mf *mf, double r, const double e[3], double *P) {
+  double Q[9];
+  hf__mp_frame(e, Q);
+  hf__mp_wigner(mf->mp, Q, P);
+  memcpy(P + mf->wsize, hf__mp_coax(mf->mp, r, mf->L), sizeof(double) * mf->ksize);
+}
+
+/* chat = D c (per degree n: chat[n, mu, f] = sum_m D_n[mu][m] c[n, m, f]) */
+static void rot_fwd(const hf__mf *mf, const double *D, const double *restrict c, double *restrict ch) {
+  for (int n = 1; n <= mf->L; ++n) {
+    const int w = 2 * n + 1;
+    const size_t o = hf__mp_idx(n, -n, 0);
+    const double *Dn = D + mf->doff[n];
+    for (int mu = 0; mu < w; ++mu) {
+      double a0 = 0, a1 = 0, a2 = 0;
+      const double *row = Dn + (size_t)mu * w;
+      for (int m = 0; m < w; ++m) {
+        const double d = row[m], *cm = c + o + 3 * m;
+        a0 += d * cm[0];
+        a1 += d * cm[1];
+        a2 += d * cm[2];
+      }
+      double *t = ch + o + 3 * mu;
+      t[0] = a0;
+      t[1] = a1;
+      t[2] = a2;
+    }
+  }
+}
+
+/* t += D^T th */
+static void rot_back(const hf__mf *mf, const double *D, const double *restrict th, double *restrict t) {
+  for (int n = 1; n <= mf->L; ++n) {
+    const int w = 2 * n + 1;
+    const size_t o = hf__mp_idx(n, -n, 0);
+    const double *Dn = D + mf->doff[n];
+    for (int mu = 0; mu < w; ++mu) {
+      const double *row = Dn + (size_t)mu * w, *s = th + o + 3 * mu;
+      const double s0 = s[0], s1 = s[1], s2 = s[2];
+      for (int m = 0; m < w; ++m) {
+        double *tm = t + o + 3 * m;
+        tm[0] += row[m] * s0;
+        tm[1] += row[m] * s1;
+        tm[2] += row[m] * s2;
+      }
+    }
+  }
+}
+
+/* In the pair frame: ti = Kcoax cj, tj = Kcoax^T ci (assigned, every entry). */
+static void coax_act(const hf__mf *mf, const double *K, const double *ci, const double *cj, double *ti, double *tj) {
+  for (int q = 0; q <= mf->L; ++q) {
+    const sector *s = &mf->sec[q];
+    const int dm = s->dm;
+    const double *Kq = K + mf->mp->koff[q];
+    double ei[3 * HF__MP_LMAX], ej[3 * HF__MP_LMAX], oi[3 * HF__MP_LMAX], oj[3 * HF__MP_LMAX];
+    double tei[3 * HF__MP_LMAX], tej[3 * HF__MP_LMAX], toi[3 * HF__MP_LMAX], toj[3 * HF__MP_LMAX];
+    for (int k = 0; k < dm; ++k) {
+      ei[k] = ci[s->ei[k]];
+      ej[k] = cj[s->ei[k]];
+      tej[k] = 0.0;
+      toj[k] = 0.0;
+    }
+    if (q == 0) {
+      for (int r = 0; r < dm; ++r) {
+        const double *kr = Kq + (size_t)r * dm;
+        double a = 0.0;
+        const double er = ei[r];
+        for (int c = 0; c < dm; ++c) {
+          a += kr[c] * ej[c];
+          tej[c] += kr[c] * er;
+        }
+        tei[r] = a;
+      }
+      for (int k = 0; k < dm; ++k) {
+        ti[s->ei[k]] = tei[k];
+        tj[s->ei[k]] = tej[k];
+      }
+      continue;
+    }
+    for (int k = 0; k < dm; ++k) {
+      oi[k] = s->os[k] * ci[s->oi[k]];
+      oj[k] = s->os[k] * cj[s->oi[k]];
+    }
+    for (int r = 0; r < dm; ++r) {
+      const double *kr = Kq + (size_t)r * dm;
+      double a = 0.0, b = 0.0;
+      const double er = ei[r], orr = oi[r];
+      for (int c = 0; c < dm; ++c) {
+        a += kr[c] * ej[c];
+        b += kr[c] * oj[c];
+        tej[c] += kr[c] * er;
+        toj[c] += kr[c] * orr;
+      }
+      tei[r] = a;
+      toi[r] = b;
+    }
+    for (int k = 0; k < dm; ++k) {
+      ti[s->ei[k]] = tei[k];
+      tj[s->ei[k]] = tej[k];
+      ti[s->oi[k]] = s->os[k] * toi[k];
+      tj[s->oi[k]] = s->os[k] * toj[k];
+    }
+  }
+}
+
+/* ti += G_ij cj, tj += G_ji ci = G_ij^T ci */
+static void pair_act(hf__mf *mf, const double *P, const double *ci, const double *cj, double *ti, double *tj) {
+  double *a = mf->work, *b = a + mf->NL, *c = b + mf->NL, *d = c + mf->NL;
+  rot_fwd(mf, P, ci, a);
+  rot_fwd(mf, P, cj, b);
+  coax_act(mf, P + mf->wsize, a, b, c, d);
+  rot_back(mf, P, c, ti);
+  rot_back(mf, P, d, tj);
+}
+
+static void pair_geometry(const double *x, size_t i, size_t j, double *r, double e[3]) {
+  const double d[3] = {x[3 * i] - x[3 * j], x[3 * i + 1] - x[3 * j + 1], x[3 * i + 2] - x[3 * j + 2]};
+  *r = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+  for (int k = 0; k < 3; ++k) e[k] = d[k] / *r;
+}
+
+/* t = G c (full vectors of n NL unknowns). */
+static void galerkin_apply(hf__mf *mf, const double *c, double *t) {
+  const size_t n = mf->n, NL = mf->NL;
+  for (size_t i = 0; i < n; ++i) { /* self blocks: 3x3 per (degree, order) on the families */
+    for (int l = 1; l <= mf->L; ++l) {
+      const double *S = mf->mp->self[l];
+      for (int m = -l; m <= l; ++m) {
+        const size_t o = i * NL + hf__mp_idx(l, m, 0);
+        for (int a = 0; a < 3; ++a) t[o + a] = S[3 * a] * c[o] + S[3 * a + 1] * c[o + 1] + S[3 * a + 2] * c[o + 2];
+      }
+    }
+  }
+  size_t p = 0;
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = i + 1; j < n; ++j, ++p) {
+      const double *P;
+      if (mf->stored) {
+        P = mf->pd + p * mf->psize;
+      } else {
+        double r, e[3];
+        pair_geometry(mf->x, i, j, &r, e);
+        pair_data(mf, r, e, mf->pbuf);
+        P = mf->pbuf;
+      }
+      pair_act(mf, P, c + i * NL, c + j * NL, t + i * NL, t + j * NL);
+    }
+}
+
+int hf__mf_galerkin_apply(hf__mf *mf, const double *c, double *t) {
+  if (!mf || !c || !t) return HF_EINVAL;
+  galerkin_apply(mf, c, t);
+  return HF_OK;
+}
+
+/* ---- preparation: pair data, clusters, preconditioner factors ---- */
+
+static int grow_d(double **p, size_t *cap, size_t want) {
+  if (want <= *cap) return HF_OK;
+  double *q = realloc(*p, want * sizeof *q);
+  if (!q) return HF_ENOMEM;
+  *p = q;
+  *cap = want;
+  return HF_OK;
+}
+
+static int reserve(hf__mf *mf, size_t n) {
+  if (n <= mf->cap_n) return HF_OK;
+  double *x = realloc(mf->x, 3 * n * sizeof *x);
+  if (x) mf->x = x;
+  size_t *a = realloc(mf->cl_start, (n + 1) * sizeof *a);
+  if (a) mf->cl_start = a;
+  size_t *b = realloc(mf->cl_bead, n * sizeof *b);
+  if (b) mf->cl_bead = b;
+  size_t *c = realloc(mf->bead_cl, n * sizeof *c);
+  if (c) mf->bead_cl = c;
+  size_t *d = realloc(mf->foff, (n + 1) * sizeof *d);
+  if (d) mf->foff = d;
+  size_t *e = realloc(mf->zoff, (n + 1) * sizeof *e);
+  if (e) mf->zoff = e;
+  if (!x || !a || !b || !c || !d || !e) return HF_ENOMEM;
+  mf->cap_n = n;
+  return HF_OK;
+}
+
+/* Clusters: connected components of the near pairs (r < HF__MF_CLUSTER_DIST),
+ * visited breadth first from the lowest bead and cut into chunks of at most
+ * HF__MF_CLUSTER beads (so a chain is cut into consecutive pieces). */
+static int make_clusters(hf__mf *mf) {
+  const size_t n = mf->n, np = mf->near.n;
+  size_t *deg = calloc(n + 1, sizeof *deg), *adj = malloc((2 * np + 1) * sizeof *adj), *fill = malloc((n + 1) * sizeof *fill);
+  if (!deg || !adj || !fill) {
+    free(deg);
+    free(adj);
+    free(fill);
+    return HF_ENOMEM;
+  }
+  for (size_t k = 0; k < np; ++k) {
+    deg[mf->near.i[k] + 1]++;
+    deg[mf->near.j[k] + 1]++;
+  }
+  for (size_t i = 0; i < n; ++i) deg[i + 1] += deg[i];
+  memcpy(fill, deg, (n + 1) * sizeof *fill);
+  for (size_t k = 0; k < np; ++k) {
+    adj[fill[mf->near.i[k]]++] = mf->near.j[k];
+    adj[fill[mf->near.j[k]]++] = mf->near.i[k];
+  }
+  const size_t NONE = (size_t)-1;
+  for (size_t i = 0; i < n; ++i) mf->bead_cl[i] = NONE;
+  size_t nb = 0, ncl = 0; /* cl_bead doubles as the BFS queue */
+  for (size_t s = 0; s < n; ++s) {
+    if (mf->bead_cl[s] != NONE) continue;
+    size_t head = nb, start = nb;
+    mf->cl_bead[nb++] = s;
+    mf->bead_cl[s] = 0;
+    while (head < nb) {
+      const size_t v = mf->cl_bead[head++];
+      for (size_t k = deg[v]; k < deg[v + 1]; ++k)
+        if (mf->bead_cl[adj[k]] == NONE) {
+          mf->bead_cl[adj[k]] = 0;
+          mf->cl_bead[nb++] = adj[k];
+        }
+    }
+    for (size_t b = start; b < nb; b += HF__MF_CLUSTER) mf->cl_start[ncl++] = b;
+  }
+  mf->cl_start[ncl] = n;
+  mf->ncl = ncl;
+  for (size_t c = 0; c < ncl; ++c)
+    for (size_t b = mf->cl_start[c]; b < mf->cl_start[c + 1]; ++b) mf->bead_cl[mf->cl_bead[b]] = c;
+  free(deg);
+  free(adj);
+  free(fill);
+  return HF_OK;
+}
+
+/* Dense Galerkin matrix of cluster c (k NL square, column-major = row-major:
+ * symmetric), into A. */
+static int cluster_galerkin(hf__mf *mf, size_t c, double *A) {
+  const size_t *bead = mf->cl_bead + mf->cl_start[c], k = mf->cl_start[c + 1] - mf->cl_start[c];
+  const size_t NL = mf->NL, ld = k * NL;
+  double *B = mf->blk;
+  memset(A, 0, sizeof(double) * ld * ld);
+  for (size_t a = 0; a < k; ++a) {
+    for (int l = 1; l <= mf->L; ++l)
+      for (int m = -l; m <= l; ++m)
+        for (int p = 0; p < 3; ++p)
+          for (int q = 0; q < 3; ++q)
+            A[(a * NL + hf__mp_idx(l, m, p)) * ld + a * NL + hf__mp_idx(l, m, q)] = mf->mp->self[l][3 * p + q];
+    for (size_t b = a + 1; b < k; ++b) {
+      double r, e[3];
+      pair_geometry(mf->x, bead[a], bead[b], &r, e);
+      int st = hf__mp_pair_block(mf->mp, r, e, B);
+      if (st) return st;
+      for (size_t p = 0; p < NL; ++p)
+        for (size_t q = 0; q < NL; ++q) A[(a * NL + p) * ld + b * NL + q] = A[(b * NL + q) * ld + a * NL + p] = B[p * NL + q];
+    }
+  }
+  return HF_OK;
+}
+
+/* Schur-block preconditioner of cluster c: the cluster's own multipole
+ * resistance Z_cl = (M_L of the cluster alone)^-1 plus its internal
+ * lubrication corrections, 6k square. */
+static int cluster_schur(hf__mf *mf, size_t c, double *Z, double *Mtmp, double *xc) {
+  const size_t *bead = mf->cl_bead + mf->cl_start[c], k = mf->cl_start[c + 1] - mf->cl_start[c], N6 = 6 * k;
+  for (size_t a = 0; a < k; ++a) memcpy(xc + 3 * a, mf->x + 3 * bead[a], 3 * sizeof(double));
+  int st = hf__mp_grand(mf->mp, k, xc, Mtmp);
+  if (st) return st;
+  if (LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'L', (lapack_int)N6, Mtmp, (lapack_int)N6) != 0) return HF_ENUMERIC;
+  if (LAPACKE_dpotri_work(LAPACK_COL_MAJOR, 'L', (lapack_int)N6, Mtmp, (lapack_int)N6) != 0) return HF_ENUMERIC;
+  for (size_t r = 0; r < N6; ++r)
+    for (size_t q = 0; q <= r; ++q) Z[r + q * N6] = Z[q + r * N6] = Mtmp[r + q * N6];
+  /* local index of a bead in this cluster */
+  for (size_t q = 0; q < mf->nlub; ++q) {
+    const size_t i = mf->li[q], j = mf->lj[q];
+    if (mf->bead_cl[i] != c || mf->bead_cl[j] != c) continue;
+    size_t ai = 0, aj = 0;
+    for (size_t a = 0; a < k; ++a) {
+      if (bead[a] == i) ai = a;
+      if (bead[a] == j) aj = a;
+    }
+    const size_t loc[2] = {6 * ai, 6 * aj};
+    const double *D = mf->ld + 144 * q;
+    for (int r = 0; r < 12; ++r)
+      for (int s = 0; s < 12; ++s) Z[(loc[r / 6] + r % 6) + (loc[s / 6] + s % 6) * N6] += D[12 * r + s];
+  }
+  return HF_OK;
+}
+
+static int factor_clusters(hf__mf *mf) {
+  const size_t NL = mf->NL, H = mf->H;
+  const int lub = mf->nlub > 0;
+  size_t total = 0, kmax = 0;
+  for (size_t c = 0; c < mf->ncl; ++c) {
+    const size_t k = mf->cl_start[c + 1] - mf->cl_start[c];
+    kmax = k > kmax ? k : kmax;
+    mf->foff[c] = total;
+    total += lub ? k * NL * k * NL : k * H * k * H;
+    mf->zoff[c] = total;
+    if (lub) total += 36 * k * k;
+  }
+  mf->foff[mf->ncl] = total;
+  /* scratch after the factors: one cluster's full G, a 6k square and positions */
+  const size_t scratch = kmax * NL * kmax * NL + 36 * kmax * kmax + 3 * kmax;
+  if (grow_d(&mf->fac, &mf->fac_cap, total + scratch)) return fail(mf, HF_ENOMEM, "out of memory for the preconditioner");
+  double *A = mf->fac + total, *Mt = A + kmax * NL * kmax * NL, *xc = Mt + 36 * kmax * kmax;
+  for (size_t c = 0; c < mf->ncl; ++c) {
+    const size_t k = mf->cl_start[c + 1] - mf->cl_start[c], ld = k * NL;
+    int st = cluster_galerkin(mf, c, A);
+    if (st) return fail(mf, st, "pair block of a preconditioner cluster failed");
+    double *F = mf->fac + mf->foff[c];
+    if (lub) { /* G^ = T G T on all unknowns */
+      for (size_t a = 0; a < ld; ++a) {
+        const size_t la = a % NL;
+        const double sa = mf->ish[la] ? 1.0 : (mf->mp->kind[la] == 1 ? DF_ : DT_);
+        for (size_t b = 0; b < ld; ++b) {
+          const size_t lb = b % NL;
+          const double sb = mf->ish[lb] ? 1.0 : (mf->mp->kind[lb] == 1 ? DF_ : DT_);
+          F[a * ld + b] = sa * sb * A[a * ld + b];
+        }
+      }
+      if (LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'L', (lapack_int)ld, F, (lapack_int)ld) != 0)
+        return fail(mf, HF_ENUMERIC, "cluster Galerkin block not positive definite");
+      st = cluster_schur(mf, c, mf->fac + mf->zoff[c], Mt, xc);
+      if (st == HF_OK && LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'L', (lapack_int)(6 * k), mf->fac + mf->zoff[c],
+                                             (lapack_int)(6 * k)) != 0)
+        st = HF_ENUMERIC;
+      if (st) return fail(mf, st, "cluster resistance of the preconditioner not positive definite");
+    } else { /* h rows and columns only */
+      const size_t lh = k * H;
+      size_t r = 0;
+      for (size_t a = 0; a < ld; ++a) {
+        if (!mf->ish[a % NL]) continue;
+        size_t s = 0;
+        for (size_t b = 0; b < ld; ++b)
+          if (mf->ish[b % NL]) F[r * lh + s++] = A[a * ld + b];
+        ++r;
+      }
+      if (LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'L', (lapack_int)lh, F, (lapack_int)lh) != 0)
+        return fail(mf, HF_ENUMERIC, "cluster Galerkin block not positive definite");
+    }
+  }
+  return HF_OK;
+}
+
+int hf__mf_prepare(hf__mf *mf, size_t n, const double *x, size_t npairs, const size_t *pi, const size_t *pj,
+                   const double *delta) {
+  if (!mf) return HF_EINVAL;
+  if (n > 0 && !x) return fail(mf, HF_EINVAL, "NULL positions");
+  if (npairs > 0 && (!pi || !pj || !delta)) return fail(mf, HF_EINVAL, "NULL lubrication pairs");
+  for (size_t i = 0; i < 3 * n; ++i)
+    if (!isfinite(x[i])) {
+      snprintf(mf->msg, sizeof mf->msg, "non-finite coordinate of sphere %zu", i / 3);
+      return HF_EINVAL;
+    }
+  if (reserve(mf, n)) return fail(mf, HF_ENOMEM, "out of memory for the configuration");
+  if (n != mf->n) mf->x0_n = 0;
+  mf->n = n;
+  memcpy(mf->x, x, 3 * n * sizeof *x);
+  /* near pairs by cell list: overlap check and clusters */
+  int st = hf__cell_pairs(n, x, HF__MF_CLUSTER_DIST, &mf->near);
+  if (st) return fail(mf, st, "pair search failed");
+  for (size_t k = 0; k < mf->near.n; ++k)
+    if (!(mf->near.r[k] >= 2.0)) {
+      snprintf(mf->msg, sizeof mf->msg, "spheres %zu and %zu overlap (centre distance %.17g < 2 radii)",
+               mf->near.i[k], mf->near.j[k], mf->near.r[k]);
+      return HF_EDOMAIN;
+    }
+  /* lubrication corrections */
+  if (npairs > mf->lub_cap) {
+    size_t *a = realloc(mf->li, npairs * sizeof *a);
+    if (a) mf->li = a;
+    size_t *b = realloc(mf->lj, npairs * sizeof *b);
+    if (b) mf->lj = b;
+    double *d = realloc(mf->ld, 144 * npairs * sizeof *d);
+    if (d) mf->ld = d;
+    if (!a || !b || !d) return fail(mf, HF_ENOMEM, "out of memory for the lubrication pairs");
+    mf->lub_cap = npairs;
+  }
+  for (size_t q = 0; q < npairs; ++q)
+    if (!(pi[q] < pj[q] && pj[q] < n)) return fail(mf, HF_EINVAL, "lubrication pair indices out of range");
+  if (npairs) {
+    memcpy(mf->li, pi, npairs * sizeof *pi);
+    memcpy(mf->lj, pj, npairs * sizeof *pj);
+    memcpy(mf->ld, delta, 144 * npairs * sizeof *delta);
+  }
+  if ((mf->nlub > 0) != (npairs > 0)) mf->x0_n = 0; /* other system: no warm start */
+  mf->nlub = npairs;
+  /* per-pair data, stored when they fit in the memory cap */
+  const size_t npair = n * (n - (n > 0)) / 2;
+  mf->stored = npair > 0 && npair <= mf->mem_cap / (sizeof(double) * mf->psize);
+  if (mf->stored) {
+    if (grow_d(&mf->pd, &mf->pd_cap, npair * mf->psize)) {
+      mf->stored = 0;
+    } else {
+      size_t p = 0;
+      for (size_t i = 0; i < n; ++i)
+        for (size_t j = i + 1; j < n; ++j, ++p) {
+          double r, e[3];
+          pair_geometry(x, i, j, &r, e);
+          pair_data(mf, r, e, mf->pd + p * mf->psize);
+        }
+    }
+  }
+  if ((st = make_clusters(mf))) return fail(mf, st, "out of memory for the clusters");
+  return factor_clusters(mf);
+}
+
+/* ---- Krylov solves ---- */
+
+/* z = P^-1 r with the cluster factors; full-length vectors (n NL, then 6n in
+ * the saddle case). */
+static void precondition(hf__mf *mf, const double *r, double *z, double *buf) {
+  const size_t NL = mf->NL, H = mf->H, n = mf->n;
+  const int lub = mf->nlub > 0;
+  for (size_t c = 0; c < mf->ncl; ++c) {
+    const size_t *bead = mf->cl_bead + mf->cl_start[c], k = mf->cl_start[c + 1] - mf->cl_start[c];
+    size_t len = 0;
+    for (size_t a = 0; a < k; ++a)
+      for (size_t l = 0; l < NL; ++l)
+        if (lub || mf->ish[l]) buf[len++] = r[bead[a] * NL + l];
+    LAPACKE_dpotrs_work(LAPACK_COL_MAJOR, 'L', (lapack_int)len, 1, mf->fac + mf->foff[c], (lapack_int)len, buf,
+                        (lapack_int)len);
+    len = 0;
+    for (size_t a = 0; a < k; ++a)
+      for (size_t l = 0; l < NL; ++l)
+        if (lub || mf->ish[l]) z[bead[a] * NL + l] = buf[len++];
+        else z[bead[a] * NL + l] = 0.0;
+    if (!lub) continue;
+    for (size_t a = 0; a < k; ++a) memcpy(buf + 6 * a, r + n * NL + 6 * bead[a], 6 * sizeof *buf);
+    LAPACKE_dpotrs_work(LAPACK_COL_MAJOR, 'L', (lapack_int)(6 * k), 1, mf->fac + mf->zoff[c], (lapack_int)(6 * k),
+                        buf, (lapack_int)(6 * k));
+    for (size_t a = 0; a < k; ++a) memcpy(z + n * NL + 6 * bead[a], buf + 6 * a, 6 * sizeof *buf);
+  }
+  (void)H;
+}
+
+static double dot(size_t len, const double *a, const double *b) {
+  double s = 0.0;
+  for (size_t i = 0; i < len; ++i) s += a[i] * b[i];
+  return s;
+}
+
+/* y = A v for the solved system: CG: (G v)_h with v_g = 0; saddle:
+ * [T G T, -P^T; -P, -Delta] (x, V). */
+static void system_apply(hf__mf *mf, const double *v, double *y, double *tmp) {
+  const size_t NL = mf->NL, n = mf->n, nt = n * NL;
+  if (mf->nlub == 0) {
+    galerkin_apply(mf, v, y);
+    for (size_t i = 0; i < nt; ++i)
+      if (!mf->ish[i % NL]) y[i] = 0.0;
+    return;
+  }
+  memcpy(tmp, v, nt * sizeof *tmp);
+  for (size_t i = 0; i < n; ++i)
+    for (int a = 0; a < 6; ++a) tmp[i * NL + mf->gidx[a]] *= a < 3 ? DF_ : DT_;
+  galerkin_apply(mf, tmp, y);
+  const double *V = v + nt;
+  double *yV = y + nt;
+  for (size_t i = 0; i < n; ++i)
+    for (int a = 0; a < 6; ++a) {
+      const size_t g = i * NL + mf->gidx[a];
+      y[g] = y[g] * (a < 3 ? DF_ : DT_) - V[6 * i + a];
+      yV[6 * i + a] = -v[g];
+    }
+  for (size_t q = 0; q < mf->nlub; ++q) {
+    const size_t b[2] = {6 * mf->li[q], 6 * mf->lj[q]};
+    const double *D = mf->ld + 144 * q;
+    for (int r = 0; r < 12; ++r) {
+      double s = 0.0;
+      for (int c = 0; c < 12; ++c) s += D[12 * r + c] * V[b[c / 6] + c % 6];
+      yV[b[r / 6] + r % 6] -= s;
+    }
+  }
+}
+
+static int finite_vec(const double *v, size_t len) {
+  for (size_t i = 0; i < len; ++i)
+    if (!isfinite(v[i])) return 0;
+  return 1;
+}
+
+/* Preconditioned CG on G_hh; x holds the start and returns the solution. */
+static int solve_cg(hf__mf *mf, const double *b, double *x, double *w, int maxit) {
+  const size_t len = mf->n * mf->NL;
+  double *r = w, *z = r + len, *p = z + len, *q = p + len, *buf = q + len;
+  system_apply(mf, x, q, NULL);
+  for (size_t i = 0; i < len; ++i) r[i] = b[i] - q[i];
+  const double bn = sqrt(dot(len, b, b));
+  mf->iters = 0;
+  mf->resid = 0.0;
+  if (bn == 0.0) {
+    memset(x, 0, len * sizeof *x);
+    return HF_OK;
+  }
+  precondition(mf, r, z, buf);
+  memcpy(p, z, len * sizeof *p);
+  double rz = dot(len, r, z), rn = sqrt(dot(len, r, r));
+  while (rn > mf->tol * bn) {
+    if (mf->iters >= maxit) {
+      snprintf(mf->msg, sizeof mf->msg, "CG did not converge in %d iterations (residual %.3g)", maxit, rn / bn);
+      return HF_ENUMERIC;
+    }
+    system_apply(mf, p, q, NULL);
+    const double pq = dot(len, p, q);
+    if (!(pq > 0.0)) return fail(mf, HF_ENUMERIC, "CG breakdown (matrix not positive definite)");
+    const double al = rz / pq;
+    for (size_t i = 0; i < len; ++i) {
+      x[i] += al * p[i];
+      r[i] -= al * q[i];
+    }
+    rn = sqrt(dot(len, r, r));
+    mf->iters++;
+    precondition(mf, r, z, buf);
+    const double rz1 = dot(len, r, z), be = rz1 / rz;
+    rz = rz1;
+    for (size_t i = 0; i < len; ++i) p[i] = z[i] + be * p[i];
+  }
+  mf->resid = rn / bn;
+  return HF_OK;
+}
+
+/* Preconditioned MINRES (Paige & Saunders 1975) on the symmetric saddle
+ * system; the residual measured is the true 2-norm, recomputed at the end. */
+static int solve_minres(hf__mf *mf, const double *b, double *x, double *wk, int maxit) {
+  const size_t len = mf->n * (mf->NL + 6);
+  double *r1 = wk, *r2 = r1 + len, *y = r2 + len, *v = y + len, *w = v + len, *w1 = w + len, *w2 = w1 + len,
+         *tmp = w2 + len, *buf = tmp + len;
+  system_apply(mf, x, y, tmp);
+  for (size_t i = 0; i < len; ++i) r1[i] = b[i] - y[i];
+  const double bn = sqrt(dot(len, b, b));
+  mf->iters = 0;
+  mf->resid = 0.0;
+  if (bn == 0.0) {
+    memset(x, 0, len * sizeof *x);
+    return HF_OK;
+  }
+  precondition(mf, r1, y, buf);
+  double beta1 = dot(len, r1, y);
+  if (!(beta1 >= 0.0)) return fail(mf, HF_ENUMERIC, "MINRES: preconditioner not positive definite");
+  beta1 = sqrt(beta1);
+  memcpy(r2, r1, len * sizeof *r2);
+  memset(w, 0, len * sizeof *w);
+  memset(w2, 0, len * sizeof *w2);
+  double oldb = 0.0, beta = beta1, dbar = 0.0, epsln = 0.0, phibar = beta1, cs = -1.0, sn = 0.0;
+  /* stop on the preconditioned residual; confirm with the true residual */
+  for (int pass = 0; pass < 2; ++pass) {
+    int itn = 0; /* iterations since the (re)start */
+    while (phibar > 0.1 * mf->tol * beta1 && beta > 0.0) {
+      if (mf->iters >= maxit) {
+        snprintf(mf->msg, sizeof mf->msg, "MINRES did not converge in %d iterations", maxit);
+        return HF_ENUMERIC;
+      }
+      const double s = 1.0 / beta;
+      for (size_t i = 0; i < len; ++i) v[i] = s * y[i];
+      system_apply(mf, v, y, tmp);
+      if (itn++ >= 1)
+        for (size_t i = 0; i < len; ++i) y[i] -= (beta / oldb) * r1[i];
+      const double alfa = dot(len, v, y);
+      for (size_t i = 0; i < len; ++i) y[i] -= (alfa / beta) * r2[i];
+      double *t = r1;
+      r1 = r2;
+      r2 = t;
+      memcpy(r2, y, len * sizeof *r2);
+      precondition(mf, r2, y, buf);
+      oldb = beta;
+      beta = dot(len, r2, y);
+      if (!(beta >= 0.0)) return fail(mf, HF_ENUMERIC, "MINRES: preconditioner not positive definite");
+      beta = sqrt(beta);
+      const double oldeps = epsln, delta = cs * dbar + sn * alfa, gbar = sn * dbar - cs * alfa;
+      epsln = sn * beta;
+      dbar = -cs * beta;
+      double gamma = hypot(gbar, beta);
+      if (gamma < 1e-300) gamma = 1e-300;
+      cs = gbar / gamma;
+      sn = beta / gamma;
+      const double phi = cs * phibar;
+      phibar = sn * phibar;
+      t = w1;
+      w1 = w2;
+      w2 = w;
+      w = t;
+      for (size_t i = 0; i < len; ++i) {
+        w[i] = (v[i] - oldeps * w1[i] - delta * w2[i]) / gamma;
+        x[i] += phi * w[i];
+      }
+      mf->iters++;
+    }
+    system_apply(mf, x, tmp, y);
+    double rr = 0.0;
+    for (size_t i = 0; i < len; ++i) rr += (b[i] - tmp[i]) * (b[i] - tmp[i]);
+    mf->resid = sqrt(rr) / bn;
+    if (mf->resid <= mf->tol) return HF_OK;
+    if (pass == 1) break;
+    /* restart from the current iterate */
+    for (size_t i = 0; i < len; ++i) r1[i] = b[i] - tmp[i];
+    precondition(mf, r1, y, buf);
+    beta1 = sqrt(dot(len, r1, y));
+    memcpy(r2, r1, len * sizeof *r2);
+    memset(w, 0, len * sizeof *w);
+    memset(w2, 0, len * sizeof *w2);
+    oldb = 0.0, beta = beta1, dbar = 0.0, epsln = 0.0, phibar = beta1, cs = -1.0, sn = 0.0;
+  }
+  snprintf(mf->msg, sizeof mf->msg, "MINRES stagnated at residual %.3g (tolerance %.3g)", mf->resid, mf->tol);
+  return HF_ENUMERIC;
+}
+
+int hf__mf_apply(hf__mf *mf, const double *f, double *u) {
+  if (!mf) return HF_EINVAL;
+  const size_t n = mf->n, NL = mf->NL, nt = n * NL;
+  if (n == 0) return HF_OK;
+  if (!f || !u) return fail(mf, HF_EINVAL, "NULL argument");
+  if (!finite_vec(f, 3 * n)) return fail(mf, HF_EINVAL, "non-finite force");
+  const int lub = mf->nlub > 0;
+  const size_t len = lub ? nt + 6 * n : nt;
+  size_t kmax = 0;
+  for (size_t c = 0; c < mf->ncl; ++c)
+    if (mf->cl_start[c + 1] - mf->cl_start[c] > kmax) kmax = mf->cl_start[c + 1] - mf->cl_start[c];
+  const size_t need = 12 * len + kmax * NL + 6 * kmax;
+  if (grow_d(&mf->kv, &mf->kv_cap, need)) return fail(mf, HF_ENOMEM, "out of memory for the Krylov vectors");
+  if (!mf->x0 || mf->x0_n < len) { /* x0 sized for the larger (saddle) system */
+    double *p = realloc(mf->x0, (nt + 6 * n) * sizeof *p);
+    if (!p) return fail(mf, HF_ENOMEM, "out of memory for the warm start");
+    mf->x0 = p;
+  }
+  double *b = mf->kv, *wk = b + len, *sol = mf->x0;
+  const int warm = mf->x0_n == n && mf->x0_mode == lub;
+  if (!warm) memset(sol, 0, len * sizeof *sol);
+  mf->x0_n = 0;
+  const int maxit = 20 + (int)(len < 2000 ? len : 2000);
+  int st;
+  memset(b, 0, len * sizeof *b);
+  if (!lub) {
+    /* b_h = -(G g)_h with g_F = DF f */
+    double *g = wk;
+    memset(g, 0, nt * sizeof *g);
+    for (size_t i = 0; i < n; ++i)
+      for (int a = 0; a < 3; ++a) g[i * NL + mf->gidx[a]] = DF_ * f[3 * i + a];
+    galerkin_apply(mf, g, b);
+    for (size_t i = 0; i < nt; ++i) b[i] = mf->ish[i % NL] ? -b[i] : 0.0;
+    if ((st = solve_cg(mf, b, sol, wk, maxit))) return st;
+    /* U = DF (G (c_h + g))_F */
+    double *c = wk, *t = wk + nt;
+    memcpy(c, sol, nt * sizeof *c);
+    for (size_t i = 0; i < n; ++i)
+      for (int a = 0; a < 3; ++a) c[i * NL + mf->gidx[a]] = DF_ * f[3 * i + a];
+    galerkin_apply(mf, c, t);
+    for (size_t i = 0; i < n; ++i)
+      for (int a = 0; a < 3; ++a) u[3 * i + a] = DF_ * t[i * NL + mf->gidx[a]];
+  } else {
+    for (size_t i = 0; i < n; ++i)
+      for (int a = 0; a < 3; ++a) b[nt + 6 * i + a] = -f[3 * i + a];
+    if ((st = solve_minres(mf, b, sol, wk, maxit))) return st;
+    for (size_t i = 0; i < n; ++i)
+      for (int a = 0; a < 3; ++a) u[3 * i + a] = sol[nt + 6 * i + a];
+  }
+  if (!finite_vec(u, 3 * n)) return fail(mf, HF_ENUMERIC, "non-finite result");
+  mf->x0_n = n;
+  mf->x0_mode = lub;
+  return HF_OK;
+}

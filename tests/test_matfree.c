@@ -1,0 +1,417 @@
+/* Tests of the matrix-free multipole engine (lib/multipole/galerkin_matfree.c)
+ * and the cell lists (lib/multipole/cells.c) against the dense path:
+ * the pair action against the dense pair blocks, velocities and whole matrices
+ * against hf__mp_apply / hf__mp_translational (no lubrication), and against a
+ * dense LU of (I + M_L Delta) v = M_L (F, 0) built here from hf__mp_grand and
+ * the exact pair functions (lubrication); convergence with the tolerance, warm
+ * start, stored vs recomputed pair data, error paths. */
+#include <lapacke.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "test_util.h"
+#include "internal/cells.h"
+#include "internal/galerkin.h"
+#include "internal/jeffrey_onishi.h"
+#include "internal/matfree.h"
+
+/* A cloud of nf straight four-bead fibers (bond 2.02 radii, the paper's
+ * l0 = 1.01 d), random centres and orientations, mean bead spacing about
+ * 3 d = 6 radii, beads of different fibers at least `gap` + 2 apart. */
+static void cloud(size_t nf, double gap, uint64_t seed, double *x) {
+  uint64_t s = seed;
+  const double side = cbrt(216.0 * 4.0 * (double)nf);
+  for (size_t f = 0; f < nf; ++f) {
+    for (int tries = 0;; ++tries) {
+      assert_true(tries < 100000);
+      double c[3], e[3], n2 = 0.0;
+      for (int k = 0; k < 3; ++k) c[k] = side * t_rand(&s);
+      do {
+        n2 = 0.0;
+        for (int k = 0; k < 3; ++k) {
+          e[k] = 2.0 * t_rand(&s) - 1.0;
+          n2 += e[k] * e[k];
+        }
+      } while (n2 > 1.0 || n2 < 1e-3);
+      for (int k = 0; k < 3; ++k) e[k] /= sqrt(n2);
+      double *xf = x + 12 * f;
+      for (int b = 0; b < 4; ++b)
+        for (int k = 0; k < 3; ++k) xf[3 * b + k] = c[k] + (b - 1.5) * 2.02 * e[k];
+      int ok = 1;
+      for (size_t g = 0; g < f && ok; ++g)
+        for (int a = 0; a < 4 && ok; ++a)
+          for (int b = 0; b < 4 && ok; ++b) {
+            const double *p = xf + 3 * a, *q = x + 12 * g + 3 * b;
+            const double d = sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]));
+            ok = d >= 2.0 + gap;
+          }
+      if (ok) break;
+    }
+  }
+}
+
+static void forces(size_t n, uint64_t seed, double *f) {
+  uint64_t s = seed;
+  for (size_t i = 0; i < 3 * n; ++i) f[i] = 2.0 * t_rand(&s) - 1.0;
+  for (size_t i = 0; i < n; ++i) f[3 * i + 2] -= 1.0; /* gravity-like bias */
+}
+
+static double rel_err(size_t len, const double *a, const double *ref) {
+  double e = 0.0, r = 0.0;
+  for (size_t i = 0; i < len; ++i) {
+    e = fmax(e, fabs(a[i] - ref[i]));
+    r = fmax(r, fabs(ref[i]));
+  }
+  return e / r;
+}
+
+static hf__mf *make(int L) {
+  hf__mf *mf = NULL;
+  assert_int_equal(hf__mf_create(&mf, L), HF_OK);
+  assert_non_null(mf);
+  return mf;
+}
+
+/* ---- lubrication corrections as the dense evaluator builds them (no taper) ---- */
+typedef struct lub {
+  size_t n, i[4096], j[4096];
+  double *d;
+} lub;
+
+static void lub_pairs(hf__mp *mp, size_t n, const double *x, double smax, lub *l) {
+  l->n = 0;
+  l->d = malloc(144 * sizeof(double) * 4096);
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = i + 1; j < n; ++j) {
+      const double d[3] = {x[3 * j] - x[3 * i], x[3 * j + 1] - x[3 * i + 1], x[3 * j + 2] - x[3 * i + 2]};
+      const double s = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+      if (s >= smax) continue;
+      assert_true(l->n < 4096);
+      double ex[10], ml[10], dl[10];
+      assert_int_equal(hf__jo_resistance(s, ex), HF_OK);
+      assert_int_equal(hf__mp_pair_resistance(mp, s, ml), HF_OK);
+      for (int k = 0; k < 10; ++k) dl[k] = ex[k] - ml[k];
+      const double e[3] = {d[0] / s, d[1] / s, d[2] / s};
+      hf__pair_friction_matrix(dl, e, l->d + 144 * l->n);
+      l->i[l->n] = i;
+      l->j[l->n] = j;
+      l->n++;
+    }
+}
+
+/* Dense reference: (I + M_L Delta) v = M_L (F, 0), one LU. */
+static void dense_lub(hf__mp *mp, size_t n, const double *x, const lub *l, const double *f, double *u) {
+  const size_t N6 = 6 * n;
+  double *M = malloc(N6 * N6 * sizeof *M), *A = calloc(N6 * N6, sizeof *A), *v = calloc(N6, sizeof *v);
+  lapack_int *ip = malloc(N6 * sizeof *ip);
+  assert_int_equal(hf__mp_grand(mp, n, x, M), HF_OK);
+  for (size_t k = 0; k < N6; ++k) A[k * N6 + k] = 1.0;
+  for (size_t q = 0; q < l->n; ++q) {
+    const size_t b[2] = {6 * l->i[q], 6 * l->j[q]};
+    const double *D = l->d + 144 * q;
+    for (size_t r = 0; r < N6; ++r)
+      for (int c = 0; c < 12; ++c) {
+        double s = 0.0;
+        for (int k = 0; k < 12; ++k) s += M[r * N6 + b[k / 6] + k % 6] * D[12 * k + c];
+        A[r * N6 + b[c / 6] + c % 6] += s;
+      }
+  }
+  for (size_t r = 0; r < N6; ++r)
+    for (size_t j = 0; j < n; ++j)
+      for (int a = 0; a < 3; ++a) v[r] += M[r * N6 + 6 * j + a] * f[3 * j + a];
+  assert_int_equal(LAPACKE_dgesv(LAPACK_ROW_MAJOR, (lapack_int)N6, 1, A, (lapack_int)N6, ip, v, 1), 0);
+  for (size_t j = 0; j < n; ++j)
+    for (int a = 0; a < 3; ++a) u[3 * j + a] = v[6 * j + a];
+  free(M);
+  free(A);
+  free(v);
+  free(ip);
+}
+
+/* ---- cell lists ---- */
+static void test_cell_pairs(void **state) {
+  (void)state;
+  uint64_t s = 7;
+  const size_t n = 300;
+  double x[900];
+  for (size_t i = 0; i < 3 * n; ++i) x[i] = 40.0 * t_rand(&s);
+  x[0] = 1e4; /* one far outlier: the grid stays bounded */
+  hf__pairs p = {0};
+  for (double cut = 0.5; cut < 50; cut *= 3) {
+    assert_int_equal(hf__cell_pairs(n, x, cut, &p), HF_OK);
+    size_t k = 0;
+    for (size_t i = 0; i < n; ++i)
+      for (size_t j = i + 1; j < n; ++j) {
+        const double d = sqrt((x[3 * i] - x[3 * j]) * (x[3 * i] - x[3 * j]) + (x[3 * i + 1] - x[3 * j + 1]) * (x[3 * i + 1] - x[3 * j + 1]) +
+                              (x[3 * i + 2] - x[3 * j + 2]) * (x[3 * i + 2] - x[3 * j + 2]));
+        if (d >= cut) continue;
+        assert_true(k < p.n);
+        assert_int_equal(p.i[k], i);
+        assert_int_equal(p.j[k], j);
+        assert_true(fabs(p.r[k] - d) < 1e-12);
+        ++k;
+      }
+    assert_int_equal(k, p.n);
+  }
+  assert_int_equal(hf__cell_pairs(n, x, 0.0, &p), HF_EINVAL);
+  x[4] = NAN;
+  assert_int_equal(hf__cell_pairs(n, x, 1.0, &p), HF_EINVAL);
+  hf__pairs_free(&p);
+}
+
+/* ---- the pair action equals the dense pair blocks ---- */
+static void test_pair_action(void **state) {
+  (void)state;
+  for (int L = 1; L <= 5; ++L) {
+    hf__mf *mf = make(L);
+    hf__mp *mp = NULL;
+    assert_int_equal(hf__mp_create(&mp, L), HF_OK);
+    const size_t NL = hf__mp_nunk(L);
+    const double x[6] = {0.3, -0.2, 0.1, 0.3 - 1.1, -0.2 + 1.7, 0.1 - 0.9}; /* r = 2.31 */
+    assert_int_equal(hf__mf_prepare(mf, 2, x, 0, NULL, NULL, NULL), HF_OK);
+    double *c = calloc(2 * NL, sizeof *c), *t = malloc(2 * NL * sizeof *t), *G = malloc(NL * NL * sizeof *G);
+    const double d[3] = {x[0] - x[3], x[1] - x[4], x[2] - x[5]}, r = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    const double e[3] = {d[0] / r, d[1] / r, d[2] / r};
+    assert_int_equal(hf__mp_pair_block(mp, r, e, G), HF_OK); /* tests on 0, sources on 1 */
+    double worst = 0.0, scale = 0.0;
+    for (size_t q = 0; q < NL; ++q) {
+      memset(c, 0, 2 * NL * sizeof *c);
+      c[NL + q] = 1.0; /* unit density on sphere 1 */
+      assert_int_equal(hf__mf_galerkin_apply(mf, c, t), HF_OK);
+      for (size_t p = 0; p < NL; ++p) {
+        worst = fmax(worst, fabs(t[p] - G[p * NL + q]));
+        scale = fmax(scale, fabs(G[p * NL + q]));
+      }
+      memset(c, 0, 2 * NL * sizeof *c);
+      c[q] = 1.0; /* unit density on sphere 0: G_10 = G_01^T */
+      assert_int_equal(hf__mf_galerkin_apply(mf, c, t), HF_OK);
+      for (size_t p = 0; p < NL; ++p) worst = fmax(worst, fabs(t[NL + p] - G[q * NL + p]));
+    }
+    assert_true(scale > 1e-3);
+    assert_true(worst < 1e-14 * fmax(1.0, scale));
+    free(c);
+    free(t);
+    free(G);
+    hf__mp_destroy(mp);
+    hf__mf_destroy(mf);
+  }
+}
+
+/* ---- velocities equal the dense path, no lubrication, M = 8..64, L = 1..4 ---- */
+static void test_velocities_plain(void **state) {
+  (void)state;
+  const size_t nfs[] = {2, 4, 8, 16};
+  for (int L = 1; L <= 4; ++L)
+    for (size_t a = 0; a < 4; ++a) {
+      if (L == 4 && a == 3) continue; /* keep the dense reference cheap */
+      const size_t n = 4 * nfs[a];
+      double *x = malloc(3 * n * sizeof *x), *f = malloc(3 * n * sizeof *f), *u = malloc(3 * n * sizeof *u),
+             *ref = malloc(3 * n * sizeof *ref);
+      cloud(nfs[a], 0.2, 11 + a + 10 * (uint64_t)L, x);
+      forces(n, 5 + a, f);
+      hf__mp *mp = NULL;
+      assert_int_equal(hf__mp_create(&mp, L), HF_OK);
+      assert_int_equal(hf__mp_apply(mp, n, x, f, ref), HF_OK);
+      hf__mf *mf = make(L);
+      assert_int_equal(hf__mf_prepare(mf, n, x, 0, NULL, NULL, NULL), HF_OK);
+      assert_int_equal(hf__mf_apply(mf, f, u), HF_OK);
+      const double err = rel_err(3 * n, u, ref);
+      if (!(err < 1e-8)) print_error("L = %d, M = %zu: relative error %.3g\n", L, n, err);
+      assert_true(err < 1e-8);
+      assert_true(hf__mf_iterations(mf) > 0 && hf__mf_iterations(mf) < 60);
+      assert_true(hf__mf_clusters(mf) >= n / HF__MF_CLUSTER && hf__mf_clusters(mf) <= n);
+      free(x);
+      free(f);
+      free(u);
+      free(ref);
+      hf__mp_destroy(mp);
+      hf__mf_destroy(mf);
+    }
+}
+
+/* ---- the whole 3M x 3M matrix via unit forces, with and without lubrication ---- */
+static void test_whole_matrix(void **state) {
+  (void)state;
+  const size_t n = 8, N3 = 24;
+  double x[24], f[24], u[24], Mref[576], uref[24];
+  cloud(2, 0.3, 99, x);
+  for (int L = 1; L <= 3; ++L) {
+    hf__mp *mp = NULL;
+    assert_int_equal(hf__mp_create(&mp, L), HF_OK);
+    assert_int_equal(hf__mp_translational(mp, n, x, Mref), HF_OK);
+    hf__mf *mf = make(L);
+    assert_int_equal(hf__mf_prepare(mf, n, x, 0, NULL, NULL, NULL), HF_OK);
+    double worst = 0.0, scale = 0.0;
+    for (size_t c = 0; c < N3; ++c) {
+      memset(f, 0, sizeof f);
+      f[c] = 1.0;
+      assert_int_equal(hf__mf_apply(mf, f, u), HF_OK);
+      for (size_t r = 0; r < N3; ++r) {
+        worst = fmax(worst, fabs(u[r] - Mref[r * N3 + c]));
+        scale = fmax(scale, fabs(Mref[r * N3 + c]));
+      }
+    }
+    assert_true(worst < 1e-8 * scale);
+    /* with lubrication (pairs below 4 radii: the fiber bonds and more) */
+    lub l;
+    lub_pairs(mp, n, x, 4.0, &l);
+    assert_true(l.n >= 6);
+    assert_int_equal(hf__mf_prepare(mf, n, x, l.n, l.i, l.j, l.d), HF_OK);
+    worst = scale = 0.0;
+    for (size_t c = 0; c < N3; ++c) {
+      memset(f, 0, sizeof f);
+      f[c] = 1.0;
+      assert_int_equal(hf__mf_apply(mf, f, u), HF_OK);
+      dense_lub(mp, n, x, &l, f, uref);
+      for (size_t r = 0; r < N3; ++r) {
+        worst = fmax(worst, fabs(u[r] - uref[r]));
+        scale = fmax(scale, fabs(uref[r]));
+      }
+    }
+    if (!(worst < 1e-8 * scale)) print_error("L = %d lubrication matrix: %.3g of %.3g\n", L, worst, scale);
+    assert_true(worst < 1e-8 * scale);
+    free(l.d);
+    hf__mp_destroy(mp);
+    hf__mf_destroy(mf);
+  }
+}
+
+/* ---- lubrication on, clouds M = 8..64, L = 1..4, including a near-contact pair ---- */
+static void test_velocities_lubrication(void **state) {
+  (void)state;
+  const size_t nfs[] = {2, 4, 8, 16};
+  for (int L = 1; L <= 4; ++L)
+    for (size_t a = 0; a < 4; ++a) {
+      if (L == 4 && a == 3) continue;
+      const size_t n = 4 * nfs[a];
+      double *x = malloc(3 * n * sizeof *x), *f = malloc(3 * n * sizeof *f), *u = malloc(3 * n * sizeof *u),
+             *ref = malloc(3 * n * sizeof *ref);
+      cloud(nfs[a], 0.2, 31 + a + 10 * (uint64_t)L, x);
+      if (a == 1) { /* move fiber 1's first bead to a gap of 1e-6 from fiber 0's last bead along their line */
+        const double *p = x + 9, *q = x + 12;
+        double d[3] = {q[0] - p[0], q[1] - p[1], q[2] - p[2]}, r = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        for (int k = 0; k < 3; ++k) d[k] *= (2.0 + 1e-6) / r;
+        const double shift[3] = {p[0] + d[0] - q[0], p[1] + d[1] - q[1], p[2] + d[2] - q[2]};
+        for (int b = 4; b < 8; ++b)
+          for (int k = 0; k < 3; ++k) x[3 * b + k] += shift[k];
+        int ok = 1; /* the shifted fiber must not overlap others */
+        for (int b = 4; b < 8; ++b)
+          for (size_t c = 0; c < n; ++c) {
+            if (c >= 4 && c < 8) continue;
+            const double *s = x + 3 * b, *t = x + 3 * c;
+            const double dd = sqrt((s[0] - t[0]) * (s[0] - t[0]) + (s[1] - t[1]) * (s[1] - t[1]) + (s[2] - t[2]) * (s[2] - t[2]));
+            if (dd < 2.0 && !(b == 4 && c == 3)) ok = 0;
+          }
+        assert_true(ok);
+      }
+      forces(n, 9 + a, f);
+      hf__mp *mp = NULL;
+      assert_int_equal(hf__mp_create(&mp, L), HF_OK);
+      lub l;
+      lub_pairs(mp, n, x, L == 1 ? 8.0 : 6.0, &l);
+      dense_lub(mp, n, x, &l, f, ref);
+      hf__mf *mf = make(L);
+      assert_int_equal(hf__mf_prepare(mf, n, x, l.n, l.i, l.j, l.d), HF_OK);
+      assert_int_equal(hf__mf_apply(mf, f, u), HF_OK);
+      const double err = rel_err(3 * n, u, ref);
+      if (!(err < 1e-7)) print_error("L = %d, M = %zu lubrication: relative error %.3g (%d it)\n", L, n, err, hf__mf_iterations(mf));
+      assert_true(err < 1e-7);
+      assert_true(hf__mf_iterations(mf) > 0);
+      free(l.d);
+      free(x);
+      free(f);
+      free(u);
+      free(ref);
+      hf__mp_destroy(mp);
+      hf__mf_destroy(mf);
+    }
+}
+
+/* ---- the error follows the solver tolerance; warm start; stored = recomputed ---- */
+static void test_tolerance_warm_storage(void **state) {
+  (void)state;
+  const size_t n = 32;
+  double x[96], f[96], u[96], ref[96], v[96];
+  cloud(8, 0.2, 77, x);
+  forces(n, 3, f);
+  hf__mp *mp = NULL;
+  assert_int_equal(hf__mp_create(&mp, 3), HF_OK);
+  lub l;
+  lub_pairs(mp, n, x, 6.0, &l);
+  for (int lubr = 0; lubr <= 1; ++lubr) {
+    if (lubr) dense_lub(mp, n, x, &l, f, ref);
+    else assert_int_equal(hf__mp_apply(mp, n, x, f, ref), HF_OK);
+    hf__mf *mf = make(3);
+    double prev = 1.0;
+    int prev_it = 0;
+    for (double tol = 1e-3; tol > 1e-12; tol *= 1e-3) {
+      assert_int_equal(hf__mf_set_tolerance(mf, tol), HF_OK);
+      assert_int_equal(hf__mf_prepare(mf, n, x, lubr ? l.n : 0, l.i, l.j, l.d), HF_OK);
+      hf__mf_reset(mf);
+      assert_int_equal(hf__mf_apply(mf, f, u), HF_OK);
+      const double err = rel_err(3 * n, u, ref);
+      assert_true(err < 100 * tol);
+      assert_true(err < prev || err < 1e-13);
+      assert_true(hf__mf_iterations(mf) > prev_it);
+      prev = err;
+      prev_it = hf__mf_iterations(mf);
+    }
+    /* warm start: the same forces again need (almost) no iteration */
+    assert_int_equal(hf__mf_set_tolerance(mf, 1e-9), HF_OK);
+    assert_int_equal(hf__mf_apply(mf, f, v), HF_OK);
+    assert_true(hf__mf_iterations(mf) <= 2);
+    assert_true(rel_err(3 * n, v, u) < 1e-10);
+    /* pair data recomputed every product instead of stored: same numbers */
+    assert_true(hf__mf_stored(mf));
+    hf__mf_reset(mf);
+    assert_int_equal(hf__mf_apply(mf, f, u), HF_OK);
+    hf__mf_set_memory(mf, 0);
+    assert_int_equal(hf__mf_prepare(mf, n, x, lubr ? l.n : 0, l.i, l.j, l.d), HF_OK);
+    assert_false(hf__mf_stored(mf));
+    hf__mf_reset(mf);
+    assert_int_equal(hf__mf_apply(mf, f, v), HF_OK);
+    assert_true(rel_err(3 * n, v, u) < 1e-13);
+    hf__mf_destroy(mf);
+  }
+  free(l.d);
+  hf__mp_destroy(mp);
+}
+
+static void test_errors(void **state) {
+  (void)state;
+  hf__mf *mf = make(2);
+  double x[9] = {0, 0, 0, 1.999, 0, 0, 10, 0, 0}, f[9] = {0}, u[9];
+  assert_int_equal(hf__mf_prepare(mf, 3, x, 0, NULL, NULL, NULL), HF_EDOMAIN);
+  assert_non_null(strstr(hf__mf_message(mf), "overlap"));
+  x[3] = 2.0; /* touching is inside the method */
+  assert_int_equal(hf__mf_prepare(mf, 3, x, 0, NULL, NULL, NULL), HF_OK);
+  assert_int_equal(hf__mf_apply(mf, f, u), HF_OK); /* zero forces: zero velocities */
+  for (int i = 0; i < 9; ++i) assert_true(u[i] == 0.0);
+  f[2] = NAN;
+  assert_int_equal(hf__mf_apply(mf, f, u), HF_EINVAL);
+  x[4] = INFINITY;
+  assert_int_equal(hf__mf_prepare(mf, 3, x, 0, NULL, NULL, NULL), HF_EINVAL);
+  x[4] = 0.0;
+  const size_t bi = 2, bj = 1;
+  double d[144] = {0};
+  assert_int_equal(hf__mf_prepare(mf, 3, x, 1, &bi, &bj, d), HF_EINVAL);
+  assert_int_equal(hf__mf_set_tolerance(mf, 0.0), HF_EINVAL);
+  assert_int_equal(hf__mf_set_tolerance(mf, 1.5), HF_EINVAL);
+  hf__mf *bad = NULL;
+  assert_int_equal(hf__mf_create(&bad, 0), HF_EINVAL);
+  assert_null(bad);
+  hf__mf_destroy(mf);
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+    cmocka_unit_test(test_cell_pairs),
+    cmocka_unit_test(test_pair_action),
+    cmocka_unit_test(test_velocities_plain),
+    cmocka_unit_test(test_whole_matrix),
+    cmocka_unit_test(test_velocities_lubrication),
+    cmocka_unit_test(test_tolerance_warm_storage),
+    cmocka_unit_test(test_errors),
+  };
+  return cmocka_run_group_tests(tests, NULL, NULL);
+}
