@@ -312,7 +312,9 @@ static void test_velocities_lubrication(void **state) {
       dense_lub(mp, n, x, &l, f, ref);
       hf__mf *mf = make(L);
       assert_int_equal(hf__mf_prepare(mf, n, x, l.n, l.i, l.j, l.d), HF_OK);
-      assert_int_equal(hf__mf_apply(mf, f, u), HF_OK);
+      const int st = hf__mf_apply(mf, f, u);
+      if (st) print_error("L = %d, M = %zu: %s\n", L, n, hf__mf_message(mf));
+      assert_int_equal(st, HF_OK);
       const double err = rel_err(3 * n, u, ref);
       if (!(err < 1e-7)) print_error("L = %d, M = %zu lubrication: relative error %.3g (%d it)\n", L, n, err, hf__mf_iterations(mf));
       assert_true(err < 1e-7);
