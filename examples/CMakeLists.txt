@@ -7,6 +7,14 @@ foreach(ex paper_scenes single_fiber)
   target_link_libraries(example_${ex} PRIVATE hydrofiber::hydrofiber hf_build_flags m)
 endforeach()
 
+# Benchmark of the Rotne-Prager apply (not a test): hydrofiber-rp-bench [M ...]
+add_executable(hydrofiber_rp_bench bench/rp_apply.c)
+set_target_properties(hydrofiber_rp_bench PROPERTIES OUTPUT_NAME hydrofiber-rp-bench C_EXTENSIONS OFF
+                      RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+target_compile_features(hydrofiber_rp_bench PRIVATE c_std_11)
+target_compile_definitions(hydrofiber_rp_bench PRIVATE _POSIX_C_SOURCE=200809L)
+target_link_libraries(hydrofiber_rp_bench PRIVATE hydrofiber::hydrofiber hf_build_flags m)
+
 # The sweep of the experiment's protocol: on MPI when found (optional dependency).
 add_executable(hydrofiber_sweep sweep/sweep.c)
 set_target_properties(hydrofiber_sweep PROPERTIES OUTPUT_NAME hydrofiber-sweep C_EXTENSIONS OFF

@@ -23,6 +23,12 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/multipole/galerkin.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/stepper/stepper.cmake OPTIONAL)
 
 add_library(hf_objects OBJECT ${HF_SOURCES})
+# Pair loops that must vectorise: sqrt without errno (the library never reads
+# errno after a math call) and selects between computed values allowed (no
+# floating-point traps are used); neither changes any computed value.
+if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(mobility/rpy.c PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+endif()
 target_compile_features(hf_objects PUBLIC c_std_11)
 set_target_properties(hf_objects PROPERTIES C_EXTENSIONS OFF POSITION_INDEPENDENT_CODE ON
                       C_VISIBILITY_PRESET hidden)

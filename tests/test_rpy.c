@@ -85,6 +85,43 @@ static void test_rpy_symmetric_positive_definite(void **state) {
   hf_mobility_destroy(&m);
 }
 
+/* The vectorised apply equals the matrix for every loop remainder, with
+ * coincident beads, beads exactly at contact and overlapping beads. */
+static void test_rpy_apply_equals_matrix(void **state) {
+  (void)state;
+  uint64_t seed = 99;
+  hf_mobility *m;
+  assert_int_equal(hf_mobility_create(&m, "rp", 0.8, 1.7), HF_OK);
+  for (size_t n = 1; n <= 70; n += (n < 12 ? 1 : 7)) {
+    const size_t N = 3 * n;
+    double *x = malloc(N * sizeof *x), *M = malloc(N * N * sizeof *M), *f = malloc(N * sizeof *f),
+           *u = malloc(N * sizeof *u);
+    for (size_t i = 0; i < N; i++) {
+      x[i] = 4.0 * cbrt((double)n) * t_rand(&seed);
+      f[i] = t_rand(&seed) - 0.5;
+    }
+    if (n >= 3) {
+      for (int k = 0; k < 3; k++) x[3 + k] = x[k]; /* beads 0 and 1 coincide */
+      x[6] = x[0] + 1.6, x[7] = x[1], x[8] = x[2]; /* bead 2 touches bead 0 (r = 2a) */
+    }
+    assert_int_equal(hf_mobility_matrix(m, n, x, M), HF_OK);
+    assert_int_equal(hf_mobility_apply(m, n, x, f, u), HF_OK);
+    double worst = 0.0, scale = 0.0;
+    for (size_t i = 0; i < N; i++) {
+      double s = 0.0;
+      for (size_t j = 0; j < N; j++) s += M[i * N + j] * f[j];
+      worst = fmax(worst, fabs(u[i] - s));
+      scale = fmax(scale, fabs(s));
+    }
+    assert_true(worst <= 1e-14 * scale);
+    free(x);
+    free(M);
+    free(f);
+    free(u);
+  }
+  hf_mobility_destroy(&m);
+}
+
 static void test_free_draining(void **state) {
   (void)state;
   hf_mobility *m;
@@ -131,7 +168,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_rpy_far_and_overlap_values), cmocka_unit_test(test_rpy_continuous_at_contact),
       cmocka_unit_test(test_rpy_symmetric_positive_definite), cmocka_unit_test(test_free_draining),
-      cmocka_unit_test(test_mobility_errors),
+      cmocka_unit_test(test_rpy_apply_equals_matrix), cmocka_unit_test(test_mobility_errors),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

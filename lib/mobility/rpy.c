@@ -1,6 +1,7 @@
 /* Rotne–Prager–Yamakawa mobility of equal spheres (with the overlap form for
  * r < 2a, which keeps the matrix positive definite). LAPACK-free. */
 #include <math.h>
+#include <stdlib.h>
 
 #include "internal/mobility_impl.h"
 
@@ -25,22 +26,75 @@ void hf__rpy_block(const double *r, double a, double mu0, double *out, size_t st
       out[i * stride + j] = mu0 * ((i == j ? c_iso : 0.0) + c_rr * (e[i] * e[j])); /* exactly symmetric */
 }
 
+/* Rows i of the pair sum, j > i, in structure-of-arrays form: one
+ * branch-free loop (both RPY forms computed, the right one selected) that the
+ * compiler vectorises; u_j is updated in the same pass (the pair block is
+ * symmetric and even in r), the u_i sums go through tx, ty, tz so that no
+ * floating-point reduction blocks the vectorisation. Per pair:
+ * u_i += A f_j + B r (r . f_j), u_j += A f_i + B r (r . f_i) in units of mu0. */
+static void rpy_row(size_t i, size_t n, double a, const double *restrict X, const double *restrict Y,
+                    const double *restrict Z, const double *restrict FX, const double *restrict FY,
+                    const double *restrict FZ, double *restrict UX, double *restrict UY, double *restrict UZ,
+                    double *restrict tx, double *restrict ty, double *restrict tz) {
+  const double xi = X[i], yi = Y[i], zi = Z[i], fxi = FX[i], fyi = FY[i], fzi = FZ[i];
+  const double four_a2 = 4.0 * a * a, a2 = a * a, near_b = 3.0 / (32.0 * a), near_a = 9.0 / (32.0 * a);
+  for (size_t j = i + 1; j < n; j++) {
+    const double dx = xi - X[j], dy = yi - Y[j], dz = zi - Z[j];
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    const double d = sqrt(d2);
+    const double dsafe = d2 > 0.0 ? d : 1.0; /* coincident beads: B = 0 below */
+    const double inv = 1.0 / dsafe, inv2 = inv * inv;
+    const double s = 0.75 * a * inv, q = a2 * inv2;
+    const double Af = s * (1.0 + (2.0 / 3.0) * q), Bf = s * (1.0 - 2.0 * q) * inv2;
+    const double An = 1.0 - near_a * d, Bn = d2 > 0.0 ? near_b * inv : 0.0;
+    const double A = d2 >= four_a2 ? Af : An, B = d2 >= four_a2 ? Bf : Bn;
+    const double rfj = dx * FX[j] + dy * FY[j] + dz * FZ[j], rfi = dx * fxi + dy * fyi + dz * fzi;
+    tx[j] = A * FX[j] + B * dx * rfj;
+    ty[j] = A * FY[j] + B * dy * rfj;
+    tz[j] = A * FZ[j] + B * dz * rfj;
+    UX[j] += A * fxi + B * dx * rfi;
+    UY[j] += A * fyi + B * dy * rfi;
+    UZ[j] += A * fzi + B * dz * rfi;
+  }
+  double sx[4] = {0, 0, 0, 0}, sy[4] = {0, 0, 0, 0}, sz[4] = {0, 0, 0, 0};
+  size_t j = i + 1;
+  for (; j + 4 <= n; j += 4)
+    for (int k = 0; k < 4; k++) {
+      sx[k] += tx[j + k];
+      sy[k] += ty[j + k];
+      sz[k] += tz[j + k];
+    }
+  for (; j < n; j++) {
+    sx[0] += tx[j];
+    sy[0] += ty[j];
+    sz[0] += tz[j];
+  }
+  UX[i] += (sx[0] + sx[1]) + (sx[2] + sx[3]);
+  UY[i] += (sy[0] + sy[1]) + (sy[2] + sy[3]);
+  UZ[i] += (sz[0] + sz[1]) + (sz[2] + sz[3]);
+}
+
 static int rpy_apply(hf_mobility *m, size_t n, const double *x, const double *f, double *u) {
   const double a = m->radius, mu0 = 1.0 / (6.0 * HF_PI * m->viscosity * a);
-  for (size_t i = 0; i < 3 * n; i++) u[i] = mu0 * f[i];
-  for (size_t i = 0; i < n; i++)
-    for (size_t j = i + 1; j < n; j++) {
-      const double r[3] = {x[3 * i] - x[3 * j], x[3 * i + 1] - x[3 * j + 1],
-                           x[3 * i + 2] - x[3 * j + 2]};
-      double B[9];
-      hf__rpy_block(r, a, mu0, B, 3);
-      /* B is symmetric and even in r: the same block acts both ways. */
-      for (int p = 0; p < 3; p++)
-        for (int q = 0; q < 3; q++) {
-          u[3 * i + p] += B[3 * p + q] * f[3 * j + q];
-          u[3 * j + p] += B[3 * p + q] * f[3 * i + q];
-        }
-    }
+  double *w = malloc(12 * n * sizeof *w);
+  if (w == NULL && n > 0) return hf__fail(&m->err, HF_ENOMEM, "rp: cannot allocate work space for %zu beads", n);
+  double *X = w, *Y = X + n, *Z = Y + n, *FX = Z + n, *FY = FX + n, *FZ = FY + n, *UX = FZ + n, *UY = UX + n,
+         *UZ = UY + n, *tx = UZ + n, *ty = tx + n, *tz = ty + n;
+  for (size_t i = 0; i < n; i++) {
+    X[i] = x[3 * i];
+    Y[i] = x[3 * i + 1];
+    Z[i] = x[3 * i + 2];
+    UX[i] = FX[i] = f[3 * i];
+    UY[i] = FY[i] = f[3 * i + 1];
+    UZ[i] = FZ[i] = f[3 * i + 2];
+  }
+  for (size_t i = 0; i + 1 < n; i++) rpy_row(i, n, a, X, Y, Z, FX, FY, FZ, UX, UY, UZ, tx, ty, tz);
+  for (size_t i = 0; i < n; i++) {
+    u[3 * i] = mu0 * UX[i];
+    u[3 * i + 1] = mu0 * UY[i];
+    u[3 * i + 2] = mu0 * UZ[i];
+  }
+  free(w);
   return HF_OK;
 }
 
