@@ -10,45 +10,13 @@
 #include <string.h>
 
 #include "test_util.h"
+#include "fiber_cloud.h"
 #include "internal/cells.h"
 #include "internal/galerkin.h"
 #include "internal/jeffrey_onishi.h"
 #include "internal/matfree.h"
 
-/* A cloud of nf straight four-bead fibers (bond 2.02 radii, the paper's
- * l0 = 1.01 d), random centres and orientations, mean bead spacing about
- * 3 d = 6 radii, beads of different fibers at least `gap` + 2 apart. */
-static void cloud(size_t nf, double gap, uint64_t seed, double *x) {
-  uint64_t s = seed;
-  const double side = cbrt(216.0 * 4.0 * (double)nf);
-  for (size_t f = 0; f < nf; ++f) {
-    for (int tries = 0;; ++tries) {
-      assert_true(tries < 100000);
-      double c[3], e[3], n2 = 0.0;
-      for (int k = 0; k < 3; ++k) c[k] = side * t_rand(&s);
-      do {
-        n2 = 0.0;
-        for (int k = 0; k < 3; ++k) {
-          e[k] = 2.0 * t_rand(&s) - 1.0;
-          n2 += e[k] * e[k];
-        }
-      } while (n2 > 1.0 || n2 < 1e-3);
-      for (int k = 0; k < 3; ++k) e[k] /= sqrt(n2);
-      double *xf = x + 12 * f;
-      for (int b = 0; b < 4; ++b)
-        for (int k = 0; k < 3; ++k) xf[3 * b + k] = c[k] + (b - 1.5) * 2.02 * e[k];
-      int ok = 1;
-      for (size_t g = 0; g < f && ok; ++g)
-        for (int a = 0; a < 4 && ok; ++a)
-          for (int b = 0; b < 4 && ok; ++b) {
-            const double *p = xf + 3 * a, *q = x + 12 * g + 3 * b;
-            const double d = sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]));
-            ok = d >= 2.0 + gap;
-          }
-      if (ok) break;
-    }
-  }
-}
+static void cloud(size_t nf, double gap, uint64_t seed, double *x) { assert_int_equal(fiber_cloud(nf, gap, seed, x), 0); }
 
 static void forces(size_t n, uint64_t seed, double *f) {
   uint64_t s = seed;

@@ -8,12 +8,13 @@
  * machinery of galerkin_coax.c), never assembled:
  *  - no lubrication pairs: preconditioned CG on the SPD block G_hh;
  *  - with lubrication pairs (12x12 friction corrections Delta, computed by the
- *    caller): one preconditioned MINRES loop on the symmetric saddle system
- *      [ G^     -P^T ] [x]   [ 0 ]      G^ = T G T (g rows scaled to physical
- *      [ -P     -Delta] [V] = [ -F ]     force/torque), P = g components,
- *    whose solution V is the corrected velocity (M_L^-1 + Delta) V = (F, 0)
- *    without forming M_L or nesting a solve.
- * Preconditioner: dense Cholesky blocks on clusters of near beads (fibers).
+ *    caller): one right-preconditioned GMRES loop on the unknowns (c_h, V),
+ *    the densities and the rigid velocities, with the multipole force
+ *    q = F - Delta V: (G [c_h; d q])_h = 0, V = d (G [c_h; d q])_g, the
+ *    same solution as (I + M_L Delta) V = M_L (F, 0) without forming M_L or
+ *    nesting a solve.
+ * Preconditioner: the exact system of clusters of near beads (fibers), dense
+ * Cholesky (CG) or LU (GMRES) per cluster.
  * Lifecycle: create (per order), prepare (per configuration: pair data,
  * clusters, factors), apply (per force vector; warm-started), destroy.
  * A handle must not be used by two threads at once; there is no global state. */
@@ -32,6 +33,8 @@ typedef struct hf__mf hf__mf;
  * most HF__MF_CLUSTER beads a cluster. */
 #define HF__MF_CLUSTER_DIST 2.5
 #define HF__MF_CLUSTER 8
+/* GMRES restart length. */
+#define HF__MF_RESTART 40
 
 int hf__mf_create(hf__mf **out, int L);
 void hf__mf_destroy(hf__mf *mf);

@@ -55,14 +55,16 @@ struct hf__mf {
   size_t ncl;
   size_t *cl_start, *cl_bead, *bead_cl;
   double *fac;                       /* Cholesky factors, concatenated */
-  size_t *foff, *zoff;               /* per cluster offsets into fac (G-part, Schur part) */
+  size_t *foff, *zoff;               /* per cluster offsets into fac and piv */
   size_t fac_cap;
   hf__pairs near;
   /* Krylov work and warm start */
   double *kv;
   size_t kv_cap;
   double *x0;
-  size_t x0_n;
+  size_t x0_n, x0_cap;
+  lapack_int *piv;                   /* LU pivots of the lubrication clusters */
+  size_t piv_cap;
   int x0_mode;
   int iters;
   double resid;
@@ -113,6 +115,7 @@ void hf__mf_destroy(hf__mf *mf) {
   hf__pairs_free(&mf->near);
   free(mf->kv);
   free(mf->x0);
+  free(mf->piv);
   free(mf);
 }
 
@@ -438,82 +441,101 @@ static int cluster_galerkin(hf__mf *mf, size_t c, double *A) {
   return HF_OK;
 }
 
-/* Schur-block preconditioner of cluster c: the cluster's own multipole
- * resistance Z_cl = (M_L of the cluster alone)^-1 plus its internal
- * lubrication corrections, 6k square. */
-static int cluster_schur(hf__mf *mf, size_t c, double *Z, double *Mtmp, double *xc) {
+/* Lubrication corrections internal to cluster c, accumulated into the 6k
+ * square Dl (row-major, bead slots in cluster order). */
+static void cluster_delta(const hf__mf *mf, size_t c, double *Dl) {
   const size_t *bead = mf->cl_bead + mf->cl_start[c], k = mf->cl_start[c + 1] - mf->cl_start[c], N6 = 6 * k;
-  for (size_t a = 0; a < k; ++a) memcpy(xc + 3 * a, mf->x + 3 * bead[a], 3 * sizeof(double));
-  int st = hf__mp_grand(mf->mp, k, xc, Mtmp);
-  if (st) return st;
-  if (LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'L', (lapack_int)N6, Mtmp, (lapack_int)N6) != 0) return HF_ENUMERIC;
-  if (LAPACKE_dpotri_work(LAPACK_COL_MAJOR, 'L', (lapack_int)N6, Mtmp, (lapack_int)N6) != 0) return HF_ENUMERIC;
-  for (size_t r = 0; r < N6; ++r)
-    for (size_t q = 0; q <= r; ++q) Z[r + q * N6] = Z[q + r * N6] = Mtmp[r + q * N6];
-  /* local index of a bead in this cluster */
+  memset(Dl, 0, N6 * N6 * sizeof *Dl);
   for (size_t q = 0; q < mf->nlub; ++q) {
     const size_t i = mf->li[q], j = mf->lj[q];
     if (mf->bead_cl[i] != c || mf->bead_cl[j] != c) continue;
-    size_t ai = 0, aj = 0;
+    size_t loc[2] = {0, 0};
     for (size_t a = 0; a < k; ++a) {
-      if (bead[a] == i) ai = a;
-      if (bead[a] == j) aj = a;
+      if (bead[a] == i) loc[0] = 6 * a;
+      if (bead[a] == j) loc[1] = 6 * a;
     }
-    const size_t loc[2] = {6 * ai, 6 * aj};
     const double *D = mf->ld + 144 * q;
     for (int r = 0; r < 12; ++r)
-      for (int s = 0; s < 12; ++s) Z[(loc[r / 6] + r % 6) + (loc[s / 6] + s % 6) * N6] += D[12 * r + s];
+      for (int t = 0; t < 12; ++t) Dl[(loc[r / 6] + r % 6) * N6 + loc[t / 6] + t % 6] += D[12 * r + t];
   }
-  return HF_OK;
+}
+
+/* Scale of g slot l (local unknown): DF for forces, DT for torques. */
+static double gscale(const hf__mf *mf, size_t l) { return mf->mp->kind[l] == 1 ? DF_ : DT_; }
+/* Component 0..5 (Fx..Tz) of g slot l. */
+static int gcomp(const hf__mf *mf, size_t l) { return mf->mp->kind[l] == 1 ? mf->mp->sub[l] : 3 + mf->mp->sub[l]; }
+
+/* The lubrication system restricted to cluster c (see system_apply), k NL
+ * square, column-major into F: F = R G_cl E + I_g with E = identity on h
+ * slots and c_g = -d Delta_cl V on the velocity slots, R = 1 on h rows and
+ * -d on g rows. */
+static void cluster_lub_matrix(const hf__mf *mf, size_t c, const double *G, const double *Dl, double *F) {
+  const size_t k = mf->cl_start[c + 1] - mf->cl_start[c], NL = mf->NL, ld = k * NL, N6 = 6 * k;
+  for (size_t col = 0; col < ld; ++col) {
+    const size_t b = col / NL, lb = col % NL;
+    double *out = F + col * ld;
+    if (mf->ish[lb]) {
+      for (size_t r = 0; r < ld; ++r) out[r] = G[r * ld + col];
+    } else { /* V slot (b, kappa): c_g(a', kappa') = -d_kappa' Delta[(a', kappa'), (b, kappa)] */
+      const size_t kap = 6 * b + (size_t)gcomp(mf, lb);
+      for (size_t r = 0; r < ld; ++r) out[r] = 0.0;
+      for (size_t a = 0; a < k; ++a)
+        for (int q = 0; q < 6; ++q) {
+          const size_t gcol = a * NL + (size_t)mf->gidx[q];
+          const double w = -(q < 3 ? DF_ : DT_) * Dl[(6 * a + q) * N6 + kap];
+          if (w == 0.0) continue;
+          for (size_t r = 0; r < ld; ++r) out[r] += w * G[r * ld + gcol];
+        }
+    }
+    for (size_t r = 0; r < ld; ++r)
+      if (!mf->ish[r % NL]) out[r] *= -gscale(mf, r % NL);
+    if (!mf->ish[lb]) out[col] += 1.0;
+  }
 }
 
 static int factor_clusters(hf__mf *mf) {
   const size_t NL = mf->NL, H = mf->H;
   const int lub = mf->nlub > 0;
-  size_t total = 0, kmax = 0;
+  size_t total = 0, kmax = 0, piv = 0;
   for (size_t c = 0; c < mf->ncl; ++c) {
-    const size_t k = mf->cl_start[c + 1] - mf->cl_start[c];
+    const size_t k = mf->cl_start[c + 1] - mf->cl_start[c], d = lub ? k * NL : k * H;
     kmax = k > kmax ? k : kmax;
     mf->foff[c] = total;
-    total += lub ? k * NL * k * NL : k * H * k * H;
-    mf->zoff[c] = total;
-    if (lub) total += 36 * k * k;
+    mf->zoff[c] = piv;
+    total += d * d;
+    piv += d;
   }
   mf->foff[mf->ncl] = total;
-  /* scratch after the factors: one cluster's full G, a 6k square and positions */
-  const size_t scratch = kmax * NL * kmax * NL + 36 * kmax * kmax + 3 * kmax;
+  mf->zoff[mf->ncl] = piv;
+  /* scratch after the factors: one cluster's full G and its Delta */
+  const size_t scratch = kmax * NL * kmax * NL + 36 * kmax * kmax;
   if (grow_d(&mf->fac, &mf->fac_cap, total + scratch)) return fail(mf, HF_ENOMEM, "out of memory for the preconditioner");
-  double *A = mf->fac + total, *Mt = A + kmax * NL * kmax * NL, *xc = Mt + 36 * kmax * kmax;
+  if (lub && piv > mf->piv_cap) {
+    lapack_int *p = realloc(mf->piv, piv * sizeof *p);
+    if (!p) return fail(mf, HF_ENOMEM, "out of memory for the preconditioner");
+    mf->piv = p;
+    mf->piv_cap = piv;
+  }
+  double *A = mf->fac + total, *Dl = A + kmax * NL * kmax * NL;
   for (size_t c = 0; c < mf->ncl; ++c) {
     const size_t k = mf->cl_start[c + 1] - mf->cl_start[c], ld = k * NL;
     int st = cluster_galerkin(mf, c, A);
     if (st) return fail(mf, st, "pair block of a preconditioner cluster failed");
     double *F = mf->fac + mf->foff[c];
-    if (lub) { /* G^ = T G T on all unknowns */
-      for (size_t a = 0; a < ld; ++a) {
-        const size_t la = a % NL;
-        const double sa = mf->ish[la] ? 1.0 : (mf->mp->kind[la] == 1 ? DF_ : DT_);
-        for (size_t b = 0; b < ld; ++b) {
-          const size_t lb = b % NL;
-          const double sb = mf->ish[lb] ? 1.0 : (mf->mp->kind[lb] == 1 ? DF_ : DT_);
-          F[a * ld + b] = sa * sb * A[a * ld + b];
-        }
-      }
-      if (LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'L', (lapack_int)ld, F, (lapack_int)ld) != 0)
-        return fail(mf, HF_ENUMERIC, "cluster Galerkin block not positive definite");
-      st = cluster_schur(mf, c, mf->fac + mf->zoff[c], Mt, xc);
-      if (st == HF_OK && LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'L', (lapack_int)(6 * k), mf->fac + mf->zoff[c],
-                                             (lapack_int)(6 * k)) != 0)
-        st = HF_ENUMERIC;
-      if (st) return fail(mf, st, "cluster resistance of the preconditioner not positive definite");
+    if (lub) {
+      cluster_delta(mf, c, Dl);
+      cluster_lub_matrix(mf, c, A, Dl, F);
+      if (LAPACKE_dgetrf_work(LAPACK_COL_MAJOR, (lapack_int)ld, (lapack_int)ld, F, (lapack_int)ld,
+                              mf->piv + mf->zoff[c]) != 0)
+        return fail(mf, HF_ENUMERIC, "cluster lubrication system of the preconditioner is singular");
     } else { /* h rows and columns only */
       const size_t lh = k * H;
       size_t r = 0;
       for (size_t a = 0; a < ld; ++a) {
         if (!mf->ish[a % NL]) continue;
-        size_t s = 0;
+        size_t t = 0;
         for (size_t b = 0; b < ld; ++b)
-          if (mf->ish[b % NL]) F[r * lh + s++] = A[a * ld + b];
+          if (mf->ish[b % NL]) F[r * lh + t++] = A[a * ld + b];
         ++r;
       }
       if (LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'L', (lapack_int)lh, F, (lapack_int)lh) != 0)
@@ -586,12 +608,18 @@ int hf__mf_prepare(hf__mf *mf, size_t n, const double *x, size_t npairs, const s
   return factor_clusters(mf);
 }
 
-/* ---- Krylov solves ---- */
+/* ---- Krylov solves ----
+ * Without lubrication: PCG on G_hh c_h = -G_hg g (the forces are known).
+ * With lubrication: the unknowns are z = (c_h, V) in one vector of n N_L
+ * slots (h slots: densities, g slots: the velocities U, Omega); the multipole
+ * force is q = F - Delta V (torque-free: T = 0), so
+ *   (G [c_h; d q])_h = 0,   V = d (G [c_h; d q])_g,
+ * a linear system A z = b in (c_h, V) with one G product per iteration and
+ * the known forces on the right-hand side; right-preconditioned GMRES. */
 
-/* z = P^-1 r with the cluster factors; full-length vectors (n NL, then 6n in
- * the saddle case). */
+/* z = P^-1 r with the cluster factors. */
 static void precondition(hf__mf *mf, const double *r, double *z, double *buf) {
-  const size_t NL = mf->NL, H = mf->H, n = mf->n;
+  const size_t NL = mf->NL;
   const int lub = mf->nlub > 0;
   for (size_t c = 0; c < mf->ncl; ++c) {
     const size_t *bead = mf->cl_bead + mf->cl_start[c], k = mf->cl_start[c + 1] - mf->cl_start[c];
@@ -599,20 +627,16 @@ static void precondition(hf__mf *mf, const double *r, double *z, double *buf) {
     for (size_t a = 0; a < k; ++a)
       for (size_t l = 0; l < NL; ++l)
         if (lub || mf->ish[l]) buf[len++] = r[bead[a] * NL + l];
-    LAPACKE_dpotrs_work(LAPACK_COL_MAJOR, 'L', (lapack_int)len, 1, mf->fac + mf->foff[c], (lapack_int)len, buf,
-                        (lapack_int)len);
+    if (lub)
+      LAPACKE_dgetrs_work(LAPACK_COL_MAJOR, 'N', (lapack_int)len, 1, mf->fac + mf->foff[c], (lapack_int)len,
+                          mf->piv + mf->zoff[c], buf, (lapack_int)len);
+    else
+      LAPACKE_dpotrs_work(LAPACK_COL_MAJOR, 'L', (lapack_int)len, 1, mf->fac + mf->foff[c], (lapack_int)len, buf,
+                          (lapack_int)len);
     len = 0;
     for (size_t a = 0; a < k; ++a)
-      for (size_t l = 0; l < NL; ++l)
-        if (lub || mf->ish[l]) z[bead[a] * NL + l] = buf[len++];
-        else z[bead[a] * NL + l] = 0.0;
-    if (!lub) continue;
-    for (size_t a = 0; a < k; ++a) memcpy(buf + 6 * a, r + n * NL + 6 * bead[a], 6 * sizeof *buf);
-    LAPACKE_dpotrs_work(LAPACK_COL_MAJOR, 'L', (lapack_int)(6 * k), 1, mf->fac + mf->zoff[c], (lapack_int)(6 * k),
-                        buf, (lapack_int)(6 * k));
-    for (size_t a = 0; a < k; ++a) memcpy(z + n * NL + 6 * bead[a], buf + 6 * a, 6 * sizeof *buf);
+      for (size_t l = 0; l < NL; ++l) z[bead[a] * NL + l] = (lub || mf->ish[l]) ? buf[len++] : 0.0;
   }
-  (void)H;
 }
 
 static double dot(size_t len, const double *a, const double *b) {
@@ -621,8 +645,7 @@ static double dot(size_t len, const double *a, const double *b) {
   return s;
 }
 
-/* y = A v for the solved system: CG: (G v)_h with v_g = 0; saddle:
- * [T G T, -P^T; -P, -Delta] (x, V). */
+/* y = A v: CG: (G v)_h with v_g = 0; lubrication: the (c_h, V) system above. */
 static void system_apply(hf__mf *mf, const double *v, double *y, double *tmp) {
   const size_t NL = mf->NL, n = mf->n, nt = n * NL;
   if (mf->nlub == 0) {
@@ -631,27 +654,25 @@ static void system_apply(hf__mf *mf, const double *v, double *y, double *tmp) {
       if (!mf->ish[i % NL]) y[i] = 0.0;
     return;
   }
+  /* tmp = [c_h; -d Delta V] */
   memcpy(tmp, v, nt * sizeof *tmp);
   for (size_t i = 0; i < n; ++i)
-    for (int a = 0; a < 6; ++a) tmp[i * NL + mf->gidx[a]] *= a < 3 ? DF_ : DT_;
-  galerkin_apply(mf, tmp, y);
-  const double *V = v + nt;
-  double *yV = y + nt;
-  for (size_t i = 0; i < n; ++i)
-    for (int a = 0; a < 6; ++a) {
-      const size_t g = i * NL + mf->gidx[a];
-      y[g] = y[g] * (a < 3 ? DF_ : DT_) - V[6 * i + a];
-      yV[6 * i + a] = -v[g];
-    }
+    for (int a = 0; a < 6; ++a) tmp[i * NL + mf->gidx[a]] = 0.0;
   for (size_t q = 0; q < mf->nlub; ++q) {
-    const size_t b[2] = {6 * mf->li[q], 6 * mf->lj[q]};
+    const size_t b[2] = {mf->li[q], mf->lj[q]};
     const double *D = mf->ld + 144 * q;
     for (int r = 0; r < 12; ++r) {
       double s = 0.0;
-      for (int c = 0; c < 12; ++c) s += D[12 * r + c] * V[b[c / 6] + c % 6];
-      yV[b[r / 6] + r % 6] -= s;
+      for (int c = 0; c < 12; ++c) s += D[12 * r + c] * v[b[c / 6] * NL + mf->gidx[c % 6]];
+      tmp[b[r / 6] * NL + mf->gidx[r % 6]] -= (r % 6 < 3 ? DF_ : DT_) * s;
     }
   }
+  galerkin_apply(mf, tmp, y);
+  for (size_t i = 0; i < n; ++i)
+    for (int a = 0; a < 6; ++a) {
+      const size_t g = i * NL + mf->gidx[a];
+      y[g] = v[g] - y[g] * (a < 3 ? DF_ : DT_);
+    }
 }
 
 static int finite_vec(const double *v, size_t len) {
@@ -700,17 +721,15 @@ static int solve_cg(hf__mf *mf, const double *b, double *x, double *w, int maxit
   return HF_OK;
 }
 
-/* Preconditioned MINRES (Paige & Saunders 1975) on the symmetric saddle
- * system. Stops when the preconditioned residual is below tol/10 of the
- * preconditioned norm of b (a unit-consistent measure: the preconditioner
- * carries the blocks' scales); the true 2-norm residual is then computed, and
- * one restart is made if it is above tol. */
-static int solve_minres(hf__mf *mf, const double *b, double *x, double *wk, int maxit) {
-  const size_t len = mf->n * (mf->NL + 6);
-  double *r1 = wk, *r2 = r1 + len, *y = r2 + len, *v = y + len, *w = v + len, *w1 = w + len, *w2 = w1 + len,
-         *tmp = w2 + len, *buf = tmp + len;
-  system_apply(mf, x, y, tmp);
-  for (size_t i = 0; i < len; ++i) r1[i] = b[i] - y[i];
+/* Right-preconditioned restarted GMRES (Saad & Schultz 1986; modified
+ * Gram-Schmidt, Givens rotations): the residual it controls is the true one,
+ * ||b - A x|| <= tol ||b||. */
+static int solve_gmres(hf__mf *mf, const double *b, double *x, double *wk, int maxit) {
+  const size_t len = mf->n * mf->NL;
+  const int m = HF__MF_RESTART;
+  double *V = wk, *Z = V + (size_t)(m + 1) * len, *tmp = Z + len, *buf = tmp + len;
+  double Hs[(HF__MF_RESTART + 1) * HF__MF_RESTART], cs[HF__MF_RESTART], sn[HF__MF_RESTART], g[HF__MF_RESTART + 1],
+      yv[HF__MF_RESTART];
   const double bn = sqrt(dot(len, b, b));
   mf->iters = 0;
   mf->resid = 0.0;
@@ -718,79 +737,65 @@ static int solve_minres(hf__mf *mf, const double *b, double *x, double *wk, int 
     memset(x, 0, len * sizeof *x);
     return HF_OK;
   }
-  precondition(mf, b, y, buf); /* the stopping test is relative to b in the preconditioned norm */
-  const double bnp = sqrt(fmax(dot(len, b, y), 0.0));
-  precondition(mf, r1, y, buf);
-  double beta1 = dot(len, r1, y);
-  if (!(beta1 >= 0.0)) return fail(mf, HF_ENUMERIC, "MINRES: preconditioner not positive definite");
-  beta1 = sqrt(beta1);
-  memcpy(r2, r1, len * sizeof *r2);
-  memset(w, 0, len * sizeof *w);
-  memset(w2, 0, len * sizeof *w2);
-  double oldb = 0.0, beta = beta1, dbar = 0.0, epsln = 0.0, phibar = beta1, cs = -1.0, sn = 0.0;
-  /* stop on the preconditioned residual; confirm with the true residual */
-  for (int pass = 0; pass < 2; ++pass) {
-    int itn = 0; /* iterations since the (re)start */
-    while (phibar > 0.1 * mf->tol * bnp && beta > 0.0) {
-      if (mf->iters >= maxit) {
-        snprintf(mf->msg, sizeof mf->msg, "MINRES did not converge in %d iterations", maxit);
-        return HF_ENUMERIC;
-      }
-      const double s = 1.0 / beta;
-      for (size_t i = 0; i < len; ++i) v[i] = s * y[i];
-      system_apply(mf, v, y, tmp);
-      if (itn++ >= 1)
-        for (size_t i = 0; i < len; ++i) y[i] -= (beta / oldb) * r1[i];
-      const double alfa = dot(len, v, y);
-      for (size_t i = 0; i < len; ++i) y[i] -= (alfa / beta) * r2[i];
-      double *t = r1;
-      r1 = r2;
-      r2 = t;
-      memcpy(r2, y, len * sizeof *r2);
-      precondition(mf, r2, y, buf);
-      oldb = beta;
-      beta = dot(len, r2, y);
-      if (!(beta >= 0.0)) return fail(mf, HF_ENUMERIC, "MINRES: preconditioner not positive definite");
-      beta = sqrt(beta);
-      const double oldeps = epsln, delta = cs * dbar + sn * alfa, gbar = sn * dbar - cs * alfa;
-      epsln = sn * beta;
-      dbar = -cs * beta;
-      double gamma = hypot(gbar, beta);
-      if (gamma < 1e-300) gamma = 1e-300;
-      cs = gbar / gamma;
-      sn = beta / gamma;
-      const double phi = cs * phibar;
-      phibar = sn * phibar;
-      t = w1;
-      w1 = w2;
-      w2 = w;
-      w = t;
-      for (size_t i = 0; i < len; ++i) {
-        w[i] = (v[i] - oldeps * w1[i] - delta * w2[i]) / gamma;
-        x[i] += phi * w[i];
-      }
-      mf->iters++;
+  for (;;) {
+    system_apply(mf, x, V, tmp);
+    for (size_t i = 0; i < len; ++i) V[i] = b[i] - V[i];
+    double beta = sqrt(dot(len, V, V));
+    mf->resid = beta / bn;
+    if (beta <= mf->tol * bn) return HF_OK;
+    if (mf->iters >= maxit) {
+      snprintf(mf->msg, sizeof mf->msg, "GMRES did not converge in %d iterations (residual %.3g)", maxit, beta / bn);
+      return HF_ENUMERIC;
     }
-    system_apply(mf, x, tmp, y);
-    double rr = 0.0;
-    for (size_t i = 0; i < len; ++i) rr += (b[i] - tmp[i]) * (b[i] - tmp[i]);
-    mf->resid = sqrt(rr) / bn;
-    if (mf->resid <= mf->tol) return HF_OK;
-    if (pass == 1) break;
-    /* restart from the current iterate */
-    for (size_t i = 0; i < len; ++i) r1[i] = b[i] - tmp[i];
-    precondition(mf, r1, y, buf);
-    beta1 = sqrt(dot(len, r1, y));
-    memcpy(r2, r1, len * sizeof *r2);
-    memset(w, 0, len * sizeof *w);
-    memset(w2, 0, len * sizeof *w2);
-    oldb = 0.0, beta = beta1, dbar = 0.0, epsln = 0.0, phibar = beta1, cs = -1.0, sn = 0.0;
+    for (size_t i = 0; i < len; ++i) V[i] /= beta;
+    memset(g, 0, sizeof g);
+    g[0] = beta;
+    int j = 0;
+    for (; j < m && mf->iters < maxit; ++j) {
+      double *w = V + (size_t)(j + 1) * len;
+      precondition(mf, V + (size_t)j * len, Z, buf);
+      system_apply(mf, Z, w, tmp);
+      mf->iters++;
+      for (int i = 0; i <= j; ++i) {
+        const double *vi = V + (size_t)i * len;
+        const double h = dot(len, w, vi);
+        Hs[i * m + j] = h;
+        for (size_t t = 0; t < len; ++t) w[t] -= h * vi[t];
+      }
+      const double hn = sqrt(dot(len, w, w));
+      Hs[(j + 1) * m + j] = hn;
+      if (hn > 0.0)
+        for (size_t t = 0; t < len; ++t) w[t] /= hn;
+      for (int i = 0; i < j; ++i) { /* previous rotations on the new column */
+        const double a = Hs[i * m + j], c = Hs[(i + 1) * m + j];
+        Hs[i * m + j] = cs[i] * a + sn[i] * c;
+        Hs[(i + 1) * m + j] = -sn[i] * a + cs[i] * c;
+      }
+      const double a = Hs[j * m + j], c = Hs[(j + 1) * m + j], r = hypot(a, c);
+      cs[j] = r > 0.0 ? a / r : 1.0;
+      sn[j] = r > 0.0 ? c / r : 0.0;
+      Hs[j * m + j] = r;
+      Hs[(j + 1) * m + j] = 0.0;
+      g[j + 1] = -sn[j] * g[j];
+      g[j] = cs[j] * g[j];
+      if (fabs(g[j + 1]) <= 0.5 * mf->tol * bn || hn == 0.0) {
+        ++j;
+        break;
+      }
+    }
+    for (int i = j - 1; i >= 0; --i) { /* y = H^-1 g, then x += P^-1 V y */
+      double s = g[i];
+      for (int t = i + 1; t < j; ++t) s -= Hs[i * m + t] * yv[t];
+      yv[i] = s / Hs[i * m + i];
+    }
+    memset(tmp, 0, len * sizeof *tmp);
+    for (int i = 0; i < j; ++i) {
+      const double *vi = V + (size_t)i * len;
+      for (size_t t = 0; t < len; ++t) tmp[t] += yv[i] * vi[t];
+    }
+    precondition(mf, tmp, Z, buf);
+    for (size_t t = 0; t < len; ++t) x[t] += Z[t];
   }
-  /* the preconditioned test was met twice; a true residual above tol is the
-   * round-off floor of a stiff system (eps times the lubrication scale) */
-  if (mf->resid <= 1e-6) return HF_OK;
-  snprintf(mf->msg, sizeof mf->msg, "MINRES stagnated at residual %.3g (tolerance %.3g)", mf->resid, mf->tol);
-  return HF_ENUMERIC;
 }
 
 int hf__mf_apply(hf__mf *mf, const double *f, double *u) {
@@ -800,47 +805,45 @@ int hf__mf_apply(hf__mf *mf, const double *f, double *u) {
   if (!f || !u) return fail(mf, HF_EINVAL, "NULL argument");
   if (!finite_vec(f, 3 * n)) return fail(mf, HF_EINVAL, "non-finite force");
   const int lub = mf->nlub > 0;
-  const size_t len = lub ? nt + 6 * n : nt;
   size_t kmax = 0;
   for (size_t c = 0; c < mf->ncl; ++c)
     if (mf->cl_start[c + 1] - mf->cl_start[c] > kmax) kmax = mf->cl_start[c + 1] - mf->cl_start[c];
-  const size_t need = 12 * len + kmax * NL + 6 * kmax;
+  const size_t need = (lub ? HF__MF_RESTART + 5 : 6) * nt + kmax * NL;
   if (grow_d(&mf->kv, &mf->kv_cap, need)) return fail(mf, HF_ENOMEM, "out of memory for the Krylov vectors");
-  if (!mf->x0 || mf->x0_n < len) { /* x0 sized for the larger (saddle) system */
-    double *p = realloc(mf->x0, (nt + 6 * n) * sizeof *p);
+  if (!mf->x0 || mf->x0_cap < nt) {
+    double *p = realloc(mf->x0, nt * sizeof *p);
     if (!p) return fail(mf, HF_ENOMEM, "out of memory for the warm start");
     mf->x0 = p;
+    mf->x0_cap = nt;
   }
-  double *b = mf->kv, *wk = b + len, *sol = mf->x0;
+  double *b = mf->kv, *wk = b + nt, *sol = mf->x0;
   const int warm = mf->x0_n == n && mf->x0_mode == lub;
-  if (!warm) memset(sol, 0, len * sizeof *sol);
+  if (!warm) memset(sol, 0, nt * sizeof *sol);
   mf->x0_n = 0;
-  const int maxit = 20 + (int)(len < 2000 ? len : 2000);
+  const int maxit = 20 + (int)(nt < 2000 ? nt : 2000);
+  /* t = G [0; d F] */
+  double *g = wk, *t = wk + nt;
+  memset(g, 0, nt * sizeof *g);
+  for (size_t i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a) g[i * NL + mf->gidx[a]] = DF_ * f[3 * i + a];
+  galerkin_apply(mf, g, t);
+  for (size_t i = 0; i < nt; ++i) b[i] = mf->ish[i % NL] ? -t[i] : 0.0;
   int st;
-  memset(b, 0, len * sizeof *b);
   if (!lub) {
-    /* b_h = -(G g)_h with g_F = DF f */
-    double *g = wk;
-    memset(g, 0, nt * sizeof *g);
-    for (size_t i = 0; i < n; ++i)
-      for (int a = 0; a < 3; ++a) g[i * NL + mf->gidx[a]] = DF_ * f[3 * i + a];
-    galerkin_apply(mf, g, b);
-    for (size_t i = 0; i < nt; ++i) b[i] = mf->ish[i % NL] ? -b[i] : 0.0;
     if ((st = solve_cg(mf, b, sol, wk, maxit))) return st;
     /* U = DF (G (c_h + g))_F */
-    double *c = wk, *t = wk + nt;
-    memcpy(c, sol, nt * sizeof *c);
+    memcpy(g, sol, nt * sizeof *g);
     for (size_t i = 0; i < n; ++i)
-      for (int a = 0; a < 3; ++a) c[i * NL + mf->gidx[a]] = DF_ * f[3 * i + a];
-    galerkin_apply(mf, c, t);
+      for (int a = 0; a < 3; ++a) g[i * NL + mf->gidx[a]] = DF_ * f[3 * i + a];
+    galerkin_apply(mf, g, t);
     for (size_t i = 0; i < n; ++i)
       for (int a = 0; a < 3; ++a) u[3 * i + a] = DF_ * t[i * NL + mf->gidx[a]];
   } else {
     for (size_t i = 0; i < n; ++i)
-      for (int a = 0; a < 3; ++a) b[nt + 6 * i + a] = -f[3 * i + a];
-    if ((st = solve_minres(mf, b, sol, wk, maxit))) return st;
+      for (int a = 0; a < 6; ++a) b[i * NL + mf->gidx[a]] = t[i * NL + mf->gidx[a]] * (a < 3 ? DF_ : DT_);
+    if ((st = solve_gmres(mf, b, sol, wk, maxit))) return st;
     for (size_t i = 0; i < n; ++i)
-      for (int a = 0; a < 3; ++a) u[3 * i + a] = sol[nt + 6 * i + a];
+      for (int a = 0; a < 3; ++a) u[3 * i + a] = sol[i * NL + mf->gidx[a]];
   }
   if (!finite_vec(u, 3 * n)) return fail(mf, HF_ENUMERIC, "non-finite result");
   mf->x0_n = n;

@@ -1,0 +1,166 @@
+/* Benchmark (not a test): the matrix-free multipole engine against the dense
+ * path, side by side in one run, on clouds of four-bead fibers (mean spacing
+ * 3 d), torque-free velocities, lubrication off and on (the same corrections
+ * Delta for both: exact minus order-L pair resistance below the cut-off).
+ * Dense: hf__mp_apply (no lubrication) or hf__mp_grand + one LU of
+ * (I + M_L Delta) (lubrication), as lib/mobility/multipole.c does.
+ * Usage: matfree_bench L dense_max M1 [M2 ...]  (dense skipped above dense_max) */
+#include <lapacke.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/resource.h>
+#include <time.h>
+
+#include "fiber_cloud.h"
+#include "internal/galerkin.h"
+#include "internal/jeffrey_onishi.h"
+#include "internal/matfree.h"
+
+static double now(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static double rss_mb(void) {
+  struct rusage r;
+  getrusage(RUSAGE_SELF, &r);
+  return (double)r.ru_maxrss / 1024.0;
+}
+
+typedef struct lub {
+  size_t n, cap, *i, *j;
+  double *d;
+} lub;
+
+static int lub_pairs(hf__mp *mp, size_t n, const double *x, double smax, lub *l) {
+  l->n = 0;
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = i + 1; j < n; ++j) {
+      const double d[3] = {x[3 * j] - x[3 * i], x[3 * j + 1] - x[3 * i + 1], x[3 * j + 2] - x[3 * i + 2]};
+      const double s = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+      if (s >= smax) continue;
+      if (l->n == l->cap) {
+        l->cap = l->cap ? 2 * l->cap : 256;
+        l->i = realloc(l->i, l->cap * sizeof *l->i);
+        l->j = realloc(l->j, l->cap * sizeof *l->j);
+        l->d = realloc(l->d, 144 * l->cap * sizeof *l->d);
+        if (!l->i || !l->j || !l->d) return -1;
+      }
+      double ex[10], ml[10], dl[10];
+      if (hf__jo_resistance(s, ex) || hf__mp_pair_resistance(mp, s, ml)) return -1;
+      for (int k = 0; k < 10; ++k) dl[k] = ex[k] - ml[k];
+      const double e[3] = {d[0] / s, d[1] / s, d[2] / s};
+      hf__pair_friction_matrix(dl, e, l->d + 144 * l->n);
+      l->i[l->n] = i;
+      l->j[l->n] = j;
+      l->n++;
+    }
+  return 0;
+}
+
+static int dense_lub(hf__mp *mp, size_t n, const double *x, const lub *l, const double *f, double *u) {
+  const size_t N6 = 6 * n;
+  double *M = malloc(N6 * N6 * sizeof *M), *A = calloc(N6 * N6, sizeof *A), *v = calloc(N6, sizeof *v);
+  lapack_int *ip = malloc(N6 * sizeof *ip);
+  if (!M || !A || !v || !ip || hf__mp_grand(mp, n, x, M)) return -1;
+  for (size_t k = 0; k < N6; ++k) A[k * N6 + k] = 1.0;
+  for (size_t q = 0; q < l->n; ++q) {
+    const size_t b[2] = {6 * l->i[q], 6 * l->j[q]};
+    const double *D = l->d + 144 * q;
+    for (size_t r = 0; r < N6; ++r)
+      for (int c = 0; c < 12; ++c) {
+        double s = 0.0;
+        for (int k = 0; k < 12; ++k) s += M[r * N6 + b[k / 6] + k % 6] * D[12 * k + c];
+        A[r * N6 + b[c / 6] + c % 6] += s;
+      }
+  }
+  for (size_t r = 0; r < N6; ++r)
+    for (size_t j = 0; j < n; ++j)
+      for (int a = 0; a < 3; ++a) v[r] += M[r * N6 + 6 * j + a] * f[3 * j + a];
+  if (LAPACKE_dgesv(LAPACK_ROW_MAJOR, (lapack_int)N6, 1, A, (lapack_int)N6, ip, v, 1)) return -1;
+  for (size_t j = 0; j < n; ++j)
+    for (int a = 0; a < 3; ++a) u[3 * j + a] = v[6 * j + a];
+  free(M);
+  free(A);
+  free(v);
+  free(ip);
+  return 0;
+}
+
+int main(int argc, char **argv) {
+  if (argc < 4) {
+    fprintf(stderr, "usage: matfree_bench L dense_max M1 [M2 ...]\n");
+    return 2;
+  }
+  const int L = atoi(argv[1]);
+  const size_t dense_max = (size_t)atol(argv[2]);
+  hf__mp *mp = NULL;
+  hf__mf *mf = NULL;
+  if (hf__mp_create(&mp, L) || hf__mf_create(&mf, L)) return 1;
+  const double smax = L == 3 ? 8.05 : 6.0; /* L = 3: the default tolerance's cut-off (docs/multipole.md) */
+  printf("L = %d, lubrication cut-off %.2f radii, solver tolerance %.0e\n", L, smax, HF__MF_TOL);
+  printf("%6s %4s %10s %10s %10s %5s %10s %5s %10s %9s %9s %7s %6s\n", "M", "lub", "dense_s", "mf_prep_s", "mf_apply_s",
+         "iter", "warm_s", "iter", "rel_err", "dense_MB", "mf_MB", "speedup", "stored");
+  for (int k = 3; k < argc; ++k) {
+    const size_t n = (size_t)atol(argv[k]) / 4 * 4, nt = n * hf__mp_nunk(L);
+    double *x = malloc(3 * n * sizeof *x), *f = malloc(3 * n * sizeof *f), *u = malloc(3 * n * sizeof *u),
+           *ref = malloc(3 * n * sizeof *ref);
+    if (!x || !f || !u || !ref || fiber_cloud(n / 4, 0.2, 1000 + n, x)) return 1;
+    uint64_t s = 17;
+    for (size_t i = 0; i < 3 * n; ++i) f[i] = 2.0 * fc_rand(&s) - 1.0 - (i % 3 == 2);
+    lub l = {0};
+    if (lub_pairs(mp, n, x, smax, &l)) return 1;
+    for (int lb = 0; lb <= 1; ++lb) {
+      const size_t np = lb ? l.n : 0;
+      hf__mf_reset(mf);
+      double t0 = now();
+      if (hf__mf_prepare(mf, n, x, np, l.i, l.j, l.d)) {
+        printf("prepare: %s\n", hf__mf_message(mf));
+        return 1;
+      }
+      double t1 = now();
+      if (hf__mf_apply(mf, f, u)) {
+        printf("apply: %s\n", hf__mf_message(mf));
+        return 1;
+      }
+      double t2 = now();
+      const int it = hf__mf_iterations(mf);
+      for (size_t i = 0; i < 3 * n; ++i) f[i] *= 1.0 + 1e-3 * sin((double)i); /* a stepper's next call */
+      double t3 = now();
+      if (hf__mf_apply(mf, f, u)) return 1;
+      double t4 = now();
+      const int itw = hf__mf_iterations(mf);
+      double td = -1.0, err = -1.0;
+      if (n <= dense_max) {
+        double t5 = now();
+        int st = lb ? dense_lub(mp, n, x, &l, f, ref) : hf__mp_apply(mp, n, x, f, ref);
+        td = now() - t5;
+        if (st) return 1;
+        double e = 0.0, sc = 0.0;
+        for (size_t i = 0; i < 3 * n; ++i) {
+          e = fmax(e, fabs(u[i] - ref[i]));
+          sc = fmax(sc, fabs(ref[i]));
+        }
+        err = e / sc;
+      }
+      const double dmb = (8.0 * nt * nt + 8.0 * 72 * n * n + (lb ? 8.0 * 3 * 36 * n * n : 0)) / 1048576.0;
+      printf("%6zu %4d %10.4f %10.4f %10.4f %5d %10.4f %5d %10.2e %9.1f %9.1f %7.1f %6d\n", n, lb, td, t1 - t0,
+             t2 - t1, it, t4 - t3, itw, err, dmb, (double)hf__mf_bytes(mf) / 1048576.0,
+             td > 0 ? td / (t2 - t0) : 0.0, hf__mf_stored(mf));
+      fflush(stdout);
+    }
+    free(l.i);
+    free(l.j);
+    free(l.d);
+    free(x);
+    free(f);
+    free(u);
+    free(ref);
+  }
+  printf("peak RSS %.0f MB\n", rss_mb());
+  hf__mf_destroy(mf);
+  hf__mp_destroy(mp);
+  return 0;
+}
