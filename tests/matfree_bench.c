@@ -4,7 +4,8 @@
  * Delta for both: exact minus order-L pair resistance below the cut-off).
  * Dense: hf__mp_apply (no lubrication) or hf__mp_grand + one LU of
  * (I + M_L Delta) (lubrication), as lib/mobility/multipole.c does.
- * Usage: matfree_bench L dense_max M1 [M2 ...]  (dense skipped above dense_max) */
+ * Usage: matfree_bench L tol dense_max M1 [M2 ...]  (dense skipped above dense_max;
+ * tol 0: the default solver tolerance) */
 #include <lapacke.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -19,7 +20,7 @@
 
 static double now(void) {
   struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t); /* CPU time: the machine is shared */
   return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
@@ -90,20 +91,21 @@ static int dense_lub(hf__mp *mp, size_t n, const double *x, const lub *l, const 
 }
 
 int main(int argc, char **argv) {
-  if (argc < 4) {
-    fprintf(stderr, "usage: matfree_bench L dense_max M1 [M2 ...]\n");
+  if (argc < 5) {
+    fprintf(stderr, "usage: matfree_bench L tol dense_max M1 [M2 ...]\n");
     return 2;
   }
   const int L = atoi(argv[1]);
-  const size_t dense_max = (size_t)atol(argv[2]);
+  const double tol = atof(argv[2]) > 0 ? atof(argv[2]) : HF__MF_TOL;
+  const size_t dense_max = (size_t)atol(argv[3]);
   hf__mp *mp = NULL;
   hf__mf *mf = NULL;
-  if (hf__mp_create(&mp, L) || hf__mf_create(&mf, L)) return 1;
+  if (hf__mp_create(&mp, L) || hf__mf_create(&mf, L) || hf__mf_set_tolerance(mf, tol)) return 1;
   const double smax = L == 3 ? 8.05 : 6.0; /* L = 3: the default tolerance's cut-off (docs/multipole.md) */
-  printf("L = %d, lubrication cut-off %.2f radii, solver tolerance %.0e\n", L, smax, HF__MF_TOL);
+  printf("L = %d, lubrication cut-off %.2f radii, solver tolerance %.0e\n", L, smax, tol);
   printf("%6s %4s %10s %10s %10s %5s %10s %5s %10s %9s %9s %7s %6s\n", "M", "lub", "dense_s", "mf_prep_s", "mf_apply_s",
          "iter", "warm_s", "iter", "rel_err", "dense_MB", "mf_MB", "speedup", "stored");
-  for (int k = 3; k < argc; ++k) {
+  for (int k = 4; k < argc; ++k) {
     const size_t n = (size_t)atol(argv[k]) / 4 * 4, nt = n * hf__mp_nunk(L);
     double *x = malloc(3 * n * sizeof *x), *f = malloc(3 * n * sizeof *f), *u = malloc(3 * n * sizeof *u),
            *ref = malloc(3 * n * sizeof *ref);

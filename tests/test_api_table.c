@@ -212,6 +212,9 @@ static void test_null_handles(void **state) {
   EXPECT_NULL_EINVAL(hf_mobility_set_lubrication_tolerance(NULL, 1e-6));
   assert_true(hf_mobility_lubrication_cutoff(NULL) == 0.0);
   assert_int_equal(hf_mobility_num_evaluations(NULL), 0);
+  EXPECT_NULL_EINVAL(hf_mobility_set_solver(NULL, "auto"));
+  assert_string_equal(hf_mobility_solver(NULL, 1), "");
+  assert_int_equal(hf_mobility_solver_iterations(NULL), 0);
   /* stepper.h */
   EXPECT_NULL_EINVAL(hf_stepper_create(&st, "rk4", NULL, F->rp));
   assert_null(st);
@@ -426,6 +429,13 @@ static void test_sizes(void **state) {
   assert_int_equal(hf_mobility_lubrication(F->rp), 0);
   assert_true(hf_mobility_lubrication_cutoff(F->rp) == 0.0);
   assert_finite(hf_mobility_lubrication_cutoff(F->mp));
+  EXPECT_ERR(mobility, F->mp, HF_EINVAL, hf_mobility_set_solver(F->mp, "cholesky"));
+  EXPECT_ERR(mobility, F->mp, HF_EINVAL, hf_mobility_set_solver(F->mp, NULL));
+  assert_string_equal(hf_mobility_solver(F->mp, 256), "dense");
+  assert_string_equal(hf_mobility_solver(F->mp, 257), "iterative");
+  assert_int_equal(hf_mobility_set_solver(F->rp, "iterative"), HF_OK); /* accepted and ignored */
+  assert_string_equal(hf_mobility_solver(F->rp, 10), "");
+  assert_int_equal(hf_mobility_solver_iterations(F->rp), 0);
   /* stepper */
   assert_int_equal(hf_stepper_set_max_steps(F->dopri, SIZE_MAX), HF_OK);
   assert_int_equal(hf_stepper_set_max_steps(F->dopri, 0), HF_OK);

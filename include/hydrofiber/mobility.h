@@ -122,6 +122,32 @@ HF_API int hf_mobility_set_lubrication_tolerance(hf_mobility *m, double tol);
  */
 HF_API double hf_mobility_lubrication_cutoff(const hf_mobility *m);
 
+/**
+ * @brief Choose how a "multipole" evaluator solves its multipole system:
+ * "dense" (Cholesky of the whole Galerkin matrix, LU of the 6n lubrication
+ * system), "iterative" (matrix-free: pair interactions applied on the fly,
+ * preconditioned Krylov solve, memory O(n) beyond the per-pair data; see
+ * docs/matrix-free.md) or "auto" (the default: dense up to 256 beads, iterative
+ * above). Both give the same mobility to the solver tolerance (relative
+ * residual 1e-8, velocities within ~1e-8 relative). With "iterative",
+ * hf_mobility_matrix() is built from unit forces and hf_mobility_grand_matrix()
+ * returns ::HF_ENOTSUP. Accepted and ignored by the other models.
+ * @return ::HF_OK, ::HF_EINVAL (NULL or unknown name)
+ */
+HF_API int hf_mobility_set_solver(hf_mobility *m, const char *solver);
+
+/**
+ * @brief The path ("dense" or "iterative") a "multipole" evaluator takes for n
+ * beads with its solver setting; "" for the other models.
+ */
+HF_API const char *hf_mobility_solver(const hf_mobility *m, size_t n);
+
+/**
+ * @brief Krylov iterations of the last iterative solve of a "multipole"
+ * evaluator (warm-started from the previous solution); 0 if none.
+ */
+HF_API int hf_mobility_solver_iterations(const hf_mobility *m);
+
 /** @brief Number of evaluations (apply or matrix) since creation. */
 HF_API size_t hf_mobility_num_evaluations(const hf_mobility *m);
 

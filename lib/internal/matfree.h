@@ -27,7 +27,7 @@ typedef struct hf__mf hf__mf;
 
 /* Defaults: relative residual of the Krylov solve, and the memory allowed for
  * stored per-pair data (above it the pair data are recomputed every product). */
-#define HF__MF_TOL 1e-10
+#define HF__MF_TOL 1e-8
 #define HF__MF_MEMORY ((size_t)768 << 20)
 /* Beads closer than this (radii) are put in one preconditioner cluster, at
  * most HF__MF_CLUSTER beads a cluster. */

@@ -38,6 +38,13 @@ int hf__multipole_order(const hf_mobility *m);
 int hf__multipole_lubrication(const hf_mobility *m);
 double hf__multipole_tolerance(const hf_mobility *m);
 double hf__multipole_cutoff(const hf_mobility *m);
+/* Solver of the multipole evaluator: dense Cholesky/LU or the matrix-free
+ * engine (internal/matfree.h); auto = dense up to 256 beads. */
+enum { HF__SOLVER_AUTO = 0, HF__SOLVER_DENSE = 1, HF__SOLVER_ITERATIVE = 2 };
+void hf__multipole_set_solver(hf_mobility *m, int solver);
+int hf__multipole_solver(const hf_mobility *m);
+int hf__multipole_uses_iterative(const hf_mobility *m, size_t n);
+int hf__multipole_iterations(const hf_mobility *m);
 
 /* 3x3 RPY pair block for centre difference r (length units), written with
  * the given row stride into out; mu0 = 1/(6 pi eta a). */

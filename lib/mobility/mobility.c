@@ -144,3 +144,23 @@ int hf_mobility_set_lubrication_tolerance(hf_mobility *m, double tol) {
 double hf_mobility_lubrication_cutoff(const hf_mobility *m) {
   return (m && m->ops == &hf__multipole_ops) ? hf__multipole_cutoff(m) : 0.0;
 }
+
+int hf_mobility_set_solver(hf_mobility *m, const char *solver) {
+  if (m == NULL) return HF_EINVAL;
+  int which;
+  if (solver != NULL && strcmp(solver, "auto") == 0) which = HF__SOLVER_AUTO;
+  else if (solver != NULL && strcmp(solver, "dense") == 0) which = HF__SOLVER_DENSE;
+  else if (solver != NULL && strcmp(solver, "iterative") == 0) which = HF__SOLVER_ITERATIVE;
+  else return hf__fail(&m->err, HF_EINVAL, "solver must be dense, iterative or auto (got '%s')", solver ? solver : "(null)");
+  if (m->ops == &hf__multipole_ops) hf__multipole_set_solver(m, which);
+  return HF_OK; /* the other models have one path: accepted and ignored */
+}
+
+const char *hf_mobility_solver(const hf_mobility *m, size_t n) {
+  if (m == NULL || m->ops != &hf__multipole_ops) return "";
+  return hf__multipole_uses_iterative(m, n) ? "iterative" : "dense";
+}
+
+int hf_mobility_solver_iterations(const hf_mobility *m) {
+  return (m && m->ops == &hf__multipole_ops) ? hf__multipole_iterations(m) : 0;
+}

@@ -19,11 +19,15 @@
 
 #include "internal/jeffrey_onishi.h"
 #include "internal/mobility_impl.h"
+#include "internal/cells.h"
 #include "internal/galerkin.h"
+#include "internal/matfree.h"
 
 #define TAPER_WIDTH 0.5
 #define S_SCAN_MAX 20.0
 #define CHEB_MAX 256
+/* solver "auto": the dense path up to this many beads, matrix-free above */
+#define AUTO_DENSE_MAX 256
 
 _Static_assert(HF_MULTIPOLE_MAX_ORDER <= HF__MP_LMAX, "public order limit exceeds the core's");
 
@@ -35,12 +39,15 @@ typedef struct mp_impl {
   int ncheb;
   double cheb[HF__JO_NFUNC][CHEB_MAX]; /* Z2_L scalars on [2, s_max] */
   /* work buffers, grown with n */
-  size_t cap;
+  size_t cap, xcap;
   double *xs, *M, *A, *b;
   lapack_int *ipiv;
   size_t pair_cap, npairs;
   size_t *pi, *pj;
   double *pdelta; /* 144 per close pair */
+  hf__pairs near; /* cell-list search result */
+  int solver;     /* HF__SOLVER_* */
+  hf__mf *mf;     /* matrix-free engine, made on first use */
 } mp_impl;
 
 /* ---- Chebyshev table of the order-L pair scalars ---- */
@@ -138,11 +145,19 @@ static double taper(const mp_impl *p, double s) {
 
 /* ---- buffers ---- */
 
+static int grow_positions(mp_impl *p, size_t n, hf__error *err) {
+  if (n <= p->xcap) return HF_OK;
+  double *xs = realloc(p->xs, 3 * n * sizeof *xs);
+  if (!xs) return hf__fail(err, HF_ENOMEM, "multipole: cannot allocate positions for %zu beads", n);
+  p->xs = xs;
+  p->xcap = n;
+  return HF_OK;
+}
+
+/* Dense-path buffers (6n square), grown on the dense path only. */
 static int grow(mp_impl *p, size_t n, hf__error *err) {
   if (n <= p->cap) return HF_OK;
   const size_t N6 = 6 * n;
-  double *xs = realloc(p->xs, 3 * n * sizeof *xs);
-  if (xs) p->xs = xs;
   double *M = realloc(p->M, N6 * N6 * sizeof *M);
   if (M) p->M = M;
   double *A = realloc(p->A, N6 * N6 * sizeof *A);
@@ -151,7 +166,7 @@ static int grow(mp_impl *p, size_t n, hf__error *err) {
   if (b) p->b = b;
   lapack_int *ipiv = realloc(p->ipiv, N6 * sizeof *ipiv);
   if (ipiv) p->ipiv = ipiv;
-  if (!xs || !M || !A || !b || !ipiv)
+  if (!M || !A || !b || !ipiv)
     return hf__fail(err, HF_ENOMEM, "multipole: cannot allocate work space for %zu beads", n);
   p->cap = n;
   return HF_OK;
@@ -178,32 +193,37 @@ static int push_pair(mp_impl *p, size_t i, size_t j, hf__error *err) {
 /* Scale positions to a = 1, reject overlaps, and (with lubrication) list the
  * close pairs with their 12x12 friction corrections. */
 static int prepare(hf_mobility *m, mp_impl *p, size_t n, const double *x) {
-  int rc = grow(p, n, &m->err);
+  int rc = grow_positions(p, n, &m->err);
   if (rc != HF_OK) return rc;
   const double a = m->radius;
   for (size_t i = 0; i < 3 * n; i++) p->xs[i] = x[i] / a;
   p->npairs = 0;
-  for (size_t i = 0; i < n; i++)
-    for (size_t j = i + 1; j < n; j++) {
-      const double *xi = p->xs + 3 * i, *xj = p->xs + 3 * j;
-      const double d[3] = {xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]};
-      const double s = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-      if (!(s > 2.0))
-        return hf__fail(&m->err, HF_EDOMAIN,
-                        "beads %zu and %zu overlap or touch (centre distance %.17g radii): "
-                        "the multipole method needs separate spheres",
-                        i, j, s);
-      if (!p->lubrication || s >= p->s_max) continue;
-      if ((rc = push_pair(p, i, j, &m->err)) != HF_OK) return rc;
-      double ex[HF__JO_NFUNC], ml[HF__JO_NFUNC], dl[HF__JO_NFUNC];
-      rc = hf__jo_resistance(s, ex);
-      if (rc != HF_OK) return hf__fail(&m->err, HF_EDOMAIN, "exact pair functions refused s = %.17g", s);
-      cheb_eval(p, s, ml);
-      const double w = taper(p, s);
-      for (int f = 0; f < HF__JO_NFUNC; f++) dl[f] = w * (ex[f] - ml[f]);
-      const double e[3] = {d[0] / s, d[1] / s, d[2] / s};
-      hf__pair_friction_matrix(dl, e, p->pdelta + 144 * (p->npairs - 1));
-    }
+  /* pairs closer than the lubrication cut-off (and every overlap) by cell list,
+   * in (i, j) order as a double loop would find them */
+  const double cut = fmax(p->lubrication ? p->s_max : 0.0, 2.5);
+  if ((rc = hf__cell_pairs(n, p->xs, cut, &p->near)) != HF_OK)
+    return hf__fail(&m->err, rc, "multipole: pair search failed for %zu beads", n);
+  for (size_t k = 0; k < p->near.n; k++) {
+    const size_t i = p->near.i[k], j = p->near.j[k];
+    const double *xi = p->xs + 3 * i, *xj = p->xs + 3 * j;
+    const double d[3] = {xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]};
+    const double s = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    if (!(s > 2.0))
+      return hf__fail(&m->err, HF_EDOMAIN,
+                      "beads %zu and %zu overlap or touch (centre distance %.17g radii): "
+                      "the multipole method needs separate spheres",
+                      i, j, s);
+    if (!p->lubrication || s >= p->s_max) continue;
+    if ((rc = push_pair(p, i, j, &m->err)) != HF_OK) return rc;
+    double ex[HF__JO_NFUNC], ml[HF__JO_NFUNC], dl[HF__JO_NFUNC];
+    rc = hf__jo_resistance(s, ex);
+    if (rc != HF_OK) return hf__fail(&m->err, HF_EDOMAIN, "exact pair functions refused s = %.17g", s);
+    cheb_eval(p, s, ml);
+    const double w = taper(p, s);
+    for (int f = 0; f < HF__JO_NFUNC; f++) dl[f] = w * (ex[f] - ml[f]);
+    const double e[3] = {d[0] / s, d[1] / s, d[2] / s};
+    hf__pair_friction_matrix(dl, e, p->pdelta + 144 * (p->npairs - 1));
+  }
   return HF_OK;
 }
 
@@ -251,17 +271,39 @@ static int corrected_grand(hf_mobility *m, mp_impl *p, size_t n) {
   return HF_OK;
 }
 
+/* Which path serves n beads. */
+static int iterative_for(const mp_impl *p, size_t n) {
+  return p->solver == HF__SOLVER_ITERATIVE || (p->solver == HF__SOLVER_AUTO && n > AUTO_DENSE_MAX);
+}
+
+/* Matrix-free velocities (internal units) for the prepared configuration. */
+static int iterative_apply(hf_mobility *m, mp_impl *p, size_t n, const double *f, double *u) {
+  int rc = HF_OK;
+  if (p->mf == NULL && (rc = hf__mf_create(&p->mf, p->L)) != HF_OK)
+    return hf__fail(&m->err, rc, "multipole: cannot create the matrix-free solver");
+  rc = hf__mf_prepare(p->mf, n, p->xs, p->npairs, p->pi, p->pj, p->pdelta);
+  if (rc == HF_OK) rc = hf__mf_apply(p->mf, f, u);
+  if (rc != HF_OK) return hf__fail(&m->err, rc, "multipole (L = %d, iterative): %s", p->L, hf__mf_message(p->mf));
+  return HF_OK;
+}
+
 static int multipole_apply(hf_mobility *m, size_t n, const double *x, const double *f, double *u) {
   mp_impl *p = m->impl;
   int rc = prepare(m, p, n, x);
   if (rc != HF_OK) return rc;
   const double scale = 1.0 / (m->viscosity * m->radius);
+  if (iterative_for(p, n)) {
+    if ((rc = iterative_apply(m, p, n, f, u)) != HF_OK) return rc;
+    for (size_t i = 0; i < 3 * n; i++) u[i] *= scale;
+    return HF_OK;
+  }
   if (p->npairs == 0) { /* no close pair: no lubrication work at all */
     rc = hf__mp_apply(p->mp, n, p->xs, f, u);
     if (rc != HF_OK) return mp_fail(m, p, rc);
     for (size_t i = 0; i < 3 * n; i++) u[i] *= scale;
     return HF_OK;
   }
+  if ((rc = grow(p, n, &m->err)) != HF_OK) return rc;
   const size_t N6 = 6 * n;
   rc = hf__mp_grand(p->mp, n, p->xs, p->M);
   if (rc != HF_OK) return mp_fail(m, p, rc);
@@ -283,6 +325,7 @@ static int multipole_apply(hf_mobility *m, size_t n, const double *x, const doub
 static int grand_internal(hf_mobility *m, mp_impl *p, size_t n, const double *x, const double **G) {
   int rc = prepare(m, p, n, x);
   if (rc != HF_OK) return rc;
+  if ((rc = grow(p, n, &m->err)) != HF_OK) return rc;
   rc = hf__mp_grand(p->mp, n, p->xs, p->M);
   if (rc != HF_OK) return mp_fail(m, p, rc);
   if (p->npairs == 0) {
@@ -296,6 +339,8 @@ static int grand_internal(hf_mobility *m, mp_impl *p, size_t n, const double *x,
 
 static int multipole_grand(hf_mobility *m, size_t n, const double *x, double *mat) {
   mp_impl *p = m->impl;
+  if (p->solver == HF__SOLVER_ITERATIVE)
+    return hf__fail(&m->err, HF_ENOTSUP, "multipole: the grand mobility needs the dense solver (solver = iterative)");
   const double *G;
   int rc = grand_internal(m, p, n, x, &G);
   if (rc != HF_OK) return rc;
@@ -313,6 +358,20 @@ static int multipole_matrix(hf_mobility *m, size_t n, const double *x, double *m
   const double scale = 1.0 / (m->viscosity * m->radius);
   int rc = prepare(m, p, n, x);
   if (rc != HF_OK) return rc;
+  if (iterative_for(p, n)) { /* columns from unit forces; the configuration is prepared once */
+    const size_t N3 = 3 * n;
+    double *e = calloc(2 * N3, sizeof *e);
+    if (e == NULL) return hf__fail(&m->err, HF_ENOMEM, "multipole: out of memory for %zu beads", n);
+    double *col = e + N3;
+    for (size_t c = 0; c < N3 && rc == HF_OK; c++) {
+      e[c] = 1.0;
+      rc = iterative_apply(m, p, n, e, col);
+      e[c] = 0.0;
+      for (size_t r = 0; r < N3; r++) mat[r * N3 + c] = scale * col[r];
+    }
+    free(e);
+    return rc;
+  }
   if (p->npairs == 0) {
     rc = hf__mp_translational(p->mp, n, p->xs, mat);
     if (rc != HF_OK) return mp_fail(m, p, rc);
@@ -341,6 +400,8 @@ static void multipole_destroy(void *impl) {
   free(p->pi);
   free(p->pj);
   free(p->pdelta);
+  hf__pairs_free(&p->near);
+  hf__mf_destroy(p->mf);
   free(p);
 }
 
@@ -363,6 +424,7 @@ int hf__multipole_configure(hf_mobility *m, int L, int lubrication, double tol) 
   p->L = L;
   p->lubrication = lubrication;
   p->tol = tol;
+  p->solver = m->impl ? ((const mp_impl *)m->impl)->solver : HF__SOLVER_AUTO;
   if (lubrication && (rc = prepare_lubrication(p, &m->err)) != HF_OK) {
     multipole_destroy(p);
     return rc;
@@ -372,6 +434,13 @@ int hf__multipole_configure(hf_mobility *m, int L, int lubrication, double tol) 
   return HF_OK;
 }
 
+void hf__multipole_set_solver(hf_mobility *m, int solver) { ((mp_impl *)m->impl)->solver = solver; }
+int hf__multipole_solver(const hf_mobility *m) { return ((const mp_impl *)m->impl)->solver; }
+int hf__multipole_uses_iterative(const hf_mobility *m, size_t n) { return iterative_for(m->impl, n); }
+int hf__multipole_iterations(const hf_mobility *m) {
+  const mp_impl *p = m->impl;
+  return p->mf ? hf__mf_iterations(p->mf) : 0;
+}
 int hf__multipole_order(const hf_mobility *m) { return ((const mp_impl *)m->impl)->L; }
 int hf__multipole_lubrication(const hf_mobility *m) { return ((const mp_impl *)m->impl)->lubrication; }
 double hf__multipole_tolerance(const hf_mobility *m) { return ((const mp_impl *)m->impl)->tol; }
