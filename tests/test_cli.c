@@ -99,6 +99,60 @@ static void test_mobility_multipole(void **state) {
   assert_int_equal(run("printf '0 0 0\\n' | " HF_CLI " mobility --model rp --grand 2>&1", out, sizeof out), 1);
 }
 
+static void write_tmp(char *path, const char *text) {
+  int fd = mkstemp(path);
+  assert_true(fd >= 0);
+  FILE *f = fdopen(fd, "w");
+  assert_non_null(f);
+  fputs(text, f);
+  fclose(f);
+}
+
+/* --apply FORCES: velocities equal to the matrix times the forces, for every
+ * solver; --apply with --grand and a wrong number of forces are errors. */
+static void test_mobility_apply(void **state) {
+  (void)state;
+  static char out[65536];
+  char pos[] = "/tmp/hf_pos_XXXXXX", frc[] = "/tmp/hf_frc_XXXXXX", bad[] = "/tmp/hf_bad_XXXXXX";
+  write_tmp(pos, "0 0 0\n1.02 0 0\n0.3 1.4 0.2\n-1 -0.5 1.3\n");
+  write_tmp(frc, "# forces\n0 0 -1\n0.5 0 -1\n0 0.2 -1\n-0.1 0 -2\n");
+  write_tmp(bad, "0 0 -1\n");
+  char cmd[1024];
+  snprintf(cmd, sizeof cmd, HF_CLI " mobility --model multipole %s", pos);
+  assert_int_equal(run(cmd, out, sizeof out), 0);
+  double M[144], f[12] = {0, 0, -1, 0.5, 0, -1, 0, 0.2, -1, -0.1, 0, -2}, ref[12];
+  char *e = out;
+  for (int i = 0; i < 144; i++) M[i] = strtod(e, &e);
+  for (int i = 0; i < 12; i++) {
+    ref[i] = 0.0;
+    for (int j = 0; j < 12; j++) ref[i] += M[12 * i + j] * f[j];
+  }
+  const char *solvers[] = {"dense", "iterative", "auto"};
+  for (int k = 0; k < 3; k++) {
+    snprintf(cmd, sizeof cmd, HF_CLI " mobility --model multipole --solver %s --apply %s %s", solvers[k], frc, pos);
+    assert_int_equal(run(cmd, out, sizeof out), 0);
+    e = out;
+    int lines = 0;
+    for (char *c = out; *c; c++) lines += *c == '\n';
+    assert_int_equal(lines, 4);
+    for (int i = 0; i < 12; i++) assert_close(strtod(e, &e), ref[i], 1e-8 * 0.4);
+  }
+  snprintf(cmd, sizeof cmd, HF_CLI " mobility --model rp --solver iterative --apply %s %s", frc, pos);
+  assert_int_equal(run(cmd, out, sizeof out), 0); /* accepted and ignored by rp */
+  snprintf(cmd, sizeof cmd, HF_CLI " mobility --model multipole --apply %s --grand %s 2>&1", frc, pos);
+  assert_int_equal(run(cmd, out, sizeof out), 2);
+  snprintf(cmd, sizeof cmd, HF_CLI " mobility --model multipole --apply %s %s 2>&1", bad, pos);
+  assert_int_equal(run(cmd, out, sizeof out), 1);
+  assert_non_null(strstr(out, "1 forces for 4 beads"));
+  snprintf(cmd, sizeof cmd, HF_CLI " mobility --model multipole --solver fast %s 2>&1", pos);
+  assert_int_equal(run(cmd, out, sizeof out), 2);
+  snprintf(cmd, sizeof cmd, HF_CLI " mobility --model multipole --apply /nonexistent/forces %s 2>&1", pos);
+  assert_int_equal(run(cmd, out, sizeof out), 1);
+  remove(pos);
+  remove(frc);
+  remove(bad);
+}
+
 static void test_mobility_errors(void **state) {
   (void)state;
   char out[256];
@@ -249,7 +303,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_mobility_one_bead), cmocka_unit_test(test_mobility_two_beads_rp_and_free),
       cmocka_unit_test(test_mobility_errors),   cmocka_unit_test(test_help_everywhere),
-      cmocka_unit_test(test_mobility_multipole),   cmocka_unit_test(test_paper_parts),
+      cmocka_unit_test(test_mobility_multipole),   cmocka_unit_test(test_mobility_apply),   cmocka_unit_test(test_paper_parts),
       cmocka_unit_test(test_unwritable_output),
       cmocka_unit_test(test_run_options_and_stop), cmocka_unit_test(test_positions_parser),
   };

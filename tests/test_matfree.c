@@ -373,6 +373,49 @@ static void test_errors(void **state) {
   hf__mf_destroy(mf);
 }
 
+/* ---- the public evaluator: solver iterative against dense, auto = dense ---- */
+static void test_public_solver(void **state) {
+  (void)state;
+  const size_t n = 48;
+  double x[144], f[144], ud[144], ui[144], ua[144];
+  cloud(12, 0.2, 4242, x);
+  for (size_t i = 0; i < 3 * n; ++i) x[i] *= 0.5; /* radius 0.5: lengths in the caller's units */
+  forces(n, 8, f);
+  for (int lubr = 0; lubr <= 1; ++lubr) {
+    hf_mobility *m = NULL;
+    assert_int_equal(hf_mobility_create(&m, "multipole", 0.5, 1.3), HF_OK);
+    assert_int_equal(hf_mobility_set_lubrication(m, lubr), HF_OK);
+    assert_int_equal(hf_mobility_set_solver(m, "dense"), HF_OK);
+    assert_string_equal(hf_mobility_solver(m, 10000), "dense");
+    assert_int_equal(hf_mobility_apply(m, n, x, f, ud), HF_OK);
+    assert_int_equal(hf_mobility_set_solver(m, "auto"), HF_OK);
+    assert_string_equal(hf_mobility_solver(m, n), "dense");
+    assert_int_equal(hf_mobility_apply(m, n, x, f, ua), HF_OK);
+    assert_memory_equal(ua, ud, sizeof ud); /* auto below 256 beads: the dense path, bit for bit */
+    assert_int_equal(hf_mobility_solver_iterations(m), 0);
+    assert_int_equal(hf_mobility_set_solver(m, "iterative"), HF_OK);
+    assert_string_equal(hf_mobility_solver(m, n), "iterative");
+    assert_int_equal(hf_mobility_apply(m, n, x, f, ui), HF_OK);
+    assert_true(hf_mobility_solver_iterations(m) > 0);
+    assert_true(rel_err(3 * n, ui, ud) < 1e-7);
+    /* the setting survives a change of order, and the 3n x 3n matrix from unit forces */
+    assert_int_equal(hf_mobility_set_order(m, 2), HF_OK);
+    assert_string_equal(hf_mobility_solver(m, 8), "iterative");
+    double Mi[576], Md[576];
+    assert_int_equal(hf_mobility_matrix(m, 8, x, Mi), HF_OK);
+    assert_int_equal(hf_mobility_set_solver(m, "dense"), HF_OK);
+    assert_int_equal(hf_mobility_matrix(m, 8, x, Md), HF_OK);
+    assert_true(rel_err(576, Mi, Md) < 1e-7);
+    assert_int_equal(hf_mobility_set_solver(m, "iterative"), HF_OK);
+    double G[2304];
+    assert_int_equal(hf_mobility_grand_matrix(m, 8, x, G), HF_ENOTSUP);
+    /* overlap reported by the iterative path too */
+    double xo[6] = {0, 0, 0, 0.9, 0, 0}, fo[6] = {0, 0, 1, 0, 0, 1}, uo[6];
+    assert_int_equal(hf_mobility_apply(m, 2, xo, fo, uo), HF_EDOMAIN);
+    hf_mobility_destroy(&m);
+  }
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_cell_pairs),
@@ -382,6 +425,7 @@ int main(void) {
     cmocka_unit_test(test_velocities_lubrication),
     cmocka_unit_test(test_tolerance_warm_storage),
     cmocka_unit_test(test_errors),
+    cmocka_unit_test(test_public_solver),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

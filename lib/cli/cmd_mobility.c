@@ -1,4 +1,5 @@
-/* hydrofiber mobility: the dense translational mobility of given bead centres. */
+/* hydrofiber mobility: the dense translational mobility of given bead centres,
+ * or (--apply) the velocities under given forces. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -10,25 +11,72 @@
 static void help(FILE *f) {
   fprintf(f,
           "usage: hydrofiber mobility [--model rp|free|multipole] [--order L] [--lubrication on|off]\n"
-          "                           [--grand] [--radius A] [--viscosity ETA] [FILE]\n"
+          "                           [--grand] [--radius A] [--viscosity ETA]\n"
+          "                           [--solver dense|iterative|auto] [--apply FORCES] [FILE]\n"
           "\n"
           "Reads bead centres, one 'x y z' a line ('#' starts a comment), from FILE or\n"
           "standard input, and prints the 3M x 3M translational mobility of torque-free\n"
           "beads: one row a line, space-separated, %%.17g. Entry (3i+a, 3j+b) is velocity\n"
           "component a of bead i per unit force component b on bead j. With --grand: the\n"
           "6M x 6M grand mobility, bead by bead (U_i, Omega_i) against (F_i, T_i).\n"
+          "With --apply: the torque-free velocities under the forces in FORCES (read like\n"
+          "the positions, one 'fx fy fz' a line): M lines 'ux uy uz', %%.17g.\n"
           "\n"
           "  --model M       rp (Rotne-Prager-Yamakawa, default), free (free draining) or\n"
           "                  multipole (multipole expansion of order L)\n"
           "  --order L       multipole order, 1..16 (default 3)\n"
           "  --lubrication S on or off: lubrication correction of the multipole model (default on)\n"
           "  --grand         print the grand mobility (translation and rotation)\n"
+          "  --solver S      dense, iterative (matrix-free) or auto (default: dense up to 256\n"
+          "                  beads); multipole model only, accepted and ignored by rp and free\n"
+          "  --apply FORCES  print the velocities under these forces instead of the matrix\n"
           "  --radius A      bead radius (default 0.5)\n"
           "  --viscosity E   fluid viscosity (default 0.3183098861837907 = 1/pi)\n");
 }
 
+/* --apply: read the forces (one 'fx fy fz' a line, like the positions), print
+ * the velocities. Returns the exit status. */
+static int apply_forces(hf_mobility *m, const char *file, size_t n, const double *x) {
+  FILE *in = strcmp(file, "-") == 0 ? stdin : fopen(file, "rb");
+  if (in == NULL) {
+    perror(file);
+    return 1;
+  }
+  double *f = NULL;
+  size_t nf = 0;
+  char err[256];
+  int rc = cli_read_positions(in, &f, &nf, err, sizeof err);
+  if (in != stdin) fclose(in);
+  if (rc != 0) {
+    fprintf(stderr, "hydrofiber mobility: %s: %s\n", file, err);
+    return 1;
+  }
+  if (nf != n) {
+    fprintf(stderr, "hydrofiber mobility: %s has %zu forces for %zu beads\n", file, nf, n);
+    free(f);
+    return 1;
+  }
+  double *u = malloc((3 * n + 1) * sizeof *u);
+  if (u == NULL) {
+    fprintf(stderr, "hydrofiber mobility: out of memory for %zu beads\n", n);
+    free(f);
+    return 1;
+  }
+  rc = hf_mobility_apply(m, n, x, f, u);
+  if (rc != HF_OK) {
+    const char *msg;
+    hf_mobility_last_error(m, &msg);
+    fprintf(stderr, "hydrofiber mobility: %s\n", msg);
+  } else {
+    for (size_t i = 0; i < n; i++) printf("%.17g %.17g %.17g\n", u[3 * i], u[3 * i + 1], u[3 * i + 2]);
+  }
+  free(f);
+  free(u);
+  return rc == HF_OK ? 0 : 1;
+}
+
 int cmd_mobility(int argc, char **argv) {
-  const char *model = "rp", *file = NULL;
+  const char *model = "rp", *file = NULL, *solver = "auto", *forces = NULL;
   double radius = 0.5, viscosity = 0.3183098861837907, order = 3;
   int lubrication = 1, grand = 0, order_set = 0, lub_set = 0;
   for (int i = 1; i < argc; i++) {
@@ -59,6 +107,14 @@ int cmd_mobility(int argc, char **argv) {
       }
       if (strcmp(name, "--model") == 0)
         model = val;
+      else if (strcmp(name, "--solver") == 0) {
+        if (strcmp(val, "dense") != 0 && strcmp(val, "iterative") != 0 && strcmp(val, "auto") != 0) {
+          fprintf(stderr, "hydrofiber mobility: --solver needs dense, iterative or auto, got '%s'\n", val);
+          return 2;
+        }
+        solver = val;
+      } else if (strcmp(name, "--apply") == 0)
+        forces = val;
       else if (strcmp(name, "--radius") == 0) {
         if (!cli_real(name, val, &radius)) return 2;
       } else if (strcmp(name, "--viscosity") == 0) {
@@ -91,6 +147,10 @@ int cmd_mobility(int argc, char **argv) {
       return 2;
     }
   }
+  if (forces && grand) {
+    fprintf(stderr, "hydrofiber mobility: --apply and --grand exclude each other\n");
+    return 2;
+  }
   if (!(radius > 0.0) || !(viscosity > 0.0)) {
     fprintf(stderr, "hydrofiber mobility: radius and viscosity must be > 0\n");
     return 2;
@@ -104,6 +164,7 @@ int cmd_mobility(int argc, char **argv) {
   }
   if (strcmp(hf_mobility_name(m), "multipole") == 0) {
     if ((rc = hf_mobility_set_order(m, (int)order)) == HF_OK) rc = hf_mobility_set_lubrication(m, lubrication);
+    if (rc == HF_OK) rc = hf_mobility_set_solver(m, solver);
     if (rc != HF_OK) {
       const char *msg;
       hf_mobility_last_error(m, &msg);
@@ -134,6 +195,13 @@ int cmd_mobility(int argc, char **argv) {
     fprintf(stderr, "hydrofiber mobility: %s: %s\n", file ? file : "<stdin>", err);
     hf_mobility_destroy(&m);
     return 1;
+  }
+  if (forces) {
+    rc = apply_forces(m, forces, n, x);
+    free(x);
+    hf_mobility_destroy(&m);
+    if (fflush(stdout) != 0) return 1;
+    return rc;
   }
   const size_t dim = (grand ? 6 : 3) * n;
   double *M = malloc(dim * dim * sizeof *M);
