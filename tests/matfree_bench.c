@@ -147,6 +147,17 @@ int main(int argc, char **argv) {
         }
         err = e / sc;
       }
+      if (lb == 0 && hf__mf_stored(mf)) { /* one Galerkin product alone, per pair */
+        const size_t len = n * hf__mp_nunk(L);
+        double *c = malloc(2 * len * sizeof *c);
+        if (!c) return 1;
+        for (size_t i = 0; i < len; ++i) c[i] = sin(0.1 * (double)i);
+        double t6 = now();
+        for (int r = 0; r < 10; ++r) hf__mf_galerkin_apply(mf, c, c + len);
+        printf("  (one Galerkin product: %.3f s, %.2f us a pair)\n", (now() - t6) / 10,
+               1e6 * (now() - t6) / 10 / (0.5 * (double)n * (double)(n - 1)));
+        free(c);
+      }
       const double dmb = (8.0 * nt * nt + 8.0 * 72 * n * n + (lb ? 8.0 * 3 * 36 * n * n : 0)) / 1048576.0;
       printf("%6zu %4d %10.4f %10.4f %10.4f %5d %10.4f %5d %10.2e %9.1f %9.1f %7.1f %6d\n", n, lb, td, t1 - t0,
              t2 - t1, it, t4 - t3, itw, err, dmb, (double)hf__mf_bytes(mf) / 1048576.0,

@@ -341,6 +341,13 @@ static void test_tolerance_warm_storage(void **state) {
     hf__mf_reset(mf);
     assert_int_equal(hf__mf_apply(mf, f, v), HF_OK);
     assert_true(rel_err(3 * n, v, u) < 1e-13);
+    /* part stored, part recomputed */
+    hf__mf_set_memory(mf, 300000);
+    assert_int_equal(hf__mf_prepare(mf, n, x, lubr ? l.n : 0, l.i, l.j, l.d), HF_OK);
+    assert_false(hf__mf_stored(mf));
+    hf__mf_reset(mf);
+    assert_int_equal(hf__mf_apply(mf, f, v), HF_OK);
+    assert_true(rel_err(3 * n, v, u) < 1e-13);
     hf__mf_destroy(mf);
   }
   free(l.d);

@@ -62,7 +62,7 @@ void hf__mf_reset(hf__mf *mf);
 int hf__mf_iterations(const hf__mf *mf);
 double hf__mf_residual(const hf__mf *mf);
 size_t hf__mf_bytes(const hf__mf *mf);     /* heap held by the handle */
-int hf__mf_stored(const hf__mf *mf);       /* 1 if pair data are stored */
+int hf__mf_stored(const hf__mf *mf);       /* 1 if all pair data are stored (else the first ones that fit) */
 size_t hf__mf_clusters(const hf__mf *mf);  /* number of preconditioner clusters */
 
 /* Building block (tests): t = G c for the prepared configuration, c and t of

@@ -41,8 +41,9 @@ struct hf__mf {
   /* configuration */
   size_t n, cap_n;
   double *x;
-  int stored;
-  double *pd;                        /* psize per pair (i < j, lexicographic) when stored */
+  int stored;                        /* 1: every pair stored */
+  size_t nstored;                    /* pairs stored: the first nstored in (i, j) order */
+  double *pd;                        /* psize per stored pair (i < j, lexicographic) */
   size_t pd_cap;
   double pbuf[2 * 16 * 33 * 33];     /* one pair's data when recomputed (>= psize) */
   double *work;                      /* 4 NL pair workspace */
@@ -318,7 +319,7 @@ static void galerkin_apply(hf__mf *mf, const double *c, double *t) {
   for (size_t i = 0; i < n; ++i)
     for (size_t j = i + 1; j < n; ++j, ++p) {
       const double *P;
-      if (mf->stored) {
+      if (p < mf->nstored) {
         P = mf->pd + p * mf->psize;
       } else {
         double r, e[3];
@@ -588,21 +589,20 @@ int hf__mf_prepare(hf__mf *mf, size_t n, const double *x, size_t npairs, const s
   }
   if ((mf->nlub > 0) != (npairs > 0)) mf->x0_n = 0; /* other system: no warm start */
   mf->nlub = npairs;
-  /* per-pair data, stored when they fit in the memory cap */
-  const size_t npair = n * (n - (n > 0)) / 2;
-  mf->stored = npair > 0 && npair <= mf->mem_cap / (sizeof(double) * mf->psize);
-  if (mf->stored) {
-    if (grow_d(&mf->pd, &mf->pd_cap, npair * mf->psize)) {
-      mf->stored = 0;
-    } else {
-      size_t p = 0;
-      for (size_t i = 0; i < n; ++i)
-        for (size_t j = i + 1; j < n; ++j, ++p) {
-          double r, e[3];
-          pair_geometry(x, i, j, &r, e);
-          pair_data(mf, r, e, mf->pd + p * mf->psize);
-        }
-    }
+  /* per-pair data, stored as far as they fit in the memory cap (the rest are
+   * recomputed in every product) */
+  const size_t npair = n * (n - (n > 0)) / 2, fit = mf->mem_cap / (sizeof(double) * mf->psize);
+  mf->nstored = npair < fit ? npair : fit;
+  if (mf->nstored && grow_d(&mf->pd, &mf->pd_cap, mf->nstored * mf->psize)) mf->nstored = 0;
+  mf->stored = npair > 0 && mf->nstored == npair;
+  {
+    size_t p = 0;
+    for (size_t i = 0; i < n && p < mf->nstored; ++i)
+      for (size_t j = i + 1; j < n && p < mf->nstored; ++j, ++p) {
+        double r, e[3];
+        pair_geometry(x, i, j, &r, e);
+        pair_data(mf, r, e, mf->pd + p * mf->psize);
+      }
   }
   if ((st = make_clusters(mf))) return fail(mf, st, "out of memory for the clusters");
   return factor_clusters(mf);
