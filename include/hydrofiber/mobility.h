@@ -90,7 +90,10 @@ HF_API int hf_mobility_grand_matrix(hf_mobility *m, size_t n, const double *x, d
 /**
  * @brief Multipole order L of a "multipole" evaluator (1..HF_MULTIPOLE_MAX_ORDER).
  * Rebuilds the evaluator's tables (a few ms at L = 3, longer at high L).
- * @return ::HF_OK, ::HF_EINVAL (out of range), ::HF_ENOTSUP (other models)
+ * @return ::HF_OK, ::HF_EINVAL (out of range, or a user-set lubrication
+ *         tolerance this order cannot meet), ::HF_ENUMERIC (the lubrication
+ *         table did not converge), ::HF_ENOTSUP (other models); when refused,
+ *         the previous settings stay
  */
 HF_API int hf_mobility_set_order(hf_mobility *m, int order);
 
@@ -113,12 +116,22 @@ HF_API int hf_mobility_lubrication(const hf_mobility *m);
  * units) stays below tol beyond a centre distance s_t skip the correction
  * there; it is tapered to zero by a C2 step over [s_t, s_t + 0.5 a], so that it
  * is continuous in distance. Smaller tolerances correct more pairs.
+ * @return ::HF_OK, ::HF_ENOTSUP (other models), ::HF_EINVAL (tol outside
+ *         (0, 1), or not met at this order: the correction still above it
+ *         beyond s = 4000, or below the pair table's accuracy, ~1e-14; the
+ *         message names it; the previous settings stay). The default is met at
+ *         every order.
  */
 HF_API int hf_mobility_set_lubrication_tolerance(hf_mobility *m, double tol);
 
 /**
  * @brief Centre distance (in units of the radius a) beyond which no
  * lubrication correction is applied; 0 when the correction is off.
+ *
+ * It is as far out as the tolerance needs: the correction decays
+ * algebraically (about s^-4 at L = 1), so at L = 1 and the default 1e-6 it
+ * lies beyond s = 40. A tolerance that cannot be met within s = 4000 is
+ * refused (HF_EINVAL) by the setter that asked for it.
  */
 HF_API double hf_mobility_lubrication_cutoff(const hf_mobility *m);
 
@@ -147,6 +160,15 @@ HF_API const char *hf_mobility_solver(const hf_mobility *m, size_t n);
  * evaluator (warm-started from the previous solution); 0 if none.
  */
 HF_API int hf_mobility_solver_iterations(const hf_mobility *m);
+
+/**
+ * @brief The tolerance the lubrication correction achieves: the largest
+ * correction scalar (Jeffrey–Onishi units) left out beyond the cut-off, or the
+ * accuracy of the tabulated multipole pair functions if larger. Never above
+ * the set tolerance; 0 when the correction is off or the evaluator is not
+ * "multipole".
+ */
+HF_API double hf_mobility_lubrication_achieved_tolerance(const hf_mobility *m);
 
 /** @brief Number of evaluations (apply or matrix) since creation. */
 HF_API size_t hf_mobility_num_evaluations(const hf_mobility *m);

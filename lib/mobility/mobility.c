@@ -164,3 +164,7 @@ const char *hf_mobility_solver(const hf_mobility *m, size_t n) {
 int hf_mobility_solver_iterations(const hf_mobility *m) {
   return (m && m->ops == &hf__multipole_ops) ? hf__multipole_iterations(m) : 0;
 }
+
+double hf_mobility_lubrication_achieved_tolerance(const hf_mobility *m) {
+  return (m && m->ops == &hf__multipole_ops) ? hf__multipole_achieved_tolerance(m) : 0.0;
+}
