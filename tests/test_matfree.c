@@ -244,6 +244,54 @@ static void test_whole_matrix(void **state) {
   }
 }
 
+/* ---- the grand mobility's apply: 6M x 6M by unit forces and torques ---- */
+static void test_grand_apply(void **state) {
+  (void)state;
+  const size_t n = 8, N6 = 48;
+  double x[24], ft[48], uw[48], *G = malloc(N6 * N6 * sizeof *G), *A = malloc(N6 * N6 * sizeof *A);
+  lapack_int ip[48];
+  cloud(2, 0.3, 5150, x);
+  for (int L = 1; L <= 3; ++L) {
+    hf__mp *mp = NULL;
+    assert_int_equal(hf__mp_create(&mp, L), HF_OK);
+    lub l;
+    lub_pairs(mp, n, x, 4.0, &l);
+    hf__mf *mf = make(L);
+    for (int lubr = 0; lubr <= 1; ++lubr) {
+      assert_int_equal(hf__mp_grand(mp, n, x, G), HF_OK);
+      if (lubr) { /* corrected grand: (I + M_L Delta) X = M_L */
+        for (size_t r = 0; r < N6; ++r)
+          for (size_t c = 0; c < N6; ++c) A[r * N6 + c] = r == c;
+        for (size_t q = 0; q < l.n; ++q) {
+          const size_t b[2] = {6 * l.i[q], 6 * l.j[q]};
+          for (size_t r = 0; r < N6; ++r)
+            for (int c = 0; c < 12; ++c)
+              for (int k = 0; k < 12; ++k) A[r * N6 + b[c / 6] + c % 6] += G[r * N6 + b[k / 6] + k % 6] * l.d[144 * q + 12 * k + c];
+        }
+        assert_int_equal(LAPACKE_dgesv(LAPACK_ROW_MAJOR, 48, 48, A, 48, ip, G, 48), 0);
+      }
+      assert_int_equal(hf__mf_prepare(mf, n, x, lubr ? l.n : 0, l.i, l.j, l.d), HF_OK);
+      double worst = 0.0, scale = 0.0;
+      for (size_t c = 0; c < N6; ++c) {
+        memset(ft, 0, sizeof ft);
+        ft[c] = 1.0;
+        assert_int_equal(hf__mf_apply_grand(mf, ft, uw), HF_OK);
+        for (size_t r = 0; r < N6; ++r) {
+          worst = fmax(worst, fabs(uw[r] - G[r * N6 + c]));
+          scale = fmax(scale, fabs(G[r * N6 + c]));
+        }
+      }
+      if (!(worst < 1e-8 * scale)) print_error("L = %d lub %d grand: %.3g of %.3g\n", L, lubr, worst, scale);
+      assert_true(worst < 1e-8 * scale);
+    }
+    free(l.d);
+    hf__mp_destroy(mp);
+    hf__mf_destroy(mf);
+  }
+  free(G);
+  free(A);
+}
+
 /* ---- lubrication on, clouds M = 8..64, L = 1..4, including a near-contact pair ---- */
 static void test_velocities_lubrication(void **state) {
   (void)state;
@@ -414,8 +462,12 @@ static void test_public_solver(void **state) {
     assert_int_equal(hf_mobility_matrix(m, 8, x, Md), HF_OK);
     assert_true(rel_err(576, Mi, Md) < 1e-7);
     assert_int_equal(hf_mobility_set_solver(m, "iterative"), HF_OK);
-    double G[2304];
-    assert_int_equal(hf_mobility_grand_matrix(m, 8, x, G), HF_ENOTSUP);
+    double Gi[2304], Gd[2304];
+    assert_int_equal(hf_mobility_grand_matrix(m, 8, x, Gi), HF_OK); /* from unit forces and torques */
+    assert_int_equal(hf_mobility_set_solver(m, "dense"), HF_OK);
+    assert_int_equal(hf_mobility_grand_matrix(m, 8, x, Gd), HF_OK);
+    assert_true(rel_err(2304, Gi, Gd) < 1e-7);
+    assert_int_equal(hf_mobility_set_solver(m, "iterative"), HF_OK);
     /* overlap reported by the iterative path too */
     double xo[6] = {0, 0, 0, 0.9, 0, 0}, fo[6] = {0, 0, 1, 0, 0, 1}, uo[6];
     assert_int_equal(hf_mobility_apply(m, 2, xo, fo, uo), HF_EDOMAIN);
@@ -429,6 +481,7 @@ int main(void) {
     cmocka_unit_test(test_pair_action),
     cmocka_unit_test(test_velocities_plain),
     cmocka_unit_test(test_whole_matrix),
+    cmocka_unit_test(test_grand_apply),
     cmocka_unit_test(test_velocities_lubrication),
     cmocka_unit_test(test_tolerance_warm_storage),
     cmocka_unit_test(test_errors),

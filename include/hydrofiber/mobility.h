@@ -142,9 +142,10 @@ HF_API double hf_mobility_lubrication_cutoff(const hf_mobility *m);
  * preconditioned Krylov solve, memory O(n) beyond the per-pair data; see
  * docs/matrix-free.md) or "auto" (the default: dense up to 256 beads, iterative
  * above). Both give the same mobility to the solver tolerance (relative
- * residual 1e-8, velocities within ~1e-8 relative). With "iterative",
- * hf_mobility_matrix() is built from unit forces and hf_mobility_grand_matrix()
- * returns ::HF_ENOTSUP. Accepted and ignored by the other models.
+ * residual 1e-8, velocities within ~1e-8 relative). On the iterative path
+ * hf_mobility_matrix() and hf_mobility_grand_matrix() are built column by
+ * column from unit forces (and torques). Accepted and ignored by the other
+ * models.
  * @return ::HF_OK, ::HF_EINVAL (NULL or unknown name)
  */
 HF_API int hf_mobility_set_solver(hf_mobility *m, const char *solver);

@@ -55,6 +55,9 @@ int hf__mf_prepare(hf__mf *mf, size_t n, const double *x, size_t npairs, const s
 /* Torque-free velocities u[3n] under forces f[3n] for the prepared configuration.
  * Starts from the previous solution when the configuration size is unchanged. */
 int hf__mf_apply(hf__mf *mf, const double *f, double *u);
+/* Grand mobility's apply: velocities and angular velocities uw[6n] (U_i,
+ * Omega_i) under forces and torques ft[6n] (F_i, T_i). */
+int hf__mf_apply_grand(hf__mf *mf, const double *ft, double *uw);
 /* Drop the warm start (the next apply starts from zero). */
 void hf__mf_reset(hf__mf *mf);
 

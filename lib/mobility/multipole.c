@@ -428,15 +428,30 @@ static int grand_internal(hf_mobility *m, mp_impl *p, size_t n, const double *x,
 
 static int multipole_grand(hf_mobility *m, size_t n, const double *x, double *mat) {
   mp_impl *p = m->impl;
-  if (p->solver == HF__SOLVER_ITERATIVE)
-    return hf__fail(&m->err, HF_ENOTSUP, "multipole: the grand mobility needs the dense solver (solver = iterative)");
-  const double *G;
-  int rc = grand_internal(m, p, n, x, &G);
-  if (rc != HF_OK) return rc;
   const double mu = m->viscosity, a = m->radius;
   const size_t N6 = 6 * n;
   /* U ~ F/(mu a), U ~ T/(mu a^2), Omega ~ F/(mu a^2), Omega ~ T/(mu a^3) */
   const double sc[2][2] = {{1.0 / (mu * a), 1.0 / (mu * a * a)}, {1.0 / (mu * a * a), 1.0 / (mu * a * a * a)}};
+  int rc;
+  if (iterative_for(p, n)) { /* columns from unit forces and torques, one prepared configuration */
+    if ((rc = prepare(m, p, n, x)) != HF_OK) return rc;
+    if (p->mf == NULL && (rc = hf__mf_create(&p->mf, p->L)) != HF_OK)
+      return hf__fail(&m->err, rc, "multipole: cannot create the matrix-free solver");
+    rc = hf__mf_prepare(p->mf, n, p->xs, p->npairs, p->pi, p->pj, p->pdelta);
+    double *e = rc == HF_OK ? calloc(2 * N6, sizeof *e) : NULL;
+    if (rc == HF_OK && e == NULL) return hf__fail(&m->err, HF_ENOMEM, "multipole: out of memory for %zu beads", n);
+    for (size_t c = 0; c < N6 && rc == HF_OK; c++) {
+      e[c] = 1.0;
+      rc = hf__mf_apply_grand(p->mf, e, e + N6);
+      e[c] = 0.0;
+      for (size_t r = 0; r < N6; r++) mat[r * N6 + c] = e[N6 + r] * sc[(r % 6) / 3][(c % 6) / 3];
+    }
+    free(e);
+    if (rc != HF_OK) return hf__fail(&m->err, rc, "multipole (L = %d, iterative): %s", p->L, hf__mf_message(p->mf));
+    return HF_OK;
+  }
+  const double *G;
+  if ((rc = grand_internal(m, p, n, x, &G)) != HF_OK) return rc;
   for (size_t r = 0; r < N6; r++)
     for (size_t c = 0; c < N6; c++) mat[r * N6 + c] = G[r * N6 + c] * sc[(r % 6) / 3][(c % 6) / 3];
   return HF_OK;

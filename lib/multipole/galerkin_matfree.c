@@ -798,12 +798,15 @@ static int solve_gmres(hf__mf *mf, const double *b, double *x, double *wk, int m
   }
 }
 
-int hf__mf_apply(hf__mf *mf, const double *f, double *u) {
+/* Forces (and torques if t6) f: 3 per bead (or 6: F, T); velocities u: U (or
+ * U, Omega). */
+static int apply_ft(hf__mf *mf, const double *f, double *u, int t6) {
   if (!mf) return HF_EINVAL;
   const size_t n = mf->n, NL = mf->NL, nt = n * NL;
   if (n == 0) return HF_OK;
   if (!f || !u) return fail(mf, HF_EINVAL, "NULL argument");
-  if (!finite_vec(f, 3 * n)) return fail(mf, HF_EINVAL, "non-finite force");
+  const int nc = t6 ? 6 : 3; /* components a bead in f and u */
+  if (!finite_vec(f, (size_t)nc * n)) return fail(mf, HF_EINVAL, "non-finite force");
   const int lub = mf->nlub > 0;
   size_t kmax = 0;
   for (size_t c = 0; c < mf->ncl; ++c)
@@ -821,32 +824,35 @@ int hf__mf_apply(hf__mf *mf, const double *f, double *u) {
   if (!warm) memset(sol, 0, nt * sizeof *sol);
   mf->x0_n = 0;
   const int maxit = 20 + (int)(nt < 2000 ? nt : 2000);
-  /* t = G [0; d F] */
+  /* t = G [0; d F] (d T too with torques) */
   double *g = wk, *t = wk + nt;
   memset(g, 0, nt * sizeof *g);
   for (size_t i = 0; i < n; ++i)
-    for (int a = 0; a < 3; ++a) g[i * NL + mf->gidx[a]] = DF_ * f[3 * i + a];
+    for (int a = 0; a < nc; ++a) g[i * NL + mf->gidx[a]] = (a < 3 ? DF_ : DT_) * f[(size_t)nc * i + a];
   galerkin_apply(mf, g, t);
   for (size_t i = 0; i < nt; ++i) b[i] = mf->ish[i % NL] ? -t[i] : 0.0;
   int st;
   if (!lub) {
     if ((st = solve_cg(mf, b, sol, wk, maxit))) return st;
-    /* U = DF (G (c_h + g))_F */
+    /* U = DF (G (c_h + g))_F, Omega = DT (G (c_h + g))_T */
     memcpy(g, sol, nt * sizeof *g);
     for (size_t i = 0; i < n; ++i)
-      for (int a = 0; a < 3; ++a) g[i * NL + mf->gidx[a]] = DF_ * f[3 * i + a];
+      for (int a = 0; a < nc; ++a) g[i * NL + mf->gidx[a]] = (a < 3 ? DF_ : DT_) * f[(size_t)nc * i + a];
     galerkin_apply(mf, g, t);
     for (size_t i = 0; i < n; ++i)
-      for (int a = 0; a < 3; ++a) u[3 * i + a] = DF_ * t[i * NL + mf->gidx[a]];
+      for (int a = 0; a < nc; ++a) u[(size_t)nc * i + a] = (a < 3 ? DF_ : DT_) * t[i * NL + mf->gidx[a]];
   } else {
     for (size_t i = 0; i < n; ++i)
       for (int a = 0; a < 6; ++a) b[i * NL + mf->gidx[a]] = t[i * NL + mf->gidx[a]] * (a < 3 ? DF_ : DT_);
     if ((st = solve_gmres(mf, b, sol, wk, maxit))) return st;
     for (size_t i = 0; i < n; ++i)
-      for (int a = 0; a < 3; ++a) u[3 * i + a] = sol[i * NL + mf->gidx[a]];
+      for (int a = 0; a < nc; ++a) u[(size_t)nc * i + a] = sol[i * NL + mf->gidx[a]];
   }
-  if (!finite_vec(u, 3 * n)) return fail(mf, HF_ENUMERIC, "non-finite result");
+  if (!finite_vec(u, (size_t)nc * n)) return fail(mf, HF_ENUMERIC, "non-finite result");
   mf->x0_n = n;
   mf->x0_mode = lub;
   return HF_OK;
 }
+
+int hf__mf_apply(hf__mf *mf, const double *f, double *u) { return apply_ft(mf, f, u, 0); }
+int hf__mf_apply_grand(hf__mf *mf, const double *ft, double *uw) { return apply_ft(mf, ft, uw, 1); }
