@@ -402,6 +402,35 @@ static void test_tolerance_warm_storage(void **state) {
   hf__mp_destroy(mp);
 }
 
+/* A prepared handle follows a new configuration (and keeps an identical one). */
+static void test_reprepare(void **state) {
+  (void)state;
+  const size_t n = 16;
+  double x[48], f[48], u[48], ref[48];
+  cloud(4, 0.2, 606, x);
+  forces(n, 1, f);
+  hf__mp *mp = NULL;
+  assert_int_equal(hf__mp_create(&mp, 2), HF_OK);
+  hf__mf *mf = make(2);
+  assert_int_equal(hf__mf_prepare(mf, n, x, 0, NULL, NULL, NULL), HF_OK);
+  assert_int_equal(hf__mf_apply(mf, f, u), HF_OK);
+  for (int b = 4; b < 8; ++b) /* move one fiber by less than the gap */
+    for (int k = 0; k < 3; ++k) x[3 * b + k] += 0.03 * (k - 1);
+  assert_int_equal(hf__mf_prepare(mf, n, x, 0, NULL, NULL, NULL), HF_OK);
+  assert_int_equal(hf__mf_apply(mf, f, u), HF_OK);
+  assert_int_equal(hf__mp_apply(mp, n, x, f, ref), HF_OK);
+  assert_true(rel_err(3 * n, u, ref) < 1e-8);
+  const int it = hf__mf_iterations(mf);
+  assert_int_equal(hf__mf_prepare(mf, n, x, 0, NULL, NULL, NULL), HF_OK); /* same: kept */
+  assert_int_equal(hf__mf_apply(mf, f, u), HF_OK);
+  assert_true(hf__mf_iterations(mf) < it);
+  x[0] = x[3] + 1.0, x[1] = x[4], x[2] = x[5]; /* an overlap: refused, and no stale answer after */
+  assert_int_equal(hf__mf_prepare(mf, n, x, 0, NULL, NULL, NULL), HF_EDOMAIN);
+  assert_int_equal(hf__mf_apply(mf, f, u), HF_EINVAL);
+  hf__mf_destroy(mf);
+  hf__mp_destroy(mp);
+}
+
 static void test_errors(void **state) {
   (void)state;
   hf__mf *mf = make(2);
@@ -484,6 +513,7 @@ int main(void) {
     cmocka_unit_test(test_grand_apply),
     cmocka_unit_test(test_velocities_lubrication),
     cmocka_unit_test(test_tolerance_warm_storage),
+    cmocka_unit_test(test_reprepare),
     cmocka_unit_test(test_errors),
     cmocka_unit_test(test_public_solver),
   };

@@ -39,13 +39,14 @@ struct hf__mf {
   size_t mem_cap;
   char msg[256];
   /* configuration */
+  int ready;                         /* prepare succeeded for (x, lubrication pairs) */
   size_t n, cap_n;
   double *x;
   int stored;                        /* 1: every pair stored */
   size_t nstored;                    /* pairs stored: the first nstored in (i, j) order */
   double *pd;                        /* psize per stored pair (i < j, lexicographic) */
   size_t pd_cap;
-  double pbuf[2 * 16 * 33 * 33];     /* one pair's data when recomputed (>= psize) */
+  double *pbuf;                      /* one pair's data when recomputed (psize) */
   double *work;                      /* 4 NL pair workspace */
   double *blk;                       /* NL x NL pair block */
   /* lubrication */
@@ -82,7 +83,10 @@ double hf__mf_residual(const hf__mf *mf) { return mf->resid; }
 int hf__mf_stored(const hf__mf *mf) { return mf->stored; }
 size_t hf__mf_clusters(const hf__mf *mf) { return mf->ncl; }
 void hf__mf_reset(hf__mf *mf) { mf->x0_n = 0; }
-void hf__mf_set_memory(hf__mf *mf, size_t bytes) { mf->mem_cap = bytes; }
+void hf__mf_set_memory(hf__mf *mf, size_t bytes) {
+  mf->mem_cap = bytes;
+  mf->ready = 0; /* the next prepare redoes the pair data */
+}
 
 int hf__mf_set_tolerance(hf__mf *mf, double tol) {
   if (!(tol > 0.0 && tol < 1.0)) return fail(mf, HF_EINVAL, "solver tolerance must be in (0, 1)");
@@ -90,6 +94,7 @@ int hf__mf_set_tolerance(hf__mf *mf, double tol) {
   return HF_OK;
 }
 
+/* Approximate: the handle's growing buffers (not the Galerkin core's fixed tables). */
 size_t hf__mf_bytes(const hf__mf *mf) {
   return sizeof *mf + sizeof(double) * (3 * mf->cap_n + mf->pd_cap + 4 * mf->NL + 144 * mf->lub_cap +
                                         mf->fac_cap + mf->kv_cap + mf->kv_cap / 8) +
@@ -104,6 +109,7 @@ void hf__mf_destroy(hf__mf *mf) {
   free(mf->pd);
   free(mf->work);
   free(mf->blk);
+  free(mf->pbuf);
   free(mf->li);
   free(mf->lj);
   free(mf->ld);
@@ -144,7 +150,8 @@ int hf__mf_create(hf__mf **out, int L) {
   mf->ish = malloc(mf->NL);
   mf->work = malloc(sizeof(double) * 4 * mf->NL);
   mf->blk = malloc(sizeof(double) * mf->NL * mf->NL);
-  if (!mf->ish || !mf->work || !mf->blk || mf->psize > sizeof mf->pbuf / sizeof(double)) {
+  mf->pbuf = malloc(sizeof(double) * mf->psize);
+  if (!mf->ish || !mf->work || !mf->blk || !mf->pbuf) {
     hf__mf_destroy(mf);
     return HF_ENOMEM;
   }
@@ -556,6 +563,13 @@ int hf__mf_prepare(hf__mf *mf, size_t n, const double *x, size_t npairs, const s
       snprintf(mf->msg, sizeof mf->msg, "non-finite coordinate of sphere %zu", i / 3);
       return HF_EINVAL;
     }
+  /* the same configuration again (a matrix built column by column, a stepper
+   * repeating a stage): keep everything */
+  if (mf->ready && n > 0 && n == mf->n && npairs == mf->nlub && memcmp(x, mf->x, 3 * n * sizeof *x) == 0 &&
+      (npairs == 0 || (memcmp(pi, mf->li, npairs * sizeof *pi) == 0 && memcmp(pj, mf->lj, npairs * sizeof *pj) == 0 &&
+                       memcmp(delta, mf->ld, 144 * npairs * sizeof *delta) == 0)))
+    return HF_OK;
+  mf->ready = 0;
   if (reserve(mf, n)) return fail(mf, HF_ENOMEM, "out of memory for the configuration");
   if (n != mf->n) mf->x0_n = 0;
   mf->n = n;
@@ -605,7 +619,9 @@ int hf__mf_prepare(hf__mf *mf, size_t n, const double *x, size_t npairs, const s
       }
   }
   if ((st = make_clusters(mf))) return fail(mf, st, "out of memory for the clusters");
-  return factor_clusters(mf);
+  if ((st = factor_clusters(mf))) return st;
+  mf->ready = 1;
+  return HF_OK;
 }
 
 /* ---- Krylov solves ----
@@ -805,6 +821,7 @@ static int apply_ft(hf__mf *mf, const double *f, double *u, int t6) {
   const size_t n = mf->n, NL = mf->NL, nt = n * NL;
   if (n == 0) return HF_OK;
   if (!f || !u) return fail(mf, HF_EINVAL, "NULL argument");
+  if (!mf->ready) return fail(mf, HF_EINVAL, "no prepared configuration (the last prepare failed)");
   const int nc = t6 ? 6 : 3; /* components a bead in f and u */
   if (!finite_vec(f, (size_t)nc * n)) return fail(mf, HF_EINVAL, "non-finite force");
   const int lub = mf->nlub > 0;
