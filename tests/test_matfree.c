@@ -504,6 +504,36 @@ static void test_public_solver(void **state) {
   }
 }
 
+/* auto above 256 beads: the apply goes iterative, the matrix stays dense (bit for bit) */
+static void test_auto_above_threshold(void **state) {
+  (void)state;
+  const size_t n = 300, N3 = 900;
+  double *x = malloc(3 * n * sizeof *x), *f = malloc(3 * n * sizeof *f), *u = malloc(3 * n * sizeof *u),
+         *ud = malloc(3 * n * sizeof *ud), *Ma = malloc(N3 * N3 * sizeof *Ma), *Md = malloc(N3 * N3 * sizeof *Md);
+  cloud(75, 0.2, 300, x);
+  forces(n, 2, f);
+  hf_mobility *m = NULL;
+  assert_int_equal(hf_mobility_create(&m, "multipole", 1.0, 1.0), HF_OK);
+  assert_int_equal(hf_mobility_set_order(m, 1), HF_OK);
+  assert_int_equal(hf_mobility_set_lubrication(m, 0), HF_OK);
+  assert_string_equal(hf_mobility_solver(m, n), "iterative");
+  assert_int_equal(hf_mobility_apply(m, n, x, f, u), HF_OK);
+  assert_true(hf_mobility_solver_iterations(m) > 0);
+  assert_int_equal(hf_mobility_matrix(m, n, x, Ma), HF_OK);
+  assert_int_equal(hf_mobility_set_solver(m, "dense"), HF_OK);
+  assert_int_equal(hf_mobility_matrix(m, n, x, Md), HF_OK);
+  assert_memory_equal(Ma, Md, N3 * N3 * sizeof *Ma);
+  assert_int_equal(hf_mobility_apply(m, n, x, f, ud), HF_OK);
+  assert_true(rel_err(3 * n, u, ud) < 1e-7);
+  hf_mobility_destroy(&m);
+  free(x);
+  free(f);
+  free(u);
+  free(ud);
+  free(Ma);
+  free(Md);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_cell_pairs),
@@ -516,6 +546,7 @@ int main(void) {
     cmocka_unit_test(test_reprepare),
     cmocka_unit_test(test_errors),
     cmocka_unit_test(test_public_solver),
+    cmocka_unit_test(test_auto_above_threshold),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

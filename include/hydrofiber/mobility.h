@@ -140,8 +140,9 @@ HF_API double hf_mobility_lubrication_cutoff(const hf_mobility *m);
  * "dense" (Cholesky of the whole Galerkin matrix, LU of the 6n lubrication
  * system), "iterative" (matrix-free: pair interactions applied on the fly,
  * preconditioned Krylov solve, memory O(n) beyond the per-pair data; see
- * docs/matrix-free.md) or "auto" (the default: dense up to 256 beads, iterative
- * above). Both give the same mobility to the solver tolerance (relative
+ * docs/matrix-free.md) or "auto" (the default: an apply is dense up to 256
+ * beads and iterative above; the matrices stay dense while the dense system
+ * fits, about 1 000 beads at L = 3). Both give the same mobility to the solver tolerance (relative
  * residual 1e-8, velocities within ~1e-8 relative). On the iterative path
  * hf_mobility_matrix() and hf_mobility_grand_matrix() are built column by
  * column from unit forces (and torques). Accepted and ignored by the other
@@ -151,8 +152,9 @@ HF_API double hf_mobility_lubrication_cutoff(const hf_mobility *m);
 HF_API int hf_mobility_set_solver(hf_mobility *m, const char *solver);
 
 /**
- * @brief The path ("dense" or "iterative") a "multipole" evaluator takes for n
- * beads with its solver setting; "" for the other models.
+ * @brief The path ("dense" or "iterative") a "multipole" evaluator's
+ * hf_mobility_apply() takes for n beads with its solver setting; "" for the
+ * other models.
  */
 HF_API const char *hf_mobility_solver(const hf_mobility *m, size_t n);
 

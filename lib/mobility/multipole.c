@@ -34,8 +34,11 @@
 #define FAR_QUIET 2.0     /* the correction must stay below tol over [s, FAR_QUIET s] */
 #define CHEB_MAX 256
 #define CHEB_GOAL 1e-12   /* table accuracy, relative to max(1, |value|) */
-/* solver "auto": the dense path up to this many beads, matrix-free above */
+/* solver "auto": the dense path up to this many beads for an apply, and for
+ * matrices up to this many Galerkin unknowns (1 022 beads at L = 3, the dense
+ * core's limit), matrix-free above */
 #define AUTO_DENSE_MAX 256
+#define AUTO_DENSE_UNKNOWNS 46000
 
 _Static_assert(HF_MULTIPOLE_MAX_ORDER <= HF__MP_LMAX, "public order limit exceeds the core's");
 
@@ -360,9 +363,13 @@ static int corrected_grand(hf_mobility *m, mp_impl *p, size_t n) {
   return HF_OK;
 }
 
-/* Which path serves n beads. */
-static int iterative_for(const mp_impl *p, size_t n) {
-  return p->solver == HF__SOLVER_ITERATIVE || (p->solver == HF__SOLVER_AUTO && n > AUTO_DENSE_MAX);
+/* Which path serves n beads: for an apply, auto is dense up to
+ * AUTO_DENSE_MAX beads; for a whole matrix (O(n^2) output anyway, 3n or 6n
+ * iterative solves otherwise) auto stays dense while the dense matrix fits. */
+static int iterative_for(const mp_impl *p, size_t n, int matrix) {
+  if (p->solver != HF__SOLVER_AUTO) return p->solver == HF__SOLVER_ITERATIVE;
+  if (matrix) return n * hf__mp_nunk(p->L) > AUTO_DENSE_UNKNOWNS;
+  return n > AUTO_DENSE_MAX;
 }
 
 /* Matrix-free velocities (internal units) for the prepared configuration. */
@@ -381,7 +388,7 @@ static int multipole_apply(hf_mobility *m, size_t n, const double *x, const doub
   int rc = prepare(m, p, n, x);
   if (rc != HF_OK) return rc;
   const double scale = 1.0 / (m->viscosity * m->radius);
-  if (iterative_for(p, n)) {
+  if (iterative_for(p, n, 0)) {
     if ((rc = iterative_apply(m, p, n, f, u)) != HF_OK) return rc;
     for (size_t i = 0; i < 3 * n; i++) u[i] *= scale;
     return HF_OK;
@@ -433,7 +440,7 @@ static int multipole_grand(hf_mobility *m, size_t n, const double *x, double *ma
   /* U ~ F/(mu a), U ~ T/(mu a^2), Omega ~ F/(mu a^2), Omega ~ T/(mu a^3) */
   const double sc[2][2] = {{1.0 / (mu * a), 1.0 / (mu * a * a)}, {1.0 / (mu * a * a), 1.0 / (mu * a * a * a)}};
   int rc;
-  if (iterative_for(p, n)) { /* columns from unit forces and torques, one prepared configuration */
+  if (iterative_for(p, n, 1)) { /* columns from unit forces and torques, one prepared configuration */
     if ((rc = prepare(m, p, n, x)) != HF_OK) return rc;
     if (p->mf == NULL && (rc = hf__mf_create(&p->mf, p->L)) != HF_OK)
       return hf__fail(&m->err, rc, "multipole: cannot create the matrix-free solver");
@@ -462,7 +469,7 @@ static int multipole_matrix(hf_mobility *m, size_t n, const double *x, double *m
   const double scale = 1.0 / (m->viscosity * m->radius);
   int rc = prepare(m, p, n, x);
   if (rc != HF_OK) return rc;
-  if (iterative_for(p, n)) { /* columns from unit forces; the configuration is prepared once */
+  if (iterative_for(p, n, 1)) { /* columns from unit forces; the configuration is prepared once */
     const size_t N3 = 3 * n;
     double *e = calloc(2 * N3, sizeof *e);
     if (e == NULL) return hf__fail(&m->err, HF_ENOMEM, "multipole: out of memory for %zu beads", n);
@@ -547,7 +554,7 @@ int hf__multipole_configure_nodes(hf_mobility *m, int L, int lubrication, double
 
 void hf__multipole_set_solver(hf_mobility *m, int solver) { ((mp_impl *)m->impl)->solver = solver; }
 int hf__multipole_solver(const hf_mobility *m) { return ((const mp_impl *)m->impl)->solver; }
-int hf__multipole_uses_iterative(const hf_mobility *m, size_t n) { return iterative_for(m->impl, n); }
+int hf__multipole_uses_iterative(const hf_mobility *m, size_t n) { return iterative_for(m->impl, n, 0); }
 int hf__multipole_iterations(const hf_mobility *m) {
   const mp_impl *p = m->impl;
   return p->mf ? hf__mf_iterations(p->mf) : 0;
