@@ -74,7 +74,8 @@ static void rpy_row(size_t i, size_t n, double a, const double *restrict X, cons
   UZ[i] += (sz[0] + sz[1]) + (sz[2] + sz[3]);
 }
 
-static int rpy_apply(hf_mobility *m, size_t n, const double *x, const double *f, double *u) {
+static int rpy_apply(hf_mobility *m, void *impl, size_t n, const double *x, const double *f, double *u) {
+  (void)impl;
   const double a = m->radius, mu0 = 1.0 / (6.0 * HF_PI * m->viscosity * a);
   double *w = malloc(12 * n * sizeof *w);
   if (w == NULL && n > 0) return hf__fail(&m->err, HF_ENOMEM, "rp: cannot allocate work space for %zu beads", n);
@@ -98,7 +99,8 @@ static int rpy_apply(hf_mobility *m, size_t n, const double *x, const double *f,
   return HF_OK;
 }
 
-static int rpy_matrix(hf_mobility *m, size_t n, const double *x, double *mat) {
+static int rpy_matrix(hf_mobility *m, void *impl, size_t n, const double *x, double *mat) {
+  (void)impl;
   const double a = m->radius, mu0 = 1.0 / (6.0 * HF_PI * m->viscosity * a);
   const size_t ld = 3 * n;
   for (size_t i = 0; i < n; i++) {
@@ -117,4 +119,6 @@ static int rpy_matrix(hf_mobility *m, size_t n, const double *x, double *mat) {
   return HF_OK;
 }
 
-const hf__mobility_ops hf__rpy_ops = {"rp", rpy_apply, rpy_matrix, NULL, NULL, 0};
+/* translational only: no grand mobility (HF_ENOTSUP) */
+const hf_mobility_ops hf__rpy_ops = {HF_MOBILITY_OPS_VERSION, sizeof(hf_mobility_ops), "rp",
+                                     HF_MOBILITY_TRANSLATION_INVARIANT, rpy_apply, rpy_matrix, NULL, NULL, NULL};
