@@ -12,7 +12,7 @@ target_link_libraries(galerkin_bench PRIVATE ${HF_TEST_LIB} hf_build_flags m)
 # Matrix-free engine and cell lists against the dense path (lib/multipole/galerkin_matfree.c, cells.c).
 hf_add_unit_test(matfree test_matfree.c LABELS multipole)
 
-# Benchmark (not a test): matfree_bench L dense_max M1 [M2 ...]
+# Benchmark (not a test): matfree_bench L tol dense_max M1 [M2 ...] (tol 0: default)
 add_executable(matfree_bench ${CMAKE_CURRENT_SOURCE_DIR}/matfree_bench.c)
 set_target_properties(matfree_bench PROPERTIES C_EXTENSIONS OFF)
 target_compile_features(matfree_bench PRIVATE c_std_11)
