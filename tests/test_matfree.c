@@ -534,6 +534,27 @@ static void test_auto_above_threshold(void **state) {
   free(Md);
 }
 
+/* The scene key `solver` reaches the evaluator; unknown names are refused. */
+static void test_scene_solver_key(void **state) {
+  (void)state;
+  hf_scene *sc = NULL;
+  assert_int_equal(hf_scene_create(&sc), HF_OK);
+  char buf[64];
+  assert_int_equal(hf_scene_get(sc, "solver", buf, sizeof buf), HF_OK);
+  assert_string_equal(buf, "auto");
+  assert_int_equal(hf_scene_set(sc, "solver", "fast"), HF_EINVAL);
+  assert_int_equal(hf_scene_set(sc, "solver", "iterative"), HF_OK);
+  hf_mobility *m = NULL;
+  assert_int_equal(hf_scene_build_mobility(sc, &m), HF_OK);
+  assert_string_equal(hf_mobility_solver(m, 4), "iterative");
+  hf_mobility_destroy(&m);
+  assert_int_equal(hf_scene_set(sc, "mobility", "rp"), HF_OK); /* accepted and ignored by rp */
+  assert_int_equal(hf_scene_build_mobility(sc, &m), HF_OK);
+  assert_string_equal(hf_mobility_solver(m, 4), "");
+  hf_mobility_destroy(&m);
+  hf_scene_destroy(&sc);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_cell_pairs),
@@ -547,6 +568,7 @@ int main(void) {
     cmocka_unit_test(test_errors),
     cmocka_unit_test(test_public_solver),
     cmocka_unit_test(test_auto_above_threshold),
+    cmocka_unit_test(test_scene_solver_key),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -21,7 +21,7 @@ typedef struct hf__scene_params {
   double k, l0, A, delta; /* delta <= 0: l0 - 2 radius */
   char stretching[HF__NAME_LEN];
   double t_start, t_end, dt_out, stop_dend;
-  char mobility[HF__NAME_LEN], stepper[HF__NAME_LEN];
+  char mobility[HF__NAME_LEN], stepper[HF__NAME_LEN], solver[HF__NAME_LEN];
   int order, lubrication;
   double rtol, atol, dt;
   int trajectory;

@@ -373,6 +373,8 @@ integrate:
               hf_mobility_order(mob), hf_mobility_lubrication(mob), hf_mobility_lubrication_cutoff(mob));
     if (hf_mobility_lubrication(mob))
       fprintf(info, "lubrication_achieved_tolerance = %.3g\n", hf_mobility_lubrication_achieved_tolerance(mob));
+    if (hf_mobility_order(mob) > 0) /* the path the solver setting takes for this size */
+      fprintf(info, "solver_used = %s\n", hf_mobility_solver(mob, hf_system_num_beads(sys)));
     fprintf(info, "fibers = %zu\nbeads = %zu\n", hf_system_num_fibers(sys), hf_system_num_beads(sys));
     fprintf(info, "status = %d (%s)\nstop_reason = %s\nt_final = %.17g\n", rc, hf_strerror(rc),
             reasons[r >= 0 && r <= 4 ? r : 0], t);

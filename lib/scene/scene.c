@@ -38,6 +38,7 @@ static const key_info keys[] = {
     {"mobility", K_NAME, OFF(mobility), "mobility model: multipole, rp or free"},
     {"order", K_ORDER, OFF(order), "multipole order L (1..16)"},
     {"lubrication", K_BOOL, OFF(lubrication), "lubrication correction of the multipole model (on/off)"},
+    {"solver", K_NAME, OFF(solver), "multipole solver: dense, iterative (matrix-free) or auto (dense up to 256 beads)"},
     {"stepper", K_NAME, OFF(stepper), "stepper: euler, rk4, dopri5 or ros34pw2"},
     {"rtol", K_NONNEG, OFF(rtol), "relative tolerance (adaptive steppers)"},
     {"atol", K_NONNEG, OFF(atol), "absolute tolerance (adaptive steppers, length)"},
@@ -69,6 +70,7 @@ static void set_defaults(hf__scene_params *p) {
   snprintf(p->mobility, sizeof p->mobility, "multipole");
   p->order = 3;
   p->lubrication = 1;
+  snprintf(p->solver, sizeof p->solver, "auto");
   /* chosen from docs/accuracy-steppers.md: over the paper's long runs dopri5
    * is held at ~3 tau steps by the bond modes, ros34pw2 is not */
   snprintf(p->stepper, sizeof p->stepper, "ros34pw2");
@@ -91,10 +93,12 @@ static const key_info *find_key(const char *name) {
 static const char *const stretchings[] = {"fene", "harmonic", NULL};
 static const char *const mobilities[] = {"multipole", "rp", "rpy", "free", NULL};
 static const char *const steppers[] = {"euler", "rk4", "dopri5", "ros34pw2", NULL};
+static const char *const solvers[] = {"auto", "dense", "iterative", NULL};
 
 static const char *const *allowed_names(const key_info *k) {
   if (strcmp(k->name, "stretching") == 0) return stretchings;
   if (strcmp(k->name, "mobility") == 0) return mobilities;
+  if (strcmp(k->name, "solver") == 0) return solvers;
   return steppers;
 }
 
@@ -593,6 +597,7 @@ int hf_scene_build_mobility(hf_scene *sc, hf_mobility **out) {
   if (strcmp(sc->p.mobility, "multipole") == 0) {
     if ((rc = hf_mobility_set_order(*out, sc->p.order)) == HF_OK)
       rc = hf_mobility_set_lubrication(*out, sc->p.lubrication);
+    if (rc == HF_OK) rc = hf_mobility_set_solver(*out, sc->p.solver);
     if (rc != HF_OK) {
       const char *msg;
       hf_mobility_last_error(*out, &msg);
