@@ -11,6 +11,7 @@
 
 #include "test_util.h"
 #include "fiber_cloud.h"
+#include "matfree_ref.h"
 #include "internal/cells.h"
 #include "internal/galerkin.h"
 #include "internal/jeffrey_onishi.h"
@@ -38,62 +39,6 @@ static hf__mf *make(int L) {
   assert_int_equal(hf__mf_create(&mf, L), HF_OK);
   assert_non_null(mf);
   return mf;
-}
-
-/* ---- lubrication corrections as the dense evaluator builds them (no taper) ---- */
-typedef struct lub {
-  size_t n, i[4096], j[4096];
-  double *d;
-} lub;
-
-static void lub_pairs(hf__mp *mp, size_t n, const double *x, double smax, lub *l) {
-  l->n = 0;
-  l->d = malloc(144 * sizeof(double) * 4096);
-  for (size_t i = 0; i < n; ++i)
-    for (size_t j = i + 1; j < n; ++j) {
-      const double d[3] = {x[3 * j] - x[3 * i], x[3 * j + 1] - x[3 * i + 1], x[3 * j + 2] - x[3 * i + 2]};
-      const double s = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-      if (s >= smax) continue;
-      assert_true(l->n < 4096);
-      double ex[10], ml[10], dl[10];
-      assert_int_equal(hf__jo_resistance(s, ex), HF_OK);
-      assert_int_equal(hf__mp_pair_resistance(mp, s, ml), HF_OK);
-      for (int k = 0; k < 10; ++k) dl[k] = ex[k] - ml[k];
-      const double e[3] = {d[0] / s, d[1] / s, d[2] / s};
-      hf__pair_friction_matrix(dl, e, l->d + 144 * l->n);
-      l->i[l->n] = i;
-      l->j[l->n] = j;
-      l->n++;
-    }
-}
-
-/* Dense reference: (I + M_L Delta) v = M_L (F, 0), one LU. */
-static void dense_lub(hf__mp *mp, size_t n, const double *x, const lub *l, const double *f, double *u) {
-  const size_t N6 = 6 * n;
-  double *M = malloc(N6 * N6 * sizeof *M), *A = calloc(N6 * N6, sizeof *A), *v = calloc(N6, sizeof *v);
-  lapack_int *ip = malloc(N6 * sizeof *ip);
-  assert_int_equal(hf__mp_grand(mp, n, x, M), HF_OK);
-  for (size_t k = 0; k < N6; ++k) A[k * N6 + k] = 1.0;
-  for (size_t q = 0; q < l->n; ++q) {
-    const size_t b[2] = {6 * l->i[q], 6 * l->j[q]};
-    const double *D = l->d + 144 * q;
-    for (size_t r = 0; r < N6; ++r)
-      for (int c = 0; c < 12; ++c) {
-        double s = 0.0;
-        for (int k = 0; k < 12; ++k) s += M[r * N6 + b[k / 6] + k % 6] * D[12 * k + c];
-        A[r * N6 + b[c / 6] + c % 6] += s;
-      }
-  }
-  for (size_t r = 0; r < N6; ++r)
-    for (size_t j = 0; j < n; ++j)
-      for (int a = 0; a < 3; ++a) v[r] += M[r * N6 + 6 * j + a] * f[3 * j + a];
-  assert_int_equal(LAPACKE_dgesv(LAPACK_ROW_MAJOR, (lapack_int)N6, 1, A, (lapack_int)N6, ip, v, 1), 0);
-  for (size_t j = 0; j < n; ++j)
-    for (int a = 0; a < 3; ++a) u[3 * j + a] = v[6 * j + a];
-  free(M);
-  free(A);
-  free(v);
-  free(ip);
 }
 
 /* ---- cell lists ---- */
@@ -221,8 +166,8 @@ static void test_whole_matrix(void **state) {
     }
     assert_true(worst < 1e-8 * scale);
     /* with lubrication (pairs below 4 radii: the fiber bonds and more) */
-    lub l;
-    lub_pairs(mp, n, x, 4.0, &l);
+    lub l = {0};
+    assert_int_equal(lub_pairs(mp, n, x, 4.0, &l), 0);
     assert_true(l.n >= 6);
     assert_int_equal(hf__mf_prepare(mf, n, x, l.n, l.i, l.j, l.d), HF_OK);
     worst = scale = 0.0;
@@ -230,7 +175,7 @@ static void test_whole_matrix(void **state) {
       memset(f, 0, sizeof f);
       f[c] = 1.0;
       assert_int_equal(hf__mf_apply(mf, f, u), HF_OK);
-      dense_lub(mp, n, x, &l, f, uref);
+      assert_int_equal(dense_lub(mp, n, x, &l, f, uref), 0);
       for (size_t r = 0; r < N3; ++r) {
         worst = fmax(worst, fabs(u[r] - uref[r]));
         scale = fmax(scale, fabs(uref[r]));
@@ -238,7 +183,7 @@ static void test_whole_matrix(void **state) {
     }
     if (!(worst < 1e-8 * scale)) print_error("L = %d lubrication matrix: %.3g of %.3g\n", L, worst, scale);
     assert_true(worst < 1e-8 * scale);
-    free(l.d);
+    lub_free(&l);
     hf__mp_destroy(mp);
     hf__mf_destroy(mf);
   }
@@ -254,8 +199,8 @@ static void test_grand_apply(void **state) {
   for (int L = 1; L <= 3; ++L) {
     hf__mp *mp = NULL;
     assert_int_equal(hf__mp_create(&mp, L), HF_OK);
-    lub l;
-    lub_pairs(mp, n, x, 4.0, &l);
+    lub l = {0};
+    assert_int_equal(lub_pairs(mp, n, x, 4.0, &l), 0);
     hf__mf *mf = make(L);
     for (int lubr = 0; lubr <= 1; ++lubr) {
       assert_int_equal(hf__mp_grand(mp, n, x, G), HF_OK);
@@ -284,7 +229,7 @@ static void test_grand_apply(void **state) {
       if (!(worst < 1e-8 * scale)) print_error("L = %d lub %d grand: %.3g of %.3g\n", L, lubr, worst, scale);
       assert_true(worst < 1e-8 * scale);
     }
-    free(l.d);
+    lub_free(&l);
     hf__mp_destroy(mp);
     hf__mf_destroy(mf);
   }
@@ -323,9 +268,9 @@ static void test_velocities_lubrication(void **state) {
       forces(n, 9 + a, f);
       hf__mp *mp = NULL;
       assert_int_equal(hf__mp_create(&mp, L), HF_OK);
-      lub l;
-      lub_pairs(mp, n, x, L == 1 ? 8.0 : 6.0, &l);
-      dense_lub(mp, n, x, &l, f, ref);
+      lub l = {0};
+      assert_int_equal(lub_pairs(mp, n, x, L == 1 ? 8.0 : 6.0, &l), 0);
+      assert_int_equal(dense_lub(mp, n, x, &l, f, ref), 0);
       hf__mf *mf = make(L);
       assert_int_equal(hf__mf_prepare(mf, n, x, l.n, l.i, l.j, l.d), HF_OK);
       const int st = hf__mf_apply(mf, f, u);
@@ -335,7 +280,7 @@ static void test_velocities_lubrication(void **state) {
       if (!(err < 1e-7)) print_error("L = %d, M = %zu lubrication: relative error %.3g (%d it)\n", L, n, err, hf__mf_iterations(mf));
       assert_true(err < 1e-7);
       assert_true(hf__mf_iterations(mf) > 0);
-      free(l.d);
+      lub_free(&l);
       free(x);
       free(f);
       free(u);
@@ -354,10 +299,10 @@ static void test_tolerance_warm_storage(void **state) {
   forces(n, 3, f);
   hf__mp *mp = NULL;
   assert_int_equal(hf__mp_create(&mp, 3), HF_OK);
-  lub l;
-  lub_pairs(mp, n, x, 6.0, &l);
+  lub l = {0};
+  assert_int_equal(lub_pairs(mp, n, x, 6.0, &l), 0);
   for (int lubr = 0; lubr <= 1; ++lubr) {
-    if (lubr) dense_lub(mp, n, x, &l, f, ref);
+    if (lubr) assert_int_equal(dense_lub(mp, n, x, &l, f, ref), 0);
     else assert_int_equal(hf__mp_apply(mp, n, x, f, ref), HF_OK);
     hf__mf *mf = make(3);
     double prev = 1.0;
@@ -398,7 +343,7 @@ static void test_tolerance_warm_storage(void **state) {
     assert_true(rel_err(3 * n, v, u) < 1e-13);
     hf__mf_destroy(mf);
   }
-  free(l.d);
+  lub_free(&l);
   hf__mp_destroy(mp);
 }
 
