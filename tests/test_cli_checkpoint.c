@@ -141,6 +141,14 @@ static void expect_same(const char *d1, const char *d2, const char *name, int sk
   free(b);
 }
 
+/* Every output of the two runs the same (run.txt but for its CPU time). */
+static void expect_same_run(const char *d1, const char *d2) {
+  expect_same(d1, d2, "observables.csv", 0);
+  expect_same(d1, d2, "trajectory.xyz", 0);
+  expect_same(d1, d2, "final.scene", 0);
+  expect_same(d1, d2, "run.txt", 1);
+}
+
 static void test_sigkill_and_resume(void **state) {
   (void)state;
   char dir[] = "/tmp/hf_cli_ckpt_XXXXXX";
@@ -175,15 +183,17 @@ static void test_sigkill_and_resume(void **state) {
     assert_int_equal(waitpid(pid, &wst, 0), pid);
     assert_true(WIFSIGNALED(wst) && WTERMSIG(wst) == SIGKILL);
 
-    /* at most one interval lost: the last row is within T of the checkpoint
-     * (a newer checkpoint may have replaced the one seen above) */
+    /* at most one interval (and a step: checkpoints are taken at the end of
+     * the first step after each multiple of T) lost: the last row is within
+     * about T of the checkpoint (a newer checkpoint may have replaced the one
+     * seen above) */
     tck = checkpoint_time(killed);
     const double tlast = last_row_time(killed);
     fprintf(stderr, "round %d: killed with the checkpoint at t = %g, the last row at t = %g\n", round, tck,
             tlast);
-    assert_true(tck >= prev + T_CK - 1e-9);
+    assert_true(tck > prev);
     assert_true(tlast >= tck);
-    assert_true(tlast - tck <= T_CK + 1e-9);
+    assert_true(tlast - tck <= 2 * T_CK);
     prev = tck;
   }
   assert_true(prev < atof(T_END)); /* else the comparison below would be vacuous */
@@ -194,10 +204,7 @@ static void test_sigkill_and_resume(void **state) {
   /* resume to T_END (t_end may change on resume), and the same run uninterrupted */
   assert_int_equal(wait_exit(start_run(killed, T_END, 1)), 0);
   assert_int_equal(wait_exit(start_run(full, T_END, 0)), 0);
-  expect_same(killed, full, "observables.csv", 0);
-  expect_same(killed, full, "trajectory.xyz", 0);
-  expect_same(killed, full, "final.scene", 0);
-  expect_same(killed, full, "run.txt", 1);
+  expect_same_run(killed, full);
   assert_true(last_row_time(full) == atof(T_END));
 
   /* refusals: another scene setting, no checkpoint */
@@ -227,9 +234,71 @@ static void test_sigkill_and_resume(void **state) {
   assert_int_equal(system(cmd), 0);
 }
 
+/* The value of KEY in DIR/run.txt (static buffer; "" when absent). */
+static const char *run_key(const char *dir, const char *key) {
+  static char val[256];
+  char path[512], line[1024];
+  snprintf(path, sizeof path, "%s/run.txt", dir);
+  FILE *f = fopen(path, "r");
+  val[0] = '\0';
+  const size_t kl = strlen(key);
+  while (f && fgets(line, sizeof line, f))
+    if (strncmp(line, key, kl) == 0 && strncmp(line + kl, " = ", 3) == 0) {
+      snprintf(val, sizeof val, "%s", line + kl + 3);
+      val[strcspn(val, "\n")] = '\0';
+    }
+  if (f) fclose(f);
+  return val;
+}
+
+/* SIGTERM (batch schedulers, timeout) and SIGINT (Ctrl-C): the run ends after
+ * its current step with run.txt (stop_reason = signal), final.scene and a
+ * checkpoint at that step's end, exit 128 + N; --resume continues it to the
+ * same files as an uninterrupted run. */
+static void test_signals_and_resume(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hf_cli_sig_XXXXXX";
+  assert_non_null(mkdtemp(dir));
+  char sig[128], full[128], ck[160], path[200];
+  snprintf(sig, sizeof sig, "%s/sig", dir);
+  snprintf(full, sizeof full, "%s/full", dir);
+  snprintf(ck, sizeof ck, "%s/checkpoint", sig);
+  const int sigs[2] = {SIGTERM, SIGINT};
+  double prev = -1.0;
+  for (int round = 0; round < 2; round++) {
+    const pid_t pid = start_run(sig, "100000", round > 0);
+    const double t0 = now();
+    /* a row beyond the last checkpoint, so that the signal's own checkpoint is newer */
+    while (now() - t0 < 120.0 && !(last_row_time(sig) > prev + 1.0)) sleep_ms(2);
+    assert_int_equal(kill(pid, sigs[round]), 0);
+    assert_int_equal(wait_exit(pid), 128 + sigs[round]);
+    assert_string_equal(run_key(sig, "stop_reason"), "signal");
+    char want[16];
+    snprintf(want, sizeof want, "%d", sigs[round]);
+    assert_string_equal(run_key(sig, "interrupt"), want);
+    const double tf = atof(run_key(sig, "t_final"));
+    snprintf(path, sizeof path, "%s/final.scene", sig);
+    assert_true(exists(path));
+    /* the checkpoint is the state the run stopped at, and no row is lost */
+    assert_true(checkpoint_time(sig) == tf);
+    assert_true(last_row_time(sig) <= tf && last_row_time(sig) > tf - DT_OUT - 1e-9);
+    fprintf(stderr, "signal %d: stopped at t = %.17g\n", sigs[round], tf);
+    assert_true(tf > prev);
+    prev = tf;
+  }
+  assert_true(prev < atof(T_END));
+  assert_int_equal(wait_exit(start_run(sig, T_END, 1)), 0);
+  assert_int_equal(wait_exit(start_run(full, T_END, 0)), 0);
+  expect_same_run(sig, full);
+  char cmd[300];
+  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+  assert_int_equal(system(cmd), 0);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_sigkill_and_resume),
+      cmocka_unit_test(test_signals_and_resume),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

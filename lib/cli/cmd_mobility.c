@@ -1,5 +1,6 @@
 /* hydrofiber mobility: the dense translational mobility of given bead centres,
  * or (--apply) the velocities under given forces. */
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -181,7 +182,7 @@ int cmd_mobility(int argc, char **argv) {
   if (file && strcmp(file, "-") != 0) {
     in = fopen(file, "rb");
     if (in == NULL) {
-      perror(file);
+      fprintf(stderr, "hydrofiber mobility: cannot open %s: %s\n", file, strerror(errno));
       hf_mobility_destroy(&m);
       return 1;
     }
