@@ -616,6 +616,8 @@ static void write_run_txt(run_ctx *ctx, hf_scene *sc, const char *outdir, hf_sys
             hf_mobility_order(mob), hf_mobility_lubrication(mob), hf_mobility_lubrication_cutoff(mob));
   if (hf_mobility_lubrication(mob))
     fprintf(info, "lubrication_achieved_tolerance = %.3g\n", hf_mobility_lubrication_achieved_tolerance(mob));
+  if (hf_mobility_order(mob) > 0) /* the path the solver setting takes for this size */
+    fprintf(info, "solver_used = %s\n", hf_mobility_solver(mob, hf_system_num_beads(sys)));
   fprintf(info, "fibers = %zu\nbeads = %zu\n", hf_system_num_fibers(sys), hf_system_num_beads(sys));
   for (size_t k = 0; k < sc->nfib; k++) /* fibers of their own material (from 1) */
     if (sc->fib[k].mat_set) {
