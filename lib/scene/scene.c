@@ -52,6 +52,8 @@ static const key_info keys[] = {
 };
 #undef OFF
 #define NKEYS (sizeof keys / sizeof keys[0])
+/* which keys a scene or a fiber line gave: one bit a key (unsigned set, mat_set) */
+_Static_assert(sizeof keys / sizeof keys[0] <= 32, "the key bit masks hold 32 keys");
 
 /* Keys a fiber line may give for that fiber alone ("fiber ... k=20 A=2"). */
 static int is_material_key(const char *name) {
