@@ -7,6 +7,28 @@ foreach(ex paper_scenes single_fiber)
   target_link_libraries(example_${ex} PRIVATE hydrofiber::hydrofiber hf_build_flags m)
 endforeach()
 
+# The paper's reproduction (hf-paper) and the benchmarks (hf-bench): programs of
+# the source tree, run from the build tree (build/bin), not installed. They share
+# examples/common (the embedded scene files, observables.csv by column, runs
+# into folders, gnuplot without a shell).
+add_library(hf_example STATIC common/example.c ${HF_DEMO_SCENES_C})
+set_target_properties(hf_example PROPERTIES C_EXTENSIONS OFF)
+target_compile_features(hf_example PUBLIC c_std_11)
+target_compile_definitions(hf_example PUBLIC _POSIX_C_SOURCE=200809L)
+target_include_directories(hf_example PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
+target_link_libraries(hf_example PUBLIC hydrofiber::hydrofiber m PRIVATE hf_build_flags)
+
+add_executable(hf_paper paper/paper.c)
+add_executable(hf_bench bench/main.c bench/mobility.c bench/steppers.c bench/long.c)
+# hf-bench times a bare LAPACK factorisation as the baseline of the multipole cost
+target_link_libraries(hf_bench PRIVATE PkgConfig::HF_LAPACKE PkgConfig::HF_OPENBLAS)
+foreach(t hf_paper hf_bench)
+  string(REPLACE "_" "-" _name ${t})
+  set_target_properties(${t} PROPERTIES OUTPUT_NAME ${_name} C_EXTENSIONS OFF
+                        RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+  target_link_libraries(${t} PRIVATE hf_example hf_build_flags m)
+endforeach()
+
 # The sweep of the experiment's protocol: on MPI when found (optional dependency).
 add_executable(hydrofiber_sweep sweep/sweep.c)
 set_target_properties(hydrofiber_sweep PROPERTIES OUTPUT_NAME hydrofiber-sweep C_EXTENSIONS OFF
@@ -22,7 +44,6 @@ if(MPI_C_FOUND)
 else()
   message(STATUS "hydrofiber: MPI not found, the sweep driver runs in one process (Debian: libopenmpi-dev)")
 endif()
-install(TARGETS hydrofiber_sweep RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 if(BUILD_TESTING AND HF_BUILD_TESTS)
   # A reduced sweep (a few RP runs); with MPI also on two processes, and the two
   # tables must be identical (the runs' generators do not depend on the rank).

@@ -100,6 +100,7 @@ foreach(_s S1 S2 S3 S4)
 endforeach()
 file(WRITE ${HF_DEMO_SCENES_C}.tmp "${_hf_demo}")
 configure_file(${HF_DEMO_SCENES_C}.tmp ${HF_DEMO_SCENES_C} COPYONLY)
+set(HF_DEMO_SCENES_C ${HF_DEMO_SCENES_C} PARENT_SCOPE) # also embedded by the example programs
 
 add_library(hf_cli_support STATIC cli/options.c cli/positions.c)
 target_link_libraries(hf_cli_support PRIVATE hf_build_flags)
@@ -109,14 +110,12 @@ target_compile_definitions(hf_cli_support PUBLIC _POSIX_C_SOURCE=200809L)
 target_include_directories(hf_cli_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli)
 target_link_libraries(hf_cli_support PRIVATE hf_build_flags m)
 
-add_executable(hydrofiber_cli cli/main.c cli/cmd_mobility.c cli/cmd_run.c cli/cmd_demo.c cli/cmd_bench.c cli/cmd_bench_long.c cli/cmd_paper.c ${HF_DEMO_SCENES_C})
+add_executable(hydrofiber_cli cli/main.c cli/cmd_mobility.c cli/cmd_run.c cli/cmd_demo.c cli/gnuplot.c ${HF_DEMO_SCENES_C})
 set_target_properties(hydrofiber_cli PROPERTIES OUTPUT_NAME hydrofiber C_EXTENSIONS OFF
                       RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 target_compile_features(hydrofiber_cli PRIVATE c_std_11)
 target_compile_definitions(hydrofiber_cli PRIVATE _POSIX_C_SOURCE=200809L)
-# the benchmark times a bare LAPACK factorisation as its baseline
-target_link_libraries(hydrofiber_cli PRIVATE hydrofiber::hydrofiber hf_cli_support hf_build_flags
-                      PkgConfig::HF_LAPACKE PkgConfig::HF_OPENBLAS m)
+target_link_libraries(hydrofiber_cli PRIVATE hydrofiber::hydrofiber hf_cli_support hf_build_flags m)
 if(HF_BUILD_SHARED)
   set_target_properties(hydrofiber_cli PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 endif()

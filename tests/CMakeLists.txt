@@ -32,7 +32,10 @@ hf_add_unit_test(multipole test_multipole.c LABELS multipole)
 include(${CMAKE_CURRENT_SOURCE_DIR}/jeffrey_onishi_tests.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/galerkin_tests.cmake OPTIONAL)
 
-include(${CMAKE_CURRENT_SOURCE_DIR}/cli_tests.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/cli_tests.cmake)
+if(HF_BUILD_EXAMPLES)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/example_tests.cmake)
+endif()
 # Consumers and hardening: header checks, C++, Fortran, fuzzers, API table (each file owns its list).
 include(${CMAKE_CURRENT_SOURCE_DIR}/bindings_tests.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/fuzz_tests.cmake OPTIONAL)

@@ -129,44 +129,45 @@ static void test_help_everywhere(void **state) {
   assert_non_null(strstr(out, "hydrofiber"));
 }
 
-/* hydrofiber paper: an unknown part is a usage error; --parts pages runs
- * nothing and writes the table from what the folder holds (here nothing:
- * every row "not reached", no figure script). */
-static void test_paper_parts(void **state) {
+/* The paper and the benchmarks moved to example programs (hf-paper, hf-bench):
+ * the installed tool says where, with a usage error. An output folder that
+ * cannot be made is refused before any run. */
+static void test_moved_commands_and_unwritable_output(void **state) {
   (void)state;
   static char out[8192];
-  assert_int_equal(run(HF_CLI " paper --parts short,nonsense --out hf_test_paper 2>&1", out, sizeof out), 2);
-  assert_non_null(strstr(out, "unknown part 'nonsense'"));
-  assert_int_equal(access("hf_test_paper", F_OK), -1); /* refused before writing anything */
-  assert_int_equal(run(HF_CLI " paper --parts pages --out hf_test_paper 2>&1", out, sizeof out), 0);
-  FILE *f = fopen("hf_test_paper/reproduction.md", "r");
-  assert_non_null(f);
-  size_t n = fread(out, 1, sizeof out - 1, f);
-  out[n] = '\0';
-  fclose(f);
-  assert_non_null(strstr(out, "| S1: time to fall 250 d | about 1400 tau | not reached |"));
-  assert_int_equal(access("hf_test_paper/figures.gp", F_OK), -1);
-  assert_int_equal(system("rm -rf hf_test_paper"), 0);
-}
-
-/* An output folder that cannot be made is refused before any run (the bench
- * pages are written after minutes of runs). */
-static void test_unwritable_output(void **state) {
-  (void)state;
-  static char out[8192];
+  assert_int_equal(run(HF_CLI " paper --out hf_test_paper 2>&1", out, sizeof out), 2);
+  assert_non_null(strstr(out, "hf-paper"));
+  assert_int_equal(run(HF_CLI " bench steppers 2>&1", out, sizeof out), 2);
+  assert_non_null(strstr(out, "hf-bench"));
+  assert_int_equal(access("hf_test_paper", F_OK), -1);
   FILE *f = fopen("hf_test_not_a_dir", "w");
   assert_non_null(f);
   fclose(f);
-  const char *cmds[4] = {HF_CLI " bench steppers --quick --out hf_test_not_a_dir/x 2>&1",
-                         HF_CLI " bench mobility --out hf_test_not_a_dir/x 2>&1",
-                         HF_CLI " paper --parts pages --out hf_test_not_a_dir/x 2>&1",
-                         HF_CLI " demo --out hf_test_not_a_dir/x 2>&1"};
-  for (int i = 0; i < 4; i++) {
-    assert_int_equal(run(cmds[i], out, sizeof out), 1);
-    assert_non_null(strstr(out, "cannot write into hf_test_not_a_dir/x"));
-    assert_null(strstr(out, "bench: ")); /* no run was made */
-  }
+  assert_int_equal(run(HF_CLI " demo --out hf_test_not_a_dir/x 2>&1", out, sizeof out), 1);
+  assert_non_null(strstr(out, "cannot write into hf_test_not_a_dir/x"));
   remove("hf_test_not_a_dir");
+}
+
+/* gnuplot is started without a shell: an output folder with a space and a
+ * quote gets its figures (through a shell, 'cd '...' && gnuplot' broke on the
+ * quote and no figure was made). */
+static void test_demo_figures_odd_folder(void **state) {
+  (void)state;
+  if (system("gnuplot --version >/dev/null 2>&1") != 0) skip();
+  static char out[8192];
+  assert_int_equal(system("rm -rf \"hf_test_demo a'b\""), 0);
+  assert_int_equal(run(HF_CLI " demo --t-end 8 --mobility rp --out \"hf_test_demo a'b\" 2>&1", out, sizeof out), 0);
+  assert_non_null(strstr(out, "figures:"));
+  const char *figs[3] = {"hf_test_demo a'b/thetat.png", "hf_test_demo a'b/dZ.png", "hf_test_demo a'b/S4/observables.png"};
+  for (int i = 0; i < 3; i++) {
+    FILE *f = fopen(figs[i], "rb");
+    assert_non_null(f);
+    unsigned char magic[4] = {0};
+    assert_int_equal(fread(magic, 1, 4, f), 4);
+    assert_memory_equal(magic, "\x89PNG", 4);
+    fclose(f);
+  }
+  assert_int_equal(system("rm -rf \"hf_test_demo a'b\""), 0);
 }
 
 /* Last row of a CSV column. */
@@ -249,8 +250,8 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_mobility_one_bead), cmocka_unit_test(test_mobility_two_beads_rp_and_free),
       cmocka_unit_test(test_mobility_errors),   cmocka_unit_test(test_help_everywhere),
-      cmocka_unit_test(test_mobility_multipole),   cmocka_unit_test(test_paper_parts),
-      cmocka_unit_test(test_unwritable_output),
+      cmocka_unit_test(test_mobility_multipole),   cmocka_unit_test(test_moved_commands_and_unwritable_output),
+      cmocka_unit_test(test_demo_figures_odd_folder),
       cmocka_unit_test(test_run_options_and_stop), cmocka_unit_test(test_positions_parser),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

@@ -8,21 +8,10 @@
 int cmd_mobility(int argc, char **argv);
 int cmd_run(int argc, char **argv);
 int cmd_demo(int argc, char **argv);
-int cmd_bench(int argc, char **argv);
-/* `bench long`: arguments after "bench long" (lib/cli/cmd_bench_long.c). */
-int cmd_bench_long(int argc, char **argv);
-/* One run of a scene text with key/value overrides kv to t_end or the end-bead
- * distance dend (0: none), steps landing on multiples of dt_out (0: none). */
-typedef struct bench_long_result {
-  int status, stop;
-  double t, wall, cpu;
-  size_t steps, rejected, mobility, matrices;
-} bench_long_result;
-/* Largest distance between corresponding beads of two position arrays (3 nb). */
-double bench_max_bead_distance(const double *a, const double *b, size_t nb);
-int bench_long_run(const char *scene_text, const char *const *kv, double t_end, double dend, double dt_out,
-                   bench_long_result *out);
-int cmd_paper(int argc, char **argv);
+
+/* Runs `gnuplot SCRIPT` with DIR as its working folder, without a shell
+ * (lib/cli/gnuplot.c): 0, 1 when gnuplot is not installed, -1 when it failed. */
+int cli_gnuplot(const char *dir, const char *script);
 
 /* mkdir -p: 0, or -1 with errno. */
 int cli_mkdirs(const char *dir);

@@ -27,7 +27,8 @@ static void help(FILE *f) {
           "  --out DIR         output directory (default: hydrofiber-demo)\n"
           "  --t-end T         end time (default 1600)\n"
           "  --mobility MODEL  multipole, rp or free (default multipole)\n"
-          "  --paper [...]     the paper's full reproduction instead (= hydrofiber paper [...])\n");
+          "\n"
+          "The paper's full reproduction is the example program hf-paper (examples/paper/).\n");
 }
 
 static double wall(void) {
@@ -70,8 +71,7 @@ static double fall_time(const char *csv, double depth) {
   return result;
 }
 
-static int have_gnuplot(void) { return system("gnuplot --version >/dev/null 2>&1") == 0; }
-
+/* The figures: 0, 1 without gnuplot, -1 on failure. */
 static int plot(const char *dir) {
   char path[4096];
   snprintf(path, sizeof path, "%s/figures.gp", dir);
@@ -101,9 +101,7 @@ static int plot(const char *dir) {
           "  set ylabel 'Delta Z / d'\n  plot s.'/observables.csv' u 't':'dZ' w l notitle\n"
           "  unset multiplot\n}\n");
   if (fclose(g) != 0) return -1;
-  char cmd[8192];
-  snprintf(cmd, sizeof cmd, "cd '%s' && gnuplot figures.gp", dir);
-  return system(cmd) == 0 ? 0 : -1;
+  return cli_gnuplot(dir, "figures.gp");
 }
 
 int cmd_demo(int argc, char **argv) {
@@ -114,8 +112,6 @@ int cmd_demo(int argc, char **argv) {
       help(stdout);
       return 0;
     }
-    if (strcmp(a, "--paper") == 0) /* the full reproduction: hydrofiber paper */
-      return cmd_paper(argc - i, argv + i);
     const char *val = i + 1 < argc ? argv[i + 1] : NULL;
     if (val == NULL) {
       fprintf(stderr, "hydrofiber demo: unknown argument or missing value: %s\n", a);
@@ -174,15 +170,14 @@ int cmd_demo(int argc, char **argv) {
     fflush(stdout);
     hf_scene_destroy(&sc);
   }
-  if (have_gnuplot()) {
-    if (plot(outdir) == 0)
-      printf("figures: %s/thetat.png %s/dH.png %s/dZ.png %s/S?/observables.png\n", outdir, outdir, outdir, outdir);
-    else {
-      fprintf(stderr, "hydrofiber demo: gnuplot failed; the CSVs are in %s\n", outdir);
-      status = 1;
-    }
-  } else {
+  const int pl = plot(outdir);
+  if (pl == 0)
+    printf("figures: %s/thetat.png %s/dH.png %s/dZ.png %s/S?/observables.png\n", outdir, outdir, outdir, outdir);
+  else if (pl == 1)
     printf("gnuplot not found: wrote the CSVs only (install gnuplot for the figures)\n");
+  else {
+    fprintf(stderr, "hydrofiber demo: gnuplot failed; the CSVs are in %s\n", outdir);
+    status = 1;
   }
   printf("demo wall time: %.2f s\n", wall() - w0);
   return status;

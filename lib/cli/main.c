@@ -13,12 +13,10 @@ static void usage(FILE *f) {
           "  mobility   print the 3M x 3M mobility matrix of bead centres read from a file\n"
           "  run        run a scene file and write observables, trajectory and final state\n"
           "  demo       run the paper's scenes S1-S4 and plot them\n"
-          "  paper      reproduce the paper's numerical section (runs, figures, tables)\n"
-          "  bench      benchmarks: 'bench mobility' (error against run time, cost against N, L),\n"
-          "             'bench steppers' (error against run time of the steppers on S2)\n"
           "  version    print the library version\n"
           "\n"
-          "'hydrofiber COMMAND --help' describes each command.\n");
+          "'hydrofiber COMMAND --help' describes each command. The paper's reproduction and\n"
+          "the benchmarks are example programs of the source tree (build/bin/hf-paper, hf-bench).\n");
 }
 
 int main(int argc, char **argv) {
@@ -38,8 +36,11 @@ int main(int argc, char **argv) {
   if (strcmp(cmd, "mobility") == 0) return cmd_mobility(argc - 1, argv + 1);
   if (strcmp(cmd, "run") == 0) return cmd_run(argc - 1, argv + 1);
   if (strcmp(cmd, "demo") == 0) return cmd_demo(argc - 1, argv + 1);
-  if (strcmp(cmd, "bench") == 0) return cmd_bench(argc - 1, argv + 1);
-  if (strcmp(cmd, "paper") == 0) return cmd_paper(argc - 1, argv + 1);
+  if (strcmp(cmd, "bench") == 0 || strcmp(cmd, "paper") == 0) {
+    fprintf(stderr, "hydrofiber: '%s' moved out of the installed tool: it is the example program hf-%s of\n"
+                    "the source tree (examples/%s/, built as build/bin/hf-%s)\n", cmd, cmd, cmd, cmd);
+    return 2;
+  }
   fprintf(stderr, "hydrofiber: unknown command '%s'\n", cmd);
   usage(stderr);
   return 2;

@@ -1,4 +1,4 @@
-/* hydrofiber bench long: the paper's long run of a scene (S1 by default) to
+/* hf-bench long: the paper's long run of a scene (S1 by default) to
  * the closest end-bead distance 1.005 d with the scene's settings (the CLI's
  * defaults), against a baseline setting timed in the same process, and the
  * error of the bead positions at t = 1500 tau against a tight reference.
@@ -9,16 +9,10 @@
 #include <string.h>
 #include <time.h>
 
-#include "cli.h"
-#include "hydrofiber.h"
+#include <hydrofiber.h>
 
-extern const char demo_scene_S1[], demo_scene_S2[], demo_scene_S3[], demo_scene_S4[];
-
-static double clock_s(clockid_t id) {
-  struct timespec ts;
-  clock_gettime(id, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
+#include "bench.h"
+#include "example.h"
 
 typedef struct lr_run {
   int status, stop;
@@ -59,10 +53,10 @@ static int run_one(const char *text, const char *const *kv, double t_end, double
   }
   if (rc == HF_OK) {
     double t = 0.0;
-    const double w0 = clock_s(CLOCK_MONOTONIC), c0 = clock_s(CLOCK_PROCESS_CPUTIME_ID);
+    const double w0 = ex_wall(), c0 = ex_cpu();
     rc = hf_stepper_integrate(st, &t, t_end, dt_out, NULL, NULL);
-    r->wall = clock_s(CLOCK_MONOTONIC) - w0;
-    r->cpu = clock_s(CLOCK_PROCESS_CPUTIME_ID) - c0;
+    r->wall = ex_wall() - w0;
+    r->cpu = ex_cpu() - c0;
     if (rc != HF_OK) {
       hf_stepper_last_error(st, &msg);
       fprintf(stderr, "bench long: run failed: %s\n", msg);
@@ -117,8 +111,8 @@ static void print_row(const char *label, const lr_run *r) {
 
 static void usage(FILE *f) {
   fprintf(f,
-          "usage: hydrofiber bench long [--scene S1|S2|S3|S4] [--baseline STEPPER:RTOL] [--t-check T]\n"
-          "                             [--t-end T] [--dt-out T] [--set KEY=VALUE]...\n\n"
+          "usage: hf-bench long [--scene S1|S2|S3|S4] [--baseline STEPPER:RTOL] [--t-check T]\n"
+          "                     [--t-end T] [--dt-out T] [--set KEY=VALUE]...\n\n"
           "Runs the scene's long run to the closest end-bead distance 1.005 d with the scene's own\n"
           "settings (the CLI defaults: what `hydrofiber run SCENE --stop-dend 1.005` does), then\n"
           "the same with the baseline stepper and tolerance (default dopri5:1e-8), and prints wall\n"
@@ -131,13 +125,13 @@ static void usage(FILE *f) {
           "Run with OPENBLAS_NUM_THREADS=1 for one-core numbers.\n");
 }
 
-int cmd_bench_long(int argc, char **argv) {
+int bench_long(int argc, char **argv) {
   const char *scene = "S1", *baseline = "dopri5:1e-8";
   double t_check = 1500.0, t_end = 40000.0, dt_out = 10.0;
   const char *sets[32];
   size_t nsets = 0;
   char setbuf[16][256];
-  for (int i = 0; i < argc; i++) {
+  for (int i = 1; i < argc; i++) {
     const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
     if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
       usage(stdout);
@@ -177,11 +171,9 @@ int cmd_bench_long(int argc, char **argv) {
       return 2;
     }
   }
-  const char *names[4] = {"S1", "S2", "S3", "S4"};
-  const char *texts[4] = {demo_scene_S1, demo_scene_S2, demo_scene_S3, demo_scene_S4};
   const char *text = NULL;
-  for (int k = 0; k < 4; k++)
-    if (strcmp(scene, names[k]) == 0) text = texts[k];
+  for (int k = 0; k < EX_NSCENES; k++)
+    if (strcmp(scene, ex_scene_names[k]) == 0) text = ex_scene_text(k);
   char bstep[32], btol[32];
   const char *colon = strchr(baseline, ':');
   if (text == NULL || colon == NULL || (size_t)(colon - baseline) >= sizeof bstep || strlen(colon + 1) >= sizeof btol) {
@@ -203,7 +195,7 @@ int cmd_bench_long(int argc, char **argv) {
   for (size_t j = 0; ref_extra[j]; j++) kv_ref[k + j] = ref_extra[j];
   kv_ref[k + 6] = NULL;
 
-  printf("# hydrofiber bench long (libhydrofiber %s): scene %s, long run to dend = 1.005 d (t <= %g), "
+  printf("# hf-bench long (libhydrofiber %s): scene %s, long run to dend = 1.005 d (t <= %g), "
          "output interval %g tau\n\n",
          hf_version_string(), scene, t_end, dt_out);
   printf("| run | stepper rtol | stop | t (tau) | wall (s) | cpu (s) | steps | rejected | mobility evals | matrices | reuses |\n");

@@ -1,9 +1,5 @@
-/* hydrofiber bench mobility: error against run time of the mobility models,
- * and the cost of the multipole evaluator against N and L. Not a test: it
- * prints numbers (ratios against baselines measured in the same run) and
- * writes a Markdown page. */
-#include <cblas.h>
-#include <lapacke.h>
+/* hf-bench steppers: work against precision of the steppers on scene S2, and
+ * the paper's long run of S1 with the candidate default settings. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -11,450 +7,12 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "cli.h"
-#include "hydrofiber.h"
+#include <hydrofiber.h>
 
-#define PI 3.14159265358979323846
+#include "bench.h"
+#include "example.h"
 
-static double wall(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-typedef struct config {
-  const char *name;
-  size_t n;
-  double x[3 * 64];
-} config;
-
-/* A straight fiber of nb beads (radius 1 units: bond 2.02 = 1.01 d). */
-static void add_fiber(config *c, const double *centre, double theta_deg, double phi_deg, size_t nb, double bond) {
-  const double th = theta_deg * PI / 180, ph = phi_deg * PI / 180;
-  const double u[3] = {sin(th) * cos(ph), sin(th) * sin(ph), cos(th)};
-  for (size_t k = 0; k < nb; k++) {
-    const double off = ((double)k - 0.5 * ((double)nb - 1.0)) * bond;
-    for (int a = 0; a < 3; a++) c->x[3 * (c->n + k) + a] = centre[a] + off * u[a];
-  }
-  c->n += nb;
-}
-
-static int make_configs(config *cs) {
-  int k = 0;
-  const double s2[4] = {2.001, 2.01, 2.1, 3.0};
-  static const char *names2[4] = {"pair s=2.001", "pair s=2.01", "pair s=2.1", "pair s=3"};
-  for (int i = 0; i < 4; i++, k++) {
-    memset(&cs[k], 0, sizeof cs[k]);
-    cs[k].name = names2[i];
-    cs[k].n = 2;
-    cs[k].x[3] = s2[i] * 0.6;
-    cs[k].x[5] = s2[i] * 0.8;
-  }
-  /* the paper's S1 and S3 at t = 0, radius 1 units (d = 2) */
-  const double o[3] = {0, 0, 0}, s1[3] = {0, -8, 0}, s3[3] = {-11, -5.2, 2};
-  memset(&cs[k], 0, sizeof cs[k]);
-  cs[k].name = "S1 (8 beads)";
-  add_fiber(&cs[k], o, 110, 0, 4, 2.02);
-  add_fiber(&cs[k], s1, 110, 0, 4, 2.02);
-  k++;
-  memset(&cs[k], 0, sizeof cs[k]);
-  cs[k].name = "S3 (8 beads)";
-  add_fiber(&cs[k], o, 139, 0, 4, 2.02);
-  add_fiber(&cs[k], s3, 41, 31, 4, 2.02);
-  k++;
-  memset(&cs[k], 0, sizeof cs[k]);
-  cs[k].name = "chain of 3, gap 0.1a";
-  add_fiber(&cs[k], o, 90, 0, 3, 2.1);
-  k++;
-  memset(&cs[k], 0, sizeof cs[k]);
-  cs[k].name = "triangle, gap 0.1a";
-  cs[k].n = 3;
-  cs[k].x[3] = 2.1;
-  cs[k].x[6] = 1.05;
-  cs[k].x[7] = 2.1 * sqrt(3.0) / 2;
-  k++;
-  memset(&cs[k], 0, sizeof cs[k]);
-  cs[k].name = "straight chain of 6";
-  add_fiber(&cs[k], o, 90, 0, 6, 2.02);
-  k++;
-  return k;
-}
-
-/* Seconds per call of apply (median of 5 batches sized to ~min_time). */
-static double time_apply(hf_mobility *m, const config *c, const double *f, double *u, double min_time) {
-  int reps = 1;
-  for (;;) {
-    const double t0 = wall();
-    for (int r = 0; r < reps; r++) hf_mobility_apply(m, c->n, c->x, f, u);
-    const double dt = wall() - t0;
-    if (dt >= min_time / 5 || reps > (1 << 20)) break;
-    reps *= 2;
-  }
-  double t[5];
-  for (int b = 0; b < 5; b++) {
-    const double t0 = wall();
-    for (int r = 0; r < reps; r++) hf_mobility_apply(m, c->n, c->x, f, u);
-    t[b] = (wall() - t0) / reps;
-  }
-  for (int i = 0; i < 5; i++)
-    for (int j = i + 1; j < 5; j++)
-      if (t[j] < t[i]) {
-        double s = t[i];
-        t[i] = t[j];
-        t[j] = s;
-      }
-  return t[2];
-}
-
-typedef struct model {
-  char label[32];
-  const char *name;
-  int L, lub;
-} model;
-
-static hf_mobility *make_model(const model *md) {
-  hf_mobility *m = NULL;
-  if (hf_mobility_create(&m, md->name, 1.0, 1.0) != HF_OK) return NULL;
-  if (md->L > 0 && (hf_mobility_set_order(m, md->L) != HF_OK || hf_mobility_set_lubrication(m, md->lub) != HF_OK)) {
-    hf_mobility_destroy(&m);
-    return NULL;
-  }
-  return m;
-}
-
-/* Relative error of torque-free sedimentation velocities (equal forces -z). */
-static double rel_error(const double *u, const double *ref, size_t n) {
-  double e = 0.0, s = 0.0;
-  for (size_t i = 0; i < 3 * n; i++) {
-    e = fmax(e, fabs(u[i] - ref[i]));
-    s = fmax(s, fabs(ref[i]));
-  }
-  return e / s;
-}
-
-static int bench_accuracy(FILE *md, const char *outdir, double min_time) {
-  config cs[12];
-  const int nc = make_configs(cs);
-  model models[20];
-  int nm = 0;
-  snprintf(models[nm].label, 32, "free");
-  models[nm].name = "free", models[nm].L = 0, models[nm].lub = 0, nm++;
-  snprintf(models[nm].label, 32, "rp");
-  models[nm].name = "rp", models[nm].L = 0, models[nm].lub = 0, nm++;
-  for (int lub = 0; lub <= 1; lub++)
-    for (int L = 1; L <= 8; L++) {
-      snprintf(models[nm].label, 32, "L=%d%s", L, lub ? " lub" : "");
-      models[nm].name = "multipole", models[nm].L = L, models[nm].lub = lub, nm++;
-    }
-  const model refm = {"L=12 lub", "multipole", 12, 1};
-  hf_mobility *ref = make_model(&refm);
-  if (ref == NULL) return 1;
-  static double err[20][12], tim[20][12];
-  double f[3 * 64], u[3 * 64], uref[3 * 64];
-  for (int c = 0; c < nc; c++) {
-    for (size_t i = 0; i < 3 * cs[c].n; i++) f[i] = (i % 3 == 2) ? -1.0 : 0.0;
-    if (hf_mobility_apply(ref, cs[c].n, cs[c].x, f, uref) != HF_OK) return 1;
-    for (int k = 0; k < nm; k++) {
-      hf_mobility *m = make_model(&models[k]);
-      if (m == NULL || hf_mobility_apply(m, cs[c].n, cs[c].x, f, u) != HF_OK) {
-        fprintf(stderr, "bench: %s failed on %s\n", models[k].label, cs[c].name);
-        hf_mobility_destroy(&m);
-        return 1;
-      }
-      err[k][c] = rel_error(u, uref, cs[c].n);
-      tim[k][c] = time_apply(m, &cs[c], f, u, min_time);
-      hf_mobility_destroy(&m);
-    }
-    fprintf(stderr, "bench: %s done\n", cs[c].name);
-  }
-  hf_mobility_destroy(&ref);
-  /* table: error (time) per configuration */
-  fprintf(md, "| model |");
-  for (int c = 0; c < nc; c++) fprintf(md, " %s |", cs[c].name);
-  fprintf(md, "\n|---|");
-  for (int c = 0; c < nc; c++) fprintf(md, "---|");
-  fprintf(md, "\n");
-  for (int k = 0; k < nm; k++) {
-    fprintf(md, "| %s |", models[k].label);
-    for (int c = 0; c < nc; c++) fprintf(md, " %.1e (%.3g us) |", err[k][c], 1e6 * tim[k][c]);
-    fprintf(md, "\n");
-  }
-  /* data for the plot: S1 and S3 columns (indices 4, 5), and the chain of 6 */
-  char path[4096];
-  snprintf(path, sizeof path, "%s/accuracy-mobility.dat", outdir);
-  FILE *dat = fopen(path, "w");
-  if (dat) {
-    fprintf(dat, "# model err_S1 time_S1 err_S3 time_S3 err_chain6 time_chain6 lub\n");
-    for (int k = 0; k < nm; k++)
-      fprintf(dat, "\"%s\" %.6e %.6e %.6e %.6e %.6e %.6e %d\n", models[k].label, err[k][4], tim[k][4], err[k][5],
-              tim[k][5], err[k][8], tim[k][8], models[k].lub);
-    fclose(dat);
-  }
-  /* recommendation: the cheapest model within 1e-3 relative on every configuration */
-  int best = -1;
-  for (int k = 0; k < nm; k++) {
-    int ok = 1;
-    for (int c = 0; c < nc; c++) ok &= err[k][c] <= 1e-3;
-    if (ok && (best < 0 || tim[k][4] < tim[best][4])) best = k;
-  }
-  if (best >= 0)
-    fprintf(md, "\nCheapest model within 1e-3 relative error on every configuration: **%s** (%.3g us for S1's 8 beads).\n",
-            models[best].label, 1e6 * tim[best][4]);
-  return 0;
-}
-
-/* Time one dense Cholesky factorisation of an SPD matrix of order n. */
-static double time_dpotrf(int n, double min_time) {
-  double *A = malloc((size_t)n * n * sizeof *A), *B = malloc((size_t)n * n * sizeof *B);
-  if (!A || !B) {
-    free(A);
-    free(B);
-    return NAN;
-  }
-  uint64_t s = 1;
-  for (int i = 0; i < n * n; i++) {
-    s = s * 6364136223846793005ULL + 1442695040888963407ULL;
-    A[i] = (double)(s >> 11) / 9007199254740992.0 - 0.5;
-  }
-  /* B = A A^T + n I */
-  cblas_dsyrk(CblasRowMajor, CblasUpper, CblasNoTrans, n, n, 1.0, A, n, 0.0, B, n);
-  for (int i = 0; i < n; i++) B[i * n + i] += n;
-  int reps = 0;
-  double t0 = wall(), t;
-  do {
-    memcpy(A, B, (size_t)n * n * sizeof *A);
-    LAPACKE_dpotrf(LAPACK_ROW_MAJOR, 'U', n, A, n);
-    reps++;
-    t = wall() - t0;
-  } while (t < min_time);
-  /* subtract the copies */
-  t0 = wall();
-  for (int r = 0; r < reps; r++) memcpy(A, B, (size_t)n * n * sizeof *A);
-  const double tc = wall() - t0;
-  free(A);
-  free(B);
-  return (t - tc) / reps;
-}
-
-/* n beads as fibers of 4 on a lattice (spacing 3 d = 6 a), radius 1. */
-static void lattice(size_t n, double *x) {
-  const size_t nf = (n + 3) / 4;
-  const size_t side = (size_t)ceil(sqrt((double)nf));
-  size_t b = 0;
-  for (size_t f = 0; f < nf && b < n; f++) {
-    const double cx = 10.0 * (double)(f % side), cy = 6.0 * (double)(f / side);
-    for (int k = 0; k < 4 && b < n; k++, b++) {
-      x[3 * b] = cx + (k - 1.5) * 2.02;
-      x[3 * b + 1] = cy;
-      x[3 * b + 2] = 0.3 * k;
-    }
-  }
-}
-
-static double fit_exponent(const double *xs, const double *ys, int n) {
-  double sx = 0, sy = 0, sxx = 0, sxy = 0;
-  for (int i = 0; i < n; i++) {
-    const double a = log(xs[i]), b = log(ys[i]);
-    sx += a, sy += b, sxx += a * a, sxy += a * b;
-  }
-  return (n * sxy - sx * sy) / (n * sxx - sx * sx);
-}
-
-static int bench_speed(FILE *md, double min_time, size_t nmax) {
-  /* S1 at L = 3 with lubrication: evaluation vs one dense factorisation of the same size */
-  config cs[12];
-  make_configs(cs);
-  const config *s1 = &cs[4];
-  double f[3 * 64], u[3 * 64];
-  for (size_t i = 0; i < 3 * s1->n; i++) f[i] = (i % 3 == 2) ? -1.0 : 0.0;
-  const model m3 = {"L=3 lub", "multipole", 3, 1}, m3n = {"L=3", "multipole", 3, 0}, rpm = {"rp", "rp", 0, 0};
-  hf_mobility *m = make_model(&m3), *mn = make_model(&m3n), *rp = make_model(&rpm);
-  if (!m || !mn || !rp) return 1;
-  const double t_lub = time_apply(m, s1, f, u, min_time), t_nolub = time_apply(mn, s1, f, u, min_time);
-  const double t_rp = time_apply(rp, s1, f, u, min_time);
-  const int nunk = (int)s1->n * 3 * 3 * (3 + 2);
-  const double t_fact = time_dpotrf(nunk, min_time);
-  fprintf(md,
-          "\nS1's 8 beads, torque-free velocities (one call of `hf_mobility_apply`), measured in one run:\n\n"
-          "| what | time (us) | ratio to the factorisation |\n|---|---|---|\n"
-          "| multipole L = 3 with lubrication | %.1f | %.2f |\n"
-          "| multipole L = 3 without lubrication | %.1f | %.2f |\n"
-          "| one dense Cholesky (dpotrf) of order %d = 8 x 3L(L+2) | %.1f | 1 |\n"
-          "| Rotne-Prager | %.2f | %.4f |\n",
-          1e6 * t_lub, t_lub / t_fact, 1e6 * t_nolub, t_nolub / t_fact, nunk, 1e6 * t_fact, 1e6 * t_rp, t_rp / t_fact);
-  hf_mobility_destroy(&m);
-  hf_mobility_destroy(&mn);
-  hf_mobility_destroy(&rp);
-  /* cost against N at L = 3 (with lubrication) */
-  fprintf(md, "\nCost against the number of beads N (L = 3, lubrication on; fibers of 4 beads on a lattice):\n\n"
-              "| N | time per evaluation (ms) |\n|---|---|\n");
-  double Ns[8], Ts[8];
-  int k = 0;
-  hf_mobility *mm = make_model(&m3);
-  for (size_t n = 8; n <= nmax && k < 8; n *= 2, k++) {
-    config c;
-    memset(&c, 0, sizeof c);
-    c.name = "lattice";
-    c.n = n;
-    double *x = malloc(3 * n * sizeof *x), *ff = malloc(3 * n * sizeof *ff), *uu = malloc(3 * n * sizeof *uu);
-    lattice(n, x);
-    for (size_t i = 0; i < 3 * n; i++) ff[i] = (i % 3 == 2) ? -1.0 : 0.0;
-    int reps = 0;
-    double t0 = wall(), t;
-    do {
-      hf_mobility_apply(mm, n, x, ff, uu);
-      reps++;
-      t = wall() - t0;
-    } while (t < min_time);
-    Ns[k] = (double)n;
-    Ts[k] = t / reps;
-    fprintf(md, "| %zu | %.3f |\n", n, 1e3 * Ts[k]);
-    fprintf(stderr, "bench: N = %zu done\n", n);
-    free(x);
-    free(ff);
-    free(uu);
-  }
-  hf_mobility_destroy(&mm);
-  if (k >= 3)
-    fprintf(md, "\nMeasured exponent (fit of log time on log N over the last three sizes): %.2f\n",
-            fit_exponent(Ns + k - 3, Ts + k - 3, 3));
-  /* cost against L at N = 8 and N = 32 */
-  const size_t nl[2] = {8, 32};
-  fprintf(md, "\nCost against the order L (lubrication on):\n\n| L | N = 8 (ms) | N = 32 (ms) |\n|---|---|---|\n");
-  double Ls[8], TL[2][8];
-  for (int L = 1; L <= 8; L++) {
-    Ls[L - 1] = L;
-    for (int q = 0; q < 2; q++) {
-      const model ml = {"", "multipole", L, 1};
-      hf_mobility *h = make_model(&ml);
-      const size_t n = nl[q];
-      double *x = malloc(3 * n * sizeof *x), *ff = malloc(3 * n * sizeof *ff), *uu = malloc(3 * n * sizeof *uu);
-      if (q == 0)
-        memcpy(x, s1->x, 3 * n * sizeof *x);
-      else
-        lattice(n, x);
-      for (size_t i = 0; i < 3 * n; i++) ff[i] = (i % 3 == 2) ? -1.0 : 0.0;
-      int reps = 0;
-      double t0 = wall(), t;
-      do {
-        hf_mobility_apply(h, n, x, ff, uu);
-        reps++;
-        t = wall() - t0;
-      } while (t < min_time);
-      TL[q][L - 1] = t / reps;
-      free(x);
-      free(ff);
-      free(uu);
-      hf_mobility_destroy(&h);
-    }
-    fprintf(md, "| %d | %.3f | %.3f |\n", L, 1e3 * TL[0][L - 1], 1e3 * TL[1][L - 1]);
-    fprintf(stderr, "bench: L = %d done\n", L);
-  }
-  fprintf(md, "\nMeasured exponents in L (fit over L = 4..8): %.2f at N = 8, %.2f at N = 32 (a dense solve of N 3L(L+2) unknowns alone grows like L^6).\n",
-          fit_exponent(Ls + 3, TL[0] + 3, 5), fit_exponent(Ls + 3, TL[1] + 3, 5));
-  return 0;
-}
-
-static void help(FILE *f) {
-  fprintf(f,
-          "usage: hydrofiber bench mobility [--out DIR] [--min-time S] [--nmax N] [--skip-speed]\n"
-          "       hydrofiber bench steppers [--out DIR] [--quick] [--mobility rp|multipole|both] [--t-end T]\n"
-          "                                 [--dt-out DT] [--max-run-cpu S] [--no-plot]\n"
-          "\n"
-          "'bench steppers': work against precision of the steppers on scene S2 (see\n"
-          "'hydrofiber bench steppers --help').\n"
-          "\n"
-          "Error against run time of the mobility models (free, rp, multipole L = 1..8 with\n"
-          "and without lubrication) on the configurations of docs/accuracy-mobility.md,\n"
-          "against multipole L = 12 with lubrication; then the cost against N and L.\n"
-          "Writes DIR/accuracy-mobility.md (default DIR: docs) and DIR/accuracy-mobility.dat,\n"
-          "and the plot DIR/accuracy-mobility.png when gnuplot is installed. Run it with\n"
-          "OPENBLAS_NUM_THREADS=1 on a quiet machine.\n");
-}
-
-static int bench_steppers(int argc, char **argv);
-
-int cmd_bench(int argc, char **argv) {
-  if (argc >= 2 && strcmp(argv[1], "steppers") == 0) return bench_steppers(argc, argv);
-  if (argc >= 2 && strcmp(argv[1], "long") == 0) return cmd_bench_long(argc - 2, argv + 2);
-  if (argc < 2 || strcmp(argv[1], "mobility") != 0) {
-    if (argc >= 2 && (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0)) {
-      help(stdout);
-      return 0;
-    }
-    fprintf(stderr, "hydrofiber bench: expected 'mobility' or 'steppers' (see --help)\n");
-    return 2;
-  }
-  const char *outdir = "docs";
-  double min_time = 0.2, nmax = 128;
-  int speed = 1;
-  for (int i = 2; i < argc; i++) {
-    if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
-      help(stdout);
-      return 0;
-    }
-    if (strcmp(argv[i], "--skip-speed") == 0) {
-      speed = 0;
-      continue;
-    }
-    if (i + 1 >= argc) {
-      fprintf(stderr, "hydrofiber bench: %s needs a value\n", argv[i]);
-      return 2;
-    }
-    if (strcmp(argv[i], "--out") == 0)
-      outdir = argv[++i];
-    else if (strcmp(argv[i], "--min-time") == 0) {
-      if (!cli_real("--min-time", argv[++i], &min_time)) return 2;
-    } else if (strcmp(argv[i], "--nmax") == 0) {
-      if (!cli_real("--nmax", argv[++i], &nmax)) return 2;
-    } else {
-      fprintf(stderr, "hydrofiber bench: unknown option %s\n", argv[i]);
-      return 2;
-    }
-  }
-  if (cli_output_dir("hydrofiber bench mobility", outdir) != 0) return 1;
-  char path[4096];
-  snprintf(path, sizeof path, "%s/accuracy-mobility.md", outdir);
-  FILE *md = fopen(path, "w");
-  if (md == NULL) {
-    perror(path);
-    return 1;
-  }
-  const char *threads = getenv("OPENBLAS_NUM_THREADS");
-  fprintf(md,
-          "# Mobility models: error against run time\n\n"
-          "Generated by `hydrofiber bench mobility` (libhydrofiber %s, OPENBLAS_NUM_THREADS=%s). Do not edit;\n"
-          "rerun the benchmark instead. Times are medians of repeated calls on a shared machine, so\n"
-          "take them to about 20%%.\n\n"
-          "Error: the largest deviation of the torque-free sedimentation velocities (equal forces\n"
-          "along -z on every bead) from the reference, multipole L = 12 with lubrication (which\n"
-          "equals the exact two-sphere result for the pairs), relative to the largest reference\n"
-          "velocity. Each cell is error (time per `hf_mobility_apply`). Positions in units of the\n"
-          "radius; S1 and S3 are the paper's initial configurations (bond 1.01 d), the chain of 6\n"
-          "has the same bond.\n\n",
-          hf_version_string(), threads ? threads : "unset");
-  int rc = bench_accuracy(md, outdir, min_time);
-  if (rc == 0 && speed) rc = bench_speed(md, min_time, (size_t)nmax);
-  fclose(md);
-  if (rc == 0 && system("gnuplot --version >/dev/null 2>&1") == 0) {
-    char cmd[8192];
-    snprintf(cmd, sizeof cmd,
-             "cd '%s' && gnuplot -e \"set terminal pngcairo size 900,600 noenhanced; set output 'accuracy-mobility.png';"
-             " set logscale xy; set grid; set xlabel 'time per evaluation (s)'; set ylabel 'relative error';"
-             " set key outside; set title 'Mobility models: error against run time';"
-             " plot 'accuracy-mobility.dat' u 3:(\\$2>0?\\$2:1e-16):1 w labels point pt 7 offset 1,0 t 'S1',"
-             " '' u 5:(\\$4>0?\\$4:1e-16) w p pt 5 t 'S3', '' u 7:(\\$6>0?\\$6:1e-16) w p pt 9 t 'chain of 6'\"",
-             outdir);
-    if (system(cmd) != 0) fprintf(stderr, "bench: gnuplot failed\n");
-  } else if (rc == 0)
-    fprintf(stderr, "bench: gnuplot not found, no plot\n");
-  fprintf(stderr, "bench: wrote %s\n", path);
-  return rc;
-}
-
-/* ---- hydrofiber bench steppers: work against precision on scene S2 ---- */
-
-extern const char demo_scene_S2[];
+#define PROG "hf-bench steppers"
 
 #define SB_MAXB 64   /* S2 has 8 beads */
 #define SB_MAXRUN 40 /* runs per case */
@@ -490,11 +48,6 @@ static const char *sb_stepper(int curve) {
   return curve == SB_RK4 ? "rk4" : (curve == SB_ROS_ON || curve == SB_ROS_OFF) ? "ros34pw2" : "dopri5";
 }
 
-static double cpu_now(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 /* atol rule of the whole table (the pair of scene S2: rtol 1e-8, atol 1e-10). */
 static double sb_atol(double rtol) { return 1e-2 * rtol; }
@@ -562,7 +115,7 @@ static void sb_execute(sb_run *r, const sb_opts *o) {
     snprintf(r->why, sizeof r->why, "out of memory");
     return;
   }
-  int rc = hf_scene_parse_string(sc, demo_scene_S2, "S2");
+  int rc = hf_scene_parse_string(sc, ex_scene_text(1), "S2");
   if (rc == HF_OK) rc = hf_scene_set(sc, "mobility", r->mob);
   if (rc == HF_OK) rc = hf_scene_build_system(sc, &sys);
   if (rc == HF_OK) rc = hf_scene_build_mobility(sc, &mob);
@@ -594,7 +147,7 @@ static void sb_execute(sb_run *r, const sb_opts *o) {
   const size_t nb = hf_system_num_beads(sys);
   double t = 0.0;
   size_t k = 1;
-  const double w0 = wall(), c0 = cpu_now();
+  const double w0 = ex_wall(), c0 = ex_cpu();
   rc = HF_OK;
   while (t < o->t_end) {
     double tmax = o->t_end;
@@ -613,14 +166,14 @@ static void sb_execute(sb_run *r, const sb_opts *o) {
       snprintf(r->why, sizeof r->why, "blew up at t = %.4g", t);
       break;
     }
-    if ((hf_stepper_num_steps(st) & 63) == 0 && cpu_now() - c0 > o->max_cpu) {
+    if ((hf_stepper_num_steps(st) & 63) == 0 && ex_cpu() - c0 > o->max_cpu) {
       rc = HF_ESTEP;
       snprintf(r->why, sizeof r->why, "stopped at t = %.4g: CPU budget %.0f s", t, o->max_cpu);
       break;
     }
   }
-  r->wall = wall() - w0;
-  r->cpu = cpu_now() - c0;
+  r->wall = ex_wall() - w0;
+  r->cpu = ex_cpu() - c0;
   r->status = rc;
   r->t_reached = t;
   memcpy(r->x, hf_system_positions(sys), 3 * nb * sizeof *r->x);
@@ -832,7 +385,7 @@ static void sb_machine(FILE *md) {
  * that gnuplot's `index` selects a curve. Returns the number of blocks; the
  * block index of (mobility m, curve c) goes to blk[m][c] (-1: none). */
 static int sb_write_dat(FILE *dat, sb_run *const runs[SB_NCASE], const size_t nrun[SB_NCASE], int blk[SB_NCASE][SB_NCURVE]) {
-  fprintf(dat, "# hydrofiber bench steppers: scene S2, error of the bead positions at t_end against the reference\n"
+  fprintf(dat, "# hf-bench steppers: scene S2, error of the bead positions at t_end against the reference\n"
                "# columns: mobility stepper reuse role dt_or_rtol atol status err_d wall_s cpu_s steps rejected "
                "force_evals mobility_evals matrices reuses jacobians solves t_reached dt_out\n"
                "# role: run (table), ref (the reference), refcheck (second reference; err = its distance from ref)\n"
@@ -863,13 +416,9 @@ static int sb_write_dat(FILE *dat, sb_run *const runs[SB_NCASE], const size_t nr
 
 static void sb_plot(const char *outdir, const char *const title[SB_NCASE], const size_t nrun[SB_NCASE],
                     int blk[SB_NCASE][SB_NCURVE]) {
-  if (system("gnuplot --version >/dev/null 2>&1") != 0) {
-    fprintf(stderr, "bench: gnuplot not found, no plot\n");
-    return;
-  }
-  char cmd[4200];
-  snprintf(cmd, sizeof cmd, "cd '%s' && gnuplot", outdir);
-  FILE *g = popen(cmd, "w");
+  char *script = NULL;
+  size_t len = 0;
+  FILE *g = open_memstream(&script, &len);
   if (g == NULL) return;
   int np = 0;
   for (int m = 0; m < SB_NCASE; m++) np += nrun[m] > 0;
@@ -895,12 +444,13 @@ static void sb_plot(const char *outdir, const char *const title[SB_NCASE], const
     }
   }
   fprintf(g, "unset multiplot\n");
-  if (pclose(g) != 0) fprintf(stderr, "bench: gnuplot failed\n");
+  if (fclose(g) == 0) ex_gnuplot(PROG, outdir, "accuracy-steppers.gp", script);
+  free(script);
 }
 
 static void sb_help(FILE *f) {
   fprintf(f,
-          "usage: hydrofiber bench steppers [--out DIR] [--quick] [--mobility rp|multipole|both]\n"
+          "usage: hf-bench steppers [--out DIR] [--quick] [--mobility rp|multipole|both]\n"
           "                                 [--t-end T] [--dt-out DT] [--max-run-cpu S] [--no-plot]\n"
           "                                 [--no-long]\n"
           "\n"
@@ -928,10 +478,10 @@ static void sb_help(FILE *f) {
 
 static int sb_main(const sb_opts *op, sb_run *const runs[SB_NCASE], int argc, char **argv);
 
-static int bench_steppers(int argc, char **argv) {
+int bench_steppers(int argc, char **argv) {
   sb_opts o = {"docs", 0, 3, NAN, NAN, 300.0, 1, 1};
   int mob_set = 0;
-  for (int i = 2; i < argc; i++) {
+  for (int i = 1; i < argc; i++) {
     const char *a = argv[i];
     if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
       sb_help(stdout);
@@ -950,7 +500,7 @@ static int bench_steppers(int argc, char **argv) {
       continue;
     }
     if (i + 1 >= argc) {
-      fprintf(stderr, "hydrofiber bench steppers: %s needs a value (or is unknown; see --help)\n", a);
+      fprintf(stderr, PROG ": %s needs a value (or is unknown; see --help)\n", a);
       return 2;
     }
     const char *v = argv[++i];
@@ -965,30 +515,30 @@ static int bench_steppers(int argc, char **argv) {
       else if (strcmp(v, "both") == 0)
         o.mob_mask = 3;
       else {
-        fprintf(stderr, "hydrofiber bench steppers: --mobility takes rp, multipole or both\n");
+        fprintf(stderr, PROG ": --mobility takes rp, multipole or both\n");
         return 2;
       }
     } else if (strcmp(a, "--t-end") == 0) {
-      if (!cli_real(a, v, &o.t_end)) return 2;
+      if (!ex_real(PROG, a, v, &o.t_end)) return 2;
       if (!(o.t_end > 0.0)) {
-        fprintf(stderr, "hydrofiber bench steppers: --t-end must be > 0\n");
+        fprintf(stderr, PROG ": --t-end must be > 0\n");
         return 2;
       }
     } else if (strcmp(a, "--dt-out") == 0) {
-      if (!cli_real(a, v, &o.dt_out)) return 2;
+      if (!ex_real(PROG, a, v, &o.dt_out)) return 2;
       if (o.dt_out < 0.0) {
-        fprintf(stderr, "hydrofiber bench steppers: --dt-out must be >= 0\n");
+        fprintf(stderr, PROG ": --dt-out must be >= 0\n");
         return 2;
       }
     } else if (strcmp(a, "--max-run-cpu") == 0) {
-      if (!cli_real(a, v, &o.max_cpu)) return 2;
+      if (!ex_real(PROG, a, v, &o.max_cpu)) return 2;
     } else {
-      fprintf(stderr, "hydrofiber bench steppers: unknown option %s\n", a);
+      fprintf(stderr, PROG ": unknown option %s\n", a);
       return 2;
     }
   }
   /* the pages are written after minutes of runs: check the folder first */
-  if (cli_output_dir("hydrofiber bench steppers", o.outdir) != 0) return 1;
+  if (ex_output_dir(PROG, o.outdir) != 0) return 1;
   if (o.quick && !mob_set) o.mob_mask = 1;
   if (isnan(o.t_end)) o.t_end = o.quick ? 50.0 : 1500.0;
   if (isnan(o.dt_out)) o.dt_out = o.quick ? 0.0 : 1.0;
@@ -1004,10 +554,9 @@ static int bench_steppers(int argc, char **argv) {
  * t_end, q = 1 also on every multiple of dt_out (the reference of q = 0 serves
  * both, since they approximate the same solution). */
 /* The paper's long run (S1 to contact, multipole L = 3 + lubrication, steps
- * landing every 10 tau like `hydrofiber paper`'s long runs): the part of the
+ * landing every 10 tau like hf-paper's long runs): the part of the
  * work the S2 window above does not show, and what the CLI defaults are for. */
-static void sb_long(FILE *md, const sb_run *mp, size_t nmp) {
-  extern const char demo_scene_S1[];
+static void sb_long(FILE *md, const sb_run *mp, size_t nmp, double t_end) {
   typedef struct lsetting { const char *stepper, *rtol, *atol; } lsetting;
   static const lsetting set[] = {{"dopri5", "1e-6", "1e-8"},  {"dopri5", "1e-8", "1e-10"}, {"ros34pw2", "1e-5", "1e-7"},
                                  {"ros34pw2", "1e-6", "1e-8"}, {"ros34pw2", "1e-7", "1e-9"}};
@@ -1015,8 +564,8 @@ static void sb_long(FILE *md, const sb_run *mp, size_t nmp) {
   bench_long_result r[NL];
   for (int i = 0; i < NL; i++) {
     const char *kv[] = {"stepper", set[i].stepper, "rtol", set[i].rtol, "atol", set[i].atol, NULL};
-    bench_long_run(demo_scene_S1, kv, 40000.0, 1.005, 10.0, &r[i]);
-    fprintf(stderr, "bench: S1 long run %s %s: t = %.3f, %.3g s CPU, %zu steps\n", set[i].stepper, set[i].rtol, r[i].t,
+    bench_long_run(ex_scene_text(0), kv, 40000.0, 1.005, 10.0, &r[i]);
+    fprintf(stderr, "hf-bench: S1 long run %s %s: t = %.3f, %.3g s CPU, %zu steps\n", set[i].stepper, set[i].rtol, r[i].t,
             r[i].cpu, r[i].steps);
   }
   fprintf(md, "\n## The paper's long run (why the defaults)\n\n"
@@ -1031,35 +580,66 @@ static void sb_long(FILE *md, const sb_run *mp, size_t nmp) {
             set[i].atol, r[i].status == HF_OK && r[i].stop == HF_STOP_EVENT ? "" : "not reached, t = ", r[i].t, r[i].cpu,
             r[i].wall, r[i].steps, r[i].rejected, r[i].mobility, r[i].matrices);
   }
-  /* S2's error at t_end of ros34pw2 (reuse on) at rtol 1e-5 and 1e-6, from the multipole table */
-  double e5 = NAN, e6 = NAN;
-  for (size_t i = 0; i < nmp; i++)
-    if (mp[i].curve == SB_ROS_ON && mp[i].role == 0) {
-      if (fabs(mp[i].par / 1e-5 - 1.0) < 1e-9) e5 = mp[i].err;
-      if (fabs(mp[i].par / 1e-6 - 1.0) < 1e-9) e6 = mp[i].err;
-    }
   const double tref = r[1].t;
   for (int i = 0; i < NL; i++)
     if (r[i].status == HF_OK && r[i].stop == HF_STOP_EVENT && fabs(r[i].t - tref) <= 0.1 &&
         (best < 0 || r[i].cpu < r[best].cpu))
       best = i;
-  if (best >= 0 && r[1].status == HF_OK)
-    fprintf(md,
-            "\nThe cheapest setting whose contact time is within 0.1 tau of dopri5 at rtol 1e-8 is **%s at rtol %s**\n"
-            "(%.2f s CPU, %.1f x faster than dopri5 at 1e-8, %.1f x faster than dopri5 at 1e-6). dopri5 takes about\n"
-            "the same number of steps at rtol 1e-6 and 1e-8 (%zu and %zu): over the slow approach its step is held at\n"
-            "~3 tau by the stability of the bond modes, whatever the tolerance, while ros34pw2 (L-stable, linearly\n"
-            "implicit) takes steps set by accuracy. The scene files and the CLI default to **ros34pw2 at\n"
-            "rtol 1e-6, atol 1e-8**: on S2 at t = 1500 (multipole table above) its error is %.1e d at rtol 1e-6\n"
-            "and %.1e d at rtol 1e-5 (ros34pw2's error is 100-300 x its rtol), so 1e-6 is the loosest tolerance\n"
-            "that meets the 1e-3 d requirement with a 10x margin. Over the short window alone dopri5 at rtol\n"
-            "1e-5 is cheaper (recommendations above): choose it for runs of a few hundred tau. ros34pw2\n"
-            "factorises a dense 3M x 3M matrix a step (M beads); docs/guide.md (section 4) measures where that\n"
-            "starts to matter under rp (it still wins at 500 beads: the bonds hold dopri5 to tiny steps).\n",
-            set[best].stepper, set[best].rtol, r[best].cpu, r[1].cpu / r[best].cpu, r[0].cpu / r[best].cpu, r[0].steps,
-            r[1].steps, e6, e5);
+  if (best < 0 || r[1].status != HF_OK) return;
+  fprintf(md,
+          "\nThe cheapest setting whose contact time is within 0.1 tau of dopri5 at rtol 1e-8 is **%s at rtol %s**\n"
+          "(%.2f s CPU, %.1f x faster than dopri5 at 1e-8, %.1f x faster than dopri5 at 1e-6).",
+          set[best].stepper, set[best].rtol, r[best].cpu, r[1].cpu / r[best].cpu, r[0].cpu / r[best].cpu);
+  /* dopri5's step held by stability: about as many steps at rtol 1e-6 as at 1e-8 */
+  if ((double)r[1].steps <= 1.15 * (double)r[0].steps)
+    fprintf(md, " dopri5 takes about the same number of steps at rtol 1e-6 and 1e-8 (%zu and %zu): its mean step,\n"
+                "%.1f tau, is held by the stability of the bond modes, not by the tolerance.",
+            r[0].steps, r[1].steps, r[1].t / (double)r[1].steps);
+  else
+    fprintf(md, " dopri5 takes %zu steps at rtol 1e-6 and %zu at 1e-8: its step follows the tolerance.", r[0].steps,
+            r[1].steps);
+  if ((double)r[4].steps >= 1.5 * (double)r[2].steps)
+    fprintf(md, " ros34pw2 (L-stable, linearly implicit) takes steps set by accuracy:\n%zu, %zu and %zu at rtol 1e-5, 1e-6, 1e-7.",
+            r[2].steps, r[3].steps, r[4].steps);
+  fprintf(md, "\n");
+  /* the defaults of a scene without run keys, against the multipole table of S2 */
+  hf_scene *sc = NULL;
+  char dst[32] = "?", drt[32] = "?", dat_[32] = "?";
+  if (hf_scene_create(&sc) == HF_OK) {
+    hf_scene_get(sc, "stepper", dst, sizeof dst);
+    hf_scene_get(sc, "rtol", drt, sizeof drt);
+    hf_scene_get(sc, "atol", dat_, sizeof dat_);
+  }
+  hf_scene_destroy(&sc);
+  const double drtol = strtod(drt, NULL);
+  double e_def = NAN, c_def = NAN, ratio_lo = INFINITY, ratio_hi = 0.0, loosest = NAN;
+  for (size_t i = 0; i < nmp; i++)
+    if (mp[i].curve == SB_ROS_ON && mp[i].role == 0 && sb_ok(&mp[i])) {
+      if (fabs(mp[i].par / drtol - 1.0) < 1e-9) e_def = mp[i].err, c_def = mp[i].cpu;
+      ratio_lo = fmin(ratio_lo, mp[i].err / mp[i].par);
+      ratio_hi = fmax(ratio_hi, mp[i].err / mp[i].par);
+      if (mp[i].err <= 1e-4 && !(mp[i].par <= loosest)) loosest = mp[i].par;
+    }
+  fprintf(md, "\nThe scene files and the CLI default to **%s at rtol %g, atol %g**.", dst, drtol, strtod(dat_, NULL));
+  if (strcmp(dst, "ros34pw2") == 0 && isfinite(e_def) && ratio_hi > 0.0) {
+    fprintf(md, " On S2 at t = %g (multipole table above) ros34pw2's error at that rtol is %.1e d, and\n"
+                "its error is %.0f-%.0f x its rtol over the table.", t_end, e_def, ratio_lo, ratio_hi);
+    if (isfinite(loosest))
+      fprintf(md, " The loosest ros34pw2 tolerance of that table within 1e-4 d (the 1e-3 d requirement with a\n"
+                  "10x margin) is rtol %g%s.", loosest,
+              fabs(loosest / drtol - 1.0) < 1e-9 ? ": the default" : " (not the default)");
+  }
+  const int b = sb_cheapest(mp, nmp, 1e-4, ~0u);
+  if (b >= 0 && isfinite(c_def) && mp[b].cpu < c_def) {
+    char p[64];
+    sb_param(&mp[b], p, sizeof p);
+    fprintf(md, " Over the S2 window alone (%g tau) %s at %s is cheaper within 1e-4 d (%.3g s CPU\n"
+                "against the default's %.3g s: recommendations above): choose it for runs of that length.",
+            t_end, sb_curve_label[mp[b].curve], p, mp[b].cpu, c_def);
+  }
+  fprintf(md, "\nros34pw2 factorises a dense 3M x 3M matrix a step (M beads); docs/guide.md (section 4) measures\n"
+              "where that starts to matter.\n");
 }
-
 static int sb_main(const sb_opts *op, sb_run *const runs[SB_NCASE], int argc, char **argv) {
   const sb_opts o = *op;
   const char *const mobs[2] = {"rp", "multipole"};
@@ -1075,11 +655,11 @@ static int sb_main(const sb_opts *op, sb_run *const runs[SB_NCASE], int argc, ch
   }
   size_t nrun[SB_NCASE] = {0, 0, 0, 0};
   double ref_err[SB_NCASE] = {NAN, NAN, NAN, NAN};
-  const double c_all = cpu_now(), w_all = wall();
+  const double c_all = ex_cpu(), w_all = ex_wall();
   size_t nb = 0;
   {
     hf_scene *sc = NULL;
-    if (hf_scene_create(&sc) != HF_OK || hf_scene_parse_string(sc, demo_scene_S2, "S2") != HF_OK) return 1;
+    if (hf_scene_create(&sc) != HF_OK || hf_scene_parse_string(sc, ex_scene_text(1), "S2") != HF_OK) return 1;
     hf_system *sys = NULL;
     if (hf_scene_build_system(sc, &sys) != HF_OK) return 1;
     nb = hf_system_num_beads(sys);
@@ -1100,15 +680,15 @@ static int sb_main(const sb_opts *op, sb_run *const runs[SB_NCASE], int argc, ch
         r[i].err = bench_max_bead_distance(r[i].x, ref->x, nb);
       char p[64];
       sb_param(&r[i], p, sizeof p);
-      fprintf(stderr, "bench: %s %s %s: error %.2e, %.3g s CPU, %zu steps%s%s\n", tp[m], sb_curve_label[r[i].curve],
+      fprintf(stderr, "hf-bench: %s %s %s: error %.2e, %.3g s CPU, %zu steps%s%s\n", tp[m], sb_curve_label[r[i].curve],
               p, r[i].err, r[i].cpu, r[i].steps, r[i].status == HF_OK ? "" : "; ", r[i].status == HF_OK ? "" : r[i].why);
       if (r[i].role == 1 && r[i].status != HF_OK) {
-        fprintf(stderr, "bench: the reference run failed; no errors can be measured\n");
+        fprintf(stderr, "hf-bench: the reference run failed; no errors can be measured\n");
         return 1;
       }
     }
   }
-  const double c_total = cpu_now() - c_all, w_total = wall() - w_all;
+  const double c_total = ex_cpu() - c_all, w_total = ex_wall() - w_all;
   char path[4200];
   snprintf(path, sizeof path, "%s/accuracy-steppers.dat", o.outdir);
   FILE *dat = fopen(path, "w");
@@ -1125,10 +705,10 @@ static int sb_main(const sb_opts *op, sb_run *const runs[SB_NCASE], int argc, ch
     perror(path);
     return 1;
   }
-  fprintf(md, "# Steppers: error against work on scene S2\n\nGenerated by\n\n    OPENBLAS_NUM_THREADS=%s hydrofiber",
+  fprintf(md, "# Steppers: error against work on scene S2\n\nGenerated by\n\n    OPENBLAS_NUM_THREADS=%s hf-bench",
           getenv("OPENBLAS_NUM_THREADS") ? getenv("OPENBLAS_NUM_THREADS") : "1");
   for (int i = 0; i < argc; i++) fprintf(md, " %s", argv[i]);
-  fprintf(md, "\n\n(`hydrofiber bench steppers`, lib/cli/cmd_bench.c). Do not edit; rerun it instead.\n");
+  fprintf(md, "\n\n(`hf-bench steppers`, examples/bench/steppers.c). Do not edit; rerun it instead.\n");
   if (o.quick) fprintf(md, "\n**This is a --quick run (a test of the program), not the measurement.**\n");
   fprintf(md, "\n");
   sb_machine(md);
@@ -1181,9 +761,9 @@ static int sb_main(const sb_opts *op, sb_run *const runs[SB_NCASE], int argc, ch
   for (int m = 0; m < SB_NCASE; m++)
     if (nrun[m]) sb_recommend(md, runs[m], nrun[m], tp[m], ref_err[m], o.t_end);
   sb_defaults(md, runs, nrun, tp);
-  if (!o.quick && (o.mob_mask & 2) && o.long_run) sb_long(md, runs[2], nrun[2]);
+  if (!o.quick && (o.mob_mask & 2) && o.long_run) sb_long(md, runs[2], nrun[2], o.t_end);
   fclose(md);
   if (o.plot) sb_plot(o.outdir, tp, nrun, blk);
-  fprintf(stderr, "bench: wrote %s (%.0f s CPU)\n", path, c_total);
+  fprintf(stderr, "hf-bench: wrote %s (%.0f s CPU)\n", path, c_total);
   return 0;
 }

@@ -1,196 +1,32 @@
-/* hydrofiber paper: reproduce the paper's numerical section (model.md §6) with
- * the library's own runs: short- and long-time runs of S1-S4, figures (gnuplot),
- * the side-by-side table docs/paper/reproduction.md, convergence checks, and
- * the error-against-run-time study of the mobility models. */
-#include <errno.h>
+/* hf-paper: reproduce the paper's numerical section with the library's own
+ * runs: short- and long-time runs of S1-S4, figures (gnuplot), the side-by-side
+ * table reproduction.md, convergence checks, and the error-against-run-time
+ * study of the mobility models. An example program: libhydrofiber's public API
+ * only, with the helpers of examples/common. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <signal.h>
-#include <sys/stat.h>
-#include <sys/wait.h>
-#include <time.h>
-#include <unistd.h>
 
-#include "cli.h"
-#include "hydrofiber.h"
+#include <hydrofiber.h>
 
-extern const char demo_scene_S1[], demo_scene_S2[], demo_scene_S3[], demo_scene_S4[];
-static const char *const scene_names[4] = {"S1", "S2", "S3", "S4"};
+#include "example.h"
 
-static const char *scene_text(int s) {
-  const char *t[4] = {demo_scene_S1, demo_scene_S2, demo_scene_S3, demo_scene_S4};
-  return t[s];
+#define PROG "hf-paper"
+
+static ex_run run_scene(int s, const char *const *kv, const char *dir) {
+  return ex_run_scene(PROG, ex_scene_text(s), ex_scene_names[s], kv, dir);
 }
 
-static double wall(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-/* ---- a CSV read by column names ---- */
-#define MAXCOL 64
-typedef struct csv {
-  int ncol;
-  char name[MAXCOL][24];
-  size_t nrow, cap;
-  double *v; /* nrow x ncol */
-} csv;
-
-static int csv_read(csv *c, const char *path) {
-  memset(c, 0, sizeof *c);
-  FILE *f = fopen(path, "r");
-  if (f == NULL) return -1;
-  char line[8192];
-  if (!fgets(line, sizeof line, f)) {
-    fclose(f);
-    return -1;
-  }
-  for (char *s = NULL, *tok = strtok_r(line, ",\n", &s); tok && c->ncol < MAXCOL; tok = strtok_r(NULL, ",\n", &s))
-    snprintf(c->name[c->ncol++], 24, "%s", tok);
-  while (fgets(line, sizeof line, f)) {
-    if (c->nrow == c->cap) {
-      c->cap = c->cap ? 2 * c->cap : 1024;
-      double *nv = realloc(c->v, c->cap * MAXCOL * sizeof *nv);
-      if (!nv) {
-        fclose(f);
-        return -1;
-      }
-      c->v = nv;
-    }
-    int k = 0;
-    for (char *s = NULL, *tok = strtok_r(line, ",\n", &s); tok && k < c->ncol; tok = strtok_r(NULL, ",\n", &s))
-      c->v[c->nrow * MAXCOL + k++] = strtod(tok, NULL);
-    c->nrow++;
-  }
-  fclose(f);
-  return 0;
-}
-
-static int col(const csv *c, const char *name) {
-  for (int k = 0; k < c->ncol; k++)
-    if (strcmp(c->name[k], name) == 0) return k;
-  return -1;
-}
-
-static double at(const csv *c, size_t r, int k) { return c->v[r * MAXCOL + k]; }
-
-/* First time the mean centre height reaches -depth (linear interpolation). */
-static double fall_time(const csv *c, double depth) {
-  const int it = col(c, "t"), a = col(c, "zc1"), b = col(c, "zc2");
-  for (size_t r = 1; r < c->nrow; r++) {
-    const double z0 = 0.5 * (at(c, r - 1, a) + at(c, r - 1, b)), z1 = 0.5 * (at(c, r, a) + at(c, r, b));
-    if (z1 <= -depth) return at(c, r - 1, it) + (at(c, r, it) - at(c, r - 1, it)) * (-depth - z0) / (z1 - z0);
-  }
-  return NAN;
-}
-
-/* Maximum of |column| (or of the column if absval = 0) for t <= tmax, and its time. */
-static double col_max(const csv *c, const char *name, int absval, double tmax, double *tat) {
-  const int it = col(c, "t"), k = col(c, name);
-  double best = -INFINITY;
-  *tat = NAN;
-  for (size_t r = 0; r < c->nrow && at(c, r, it) <= tmax; r++) {
-    const double v = absval ? fabs(at(c, r, k)) : at(c, r, k);
-    if (v > best) {
-      best = v;
-      *tat = at(c, r, it);
-    }
-  }
-  return best;
-}
-
-/* The span of output times up to tmax (around the maximum at tat) over which a
- * column stays within `frac` of its maximum m: how sharp the maximum is. */
-static void peak_span(const csv *c, const char *name, int absval, double tmax, double m, double tat, double frac,
-                      double *t_lo, double *t_hi) {
-  const int it = col(c, "t"), k = col(c, name);
-  *t_lo = *t_hi = tat;
-  size_t r0 = 0;
-  while (r0 < c->nrow && at(c, r0, it) < tat) r0++;
-  for (size_t r = r0; r < c->nrow && at(c, r, it) <= tmax; r++) {
-    const double v = absval ? fabs(at(c, r, k)) : at(c, r, k);
-    if (v < (1.0 - frac) * m) break;
-    *t_hi = at(c, r, it);
-  }
-  for (size_t r = r0; r-- > 0;) {
-    const double v = absval ? fabs(at(c, r, k)) : at(c, r, k);
-    if (v < (1.0 - frac) * m) break;
-    *t_lo = at(c, r, it);
-  }
-}
-
-/* Value of a column interpolated at time t. */
-static double col_at(const csv *c, const char *name, double t) {
-  const int it = col(c, "t"), k = col(c, name);
-  for (size_t r = 1; r < c->nrow; r++)
-    if (at(c, r, it) >= t) {
-      const double t0 = at(c, r - 1, it), t1 = at(c, r, it);
-      return at(c, r - 1, k) + (at(c, r, k) - at(c, r - 1, k)) * (t - t0) / (t1 - t0);
-    }
-  return c->nrow ? at(c, c->nrow - 1, k) : NAN;
-}
-
-/* ---- runs ---- */
-
-typedef struct run_result {
-  double t_final, wall;
-  int stop, status;
-} run_result;
-
-/* Run scene s with "key=value" overrides (NULL-terminated) into dir. */
-static run_result run_scene(int s, const char *const *kv, const char *dir) {
-  run_result rr = {NAN, 0, 0, -1};
-  hf_scene *sc = NULL;
-  if (hf_scene_create(&sc) != HF_OK) return rr;
-  const char *msg;
-  if (hf_scene_parse_string(sc, scene_text(s), scene_names[s]) != HF_OK) goto fail;
-  for (size_t i = 0; kv && kv[i]; i += 2)
-    if (hf_scene_set(sc, kv[i], kv[i + 1]) != HF_OK) goto fail;
-  const double w0 = wall();
-  rr.status = hf_scene_run(sc, dir, NULL, NULL, &rr.t_final, &rr.stop);
-  rr.wall = wall() - w0;
-  if (rr.status != HF_OK) {
-    hf_scene_last_error(sc, &msg);
-    fprintf(stderr, "paper: %s: %s\n", dir, msg);
-  }
-  hf_scene_destroy(&sc);
-  return rr;
-fail:
-  hf_scene_last_error(sc, &msg);
-  fprintf(stderr, "paper: %s: %s\n", scene_names[s], msg);
-  hf_scene_destroy(&sc);
-  return rr;
-}
-
-/* The value of `key` in DIR/run.txt ("key = value" lines) into buf; "" if absent. */
-static void run_key(const char *dir, const char *key, char *buf, size_t len) {
-  char path[4200], line[1024];
-  buf[0] = '\0';
-  snprintf(path, sizeof path, "%s/run.txt", dir);
-  FILE *f = fopen(path, "r");
-  if (f == NULL) return;
-  const size_t kl = strlen(key);
-  while (fgets(line, sizeof line, f))
-    if (strncmp(line, key, kl) == 0 && (line[kl] == ' ' || line[kl] == '=')) {
-      const char *v = strchr(line, '=');
-      if (v == NULL) continue;
-      v++;
-      while (*v == ' ') v++;
-      snprintf(buf, len, "%s", v);
-      buf[strcspn(buf, " #\n")] = '\0';
-      break;
-    }
-  fclose(f);
+static ex_run run_scene_budget(int s, const char *const *kv, const char *dir, unsigned budget) {
+  return ex_run_scene_budget(PROG, ex_scene_text(s), ex_scene_names[s], kv, dir, budget);
 }
 
 /* "stepper at rtol R, atol A": the stepper settings of the scene files. */
 static void scene_stepper_text(char *buf, size_t len) {
   hf_scene *sc = NULL;
   char st[32] = "?", rt[32] = "?", at_[32] = "?";
-  if (hf_scene_create(&sc) == HF_OK && hf_scene_parse_string(sc, scene_text(0), "S1") == HF_OK) {
+  if (hf_scene_create(&sc) == HF_OK && hf_scene_parse_string(sc, ex_scene_text(0), "S1") == HF_OK) {
     hf_scene_get(sc, "stepper", st, sizeof st);
     hf_scene_get(sc, "rtol", rt, sizeof rt);
     hf_scene_get(sc, "atol", at_, sizeof at_);
@@ -198,54 +34,6 @@ static void scene_stepper_text(char *buf, size_t len) {
   hf_scene_destroy(&sc);
   snprintf(buf, len, "%s at rtol %g, atol %g", st, strtod(rt, NULL), strtod(at_, NULL));
 }
-
-/* As run_scene, in a child process stopped after `budget` seconds of wall time:
- * a run that grinds (S3's fibers get stuck with a gap shrinking exponentially,
- * and an explicit stepper's steps shrink with the gap) must not hold the rest
- * hostage. Returns status -2 when the budget ran out. */
-static run_result run_scene_budget(int s, const char *const *kv, const char *dir, unsigned budget) {
-  run_result rr = {NAN, 0, 0, -1};
-  const double w0 = wall();
-  fflush(NULL);
-  pid_t pid = fork();
-  if (pid < 0) return run_scene(s, kv, dir);
-  if (pid == 0) {
-    alarm(budget);
-    run_result r = run_scene(s, kv, dir);
-    _exit(r.status == HF_OK ? 0 : 1);
-  }
-  int st = 0;
-  while (waitpid(pid, &st, 0) < 0 && errno == EINTR) {
-  }
-  rr.wall = wall() - w0;
-  if (WIFSIGNALED(st))
-    rr.status = -2;
-  else
-    rr.status = WEXITSTATUS(st) == 0 ? HF_OK : -1;
-  return rr;
-}
-
-static int gnuplot(const char *dir, const char *script_name, const char *script) {
-  char path[4096];
-  snprintf(path, sizeof path, "%s/%s", dir, script_name);
-  FILE *g = fopen(path, "w");
-  if (!g) return -1;
-  fputs(script, g);
-  fclose(g);
-  if (system("gnuplot --version >/dev/null 2>&1") != 0) {
-    fprintf(stderr, "paper: gnuplot not found: wrote %s but no figures (install gnuplot, then run "
-                    "'gnuplot %s' in %s)\n", path, script_name, dir);
-    return 1;
-  }
-  char cmd[8192];
-  snprintf(cmd, sizeof cmd, "cd '%s' && gnuplot '%s'", dir, script_name);
-  if (system(cmd) != 0) {
-    fprintf(stderr, "paper: gnuplot failed on %s: no figures from it\n", path);
-    return -1;
-  }
-  return 0;
-}
-
 static const char *plot_head =
     "set datafile separator ','\nset datafile missing 'nan'\nset grid\nset key autotitle columnhead\n"
     "set terminal pngcairo size 1400,450 noenhanced font ',11'\n";
@@ -281,7 +69,7 @@ static void paper_figures(const char *out, const double fall[4], int have_short,
                   "plot 'short/%s/snapshots.dat' u 3:4:(column(1)) w lp lc var pt 7 ps 0.4\n"
                   "unset multiplot\nset key\nset title ''\nset datafile separator ','\n"
                   "set terminal pngcairo size 1400,450 noenhanced font ',11'\n",
-                  scene_names[k], scene_names[k], scene_names[k], scene_names[k]);
+                  ex_scene_names[k], ex_scene_names[k], ex_scene_names[k], ex_scene_names[k]);
   if (have_long)
     n += snprintf(s + n, sizeof s - n,
                   "set output 'long_dtheta_dH_dZ.png'\nset multiplot layout 1,3\nset xlabel 't / tau'\n"
@@ -295,7 +83,7 @@ static void paper_figures(const char *out, const double fall[4], int have_short,
                   "set size ratio -1\nunset key\nset xlabel 'x - x_c / d'\nset ylabel 'y - y_c / d'\n"
                   "do for [c in 'S1 S2 S3_repulsion S4'] {\n set title c\n plot 'long/'.c.'/terminal.dat' u 2:3:(column(1)) w lp lc var pt 7 ps 1.5\n}\n"
                   "unset multiplot\n");
-  gnuplot(out, "figures.gp", s);
+  ex_gnuplot(PROG, out, "figures.gp", s);
 }
 
 /* snapshots.dat from trajectory.xyz: fiber x y z per bead, blank line between fibers,
@@ -366,6 +154,20 @@ static void write_terminal(const char *dir) {
   fclose(g);
 }
 
+/* The paper's values, read from its text (about / near). */
+static const double paper_fall[4] = {1400, 1350, 1550, 1550};   /* fall of 250 d (tau) */
+static const double paper_dh[2] = {20, 22};                     /* S3, S4: max Delta H (d) */
+#define PAPER_S4_DZ 12.0                                        /* S4: max |Delta Z| (d) */
+#define PAPER_PEAK_T 1000.0                                     /* S3, S4: time of those maxima */
+static const double paper_contact[4] = {20000, 13000, 9100, 11700}; /* contact times (tau) */
+
+/* Thresholds of the discussion's sentences. */
+#define AGREE_REL 0.10         /* "agree with the paper": the table notes differences above it */
+#define CONVERGED_REL 1e-2     /* short-time numbers converged at the per-cent level */
+#define CONTACT_CONVERGED 1e-3 /* a contact time converged in the tolerance */
+#define ALIGNED_RESIDUAL 1e-3  /* a pair "arrives aligned" */
+#define EXCURSION_FRACTION 0.5 /* S2's excursion "is there" above half the paper's */
+
 static void row(FILE *md, const char *what, const char *paper, double ours, const char *unit, double paper_v,
                 const char *note) {
   char o[64], d[64];
@@ -377,25 +179,86 @@ static void row(FILE *md, const char *what, const char *paper, double ours, cons
     snprintf(d, sizeof d, "%+.1f %%", 100.0 * (ours - paper_v) / fabs(paper_v));
   else
     snprintf(d, sizeof d, "-");
-  const int big = isfinite(ours) && isfinite(paper_v) && fabs(ours - paper_v) > 0.1 * fabs(paper_v);
+  const int big = isfinite(ours) && isfinite(paper_v) && fabs(ours - paper_v) > AGREE_REL * fabs(paper_v);
   fprintf(md, "| %s | %s | %s | %s | %s |\n", what, paper, o, d, big || !isfinite(ours) ? note : "");
 }
 
 /* S2 as printed vs other readings of its initial condition (sign and angle
  * conventions): which reading shows the paper's vertical excursion? */
-static void s2_conventions(const char *out) {
-  typedef struct var { const char *label, *f1, *f2; } var;
-  const var vars[] = {
-      {"as printed (phi2 = -45)", "fiber 4 0 0 0 105 0", "fiber 4 0.6 3.3 0.05 119 -45"},
-      {"phi2 = +45 (sign of phi)", "fiber 4 0 0 0 105 0", "fiber 4 0.6 3.3 0.05 119 45"},
-      {"x and y of the offset swapped", "fiber 4 0 0 0 105 0", "fiber 4 3.3 0.6 0.05 119 -45"},
-      {"offset negated (fiber 1 minus fiber 2)", "fiber 4 0 0 0 105 0", "fiber 4 -0.6 -3.3 -0.05 119 -45"},
-      {"theta2 = 180 - 119", "fiber 4 0 0 0 105 0", "fiber 4 0.6 3.3 0.05 61 -45"},
-  };
+typedef struct s2_reading { const char *label, *f1, *f2; } s2_reading;
+static const s2_reading s2_readings[] = {
+    {"as printed (phi2 = -45)", "fiber 4 0 0 0 105 0", "fiber 4 0.6 3.3 0.05 119 -45"},
+    {"phi2 = +45 (sign of phi)", "fiber 4 0 0 0 105 0", "fiber 4 0.6 3.3 0.05 119 45"},
+    {"x and y of the offset swapped", "fiber 4 0 0 0 105 0", "fiber 4 3.3 0.6 0.05 119 -45"},
+    {"offset negated (fiber 1 minus fiber 2)", "fiber 4 0 0 0 105 0", "fiber 4 -0.6 -3.3 -0.05 119 -45"},
+    {"theta2 = 180 - 119", "fiber 4 0 0 0 105 0", "fiber 4 0.6 3.3 0.05 61 -45"},
+};
+#define NS2 ((int)(sizeof s2_readings / sizeof s2_readings[0]))
+
+/* The paper's description of S2's excursion: |Delta Z| up to about 3 d near
+ * t ~ 600 tau, back to about 0 at ~1100 tau. A maximum counts as "returned"
+ * when |dZ(1100)| is below a quarter of it. */
+#define S2_PAPER_MAX 3.0
+#define S2_PAPER_T 600.0
+#define S2_PAPER_T_BACK 1100.0
+#define S2_RETURN_FRACTION 0.25
+
+/* One reading's run, read back from its folder. */
+typedef struct s2_result {
+  int ok;
+  double max, t_at, z600, z_back, fall;
+} s2_result;
+
+static s2_result s2_read(const char *out, int v) {
+  s2_result r = {0, NAN, NAN, NAN, NAN, NAN};
+  char path[4200];
+  snprintf(path, sizeof path, "%s/s2_readings/%d/observables.csv", out, v);
+  ex_csv c;
+  if (ex_csv_read(&c, path) != 0) return r;
+  r.fall = ex_fall_time(&c, 250.0);
+  r.max = ex_col_max(&c, "dZ", 1, isfinite(r.fall) ? r.fall : INFINITY, &r.t_at);
+  r.z600 = ex_csv_interp(&c, "dZ", S2_PAPER_T);
+  r.z_back = ex_csv_interp(&c, "dZ", S2_PAPER_T_BACK);
+  r.ok = c.nrow > 0 && isfinite(r.max);
+  ex_csv_free(&c);
+  return r;
+}
+
+/* The distance of a reading from the paper's description (0: exactly it). */
+static double s2_score(const s2_result *r) {
+  return fabs(r->t_at - S2_PAPER_T) / S2_PAPER_T + fabs(r->z_back) / fmax(r->max, 1e-9) +
+         fabs(r->max - S2_PAPER_MAX) / S2_PAPER_MAX;
+}
+
+/* The reading closest to the paper's description; -1 if none ran. */
+static int s2_best(const char *out, s2_result *best) {
+  int b = -1;
+  double score = INFINITY;
+  for (int v = 0; v < NS2; v++) {
+    const s2_result r = s2_read(out, v);
+    if (r.ok && s2_score(&r) < score) {
+      score = s2_score(&r);
+      b = v;
+      *best = r;
+    }
+  }
+  return b;
+}
+
+/* "peaks early at 1.10 d (t = 164 tau) and does not return (dZ(1100) = ...)":
+ * one reading's maximum, said against the paper's description. */
+static void s2_describe(char *buf, size_t len, const s2_result *r) {
+  const char *when = r->t_at < 0.67 * S2_PAPER_T ? "early, " : r->t_at > 1.5 * S2_PAPER_T ? "late, " : "";
+  const int back = fabs(r->z_back) < S2_RETURN_FRACTION * r->max;
+  snprintf(buf, len, "peaks %sat %.2f d (t = %.0f tau), and %s (dZ(%.0f) = %.2f d)", when, r->max, r->t_at,
+           back ? "comes back" : "does not come back", S2_PAPER_T_BACK, r->z_back);
+}
+
+static void s2_runs(const char *out) {
   /* the scene's material and settings without its fibers */
   char base[4096];
   size_t n = 0;
-  for (const char *p = demo_scene_S2; *p && n < sizeof base - 1;) {
+  for (const char *p = ex_scene_text(1); *p && n < sizeof base - 1;) {
     const char *e = strchr(p, '\n');
     const size_t l = e ? (size_t)(e - p + 1) : strlen(p);
     if (strncmp(p, "fiber", 5) != 0 && n + l < sizeof base - 1) {
@@ -405,59 +268,51 @@ static void s2_conventions(const char *out) {
     p += l;
   }
   base[n] = '\0';
+  for (int v = 0; v < NS2; v++) {
+    char text[4600], dir[4096];
+    snprintf(text, sizeof text, "%s%s\n%s\n", base, s2_readings[v].f1, s2_readings[v].f2);
+    snprintf(dir, sizeof dir, "%s/s2_readings/%d", out, v);
+    (void)ex_mkdirs(dir); /* the output folder was checked up front */
+    const char *kv[] = {"t_end", "1700", "dt_out", "4", NULL};
+    ex_run_scene(PROG, text, "S2 reading", kv, dir);
+    fprintf(stderr, PROG ": S2 reading %d done\n", v);
+  }
+}
+
+/* s2_readings.md from the runs DIR/s2_readings holds (nothing when none). */
+static void s2_page(const char *out) {
+  s2_result res[NS2];
+  int any = 0;
+  for (int v = 0; v < NS2; v++) any |= (res[v] = s2_read(out, v)).ok;
+  if (!any) return;
   char mdpath[4200];
   snprintf(mdpath, sizeof mdpath, "%s/s2_readings.md", out);
   FILE *md = fopen(mdpath, "w");
   if (md == NULL) return;
   fprintf(md, "# S2: the printed initial condition and other readings of it\n\n"
-              "Generated by `hydrofiber paper --parts s2`.\n\n"
+              "Generated by `hf-paper --parts s2`.\n\n"
               "The paper says |Delta Z| of S2 rises to about 3 d at t ~ 600 tau and returns to about 0 at\n"
               "~1100 tau. Short runs (multipole L = 3 with lubrication) of the printed condition and of\n"
               "readings with another sign or angle convention:\n\n"
               "| reading | max abs(dZ) (d) | at t (tau) | dZ(600) | dZ(1100) | fall 250 d (tau) |\n|---|---|---|---|---|---|\n");
-  int best = -1;
-  double best_score = INFINITY, best_m = NAN, best_t = NAN, best_z = NAN;
-  for (size_t v = 0; v < sizeof vars / sizeof vars[0]; v++) {
-    char text[4600], dir[4096], path[4200];
-    snprintf(text, sizeof text, "%s%s\n%s\n", base, vars[v].f1, vars[v].f2);
-    snprintf(dir, sizeof dir, "%s/s2_readings/%zu", out, v);
-    (void)cli_mkdirs(dir); /* the output folder was checked up front */
-    hf_scene *sc = NULL;
-    if (hf_scene_create(&sc) != HF_OK) break;
-    int rc = hf_scene_parse_string(sc, text, "S2 reading");
-    if (rc == HF_OK) rc = hf_scene_set(sc, "t_end", "1700");
-    if (rc == HF_OK) rc = hf_scene_set(sc, "dt_out", "4");
-    if (rc == HF_OK) rc = hf_scene_run(sc, dir, NULL, NULL, NULL, NULL);
-    hf_scene_destroy(&sc);
-    csv c;
-    snprintf(path, sizeof path, "%s/observables.csv", dir);
-    if (rc != HF_OK || csv_read(&c, path) != 0) continue;
-    const double fall = fall_time(&c, 250.0);
-    double t_at;
-    const double m = col_max(&c, "dZ", 1, fall, &t_at);
-    const double z1100 = col_at(&c, "dZ", 1100);
-    fprintf(md, "| %s | %.2f | %.0f | %.2f | %.2f | %.0f |\n", vars[v].label, m, t_at, col_at(&c, "dZ", 600),
-            z1100, fall);
-    /* the paper's description: a maximum of ~3 d near 600 tau, back to ~0 at 1100 tau */
-    const double score = fabs(t_at - 600.0) / 600.0 + fabs(z1100) / fmax(m, 1e-9) + fabs(m - 3.0) / 3.0;
-    if (score < best_score) {
-      best_score = score;
-      best = (int)v;
-      best_m = m;
-      best_t = t_at;
-      best_z = z1100;
-    }
-    free(c.v);
-    fflush(md);
-    fprintf(stderr, "paper: S2 reading %zu done\n", v);
-  }
-  if (best >= 0)
-    fprintf(md,
-            "\nThe reading closest to the paper's description (maximum near 600 tau, back to ~0 at 1100 tau, about\n"
-            "3 d) is **%s**: max |dZ| = %.2f d at t = %.0f tau, dZ(1100) = %.2f d. The printed condition\n"
-            "(first row) peaks early at about 1 d and does not return. We keep the printed values as the\n"
-            "scene S2 and report this as evidence that the printed table may carry a different convention.\n",
-            vars[best].label, best_m, best_t, best_z);
+  for (int v = 0; v < NS2; v++)
+    if (res[v].ok)
+      fprintf(md, "| %s | %.2f | %.0f | %.2f | %.2f | %.0f |\n", s2_readings[v].label, res[v].max, res[v].t_at,
+              res[v].z600, res[v].z_back, res[v].fall);
+  s2_result b = {0, NAN, NAN, NAN, NAN, NAN};
+  const int best = s2_best(out, &b);
+  char printed[256] = "did not run";
+  if (res[0].ok) s2_describe(printed, sizeof printed, &res[0]);
+  fprintf(md,
+          "\nThe reading closest to the paper's description (maximum near 600 tau, back to ~0 at 1100 tau, about\n"
+          "3 d) is **%s**: max |dZ| = %.2f d at t = %.0f tau, dZ(1100) = %.2f d. The printed condition\n"
+          "(first row) %s.",
+          s2_readings[best].label, b.max, b.t_at, b.z_back, printed);
+  if (best != 0)
+    fprintf(md, " We keep the printed values as the scene S2 and report this as evidence that\n"
+                "the printed table may carry a different convention.\n");
+  else
+    fprintf(md, " The printed values are the closest reading: no other convention is suggested.\n");
   fclose(md);
 }
 
@@ -476,7 +331,7 @@ static void contact_row(FILE *md, const char *out, int s, const char *name, cons
                         const char *const *extra, unsigned budget) {
   char dir[4096], path[4200];
   snprintf(dir, sizeof dir, "%s/convergence/%s", out, name);
-  (void)cli_mkdirs(dir);
+  (void)ex_mkdirs(dir);
   const char *kv[24] = {"t_end", "40000", "dt_out", "10", "stop_dend", "1.005"};
   size_t n = 6;
   for (size_t i = 0; extra[i] && n + 2 < sizeof kv / sizeof kv[0]; i += 2) {
@@ -484,13 +339,13 @@ static void contact_row(FILE *md, const char *out, int s, const char *name, cons
     kv[n++] = extra[i + 1];
   }
   kv[n] = NULL;
-  run_result r = run_scene_budget(s, kv, dir, budget);
-  csv c;
+  ex_run r = run_scene_budget(s, kv, dir, budget);
+  ex_csv c;
   snprintf(path, sizeof path, "%s/observables.csv", dir);
   double tc = NAN;
-  if (r.status == HF_OK && csv_read(&c, path) == 0) {
-    tc = at(&c, c.nrow - 1, col(&c, "t"));
-    free(c.v);
+  if (r.status == HF_OK && ex_csv_read(&c, path) == 0) {
+    tc = ex_csv_at(&c, c.nrow - 1, "t");
+    ex_csv_free(&c);
   }
   fprintf(md, "| %s | %.3f | %.1f |\n", cells, tc, r.wall);
   fflush(md);
@@ -529,14 +384,45 @@ static void tolerance_rows(FILE *md, const char *out, int s, const char *prefix,
  * stop distance or did not run). */
 static double contact_time(const char *out, const char *subdir) {
   char path[4200];
-  csv c;
+  ex_csv c;
   double t = NAN;
   snprintf(path, sizeof path, "%s/convergence/%s/observables.csv", out, subdir);
-  if (csv_read(&c, path) == 0) {
-    if (c.nrow && fabs(at(&c, c.nrow - 1, col(&c, "dend")) - 1.005) < 1e-6) t = at(&c, c.nrow - 1, col(&c, "t"));
-    free(c.v);
+  if (ex_csv_read(&c, path) == 0) {
+    if (c.nrow && fabs(ex_csv_at(&c, c.nrow - 1, "dend") - 1.005) < 1e-6) t = ex_csv_at(&c, c.nrow - 1, "t");
+    ex_csv_free(&c);
   }
   return t;
+}
+
+/* The short-time number of scene s that the convergence table follows (S1:
+ * fall of 250 d; S2: max |dZ|; S3: max dH; S4: max |dZ|, over the fall), from
+ * the run in dir; NAN when it is not there. */
+static double short_quantity(const char *dir, int s) {
+  char path[4200];
+  snprintf(path, sizeof path, "%s/observables.csv", dir);
+  ex_csv c;
+  if (ex_csv_read(&c, path) != 0) return NAN;
+  const double fall = ex_fall_time(&c, 250.0);
+  double t_at, v = fall;
+  if (s == 1 || s == 3) v = ex_col_max(&c, "dZ", 1, fall, &t_at);
+  if (s == 2) v = ex_col_max(&c, "dH", 0, fall, &t_at);
+  ex_csv_free(&c);
+  return v;
+}
+
+/* The largest relative difference of the four short-time numbers between two
+ * variants of the convergence table (folder tags); NAN unless all ran. */
+static double short_spread(const char *out, const char *tag_a, const char *tag_b) {
+  double worst = 0.0;
+  for (int s = 0; s < EX_NSCENES; s++) {
+    char a[4096], b[4096];
+    snprintf(a, sizeof a, "%s/convergence/%s_%s", out, ex_scene_names[s], tag_a);
+    snprintf(b, sizeof b, "%s/convergence/%s_%s", out, ex_scene_names[s], tag_b);
+    const double qa = short_quantity(a, s), qb = short_quantity(b, s);
+    if (!isfinite(qa) || !isfinite(qb)) return NAN;
+    worst = fmax(worst, fabs(qa - qb) / fabs(qb));
+  }
+  return worst;
 }
 
 /* Our own convergence: the short-time statements in L, in the tolerance of the
@@ -548,7 +434,7 @@ static void convergence(const char *out, unsigned budget) {
   snprintf(mdpath, sizeof mdpath, "%s/convergence.md", out);
   FILE *md = fopen(mdpath, "w");
   if (md == NULL) return;
-  fprintf(md, "# Convergence of our numbers\n\nGenerated by `hydrofiber paper --parts convergence`. Every run "
+  fprintf(md, "# Convergence of our numbers\n\nGenerated by `hf-paper --parts convergence`. Every run "
               "uses the scene files' settings (examples/scenes: multipole L = 3 with lubrication, the stepper and "
               "tolerance of the row \"scene default\") except what its row names.\n\n"
               "Short time, in the multipole order L, in the stepper's tolerance and in a fixed step size "
@@ -574,28 +460,19 @@ static void convergence(const char *out, unsigned budget) {
                                     variants[v].kv[2] ? variants[v].kv[2] : "",
                                     variants[v].kv[2] ? variants[v].kv[3] : "");
     for (int s = 0; s < 4; s++) {
-      char dir[4096], path[4200];
-      snprintf(dir, sizeof dir, "%s/convergence/%s_%s", out, scene_names[s], tag);
-      (void)cli_mkdirs(dir);
+      char dir[4096];
+      snprintf(dir, sizeof dir, "%s/convergence/%s_%s", out, ex_scene_names[s], tag);
+      (void)ex_mkdirs(dir);
       const char *kv[10] = {"t_end", "1700", "dt_out", "4"};
       for (int i = 0; i < 4 && variants[v].kv[i]; i++) kv[4 + i] = variants[v].kv[i];
-      run_result r = run_scene(s, kv, dir);
+      ex_run r = run_scene(s, kv, dir);
       secs += r.wall;
-      csv c;
-      snprintf(path, sizeof path, "%s/observables.csv", dir);
-      if (r.status != HF_OK || csv_read(&c, path) != 0) continue;
-      const double fall = fall_time(&c, 250.0);
-      double t_at;
-      if (s == 0) val[0] = fall;
-      if (s == 1) val[1] = col_max(&c, "dZ", 1, fall, &t_at);
-      if (s == 2) val[2] = col_max(&c, "dH", 0, fall, &t_at);
-      if (s == 3) val[3] = col_max(&c, "dZ", 1, fall, &t_at);
-      free(c.v);
+      if (r.status == HF_OK) val[s] = short_quantity(dir, s);
     }
     fprintf(md, "| %s | %.3f | %.5f | %.5f | %.5f | %.1f |\n", variants[v].label, val[0], val[1], val[2], val[3],
             secs);
     fflush(md);
-    fprintf(stderr, "paper: convergence %s done\n", variants[v].label);
+    fprintf(stderr, PROG ": convergence %s done\n", variants[v].label);
   }
   fprintf(md, "\nThe fall time is read from the output rows every 4 tau (linear interpolation), so it is resolved to "
               "about 1e-2 tau; the maxima are over the same rows.\n");
@@ -642,23 +519,23 @@ static void precision(const char *out) {
   for (int a = 0; a < 2; a++)
     for (int m = 0; m < nm; m++) {
       char dir[4096], path[4200];
-      snprintf(dir, sizeof dir, "%s/precision/%s_%d", out, scene_names[sc[a]], m);
-      (void)cli_mkdirs(dir);
+      snprintf(dir, sizeof dir, "%s/precision/%s_%d", out, ex_scene_names[sc[a]], m);
+      (void)ex_mkdirs(dir);
       const char *kv[] = {"t_end", "1000", "dt_out", "10", "mobility", models[m].mob, "order", models[m].order,
                           "lubrication", models[m].lub, NULL};
-      run_result r = run_scene(sc[a], kv, dir);
+      ex_run r = run_scene(sc[a], kv, dir);
       tw[a][m] = r.wall;
-      csv c;
+      ex_csv c;
       snprintf(path, sizeof path, "%s/observables.csv", dir);
       for (int k = 0; k < 4; k++) q[a][m][k] = NAN;
-      if (r.status == HF_OK && csv_read(&c, path) == 0) {
-        q[a][m][0] = col_at(&c, "dH", 1000.0);
-        q[a][m][1] = col_at(&c, "dZ", 1000.0);
-        q[a][m][2] = col_at(&c, "theta1", 1000.0);
-        q[a][m][3] = col_at(&c, "theta2", 1000.0);
-        free(c.v);
+      if (r.status == HF_OK && ex_csv_read(&c, path) == 0) {
+        q[a][m][0] = ex_csv_interp(&c, "dH", 1000.0);
+        q[a][m][1] = ex_csv_interp(&c, "dZ", 1000.0);
+        q[a][m][2] = ex_csv_interp(&c, "theta1", 1000.0);
+        q[a][m][3] = ex_csv_interp(&c, "theta2", 1000.0);
+        ex_csv_free(&c);
       }
-      fprintf(stderr, "paper: precision %s %s: %.1f s\n", scene_names[sc[a]], models[m].label, r.wall);
+      fprintf(stderr, PROG ": precision %s %s: %.1f s\n", ex_scene_names[sc[a]], models[m].label, r.wall);
     }
   char path[4200];
   snprintf(path, sizeof path, "%s/precision.md", out);
@@ -672,7 +549,7 @@ static void precision(const char *out) {
   }
   fprintf(md,
           "# How much precision buys: error against run time (S2, S3, t = 1000 tau)\n\n"
-          "Generated by `hydrofiber paper --parts precision` (libhydrofiber %s). Each run integrates the\n"
+          "Generated by `hf-paper --parts precision` (libhydrofiber %s). Each run integrates the\n"
           "scene to t = 1000 tau (the scene files' stepper settings) with one mobility model; the reference is multipole\n"
           "L = 6 with lubrication. Error: the largest of |dH - ref|/ref dH, |dZ - ref|/max(|ref dZ|, 1 d),\n"
           "|theta_i - ref|/ref theta_i at t = 1000 tau. Wall time of the whole run on one core\n"
@@ -710,13 +587,267 @@ static void precision(const char *out) {
            "set terminal pngcairo size 900,600 noenhanced\nset output 'precision.png'\nset logscale xy\nset grid\n"
            "set xlabel 'wall time of the run (s)'\nset ylabel 'relative error at t = 1000 tau'\nset key outside\n"
            "plot 'precision.dat' u 3:2:1 w labels point pt 7 offset 1,0 t 'S2', '' u 5:4 w p pt 5 t 'S3'\n");
-  gnuplot(out, "precision.gp", s);
+  ex_gnuplot(PROG, out, "precision.gp", s);
+}
+
+/* "a, b and c" from n items. */
+static void join(char *buf, size_t len, int n, const char *const *items) {
+  buf[0] = '\0';
+  for (int k = 0; k < n; k++)
+    snprintf(buf + strlen(buf), len - strlen(buf), "%s%s", k == 0 ? "" : k == n - 1 ? " and " : ", ", items[k]);
+}
+
+/* Short time: fall times, maxima and their times against the paper's text. */
+static void discuss_short(FILE *md, const char *out, const ex_csv sh[4], const double fall[4]) {
+  double worst = 0.0;
+  int n = 0;
+  for (int s = 0; s < 4; s++)
+    if (isfinite(fall[s])) worst = fmax(worst, fabs(fall[s] - paper_fall[s]) / paper_fall[s]), n++;
+  double t_at[3] = {NAN, NAN, NAN}, span[3] = {NAN, NAN, NAN};
+  const char *what[3] = {"S3's Delta H", "S4's Delta H", "S4's abs(Delta Z)"};
+  for (int q = 0; q < 3; q++) {
+    const ex_csv *c = &sh[q == 0 ? 2 : 3];
+    const int s = q == 0 ? 2 : 3;
+    if (c->nrow == 0) continue;
+    const char *col = q == 2 ? "dZ" : "dH";
+    const int absval = q == 2;
+    const double m = ex_col_max(c, col, absval, fall[s], &t_at[q]), paper_m = q == 2 ? PAPER_S4_DZ : paper_dh[s - 2];
+    worst = fmax(worst, fabs(m - paper_m) / paper_m);
+    double lo, hi;
+    ex_peak_span(c, col, absval, fall[s], m, t_at[q], 0.01, &lo, &hi);
+    span[q] = hi - lo;
+    n++;
+  }
+  if (n == 0) return;
+  fprintf(md, "\n**Fall times and the S3/S4 separations** %s the paper's %s %.0f %% (they are at most\n"
+              "%.1f %% apart; the paper's values are read from its text).",
+          worst <= AGREE_REL ? "agree with" : "differ from", worst <= AGREE_REL ? "to within" : "by more than",
+          100.0 * AGREE_REL, 100.0 * worst);
+  if (isfinite(t_at[0]) && isfinite(t_at[1]) && isfinite(t_at[2])) {
+    double off = 0.0, narrow = INFINITY;
+    for (int q = 0; q < 3; q++) {
+      off = fmax(off, fabs(t_at[q] - PAPER_PEAK_T));
+      narrow = fmin(narrow, span[q]);
+    }
+    fprintf(md, " The times of the maxima come out %+.0f %% (%s), %+.0f %% (%s) and %+.0f %% (%s)\n"
+                "from 'near 1000 tau'; each stays within 1 %% of its maximum over at least %.0f tau (the table gives\n"
+                "the spans), %s.",
+            100.0 * (t_at[0] - PAPER_PEAK_T) / PAPER_PEAK_T, what[0], 100.0 * (t_at[1] - PAPER_PEAK_T) / PAPER_PEAK_T,
+            what[1], 100.0 * (t_at[2] - PAPER_PEAK_T) / PAPER_PEAK_T, what[2], narrow,
+            narrow >= off ? "wider than the largest difference in time: the time of such a peak is ill-defined at that level"
+                          : "narrower than the largest difference in time");
+  }
+  const double in_l = short_spread(out, "order4", "default"), in_tol = short_spread(out, "stepperdopri5rtol1e-9", "default");
+  if (isfinite(in_l) && isfinite(in_tol))
+    fprintf(md, " Between L = 3 and L = 4 these numbers differ by at most %.0e relative, between the scene\n"
+                "files' tolerance and dopri5 at rtol 1e-9 by %.0e (convergence.md): %s.",
+            in_l, in_tol, fmax(in_l, in_tol) <= CONVERGED_REL ? "converged at the per-cent level" : "not converged at the per-cent level");
+  fprintf(md, "\n");
+}
+
+/* S2's vertical excursion, as printed, under Rotne-Prager and under other readings. */
+static void discuss_s2(FILE *md, const char *out, const ex_csv sh[4], const double fall[4]) {
+  if (sh[1].nrow == 0) return;
+  double t_at;
+  const double m = ex_col_max(&sh[1], "dZ", 1, fall[1], &t_at);
+  fprintf(md, "\n**S2's vertical excursion** %s: max |dZ| = %.2f d at t = %.0f tau, against the paper's about 3 d",
+          m >= EXCURSION_FRACTION * S2_PAPER_MAX ? "is there as printed" : "is not there as printed", m, t_at);
+  char rp[4200];
+  ex_csv c;
+  snprintf(rp, sizeof rp, "%s/precision/S2_1/observables.csv", out); /* model 1 of the precision part: rp */
+  if (ex_csv_read(&c, rp) == 0) {
+    fprintf(md, " (under Rotne-Prager, precision/S2_1: %.2f d up to t = 1000 tau)",
+            ex_col_max(&c, "dZ", 1, INFINITY, &t_at));
+    ex_csv_free(&c);
+  }
+  fprintf(md, ".");
+  s2_result b = {0, NAN, NAN, NAN, NAN, NAN};
+  const int best = s2_best(out, &b);
+  if (best >= 0)
+    fprintf(md, " s2_readings.md runs S2 under other readings of the printed initial condition (sign of phi, swapped or\n"
+                "negated offsets, theta2 measured from -z): the closest to the paper's description is **%s**,\n"
+                "with max |dZ| = %.2f d at t = %.0f tau. We keep the printed values as the scene and report both.",
+            s2_readings[best].label, b.max, b.t_at);
+  fprintf(md, "\n");
+}
+
+/* Contact times: against the paper, in the tolerance and in L. */
+static void discuss_contact(FILE *md, const char *out, const ex_csv lo[4]) {
+  const int ids[3] = {0, 1, 3};
+  double dmin = INFINITY, dmax = -INFINITY;
+  int n = 0;
+  for (int q = 0; q < 3; q++) {
+    const ex_csv *c = &lo[ids[q]];
+    if (c->nrow == 0 || !(fabs(ex_csv_last(c, "dend") - 1.005) < 1e-6)) continue;
+    const double d = (ex_csv_last(c, "t") - paper_contact[ids[q]]) / paper_contact[ids[q]];
+    dmin = fmin(dmin, d), dmax = fmax(dmax, d);
+    n++;
+  }
+  if (n == 3) {
+    char range[96];
+    if (dmax < 0.0)
+      snprintf(range, sizeof range, "%.0f-%.0f %% earlier than", -100.0 * dmax, -100.0 * dmin);
+    else if (dmin > 0.0)
+      snprintf(range, sizeof range, "%.0f-%.0f %% later than", 100.0 * dmin, 100.0 * dmax);
+    else
+      snprintf(range, sizeof range, "between %+.0f and %+.0f %% from", 100.0 * dmin, 100.0 * dmax);
+    fprintf(md, "\n**Contact times** of S1, S2 and S4 come out %s the paper's (S1: %.0f tau against about\n"
+                "20000).", range, ex_csv_last(&lo[0], "t"));
+  }
+  /* S1 in the tolerance */
+  static const char *const tol_runs[] = {"S1_long_ros34pw2_rtol1e-5", "S1_long_ros34pw2_rtol1e-6",
+                                         "S1_long_ros34pw2_rtol1e-7", "S1_long_dopri5_rtol1e-7",
+                                         "S1_long_dopri5_rtol1e-8"};
+  double tmin = INFINITY, tmax = -INFINITY;
+  int nt = 0;
+  for (int k = 0; k < 5; k++) {
+    const double t = contact_time(out, tol_runs[k]);
+    if (isfinite(t)) tmin = fmin(tmin, t), tmax = fmax(tmax, t), nt++;
+  }
+  if (nt == 5)
+    fprintf(md, " Over ros34pw2 at rtol 1e-5 ... 1e-7 and dopri5 at 1e-7, 1e-8 (convergence.md) S1's contact time\n"
+                "varies by %.1e relative: %s.",
+            (tmax - tmin) / tmin, (tmax - tmin) / tmin <= CONTACT_CONVERGED ? "converged in the tolerance" : "not converged in the tolerance");
+  if (n == 3 || nt == 5)
+    fprintf(md, " We cannot tell from the paper whether its long runs used another stopping distance,\n"
+                "lubrication cut-off or material constants; with the printed model and settings our contact\n"
+                "times are these.\n");
+  /* S1 in L */
+  double tl[NLONG_ORDERS];
+  int nl = 0; /* contact times found for the first orders in a row */
+  for (int k = 0; k < NLONG_ORDERS; k++) {
+    char sub[64];
+    snprintf(sub, sizeof sub, "S1_long_L%d", long_orders[k]);
+    tl[k] = contact_time(out, sub);
+    if (isfinite(tl[k]) && nl == k) nl++;
+  }
+  if (nl < NLONG_ORDERS) return;
+  char list[256] = "";
+  double lo4 = INFINITY, hi4 = -INFINITY, mean4 = 0.0;
+  int n4 = 0, up = 1, down = 1;
+  double prev = NAN;
+  for (int k = 0; k < nl; k++) {
+    snprintf(list + strlen(list), sizeof list - strlen(list), "%s%.0f (%s%d)", k ? (k == nl - 1 ? " and " : ", ") : "",
+             tl[k], k ? "" : "L = ", long_orders[k]);
+    if (long_orders[k] >= 4) {
+      lo4 = fmin(lo4, tl[k]);
+      hi4 = fmax(hi4, tl[k]);
+      mean4 += tl[k];
+      if (isfinite(prev)) up &= tl[k] > prev, down &= tl[k] < prev;
+      prev = tl[k];
+      n4++;
+    }
+  }
+  mean4 /= n4;
+  const double l3 = (tl[1] - mean4) / mean4, paper_d = (tl[1] - paper_contact[0]) / paper_contact[0];
+  fprintf(md, "\nThe contact time is sensitive to the multipole order: S1 reaches contact at %s tau\n"
+              "(convergence.md). From L = 4 on the values stay within %.1f %% of each other, %s;\n"
+              "L = 3, the paper's order, comes out %.1f %% %s than their mean, %s our %.1f %% difference to\n"
+              "the paper. We think the slow final approach is driven by weak hydrodynamic interactions that the\n"
+              "truncation changes.\n",
+          list, 100.0 * (hi4 - lo4) / mean4, up ? "rising with L" : down ? "falling with L" : "without a trend",
+          100.0 * fabs(l3), l3 > 0 ? "later" : "earlier",
+          fabs(l3) >= 0.5 * fabs(paper_d) && fabs(l3) <= 2.0 * fabs(paper_d) ? "comparable to"
+          : fabs(l3) < 0.5 * fabs(paper_d)                                   ? "well below"
+                                                                             : "well above",
+          100.0 * fabs(paper_d));
+}
+
+/* S3 in the paper's model and with the contact repulsion. */
+static void discuss_s3(FILE *md, const char *out, const ex_csv *rep) {
+  char reason[64], tfin[64], gap[64], pair[64], d3[4096];
+  snprintf(d3, sizeof d3, "%s/long/S3", out);
+  ex_run_key(d3, "stop_reason", reason, sizeof reason);
+  if (reason[0] == '\0') return;
+  ex_run_key(d3, "t_final", tfin, sizeof tfin);
+  ex_run_key(d3, "gap", gap, sizeof gap);
+  ex_run_key(d3, "gap_pair", pair, sizeof pair);
+  if (strcmp(reason, "gap_floor") == 0)
+    fprintf(md, "\n**S3's long run** does not reach contact in the paper's model: the gap between two beads of\n"
+                "different fibers shrinks without bound (nothing but lubrication keeps beads of different fibers\n"
+                "apart). The run stops cleanly with the gap-floor status (`stop_reason = gap_floor` in\n"
+                "long/S3/run.txt) at t = %.1f tau, when a gap fell to %.2e d (floor 1e-10 d), instead of grinding\n"
+                "on until the gap is lost to round-off.\n",
+                strtod(tfin, NULL), strtod(gap, NULL));
+  else
+    fprintf(md, "\n**S3's long run** in the paper's model ended with stop reason '%s' at t = %s tau.\n", reason, tfin);
+  if (rep->nrow > 0) {
+    const int reached = fabs(ex_csv_last(rep, "dend") - 1.005) < 1e-6;
+    fprintf(md, "With the optional contact repulsion between beads of different fibers (`repulsion_force = 1`,\n"
+                "`repulsion_range = 0.0005`: a force of one fiber's weight at contact, decaying over 5e-4 d; not\n"
+                "the paper's model) the run %s (long/S3_repulsion).",
+            reached ? "reaches contact (row 'S3 with contact repulsion' above)" : "does not reach contact either");
+  }
+  const double r6 = contact_time(out, "S3rep_long_ros34pw2_rtol1e-6"), r7 = contact_time(out, "S3rep_long_ros34pw2_rtol1e-7"),
+               r8 = contact_time(out, "S3rep_long_ros34pw2_rtol1e-8"), d8 = contact_time(out, "S3rep_long_dopri5_rtol1e-8");
+  /* where the loosest and the tightest run part: Delta H at 4000 and 5000 tau */
+  double dev4 = NAN, dev5 = NAN;
+  ex_csv a, b;
+  char pa[4200], pb[4200];
+  snprintf(pa, sizeof pa, "%s/convergence/S3rep_long_ros34pw2_rtol1e-6/observables.csv", out);
+  snprintf(pb, sizeof pb, "%s/convergence/S3rep_long_dopri5_rtol1e-8/observables.csv", out);
+  if (ex_csv_read(&a, pa) == 0 && ex_csv_read(&b, pb) == 0) {
+    dev4 = fabs(ex_csv_interp(&a, "dH", 4000.0) - ex_csv_interp(&b, "dH", 4000.0));
+    dev5 = fabs(ex_csv_interp(&a, "dH", 5000.0) - ex_csv_interp(&b, "dH", 5000.0));
+  }
+  ex_csv_free(&a);
+  ex_csv_free(&b);
+  if (isfinite(r6) && isfinite(r7) && isfinite(r8) && isfinite(d8) && isfinite(dev4) && isfinite(dev5)) {
+    const double spread = fabs(r6 - d8) / d8;
+    fprintf(md, " Its contact time is %.0f, %.0f and %.0f tau with ros34pw2 at rtol 1e-6, 1e-7, 1e-8 and\n"
+                "%.0f tau with dopri5 at 1e-8 (convergence.md): at the scene files' tolerance it is %.1e relative off,\n"
+                "%s, so the table's run uses dopri5 at rtol 1e-8. We think the episode of one fiber resting on the\n"
+                "other (held by the stiff repulsion) amplifies the step errors: Delta H of the runs at ros34pw2\n"
+                "rtol 1e-6 and dopri5 rtol 1e-8 differs by %.1e d at t = 4000 tau and by %.1e d at 5000 tau.",
+            r6, r7, r8, d8, spread, spread > CONTACT_CONVERGED ? "not converged there" : "converged there", dev4, dev5);
+  }
+  fprintf(md, "\nThe repulsion's range must be short against the 0.005 d gap of the stopping criterion (an earlier\n"
+              "experiment, not rerun by hf-paper: with 0.01 d the weakly attracting, aligned pair settled at an\n"
+              "end-bead distance of about 1.07 d and never stopped).\n");
+}
+
+/* Terminal configurations: which pairs arrive aligned. */
+static void discuss_terminal(FILE *md, const ex_csv lo[4]) {
+  const int ids[3] = {0, 1, 3};
+  const char *const names[4] = {"res_parallel", "res_horizontal", "res_perpendicular", "res_level"};
+  const char *aligned[3], *turning[3];
+  int na = 0, nt = 0;
+  double res[3] = {0, 0, 0};
+  for (int q = 0; q < 3; q++) {
+    if (lo[ids[q]].nrow == 0) return;
+    for (int k = 0; k < 4; k++) res[q] = fmax(res[q], fabs(ex_csv_last(&lo[ids[q]], names[k])));
+    if (res[q] < ALIGNED_RESIDUAL)
+      aligned[na++] = ex_scene_names[ids[q]];
+    else
+      turning[nt++] = ex_scene_names[ids[q]];
+  }
+  char la[32], lt[32];
+  join(la, sizeof la, na, aligned);
+  join(lt, sizeof lt, nt, turning);
+  fprintf(md, "\n**Terminal configurations**: at the stopping moment (end beads 1.005 d apart) the largest aligned\n"
+              "residual (parallel, horizontal, perpendicular, level) is %.1e for S1, %.1e for S2 and %.1e for S4\n"
+              "(aligned: below %.0e).",
+          res[0], res[1], res[2], ALIGNED_RESIDUAL);
+  if (na) fprintf(md, " %s %s aligned.", la, na > 1 ? "arrive" : "arrives");
+  if (nt) fprintf(md, " %s %s still turning into the aligned state when the end beads touch.", lt, nt > 1 ? "are" : "is");
+  fprintf(md, "\n");
+}
+
+/* The discussion under the table: every conclusion from the runs DIR holds. */
+static void discussion(FILE *md, const char *out, const ex_csv sh[4], const ex_csv lo[4], const ex_csv *rep,
+                       const double fall[4]) {
+  fprintf(md, "\n## Where we differ, and why we think so\n");
+  discuss_short(md, out, sh, fall);
+  discuss_s2(md, out, sh, fall);
+  discuss_contact(md, out, lo);
+  discuss_s3(md, out, rep);
+  discuss_terminal(md, lo);
 }
 
 static void help(FILE *f) {
   fprintf(f,
-          "usage: hydrofiber paper [--out DIR] [--parts short,long,repulsion,s2,convergence,precision|pages]\n"
-          "                        [--long-budget SECONDS]   (wall time per long run, default 900)\n"
+          "usage: hf-paper [--out DIR] [--parts short,long,repulsion,s2,convergence,precision|pages]\n"
+          "                [--long-budget SECONDS]   (wall time per long run, default 900)\n"
           "\n"
           "Reproduces the paper's numerical section with the library's own runs (multipole\n"
           "order 3 with lubrication, the paper's material): S1-S4 over the short time (fall\n"
@@ -728,7 +859,7 @@ static void help(FILE *f) {
           "--parts pages runs nothing and only rewrites the pages and figures.\n");
 }
 
-int cmd_paper(int argc, char **argv) {
+int main(int argc, char **argv) {
   const char *out = "docs/paper", *parts = "short,long,repulsion,s2,convergence,precision";
   double budget = 900;
   for (int i = 1; i < argc; i++) {
@@ -737,7 +868,7 @@ int cmd_paper(int argc, char **argv) {
       return 0;
     }
     if (i + 1 >= argc) {
-      fprintf(stderr, "hydrofiber paper: %s needs a value\n", argv[i]);
+      fprintf(stderr, PROG ": %s needs a value\n", argv[i]);
       return 2;
     }
     if (strcmp(argv[i], "--out") == 0)
@@ -745,10 +876,10 @@ int cmd_paper(int argc, char **argv) {
     else if (strcmp(argv[i], "--parts") == 0)
       parts = argv[++i];
     else if (strcmp(argv[i], "--long-budget") == 0) {
-      if (!cli_real("--long-budget", argv[++i], &budget)) return 2;
+      if (!ex_real(PROG, "--long-budget", argv[++i], &budget)) return 2;
     }
     else {
-      fprintf(stderr, "hydrofiber paper: unknown option %s\n", argv[i]);
+      fprintf(stderr, PROG ": unknown option %s\n", argv[i]);
       return 2;
     }
   }
@@ -761,7 +892,7 @@ int cmd_paper(int argc, char **argv) {
   {
     char list[256];
     if (snprintf(list, sizeof list, "%s", parts) >= (int)sizeof list) {
-      fprintf(stderr, "hydrofiber paper: --parts is too long\n");
+      fprintf(stderr, PROG ": --parts is too long\n");
       return 2;
     }
     char *save = NULL;
@@ -769,7 +900,7 @@ int cmd_paper(int argc, char **argv) {
       size_t i = 0;
       while (i < NPARTS && strcmp(tok, part_names[i]) != 0) i++;
       if (i == NPARTS) {
-        fprintf(stderr, "hydrofiber paper: unknown part '%s' (short, long, repulsion, s2, convergence, "
+        fprintf(stderr, PROG ": unknown part '%s' (short, long, repulsion, s2, convergence, "
                         "precision or pages)\n", tok);
         return 2;
       }
@@ -778,63 +909,64 @@ int cmd_paper(int argc, char **argv) {
   }
   const int do_short = want[0], do_long = want[1], do_rep = want[2], do_s2 = want[3];
   const int do_conv = want[4], do_prec = want[5];
-  if (cli_output_dir("hydrofiber paper", out) != 0) return 1;
+  if (ex_output_dir(PROG, out) != 0) return 1;
   char dir[4096];
   double fall[4] = {NAN, NAN, NAN, NAN};
-  run_result shortr[4], longr[4];
-  csv sh[4], lo[4];
+  ex_run shortr[4], longr[4];
+  ex_csv sh[4], lo[4];
   memset(sh, 0, sizeof sh);
   memset(lo, 0, sizeof lo);
   for (int s = 0; s < 4; s++) {
-    snprintf(dir, sizeof dir, "%s/short/%s", out, scene_names[s]);
-    (void)cli_mkdirs(dir);
+    snprintf(dir, sizeof dir, "%s/short/%s", out, ex_scene_names[s]);
+    (void)ex_mkdirs(dir);
     if (do_short) {
       const char *kv[] = {"t_end", "1700", "dt_out", "4", "trajectory", "1", NULL};
       shortr[s] = run_scene(s, kv, dir);
-      fprintf(stderr, "paper: short %s: %.1f s\n", scene_names[s], shortr[s].wall);
+      fprintf(stderr, PROG ": short %s: %.1f s\n", ex_scene_names[s], shortr[s].wall);
     }
     char path[4200];
     snprintf(path, sizeof path, "%s/observables.csv", dir);
-    if (csv_read(&sh[s], path) == 0) {
-      fall[s] = fall_time(&sh[s], 250.0);
+    if (ex_csv_read(&sh[s], path) == 0) {
+      fall[s] = ex_fall_time(&sh[s], 250.0);
       if (do_short) write_snapshots(dir, 68.0, isfinite(fall[s]) ? fall[s] : 1700.0);
     }
-    snprintf(dir, sizeof dir, "%s/long/%s", out, scene_names[s]);
-    (void)cli_mkdirs(dir);
+    snprintf(dir, sizeof dir, "%s/long/%s", out, ex_scene_names[s]);
+    (void)ex_mkdirs(dir);
     if (do_long) {
       const char *kv[] = {"t_end", "40000", "dt_out", "10", "stop_dend", "1.005", NULL};
       longr[s] = run_scene_budget(s, kv, dir, long_budget);
-      fprintf(stderr, "paper: long %s: %s, %.1f s\n", scene_names[s],
+      fprintf(stderr, PROG ": long %s: %s, %.1f s\n", ex_scene_names[s],
               longr[s].status == -2 ? "wall-time budget exhausted" : "done", longr[s].wall);
       write_terminal(dir);
     }
     snprintf(path, sizeof path, "%s/observables.csv", dir);
-    csv_read(&lo[s], path);
+    ex_csv_read(&lo[s], path);
   }
   /* S3's long run with the optional contact repulsion (not the paper's model) */
-  csv rep;
+  ex_csv rep;
   memset(&rep, 0, sizeof rep);
   {
     snprintf(dir, sizeof dir, "%s/long/S3_repulsion", out);
-    (void)cli_mkdirs(dir);
+    (void)ex_mkdirs(dir);
     if (do_rep) {
       /* dopri5 at rtol 1e-8: at the scene files' ros34pw2 rtol 1e-6 this run's
        * contact time is not converged (convergence.md); dopri5 is the cheaper
        * of the two converged settings */
       const char *kv[] = {"t_end",   "40000", "dt_out", "10",   "stop_dend", "1.005", "stepper", "dopri5",
                           "rtol",    "1e-8",  "atol",   "1e-10", REPULSION_KV,         NULL};
-      run_result r = run_scene_budget(2, kv, dir, long_budget);
-      fprintf(stderr, "paper: long S3 with repulsion: %s, %.1f s\n", r.status == -2 ? "budget exhausted" : "done", r.wall);
+      ex_run r = run_scene_budget(2, kv, dir, long_budget);
+      fprintf(stderr, PROG ": long S3 with repulsion: %s, %.1f s\n", r.status == -2 ? "budget exhausted" : "done", r.wall);
       write_terminal(dir);
     }
     char p2[4200];
     snprintf(p2, sizeof p2, "%s/observables.csv", dir);
-    csv_read(&rep, p2);
+    ex_csv_read(&rep, p2);
   }
   paper_figures(out, fall, sh[0].nrow > 0 && sh[1].nrow > 0 && sh[2].nrow > 0 && sh[3].nrow > 0, lo[0].nrow > 0);
   /* the pages the discussion below quotes (S2 readings, convergence in L and
    * tolerance, precision) first, so that one run of this command writes it whole */
-  if (do_s2) s2_conventions(out);
+  if (do_s2) s2_runs(out);
+  s2_page(out);
   if (do_conv) convergence(out, long_budget);
   if (do_prec) precision(out);
   /* the side-by-side table */
@@ -845,7 +977,7 @@ int cmd_paper(int argc, char **argv) {
   if (!md) return 1;
   fprintf(md,
           "# Reproduction of the paper's numerical results\n\n"
-          "Generated by `hydrofiber paper` (libhydrofiber %s): every number below comes from runs of the\n"
+          "Generated by `hf-paper` (libhydrofiber %s): every number below comes from runs of the\n"
           "library made by that command, which keeps each run's observables.csv, run.txt and final.scene\n"
           "beside this page (short/, long/, convergence/, precision/, s2_readings/; the repository keeps\n"
           "only the pages and figures), with the paper's settings: N = 4, A/(d^2 N m g) = 0.91809,\n"
@@ -853,239 +985,100 @@ int cmd_paper(int argc, char **argv) {
           "(the scene files' settings). The paper's values are read from its text (model.md §6), not from tables.\n\n"
           "| statement | paper | ours | difference | note |\n|---|---|---|---|---|\n",
           hf_version_string(), stepper_text);
-  const double paper_fall[4] = {1400, 1350, 1550, 1550};
   for (int s = 0; s < 4; s++) {
     char what[64], pv[32];
-    snprintf(what, sizeof what, "%s: time to fall 250 d", scene_names[s]);
+    snprintf(what, sizeof what, "%s: time to fall 250 d", ex_scene_names[s]);
     snprintf(pv, sizeof pv, "about %.0f tau", paper_fall[s]);
     row(md, what, pv, fall[s], "tau", paper_fall[s], "");
   }
   if (sh[1].nrow) {
     double t_at;
-    const double mz = col_max(&sh[1], "dZ", 1, fall[1], &t_at);
+    const double mz = ex_col_max(&sh[1], "dZ", 1, fall[1], &t_at);
     row(md, "S2: max abs(Delta Z) over the short time", "about 3 d", mz, "d", 3.0,
-        "S2 as printed shows no vertical excursion: see the S2 section below");
+        "see the S2 section below");
     row(md, "S2: time of that maximum", "about 600 tau", t_at, "tau", 600, "see the S2 section below");
   }
-  const double pdh[2] = {20, 22};
   for (int s = 2; s < 4; s++)
     if (sh[s].nrow) {
       double t_at;
       char what[64];
-      snprintf(what, sizeof what, "%s: max Delta H over the short time", scene_names[s]);
-      const double m = col_max(&sh[s], "dH", 0, fall[s], &t_at);
-      row(md, what, s == 2 ? "about 20 d" : "about 22 d", m, "d", pdh[s - 2], "");
-      snprintf(what, sizeof what, "%s: time of that maximum", scene_names[s]);
+      snprintf(what, sizeof what, "%s: max Delta H over the short time", ex_scene_names[s]);
+      const double m = ex_col_max(&sh[s], "dH", 0, fall[s], &t_at);
+      row(md, what, s == 2 ? "about 20 d" : "about 22 d", m, "d", paper_dh[s - 2], "");
+      snprintf(what, sizeof what, "%s: time of that maximum", ex_scene_names[s]);
       double t_lo, t_hi;
       char note[128];
-      peak_span(&sh[s], "dH", 0, fall[s], m, t_at, 0.01, &t_lo, &t_hi);
+      ex_peak_span(&sh[s], "dH", 0, fall[s], m, t_at, 0.01, &t_lo, &t_hi);
       snprintf(note, sizeof note, "a broad maximum: Delta H within 1 %% of it from t = %.0f to %.0f tau", t_lo, t_hi);
       row(md, what, "near 1000 tau", t_at, "tau", 1000, note);
     }
   if (sh[3].nrow) {
     double t_at, t_lo, t_hi;
     char note[128];
-    const double m = col_max(&sh[3], "dZ", 1, fall[3], &t_at);
+    const double m = ex_col_max(&sh[3], "dZ", 1, fall[3], &t_at);
     row(md, "S4: max abs(Delta Z) over the short time", "about 12 d", m, "d", 12, "");
-    peak_span(&sh[3], "dZ", 1, fall[3], m, t_at, 0.01, &t_lo, &t_hi);
+    ex_peak_span(&sh[3], "dZ", 1, fall[3], m, t_at, 0.01, &t_lo, &t_hi);
     snprintf(note, sizeof note, "a broad maximum: abs(Delta Z) within 1 %% of it from t = %.0f to %.0f tau", t_lo, t_hi);
     row(md, "S4: time of that maximum", "near 1000 tau", t_at, "tau", 1000, note);
   }
-  const double pcontact[4] = {20000, 13000, 9100, 11700};
   for (int s = 0; s < 4; s++)
     if (lo[s].nrow) {
-      const int it = col(&lo[s], "t"), idend = col(&lo[s], "dend");
-      const double tl = at(&lo[s], lo[s].nrow - 1, it), dl = at(&lo[s], lo[s].nrow - 1, idend);
+      const double tl = ex_csv_last(&lo[s], "t"), dl = ex_csv_last(&lo[s], "dend");
       const int reached = fabs(dl - 1.005) < 1e-6;
       char what[64], pv[32];
-      snprintf(what, sizeof what, "%s: contact time (closest end beads 1.005 d)", scene_names[s]);
-      snprintf(pv, sizeof pv, "about %.0f tau", pcontact[s]);
+      snprintf(what, sizeof what, "%s: contact time (closest end beads 1.005 d)", ex_scene_names[s]);
+      snprintf(pv, sizeof pv, "about %.0f tau", paper_contact[s]);
       char why[256] = "the run did not reach contact: see the long-time section", reason[64], gap[64], dirl[4096];
-      snprintf(dirl, sizeof dirl, "%s/long/%s", out, scene_names[s]);
-      run_key(dirl, "stop_reason", reason, sizeof reason);
-      run_key(dirl, "gap", gap, sizeof gap);
+      snprintf(dirl, sizeof dirl, "%s/long/%s", out, ex_scene_names[s]);
+      ex_run_key(dirl, "stop_reason", reason, sizeof reason);
+      ex_run_key(dirl, "gap", gap, sizeof gap);
       if (!reached && strcmp(reason, "gap_floor") == 0)
         snprintf(why, sizeof why, "no contact: stopped with the gap-floor status at t = %.0f tau (gap %.1e d): see the long-time section",
                  tl, strtod(gap, NULL));
-      row(md, what, pv, reached ? tl : NAN, "tau", pcontact[s], reached ? "earlier than the paper: see the long-time section" : why);
+      row(md, what, pv, reached ? tl : NAN, "tau", paper_contact[s],
+          reached ? (tl < paper_contact[s] ? "earlier than the paper: see the long-time section"
+                                      : "later than the paper: see the long-time section")
+                  : why);
       if (reached) {
         const size_t r = lo[s].nrow - 1;
-        const double dx = at(&lo[s], r, col(&lo[s], "xc1")) - at(&lo[s], r, col(&lo[s], "xc2"));
-        const double dy = at(&lo[s], r, col(&lo[s], "yc1")) - at(&lo[s], r, col(&lo[s], "yc2"));
-        const double dz = at(&lo[s], r, col(&lo[s], "zc1")) - at(&lo[s], r, col(&lo[s], "zc2"));
-        snprintf(what, sizeof what, "%s: terminal abs(r_c1 - r_c2)", scene_names[s]);
+        const double dx = ex_csv_at(&lo[s], r, "xc1") - ex_csv_at(&lo[s], r, "xc2");
+        const double dy = ex_csv_at(&lo[s], r, "yc1") - ex_csv_at(&lo[s], r, "yc2");
+        const double dz = ex_csv_at(&lo[s], r, "zc1") - ex_csv_at(&lo[s], r, "zc2");
+        snprintf(what, sizeof what, "%s: terminal abs(r_c1 - r_c2)", ex_scene_names[s]);
         row(md, what, "close to 1 d", sqrt(dx * dx + dy * dy + dz * dz), "d", 1.0, "");
         fprintf(md, "| %s: aligned residuals (parallel, horizontal, perpendicular, level) | 0 (aligned) | %.1e, %.1e, %.1e, %.1e | | |\n",
-                scene_names[s], at(&lo[s], r, col(&lo[s], "res_parallel")), at(&lo[s], r, col(&lo[s], "res_horizontal")),
-                at(&lo[s], r, col(&lo[s], "res_perpendicular")), at(&lo[s], r, col(&lo[s], "res_level")));
+                ex_scene_names[s], ex_csv_at(&lo[s], r, "res_parallel"), ex_csv_at(&lo[s], r, "res_horizontal"),
+                ex_csv_at(&lo[s], r, "res_perpendicular"), ex_csv_at(&lo[s], r, "res_level"));
       }
     }
   if (rep.nrow) {
     const size_t r = rep.nrow - 1;
-    const double tl = at(&rep, r, col(&rep, "t")), dl = at(&rep, r, col(&rep, "dend"));
+    const double tl = ex_csv_at(&rep, r, "t"), dl = ex_csv_at(&rep, r, "dend");
     const int reached = fabs(dl - 1.005) < 1e-6;
     row(md, "S3 with contact repulsion (F0 = N m g, lambda = 5e-4 d; dopri5 rtol 1e-8): contact time", "about 9100 tau",
         reached ? tl : NAN, "tau", 9100, reached ? "not the paper's model: see the long-time section" : "did not reach contact");
     if (reached) {
-      const double dx = at(&rep, r, col(&rep, "xc1")) - at(&rep, r, col(&rep, "xc2"));
-      const double dy = at(&rep, r, col(&rep, "yc1")) - at(&rep, r, col(&rep, "yc2"));
-      const double dz = at(&rep, r, col(&rep, "zc1")) - at(&rep, r, col(&rep, "zc2"));
+      const double dx = ex_csv_at(&rep, r, "xc1") - ex_csv_at(&rep, r, "xc2");
+      const double dy = ex_csv_at(&rep, r, "yc1") - ex_csv_at(&rep, r, "yc2");
+      const double dz = ex_csv_at(&rep, r, "zc1") - ex_csv_at(&rep, r, "zc2");
       row(md, "S3 with repulsion: terminal abs(r_c1 - r_c2)", "close to 1 d", sqrt(dx * dx + dy * dy + dz * dz), "d", 1.0, "");
       fprintf(md, "| S3 with repulsion: aligned residuals | 0 (aligned) | %.1e, %.1e, %.1e, %.1e | | |\n",
-              at(&rep, r, col(&rep, "res_parallel")), at(&rep, r, col(&rep, "res_horizontal")),
-              at(&rep, r, col(&rep, "res_perpendicular")), at(&rep, r, col(&rep, "res_level")));
+              ex_csv_at(&rep, r, "res_parallel"), ex_csv_at(&rep, r, "res_horizontal"),
+              ex_csv_at(&rep, r, "res_perpendicular"), ex_csv_at(&rep, r, "res_level"));
     }
   }
-  free(rep.v);
   fprintf(md, "\nFigures: short_thetat.png, short_dH_dZ.png, snapshots_S1..S4.png%s.\n",
           lo[0].nrow ? ", long_dtheta_dH_dZ.png, long_terminal.png" : "");
-  /* discussion: the numbers it cites are read from the runs above */
-  {
-    /* S1's contact time in L, when the convergence part has run */
-    char lsens[1024] = "";
-    double tl[NLONG_ORDERS];
-    int nl = 0; /* contact times found for the first orders in a row */
-    for (int k = 0; k < NLONG_ORDERS; k++) {
-      char sub[64];
-      snprintf(sub, sizeof sub, "S1_long_L%d", long_orders[k]);
-      tl[k] = contact_time(out, sub);
-      if (isfinite(tl[k]) && nl == k) nl++;
-    }
-    if (nl == NLONG_ORDERS) {
-      char list[256] = "";
-      double lo4 = INFINITY, hi4 = -INFINITY, mean4 = 0.0;
-      int n4 = 0;
-      for (int k = 0; k < nl; k++) {
-        snprintf(list + strlen(list), sizeof list - strlen(list), "%s%.0f (%s%d)",
-                 k ? (k == nl - 1 ? " and " : ", ") : "", tl[k], k ? "" : "L = ", long_orders[k]);
-        if (long_orders[k] >= 4) {
-          lo4 = fmin(lo4, tl[k]);
-          hi4 = fmax(hi4, tl[k]);
-          mean4 += tl[k];
-          n4++;
-        }
-      }
-      mean4 /= n4;
-      snprintf(lsens, sizeof lsens,
-               "The contact time is, however, sensitive to the multipole order: S1 reaches contact at %s tau\n"
-               "(convergence.md). From L = 4 on the values stay within %.1f %% of each other, without a trend;\n"
-               "L = 3, the paper's order, comes out %.1f %% later than their mean. The slow final approach is\n"
-               "driven by weak hydrodynamic interactions that the truncation changes by several per cent, as much\n"
-               "as our difference to the paper.\n\n",
-               list, 100.0 * (hi4 - lo4) / mean4, 100.0 * (tl[1] - mean4) / mean4);
-    }
-    /* S3 in the paper's model: how its long run ended (run.txt of long/S3) */
-    char s3text[1024], reason[64], tfin[64], gap[64], pair[64], d3[4096];
-    snprintf(d3, sizeof d3, "%s/long/S3", out);
-    run_key(d3, "stop_reason", reason, sizeof reason);
-    run_key(d3, "t_final", tfin, sizeof tfin);
-    run_key(d3, "gap", gap, sizeof gap);
-    run_key(d3, "gap_pair", pair, sizeof pair);
-    if (strcmp(reason, "gap_floor") == 0)
-      snprintf(s3text, sizeof s3text,
-               "**S3's long run** does not reach contact in the paper's model: one fiber comes to stand on the\n"
-               "other near t ~ 3400 tau and the gap between two of their beads shrinks exponentially (nothing but\n"
-               "lubrication keeps beads of different fibers apart). The run stops cleanly with the gap-floor\n"
-               "status (`stop_reason = gap_floor` in long/S3/run.txt) at t = %.1f tau, when a gap fell to\n"
-               "%.2e d (floor 1e-10 d), instead of grinding on until the gap is lost to round-off.\n",
-               strtod(tfin, NULL), strtod(gap, NULL));
-    else
-      snprintf(s3text, sizeof s3text,
-               "**S3's long run** does not reach contact in the paper's model: one fiber comes to stand on the\n"
-               "other near t ~ 3400 tau and the gap between two of their beads shrinks without bound (nothing but\n"
-               "lubrication keeps beads of different fibers apart); the run ended with stop reason '%s' at\n"
-               "t = %s.\n",
-               reason[0] ? reason : "unknown (no run.txt)", tfin[0] ? tfin : "?");
-    /* S3 with the repulsion: its contact time in the tolerance (convergence part) */
-    char reptext[1024] = "";
-    {
-      const double r6 = contact_time(out, "S3rep_long_ros34pw2_rtol1e-6"),
-                   r7 = contact_time(out, "S3rep_long_ros34pw2_rtol1e-7"),
-                   r8 = contact_time(out, "S3rep_long_ros34pw2_rtol1e-8"),
-                   d8 = contact_time(out, "S3rep_long_dopri5_rtol1e-8");
-      /* where the loosest and the tightest run part: Delta H at 4000 and 5000 tau */
-      double dev4 = NAN, dev5 = NAN;
-      {
-        csv a, b;
-        char pa[4200], pb[4200];
-        snprintf(pa, sizeof pa, "%s/convergence/S3rep_long_ros34pw2_rtol1e-6/observables.csv", out);
-        snprintf(pb, sizeof pb, "%s/convergence/S3rep_long_dopri5_rtol1e-8/observables.csv", out);
-        if (csv_read(&a, pa) == 0) {
-          if (csv_read(&b, pb) == 0) {
-            dev4 = fabs(col_at(&a, "dH", 4000.0) - col_at(&b, "dH", 4000.0));
-            dev5 = fabs(col_at(&a, "dH", 5000.0) - col_at(&b, "dH", 5000.0));
-            free(b.v);
-          }
-          free(a.v);
-        }
-      }
-      if (isfinite(r6) && isfinite(r7) && isfinite(r8) && isfinite(d8) && isfinite(dev4) && isfinite(dev5))
-        snprintf(reptext, sizeof reptext,
-                 "Unlike S1's, this contact time needs a tighter tolerance than the scene files': it is %.0f,\n"
-                 "%.0f and %.0f tau with ros34pw2 at rtol 1e-6, 1e-7, 1e-8 and %.0f tau with dopri5 at 1e-8\n"
-                 "(convergence.md), so the table's run uses dopri5 at rtol 1e-8. We think the episode of one\n"
-                 "fiber resting on the other (gaps ~1e-3 d, held by the stiff repulsion) amplifies the step\n"
-                 "errors: Delta H of the runs at ros34pw2 rtol 1e-6 and dopri5 rtol 1e-8 differs by %.1e d at\n"
-                 "t = 4000 tau and by %.1e d at 5000 tau, as the fibers tumble round each other.\n",
-                 r6, r7, r8, d8, dev4, dev5);
-    }
-    /* terminal residuals of S1, S2, S4 */
-    char terminal[1024] = "the long runs did not run.";
-    if (lo[0].nrow && lo[1].nrow && lo[3].nrow) {
-      double res[3] = {0, 0, 0};
-      const int ids[3] = {0, 1, 3};
-      const char *names[4] = {"res_parallel", "res_horizontal", "res_perpendicular", "res_level"};
-      for (int q = 0; q < 3; q++)
-        for (int k = 0; k < 4; k++)
-          res[q] = fmax(res[q], fabs(at(&lo[ids[q]], lo[ids[q]].nrow - 1, col(&lo[ids[q]], names[k]))));
-      snprintf(terminal, sizeof terminal,
-               "at the stopping moment (end beads 1.005 d apart) the largest aligned residual\n"
-               "(parallel, horizontal, perpendicular, level) is %.1e for S1, %.1e for S2 and %.1e for S4, with\n"
-               "|r_c1 - r_c2| close to 1 d (table): S1 arrives aligned, S2 and S4 are still turning into the\n"
-               "aligned state when the end beads touch.",
-               res[0], res[1], res[2]);
-    }
-    double t_at;
-    const double s2z = sh[1].nrow ? col_max(&sh[1], "dZ", 1, fall[1], &t_at) : NAN;
-    fprintf(md,
-            "\n## Where we differ, and why we think so\n\n"
-            "**Fall times and the S3/S4 separations** agree with the paper to a few per cent (the paper's values\n"
-            "are read from its text). The times of the S4 maxima come out 15-20%% later than 'near 1000 tau';\n"
-            "the maxima are broad (the table gives the span within 1%% of each peak), so the time of the\n"
-            "peak is ill-defined at that level. All these numbers are converged in L (L = 3 and 4 agree to\n"
-            "1e-3 relative) and in the tolerance (convergence.md).\n\n"
-            "**S2's vertical excursion** is not there as printed: max |dZ| = %.2f d, not about 3 d (the same\n"
-            "happens under Rotne-Prager, and in an independent run with another multipole code). s2_readings.md\n"
-            "runs S2 under other readings of the printed initial condition (sign of phi, swapped or negated\n"
-            "offsets, theta2 measured from -z): see that page for which reading shows an excursion of\n"
-            "2-3 d near t ~ 600 tau (a sign convention of phi being the suspect); we keep the printed\n"
-            "values as the scene and report both.\n\n"
-            "**Contact times** of S1, S2 and S4 come out 10-19%% earlier than the paper's (S1: %.0f tau against\n"
-            "about 20000), exactly as in the independent run with another multipole code quoted in the issue.\n"
-            "They are converged in the tolerance (convergence.md: ros34pw2 at rtol 1e-5 ... 1e-7 and dopri5 at\n"
-            "1e-7, 1e-8). We cannot\n"
-            "tell from the paper whether its long runs used another stopping distance, lubrication cut-off or\n"
-            "material constants; with the printed model and settings our contact times are these.\n\n"
-            "%s"
-            "%s"
-            "With the optional contact repulsion between beads of different fibers\n"
-            "(`repulsion_force = 1`, `repulsion_range = 0.0005`: a force of one fiber's weight at contact,\n"
-            "decaying over 5e-4 d; not the paper's model) the gap stays finite (about 1e-3 d under one\n"
-            "fiber's weight) and the run completes (row 'S3 with contact repulsion' above, when that part was\n"
-            "run). The range must be short against the 0.005 d gap of the stopping criterion: with 0.01 d the\n"
-            "weakly attracting, aligned pair settles at an end-bead distance of about 1.07 d and never stops.\n"
-            "%s\n"
-            "**Terminal configurations**: %s\n",
-            s2z, lo[0].nrow ? at(&lo[0], lo[0].nrow - 1, col(&lo[0], "t")) : NAN, lsens, s3text, reptext, terminal);
-  }
+  discussion(md, out, sh, lo, &rep, fall);
   fprintf(md, "\nFurther pages (generated by the same command): s2_readings.md (S2 under other readings of\n"
               "its initial condition), convergence.md (our numbers in L, tolerance), precision.md (error\n"
               "against run time of the mobility models).\n");
   fclose(md);
+  ex_csv_free(&rep);
   for (int s = 0; s < 4; s++) {
-    free(sh[s].v);
-    free(lo[s].v);
+    ex_csv_free(&sh[s]);
+    ex_csv_free(&lo[s]);
   }
-  fprintf(stderr, "paper: wrote %s\n", path);
+  fprintf(stderr, PROG ": wrote %s\n", path);
   return 0;
 }
