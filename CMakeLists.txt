@@ -11,11 +11,24 @@ else()
   set(HF_TOP_LEVEL OFF)
 endif()
 
-option(HF_BUILD_SHARED   "Build the shared library"             ON)
+# BUILD_SHARED_LIBS (CMake's convention, default ON) is the default of
+# HF_BUILD_SHARED: -DBUILD_SHARED_LIBS=OFF builds the static library only, and
+# hydrofiber::hydrofiber is then the static one. HF_BUILD_SHARED/HF_BUILD_STATIC
+# choose each library explicitly (both ON by default).
+option(BUILD_SHARED_LIBS "Build shared libraries (the default of HF_BUILD_SHARED)" ON)
+option(HF_BUILD_SHARED   "Build the shared library"             ${BUILD_SHARED_LIBS})
 option(HF_BUILD_STATIC   "Build the static library"             ON)
 option(HF_BUILD_TESTS    "Build the cmocka test suite"          ${HF_TOP_LEVEL})
 option(HF_BUILD_EXAMPLES "Build the example programs"           ${HF_TOP_LEVEL})
-option(HF_WERROR         "Treat compiler warnings as errors"    ON)
+# Warnings are errors only when asked (CI does): -DHF_WERROR=ON, or HF_WERROR=ON
+# in the environment of the first configure (so that a plain `cmake -S . -B build`
+# run by CI gets it too).
+if(DEFINED ENV{HF_WERROR} AND "$ENV{HF_WERROR}")
+  set(_hf_werror_default ON)
+else()
+  set(_hf_werror_default OFF)
+endif()
+option(HF_WERROR         "Treat compiler warnings as errors"    ${_hf_werror_default})
 option(HF_LONG_TESTS     "Register the full-length stability tests (ctest label stability-long)" OFF)
 set(HF_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address;undefined")
 
@@ -60,7 +73,7 @@ configure_file(include/hydrofiber/version.h.in
 
 add_subdirectory(lib)
 # Language bindings (Fortran module; owns lib/fortran/).
-include(${PROJECT_SOURCE_DIR}/lib/fortran/fortran.cmake OPTIONAL)
+include(${PROJECT_SOURCE_DIR}/lib/fortran/fortran.cmake)
 
 if(HF_BUILD_TESTS)
   include(CTest)

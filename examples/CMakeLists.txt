@@ -45,14 +45,18 @@ else()
   message(STATUS "hydrofiber: MPI not found, the sweep driver runs in one process (Debian: libopenmpi-dev)")
 endif()
 if(BUILD_TESTING AND HF_BUILD_TESTS)
-  # A reduced sweep (a few RP runs); with MPI also on two processes, and the two
-  # tables must be identical (the runs' generators do not depend on the rank).
-  set(_sweep_args --runs 3 --beads 3,4 --scales 1 --mobility rp --depth 40)
+  # A reduced sweep (a few RP runs, every run listed); with MPI also on two
+  # processes, and the two outputs must be identical (the runs' generators do
+  # not depend on the rank). Its numbers are checked (sweep/check_sweep.sh): the
+  # pairs at deviation scale 0 against the exact Rotne-Prager fall, the table
+  # against a recount of the listed runs.
+  set(_sweep_args --runs 3 --beads 2,4 --scales 1,0 --mobility rp --depth 40 --list)
   string(JOIN " " _sweep_str ${_sweep_args})
+  set(_sweep_check "bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep/check_sweep.sh")
   if(MPI_C_FOUND)
-    add_test(NAME sweep_mpi COMMAND sh -c "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe $<TARGET_FILE:hydrofiber_sweep> ${_sweep_str} > sweep2.txt && $<TARGET_FILE:hydrofiber_sweep> ${_sweep_str} > sweep1.txt && cmp sweep1.txt sweep2.txt && cat sweep2.txt")
+    add_test(NAME sweep_mpi COMMAND sh -c "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe $<TARGET_FILE:hydrofiber_sweep> ${_sweep_str} > sweep2.txt && $<TARGET_FILE:hydrofiber_sweep> ${_sweep_str} > sweep1.txt && cmp sweep1.txt sweep2.txt && ${_sweep_check} sweep2.txt 40")
   else()
-    add_test(NAME sweep_mpi COMMAND hydrofiber_sweep ${_sweep_args})
+    add_test(NAME sweep_mpi COMMAND sh -c "$<TARGET_FILE:hydrofiber_sweep> ${_sweep_str} > sweep1.txt && ${_sweep_check} sweep1.txt 40")
   endif()
   set_tests_properties(sweep_mpi PROPERTIES LABELS "examples;mpi")
 endif()

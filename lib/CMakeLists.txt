@@ -17,10 +17,10 @@ set(HF_SOURCES
   scene/run.c
 )
 # Modules of the multipole evaluator add their sources here (each file owns its list).
-include(${CMAKE_CURRENT_SOURCE_DIR}/multipole/jeffrey_onishi.cmake OPTIONAL)
-include(${CMAKE_CURRENT_SOURCE_DIR}/multipole/galerkin.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/multipole/jeffrey_onishi.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/multipole/galerkin.cmake)
 # Further stepper sources (lib/stepper/stepper.cmake appends to HF_SOURCES).
-include(${CMAKE_CURRENT_SOURCE_DIR}/stepper/stepper.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/stepper/stepper.cmake)
 
 add_library(hf_objects OBJECT ${HF_SOURCES})
 target_compile_features(hf_objects PUBLIC c_std_11)

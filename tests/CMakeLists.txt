@@ -29,18 +29,18 @@ hf_add_unit_test(scene test_scene.c)
 hf_add_unit_test(multipole test_multipole.c LABELS multipole)
 
 # Multipole modules register their own tests (each file owns its list).
-include(${CMAKE_CURRENT_SOURCE_DIR}/jeffrey_onishi_tests.cmake OPTIONAL)
-include(${CMAKE_CURRENT_SOURCE_DIR}/galerkin_tests.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/jeffrey_onishi_tests.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/galerkin_tests.cmake)
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/cli_tests.cmake)
 if(HF_BUILD_EXAMPLES)
   include(${CMAKE_CURRENT_SOURCE_DIR}/example_tests.cmake)
 endif()
 # Consumers and hardening: header checks, C++, Fortran, fuzzers, API table (each file owns its list).
-include(${CMAKE_CURRENT_SOURCE_DIR}/bindings_tests.cmake OPTIONAL)
-include(${CMAKE_CURRENT_SOURCE_DIR}/fuzz_tests.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/bindings_tests.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/fuzz_tests.cmake)
 # Stiff steppers, mobility reuse, checkpoints, stability suite.
-include(${CMAKE_CURRENT_SOURCE_DIR}/stepper_tests.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/stepper_tests.cmake)
 
 # docs/api.md is generated from the public headers: it must be current, and
 # every exported function must carry a doc comment.
@@ -57,10 +57,26 @@ if(NOT HF_SANITIZE)
   set_tests_properties(install_consumer PROPERTIES LABELS "install")
 endif()
 
-# The examples run.
-add_test(NAME example_paper_scenes COMMAND example_paper_scenes)
-add_test(NAME example_single_fiber COMMAND example_single_fiber)
-set_tests_properties(example_paper_scenes example_single_fiber PROPERTIES LABELS "examples")
+# The C examples run, and their printed numbers match independent values.
+if(HF_BUILD_EXAMPLES)
+  add_executable(test_example_outputs test_example_outputs.c)
+  set_target_properties(test_example_outputs PROPERTIES C_EXTENSIONS OFF)
+  target_compile_features(test_example_outputs PRIVATE c_std_11)
+  target_compile_definitions(test_example_outputs PRIVATE _POSIX_C_SOURCE=200809L HF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                             EXAMPLE_PAPER_SCENES="$<TARGET_FILE:example_paper_scenes>"
+                             EXAMPLE_SINGLE_FIBER="$<TARGET_FILE:example_single_fiber>")
+  target_include_directories(test_example_outputs PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(test_example_outputs PRIVATE hydrofiber::hydrofiber PkgConfig::HF_CMOCKA hf_build_flags m)
+  add_dependencies(test_example_outputs example_paper_scenes example_single_fiber)
+  add_test(NAME example_paper_scenes COMMAND test_example_outputs paper_scenes)
+  add_test(NAME example_single_fiber COMMAND test_example_outputs single_fiber)
+  set_tests_properties(example_paper_scenes example_single_fiber PROPERTIES LABELS "examples"
+                       ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+endif()
+
+# The build options' defaults (BUILD_SHARED_LIBS, HF_WERROR off unless asked), by configuring.
+add_test(NAME build_options COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_build_options.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(build_options PROPERTIES LABELS "build")
 
 # Only hf_ symbols are exported; no mutable global state.
 if(HF_BUILD_SHARED AND HF_BUILD_STATIC)

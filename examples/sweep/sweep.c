@@ -32,6 +32,7 @@ typedef struct opts {
   const char *stepper; /* stepper name and its relative tolerance (atol = rtol * 1e-4) */
   double rtol;
   double depth;        /* fall depth of the window, d */
+  int list;            /* also print every run's numbers */
 } opts;
 
 /* splitmix64: a generator per run, seeded by (seed, index) */
@@ -44,9 +45,12 @@ static unsigned long long mix(unsigned long long *s) {
 static double uniform(unsigned long long *s) { return (double)(mix(s) >> 11) * (1.0 / 9007199254740992.0); }
 static double pm(unsigned long long *s, double half) { return half * (2.0 * uniform(s) - 1.0); }
 
+/* One run's numbers (all doubles: gathered with one MPI_Reduce). zc: the
+ * pair's mean centre height at t_end. */
 typedef struct result {
-  double dH0, dH1, dZ1, t_end, status;
+  double dH0, dH1, dZ1, t_end, zc, status;
 } result;
+#define NRES ((int)(sizeof(result) / sizeof(double)))
 
 static int stop_at_depth(const hf_system *sys, double t, size_t k, void *ud) {
   (void)t;
@@ -60,7 +64,7 @@ static int stop_at_depth(const hf_system *sys, double t, size_t k, void *ud) {
 
 /* One run: N beads, deviations scaled by `scale`, index `idx` for its generator. */
 static result one_run(const opts *o, int nb, double scale, long idx) {
-  result r = {NAN, NAN, NAN, NAN, -1};
+  result r = {NAN, NAN, NAN, NAN, NAN, -1};
   unsigned long long s = o->seed ^ (0x1000193ULL * (unsigned long long)(idx + 1));
   mix(&s);
   const double dth = 15.0 * scale, dph = 15.0 * scale, dc = 0.5 * scale;
@@ -91,6 +95,10 @@ static result one_run(const opts *o, int nb, double scale, long idx) {
   if (!rc) rc = hf_stepper_integrate(st, &t, 1e5, 5.0, stop_at_depth, &depth);
   if (!rc) {
     hf_pair_separation(sys, 0, 1, &r.dH1, &r.dZ1, NULL);
+    double c1[3], c2[3];
+    hf_fiber_centre(sys, 0, c1);
+    hf_fiber_centre(sys, 1, c2);
+    r.zc = 0.5 * (c1[2] + c2[2]);
     r.t_end = t;
     r.status = 0;
   }
@@ -112,9 +120,14 @@ static int parse(int argc, char **argv, opts *o) {
   o->stepper = "ros34pw2";
   o->rtol = 1e-6;
   o->depth = 250.0;
+  o->list = 0;
   for (int i = 1; i < argc; i++) {
     const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
     if (strcmp(a, "--help") == 0) return 1;
+    if (strcmp(a, "--list") == 0) {
+      o->list = 1;
+      continue;
+    }
     if (v == NULL) return -1;
     i++;
     if (strcmp(a, "--seed") == 0)
@@ -168,9 +181,11 @@ int main(int argc, char **argv) {
       fprintf(p > 0 ? stdout : stderr,
               "usage: hydrofiber-sweep [--runs R] [--beads 3,4,5,6] [--scales 1,0.5,2] [--seed S]\n"
               "                        [--mobility multipole|rp|free] [--order L] [--depth D]\n"
-              "                        [--stepper ros34pw2|dopri5|...] [--rtol R]\n"
+              "                        [--stepper ros34pw2|dopri5|...] [--rtol R] [--list]\n"
               "Runs R pairs per bead count and deviation scale (theta = 90 +- 15 deg, phi +- 15 deg,\n"
               "centres +- 0.5 d per axis, all times the scale), classifies each over a fall of D = 250 d.\n"
+              "--list also prints every run: the horizontal distance of the centres at the start (dH0)\n"
+              "and at the end (dH1), their vertical distance (dZ1), t_end and the mean centre height zc.\n"
               "With MPI: mpirun -n P hydrofiber-sweep ...; the table does not depend on P.\n");
 #ifdef HF_SWEEP_MPI
     MPI_Finalize();
@@ -178,17 +193,17 @@ int main(int argc, char **argv) {
     return p > 0 ? 0 : 2;
   }
   const long total = (long)o.nn * o.ns * o.runs;
-  double *res = calloc((size_t)total * 5, sizeof *res), *all = calloc((size_t)total * 5, sizeof *all);
+  double *res = calloc((size_t)total * NRES, sizeof *res), *all = calloc((size_t)total * NRES, sizeof *all);
   if (!res || !all) return 1;
   for (long i = rank; i < total; i += size) {
     const int k = (int)(i / ((long)o.ns * o.runs)), q = (int)((i / o.runs) % o.ns);
     result r = one_run(&o, o.nlist[k], o.scales[q], i);
-    memcpy(res + 5 * i, &r, sizeof r);
+    memcpy(res + NRES * i, &r, sizeof r);
   }
 #ifdef HF_SWEEP_MPI
-  MPI_Reduce(res, all, (int)(5 * total), MPI_DOUBLE, MPI_SUM, 0, MPI_COMM_WORLD);
+  MPI_Reduce(res, all, (int)(NRES * total), MPI_DOUBLE, MPI_SUM, 0, MPI_COMM_WORLD);
 #else
-  memcpy(all, res, (size_t)total * 5 * sizeof *res);
+  memcpy(all, res, (size_t)total * NRES * sizeof *res);
 #endif
   if (rank == 0) {
     char model[64] = "";
@@ -201,17 +216,27 @@ int main(int argc, char **argv) {
       for (int q = 0; q < o.ns; q++) {
         int cnt[5] = {0};
         for (int j = 0; j < o.runs; j++) {
-          const double *r = all + 5 * (((long)k * o.ns + q) * o.runs + j);
-          if (r[4] != 0) {
+          const result *r = (const result *)(all + NRES * (((long)k * o.ns + q) * o.runs + j));
+          if (r->status != 0) {
             cnt[4]++;
             continue;
           }
-          const int hor = r[1] > 1.5 * r[0], ver = fabs(r[2]) > 2.0;
+          const int hor = r->dH1 > 1.5 * r->dH0, ver = fabs(r->dZ1) > 2.0;
           cnt[hor && ver ? 2 : hor ? 1 : ver ? 3 : 0]++;
         }
         printf("| %d | %g | %d | %d | %d | %d | %d |\n", o.nlist[k], o.scales[q], cnt[0], cnt[1], cnt[2], cnt[3], cnt[4]);
       }
     printf("\nPaper (experiment, 56 trials): 39 together, 5 apart horizontally, 7 both, 5 apart vertically.\n");
+    if (o.list) {
+      printf("\n| run | N | deviation scale | dH0 (d) | dH1 (d) | dZ1 (d) | t_end (tau) | zc (d) | status |\n"
+             "|---|---|---|---|---|---|---|---|---|\n");
+      for (long i = 0; i < total; i++) {
+        const result *r = (const result *)(all + NRES * i);
+        printf("| %ld | %d | %g | %.17g | %.17g | %.17g | %.17g | %.17g | %s |\n", i,
+               o.nlist[i / ((long)o.ns * o.runs)], o.scales[(i / o.runs) % o.ns], r->dH0, r->dH1, r->dZ1, r->t_end,
+               r->zc, r->status == 0 ? "ok" : "failed");
+      }
+    }
   }
   free(res);
   free(all);
