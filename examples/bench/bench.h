@@ -9,6 +9,13 @@ int bench_mobility(int argc, char **argv);
 int bench_steppers(int argc, char **argv);
 int bench_long(int argc, char **argv);
 
+/* The work counters of a stepper (hf_stepper_num_*). */
+typedef struct hf_stepper hf_stepper;
+typedef struct bench_counts {
+  size_t steps, rejected, forces, mobility, matrices, reuses, jacobians, solves;
+} bench_counts;
+void bench_counts_read(const hf_stepper *st, bench_counts *c);
+
 /* One run of a scene text with "key", "value" overrides kv (NULL-terminated)
  * to t_end or the end-bead distance dend (0: none), with output interval
  * dt_out (0: none), as `hydrofiber run` does it. */

@@ -17,7 +17,7 @@
 typedef struct lr_run {
   int status, stop;
   double t, wall, cpu;
-  size_t steps, rejected, forces, mobility, matrices, reuses, jacobians;
+  bench_counts cnt;
   double *x; /* final positions (3 n) */
   size_t n;
   char stepper[32], rtol[32];
@@ -63,13 +63,7 @@ static int run_one(const char *text, const char *const *kv, double t_end, double
     }
     r->t = t;
     r->stop = hf_stepper_stop_reason(st);
-    r->steps = hf_stepper_num_steps(st);
-    r->rejected = hf_stepper_num_rejected(st);
-    r->forces = hf_stepper_num_force_evals(st);
-    r->mobility = hf_stepper_num_mobility_evals(st);
-    r->matrices = hf_stepper_num_mobility_matrices(st);
-    r->reuses = hf_stepper_num_mobility_reuses(st);
-    r->jacobians = hf_stepper_num_jacobian_evals(st);
+    bench_counts_read(st, &r->cnt);
     r->n = hf_system_num_beads(sys);
     r->x = malloc(3 * r->n * sizeof *r->x);
     if (r->x == NULL)
@@ -83,6 +77,17 @@ static int run_one(const char *text, const char *const *kv, double t_end, double
   hf_system_destroy(&sys);
   hf_scene_destroy(&sc);
   return rc;
+}
+
+void bench_counts_read(const hf_stepper *st, bench_counts *c) {
+  c->steps = hf_stepper_num_steps(st);
+  c->rejected = hf_stepper_num_rejected(st);
+  c->forces = hf_stepper_num_force_evals(st);
+  c->mobility = hf_stepper_num_mobility_evals(st);
+  c->matrices = hf_stepper_num_mobility_matrices(st);
+  c->reuses = hf_stepper_num_mobility_reuses(st);
+  c->jacobians = hf_stepper_num_jacobian_evals(st);
+  c->solves = hf_stepper_num_linear_solves(st);
 }
 
 double bench_max_bead_distance(const double *a, const double *b, size_t nb) {
@@ -106,7 +111,7 @@ static double max_distance(const lr_run *a, const lr_run *b) {
 static void print_row(const char *label, const lr_run *r) {
   printf("| %s | %s %g | %s | %.3f | %.2f | %.2f | %zu | %zu | %zu | %zu | %zu |\n", label, r->stepper, strtod(r->rtol, NULL),
          r->status == HF_OK ? (r->stop == HF_STOP_EVENT ? "contact" : "t_end") : hf_strerror(r->status), r->t,
-         r->wall, r->cpu, r->steps, r->rejected, r->mobility, r->matrices, r->reuses);
+         r->wall, r->cpu, r->cnt.steps, r->cnt.rejected, r->cnt.mobility, r->cnt.matrices, r->cnt.reuses);
 }
 
 static void usage(FILE *f) {
@@ -218,7 +223,7 @@ int bench_long(int argc, char **argv) {
   printf("\nlong run: default %.2f s CPU (%.2f s wall), baseline %.2f s CPU: ratio baseline/default %.2f (CPU), "
          "%.2f (mobility evaluations)\n",
          def.cpu, def.wall, base.cpu, def.cpu > 0 ? base.cpu / def.cpu : NAN,
-         def.mobility ? (double)base.mobility / (double)def.mobility : NAN);
+         def.cnt.mobility ? (double)base.cnt.mobility / (double)def.cnt.mobility : NAN);
   printf("contact time: default %.3f tau, baseline %.3f tau, difference %.3g tau\n", def.t, base.t, def.t - base.t);
   printf("positions at t = %g: largest bead distance from the reference: default %.3g d, baseline %.3g d\n",
          t_check, max_distance(&def_c, &ref_c), max_distance(&base_c, &ref_c));
@@ -241,10 +246,10 @@ int bench_long_run(const char *scene_text, const char *const *kv, double t_end, 
   out->t = r.t;
   out->wall = r.wall;
   out->cpu = r.cpu;
-  out->steps = r.steps;
-  out->rejected = r.rejected;
-  out->mobility = r.mobility;
-  out->matrices = r.matrices;
+  out->steps = r.cnt.steps;
+  out->rejected = r.cnt.rejected;
+  out->mobility = r.cnt.mobility;
+  out->matrices = r.cnt.matrices;
   free(r.x);
   return rc;
 }

@@ -32,7 +32,7 @@ typedef struct sb_run {
   int status;      /* HF_OK, or the failure */
   char why[200];   /* failure text */
   double t_reached, err, wall, cpu;
-  size_t steps, rej, fev, mev, mat, reuses, jac, solves;
+  bench_counts n;
   double x[3 * SB_MAXB];
 } sb_run;
 
@@ -177,14 +177,7 @@ static void sb_execute(sb_run *r, const sb_opts *o) {
   r->status = rc;
   r->t_reached = t;
   memcpy(r->x, hf_system_positions(sys), 3 * nb * sizeof *r->x);
-  r->steps = hf_stepper_num_steps(st);
-  r->rej = hf_stepper_num_rejected(st);
-  r->fev = hf_stepper_num_force_evals(st);
-  r->mev = hf_stepper_num_mobility_evals(st);
-  r->mat = hf_stepper_num_mobility_matrices(st);
-  r->reuses = hf_stepper_num_mobility_reuses(st);
-  r->jac = hf_stepper_num_jacobian_evals(st);
-  r->solves = hf_stepper_num_linear_solves(st);
+  bench_counts_read(st, &r->n);
   hf_stepper_destroy(&st);
   hf_mobility_destroy(&mob);
   hf_system_destroy(&sys);
@@ -222,8 +215,8 @@ static void sb_table(FILE *md, const sb_run *r, size_t n) {
     else
       snprintf(e, sizeof e, "%.2e%s", r[i].err, r[i].role == 2 ? " (vs reference)" : "");
     fprintf(md, "| %s | %s | %s | %.3g | %.3g | %zu | %zu | %zu | %zu | %zu | %zu | %zu | %zu |\n",
-            sb_curve_label[r[i].curve], p, e, r[i].wall, r[i].cpu, r[i].steps, r[i].rej, r[i].fev, r[i].mev, r[i].mat,
-            r[i].reuses, r[i].jac, r[i].solves);
+            sb_curve_label[r[i].curve], p, e, r[i].wall, r[i].cpu, r[i].n.steps, r[i].n.rejected, r[i].n.forces, r[i].n.mobility, r[i].n.matrices,
+            r[i].n.reuses, r[i].n.jacobians, r[i].n.solves);
   }
 }
 
@@ -241,7 +234,7 @@ static void sb_describe(FILE *md, const sb_run *r) {
   char p[64];
   sb_param(r, p, sizeof p);
   fprintf(md, "**%s at %s** (error %.1e d, CPU %.3g s, wall %.3g s, %zu steps, %zu mobility evaluations)",
-          sb_curve_label[r->curve], p, r->err, r->cpu, r->wall, r->steps, r->mev);
+          sb_curve_label[r->curve], p, r->err, r->cpu, r->wall, r->n.steps, r->n.mobility);
 }
 
 /* Recommendation sentences computed from the measured table. */
@@ -294,13 +287,13 @@ static void sb_observe(FILE *md, const sb_run *r, size_t n, double t_end) {
   for (size_t i = 0; i < n; i++)
     if (r[i].role == 0 && r[i].curve == SB_DOPRI5 && sb_ok(&r[i])) {
       if (d0 == NULL) d0 = &r[i];
-      if ((double)r[i].steps <= 1.15 * (double)d0->steps) flat = (int)i;
+      if ((double)r[i].n.steps <= 1.15 * (double)d0->n.steps) flat = (int)i;
     }
   if (d0 && &r[flat] != d0) {
-    const int capped = d0->dt_out > 0.0 && (double)d0->steps <= 1.15 * t_end / d0->dt_out;
+    const int capped = d0->dt_out > 0.0 && (double)d0->n.steps <= 1.15 * t_end / d0->dt_out;
     fprintf(md, "\ndopri5 takes about the same number of steps from rtol %.0e to %.0e (%zu to %zu): there its step is\n"
                 "bounded by %s, not by the tolerance, so that a looser tolerance saves nothing.\n",
-            d0->par, r[flat].par, d0->steps, r[flat].steps,
+            d0->par, r[flat].par, d0->n.steps, r[flat].n.steps,
             capped ? "the output interval" : "the stability of the stiff bond modes");
   }
   double c_on = 0, c_off = 0;
@@ -310,13 +303,13 @@ static void sb_observe(FILE *md, const sb_run *r, size_t n, double t_end) {
     if (r[i].role != 0 || r[i].curve != SB_ROS_ON || !sb_ok(&r[i])) continue;
     for (size_t j = 0; j < n; j++)
       if (r[j].role == 0 && r[j].curve == SB_ROS_OFF && sb_ok(&r[j]) && r[j].par == r[i].par) {
-        c_on += r[i].cpu, c_off += r[j].cpu, m_on += r[i].mat, m_off += r[j].mat, e_on += r[i].mev, e_off += r[j].mev;
+        c_on += r[i].cpu, c_off += r[j].cpu, m_on += r[i].n.matrices, m_off += r[j].n.matrices, e_on += r[i].n.mobility, e_off += r[j].n.mobility;
         pairs++;
       }
   }
   size_t old_used = 0;
   for (size_t i = 0; i < n; i++)
-    if (r[i].curve == SB_ROS_ON && r[i].reuses > r[i].mat) old_used += r[i].reuses - r[i].mat;
+    if (r[i].curve == SB_ROS_ON && r[i].n.reuses > r[i].n.matrices) old_used += r[i].n.reuses - r[i].n.matrices;
   if (pairs > 0)
     fprintf(md, "\nros34pw2, mobility reuse on against off, summed over the %d tolerances: %zu against %zu dense matrices,\n"
                 "%zu against %zu mobility evaluations (matrices and applies), %.3g against %.3g s of CPU; %zu stage\n"
@@ -407,8 +400,8 @@ static int sb_write_dat(FILE *dat, sb_run *const runs[SB_NCASE], const size_t nr
         fprintf(dat, "%s %s %s %s %.6e %.6e %s %.6e %.6e %.6e %zu %zu %zu %zu %zu %zu %zu %zu %.6e %g\n", r->mob,
                 sb_stepper(c), c == SB_ROS_ON ? "on" : c == SB_ROS_OFF ? "off" : "-",
                 r->role == 0 ? "run" : r->role == 1 ? "ref" : "refcheck", r->par, r->atol,
-                r->status == HF_OK ? "ok" : "failed", r->role == 1 ? 0.0 : r->err, r->wall, r->cpu, r->steps,
-                r->rej, r->fev, r->mev, r->mat, r->reuses, r->jac, r->solves, r->t_reached, r->dt_out);
+                r->status == HF_OK ? "ok" : "failed", r->role == 1 ? 0.0 : r->err, r->wall, r->cpu, r->n.steps,
+                r->n.rejected, r->n.forces, r->n.mobility, r->n.matrices, r->n.reuses, r->n.jacobians, r->n.solves, r->t_reached, r->dt_out);
       }
     }
   return nb;
@@ -681,7 +674,7 @@ static int sb_main(const sb_opts *op, sb_run *const runs[SB_NCASE], int argc, ch
       char p[64];
       sb_param(&r[i], p, sizeof p);
       fprintf(stderr, "hf-bench: %s %s %s: error %.2e, %.3g s CPU, %zu steps%s%s\n", tp[m], sb_curve_label[r[i].curve],
-              p, r[i].err, r[i].cpu, r[i].steps, r[i].status == HF_OK ? "" : "; ", r[i].status == HF_OK ? "" : r[i].why);
+              p, r[i].err, r[i].cpu, r[i].n.steps, r[i].status == HF_OK ? "" : "; ", r[i].status == HF_OK ? "" : r[i].why);
       if (r[i].role == 1 && r[i].status != HF_OK) {
         fprintf(stderr, "hf-bench: the reference run failed; no errors can be measured\n");
         return 1;
