@@ -246,6 +246,12 @@ ex_run ex_run_scene_budget(const char *prog, const char *text, const char *name,
   return rr;
 }
 
+int ex_run_done(const char *dir) {
+  char status[32];
+  ex_run_key(dir, "status", status, sizeof status);
+  return strcmp(status, "0") == 0 && isfinite(ex_run_wall(dir));
+}
+
 void ex_run_key(const char *dir, const char *key, char *buf, size_t len) {
   char path[4200], line[1024];
   buf[0] = '\0';

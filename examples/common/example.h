@@ -68,6 +68,8 @@ ex_run ex_run_scene(const char *prog, const char *text, const char *name, const 
  * time (status -2): a run that grinds must not hold the rest hostage. */
 ex_run ex_run_scene_budget(const char *prog, const char *text, const char *name, const char *const *kv,
                            const char *dir, unsigned budget);
+/* 1 when dir holds a finished run (run.txt with status 0, and wall.txt). */
+int ex_run_done(const char *dir);
 /* The wall time dir/wall.txt records; NAN if absent. */
 double ex_run_wall(const char *dir);
 /* The value of `key` in dir/run.txt ("key = value" lines) into buf; "" if absent. */
