@@ -815,7 +815,7 @@ static void discuss_s3(FILE *md, const char *out, const ex_csv *rep) {
     const int reached = fabs(ex_csv_last(rep, "dend") - 1.005) < 1e-6;
     fprintf(md, "With the optional contact repulsion between beads of different fibers (`repulsion_force = 1`,\n"
                 "`repulsion_range = 0.0005`: a force of one fiber's weight at contact, decaying over 5e-4 d; not\n"
-                "the paper's model) the run %s (long/S3_repulsion).",
+                "the paper's model) the run in long/S3_repulsion %s.",
             reached ? "reaches contact (row 'S3 with contact repulsion' above)" : "does not reach contact either");
   }
   const double r6 = contact_time(out, "S3rep_long_ros34pw2_rtol1e-6"), r7 = contact_time(out, "S3rep_long_ros34pw2_rtol1e-7"),
