@@ -84,6 +84,7 @@ struct hf_stepper {
   double *mob_mat, *mob_y;
   int have_mob;
   int reuse;                     /* reuse policy on (1) or off (0) */
+  uint64_t mob_generation;       /* the evaluator's settings generation the cache is of */
   /* statistics */
   size_t nsteps, nrejected, nforce, nmobility;
   size_t njac, nlinsolve, nmatrix, nreuse;
@@ -128,6 +129,15 @@ extern const hf__stepper_ops hf__euler_ops, hf__rk4_ops, hf__dopri5_ops, hf__ros
  * for overlapping pairs). 0 for a single bead. */
 double hf__config_change(const hf_stepper *st, const double *y, const double *c);
 
+/* hf__config_change against the cached configuration, and for evaluators
+ * that are not translation invariant also the largest bead displacement in
+ * radii; 0 for constant evaluators. */
+double hf__cache_change(const hf_stepper *st, const double *y);
+
+/* The positions an evaluator is given for the state y: y itself for
+ * translation-invariant evaluators, else origin + y written into xabs. */
+const double *hf__mobility_positions(hf_stepper *st, const double *y, double *xabs);
+
 /* Thresholds of the reuse policy: velocities from the cached matrix while the
  * change stays below hf__reuse_tol_rhs (= rtol), the matrix inside W below
  * hf__reuse_tol_w (= max(rtol, 1e-2)); 0 when reuse is off. */
@@ -137,6 +147,14 @@ double hf__reuse_tol_w(const hf_stepper *st);
 /* Make the cached matrix valid for y within tol (recompute at y when the
  * change exceeds tol, or always when tol < 0). */
 int hf__mobility_cache(hf_stepper *st, const double *y, double tol);
+
+/* Before a step: refuse an evaluator whose radius or viscosity differ from the
+ * system's (HF_EINVAL, message naming both), and drop the cached matrix, W and
+ * y'(t) when the evaluator's settings generation changed since they were made. */
+int hf__mobility_cache_check(hf_stepper *st);
+
+/* The radius/viscosity check alone, writing its message with hf__fail into err. */
+int hf__check_parameters(const hf_system *sys, const hf_mobility *mob, hf__error *err);
 
 /* Allocate the n3 x n3 work arrays of implicit steppers and the cache. */
 int hf__stepper_alloc_implicit(hf_stepper *st);

@@ -228,6 +228,10 @@ int hf_scene_create(hf_scene **out) {
   return HF_OK;
 }
 
+int hf_scene_create_ex(hf_scene **out, char *errbuf, size_t errlen) {
+  return hf__create_result(hf_scene_create(out), out, "hf_scene_create", errbuf, errlen);
+}
+
 static void free_fibers(hf__fiber_spec *f, size_t n) {
   for (size_t i = 0; i < n; i++) free(f[i].x);
   free(f);
@@ -252,6 +256,7 @@ double hf__scene_delta(const hf_scene *sc) {
 
 int hf_scene_set(hf_scene *sc, const char *key, const char *value) {
   if (sc == NULL) return HF_EINVAL;
+  hf__clear(&sc->err);
   if (key == NULL || value == NULL) return hf__fail(&sc->err, HF_EINVAL, "key or value is NULL");
   const key_info *k = find_key(key);
   if (k == NULL) return hf__fail(&sc->err, HF_EINVAL, "unknown scene key '%s'", key);
@@ -334,6 +339,7 @@ static int push_fiber(hf__fiber_spec **fib, size_t *n, size_t *cap, hf__fiber_sp
  * commit both only when everything parsed (the scene stays unchanged on error). */
 int hf_scene_parse_string(hf_scene *sc, const char *text, const char *name) {
   if (sc == NULL) return HF_EINVAL;
+  hf__clear(&sc->err);
   if (text == NULL) return hf__fail(&sc->err, HF_EINVAL, "scene text is NULL");
   parser ps = {name ? name : "<string>", text, text, 0, {0}};
   hf__scene_params p = sc->p;
@@ -423,6 +429,7 @@ fail:
 
 int hf_scene_load_file(hf_scene *sc, const char *path) {
   if (sc == NULL) return HF_EINVAL;
+  hf__clear(&sc->err);
   if (path == NULL) return hf__fail(&sc->err, HF_EINVAL, "path is NULL");
   FILE *f = fopen(path, "rb");
   if (f == NULL) return hf__fail(&sc->err, HF_EIO, "%s: cannot open: %s", path, strerror(errno));
@@ -532,6 +539,7 @@ int hf_scene_build_system(hf_scene *sc, hf_system **out) {
   if (out == NULL) return HF_EINVAL;
   *out = NULL;
   if (sc == NULL) return HF_EINVAL;
+  hf__clear(&sc->err);
   if (sc->nfib == 0) return hf__fail(&sc->err, HF_EINVAL, "the scene has no fibers");
   const hf__scene_params *p = &sc->p;
   const double delta = hf__scene_delta(sc);
@@ -578,6 +586,7 @@ int hf_scene_build_mobility(hf_scene *sc, hf_mobility **out) {
   if (out == NULL) return HF_EINVAL;
   *out = NULL;
   if (sc == NULL) return HF_EINVAL;
+  hf__clear(&sc->err);
   int rc = hf_mobility_create(out, sc->p.mobility, sc->p.radius, sc->p.viscosity);
   if (rc != HF_OK)
     return hf__fail(&sc->err, rc, "cannot create mobility '%s': %s", sc->p.mobility, hf_strerror(rc));
@@ -599,6 +608,7 @@ int hf_scene_build_stepper(hf_scene *sc, hf_system *sys, hf_mobility *mob, hf_st
   if (out == NULL) return HF_EINVAL;
   *out = NULL;
   if (sc == NULL) return HF_EINVAL;
+  hf__clear(&sc->err);
   if (sys == NULL || mob == NULL) return hf__fail(&sc->err, HF_EINVAL, "system or mobility is NULL");
   int rc = hf_stepper_create(out, sc->p.stepper, sys, mob);
   if (rc != HF_OK)
