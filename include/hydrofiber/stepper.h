@@ -26,6 +26,14 @@
  * The stepper keeps references (not copies) to the system and the mobility:
  * destroy the stepper before them, and call hf_stepper_reset() after changing
  * the system (positions, potentials, callback data) behind its back.
+ *
+ * Positions: the system owns them (hf_system_positions()); inside
+ * hf_stepper_step() and hf_stepper_integrate() the stepper is their only
+ * writer. Between calls they hold the last accepted state (or the stop state);
+ * during an observer call they hold the positions at the observer's time (an
+ * interpolated state when that time is inside a step), and the accepted state
+ * is put back after the call. Setting them between calls
+ * (hf_system_set_positions()) is allowed: the next step starts from them.
  */
 #ifndef HYDROFIBER_STEPPER_H
 #define HYDROFIBER_STEPPER_H
@@ -60,8 +68,23 @@ typedef enum hf_stop_reason {
   HF_STOP_TEND = 1,     /**< reached t_end */
   HF_STOP_EVENT = 2,    /**< the closest end-bead distance reached its threshold */
   HF_STOP_OBSERVER = 3, /**< the observer returned > 0 */
-  HF_STOP_GAP_FLOOR = 4 /**< a surface gap between non-bonded beads fell below the gap floor */
+  HF_STOP_GAP_FLOOR = 4, /**< a surface gap between non-bonded beads fell below the gap floor */
+  HF_STOP_CALLBACK = 5   /**< the step callback returned > 0 (hf_stepper_set_step_callback()) */
 } hf_stop_reason;
+
+/**
+ * @brief Step callback of hf_stepper_integrate(): called after every accepted
+ * step (hf_stepper_set_step_callback()).
+ * @param st         the stepper, its system at the step's end (the observer
+ *                   calls for the output times up to it are done); the
+ *                   callback may save a checkpoint (hf_stepper_save_checkpoint())
+ *                   and read the statistics, but must not change the state
+ * @param t          the time of the step's end
+ * @param user_data  as given to hf_stepper_set_step_callback()
+ * @return 0 to go on; > 0 to stop (hf_stepper_integrate() returns ::HF_OK with
+ *         stop reason ::HF_STOP_CALLBACK at this state); < 0 to fail with ::HF_EUSER
+ */
+typedef int (*hf_step_fn)(hf_stepper *st, double t, void *user_data);
 
 /**
  * Default gap floor of hf_stepper_set_gap_floor(), in bead diameters 2a: far
@@ -124,8 +147,13 @@ HF_API int hf_stepper_set_dt_limits(hf_stepper *st, double dt_min, double dt_max
 HF_API int hf_stepper_set_max_steps(hf_stepper *st, size_t max_steps);
 /**
  * @brief Stop integration when the closest end-bead distance between any two
- * fibers falls to @p dend (0 disables). The event time is located so that the
- * distance is within 1e-10 max(1, dend) (length units) of dend.
+ * fibers falls to @p dend (0 disables). The event is searched on each step's
+ * whole interpolant (hf_stepper_set_dense_output()), not only at the step's
+ * ends, so a dip below dend that recovers within one step stops the run too
+ * (the first crossing, found from rigorous bounds, not by sampling). The stop
+ * is located so that the distance is within 1e-10 max(1, dend) of dend: by
+ * re-taking the step when the step's end is past dend, else on the interpolant
+ * (that state becomes the accepted one).
  */
 HF_API int hf_stepper_set_stop_end_distance(hf_stepper *st, double dend);
 
@@ -133,13 +161,18 @@ HF_API int hf_stepper_set_stop_end_distance(hf_stepper *st, double dend);
  * @brief Dense output of hf_stepper_integrate() (adaptive steppers; on by default).
  *
  * On: steps are not shortened to land on the output times; the positions the
- * observer sees at an output time inside a step come from the cubic Hermite
- * interpolant of the step (its end points and their velocities; local error
- * O(h^4), below the step's own error for dopri5 and ros34pw2), while the
- * stepper's state stays at the step's end. So the output interval does not
- * limit the step size (the paper's long runs take steps of 10 tau and more).
+ * observer sees at an output time inside a step come from the step's
+ * interpolant of the method's own order, while the stepper's state stays at
+ * the step's end: for dopri5 its 4th-order continuous extension (Dormand &
+ * Prince), for ros34pw2 the cubic Hermite interpolant of the step's end points
+ * and velocities (error O(h^4), the order of its local error). Measured at step
+ * midpoints, the interpolation error stays below the tolerance (tests). So the
+ * output interval does not limit the step size (the paper's long runs take
+ * steps of 10 tau and more).
  * Off: every output time is the end of a step (exact positions, more steps).
- * The stop time, t_end and the gap-floor stop are always ends of steps.
+ * t_end and stops past which a step ended are ends of steps; a stop event or a
+ * gap-floor crossing inside a step that recovers by its end stops at a point
+ * of that step's interpolant (also with dense output off).
  * @param on 1 or 0
  * @return ::HF_OK, ::HF_EINVAL (NULL, on not 0/1), ::HF_ENOTSUP (on for a fixed-step stepper)
  */
@@ -160,10 +193,14 @@ HF_API int hf_stepper_dense_output(const hf_stepper *st);
  * stop: after an accepted step whose smallest such gap is below the floor,
  * the driver calls the observer at that time (if it was not an output time
  * already) and returns ::HF_OK with stop reason ::HF_STOP_GAP_FLOOR, the system
- * at that accepted state; hf_stepper_gap_stop() names the pair. The check runs
- * after every accepted step of hf_stepper_integrate() (and on its starting
- * state), O(M^2) in the number of beads M and skipped when the floor is 0; it
- * is not applied by hf_stepper_step(). Bonded neighbours (gaps ~ l0 - 2a) are
+ * at that accepted state; hf_stepper_gap_stop() names the pair. A gap that
+ * dips below the floor inside a step and recovers by its end is found on the
+ * step's interpolant (its first crossing, from rigorous bounds): the run stops
+ * there, at that interpolated state, with the gap at the floor. The check runs
+ * on every accepted step of hf_stepper_integrate() (and on its starting
+ * state), O(M^2) in the number of beads M (only pairs whose relative motion
+ * over the step could reach the floor are searched) and skipped when the floor
+ * is 0; it is not applied by hf_stepper_step(). Bonded neighbours (gaps ~ l0 - 2a) are
  * kept apart by their bond and are not checked.
  * Default: ::HF_GAP_FLOOR_DEFAULT x 2a (1e-10 d; a is the system's radius when the check runs).
  * @param st         the stepper
@@ -191,6 +228,22 @@ HF_API double hf_stepper_gap_floor(const hf_stepper *st);
  */
 HF_API int hf_stepper_gap_stop(const hf_stepper *st, size_t *bead_i, size_t *bead_j, double *gap,
                                double *t_stop, const char **msg);
+
+/**
+ * @brief Call @p fn after every accepted step of hf_stepper_integrate() (NULL: none, the default).
+ *
+ * Unlike the observer, which sees output times (possibly interpolated), the
+ * step callback sees every step's end, the stepper's own state: the place to
+ * ask a long run to stop between steps (e.g. from a flag set by a signal
+ * handler: the library itself installs no handler and keeps no global state),
+ * to save checkpoints that do not change the steps, or to report progress.
+ * hf_stepper_step() does not call it. Not saved in checkpoints.
+ * @param st         the stepper
+ * @param fn         the callback, or NULL
+ * @param user_data  passed to fn
+ * @return ::HF_OK, ::HF_EINVAL (NULL stepper)
+ */
+HF_API int hf_stepper_set_step_callback(hf_stepper *st, hf_step_fn fn, void *user_data);
 
 /** @brief Forget the step-size history and cached stages (after outside changes). */
 HF_API int hf_stepper_reset(hf_stepper *st);
@@ -296,6 +349,38 @@ HF_API size_t hf_stepper_num_mobility_reuses(const hf_stepper *st);
  *         system's bead count changed), ::HF_EIO (with the reason), ::HF_ENOMEM
  */
 HF_API int hf_stepper_save_checkpoint(hf_stepper *st, double t, const char *path);
+
+/**
+ * @brief hf_stepper_save_checkpoint() with @p nextra bytes of the caller stored
+ * after the stepper state (covered by the checksum; read back by
+ * hf_stepper_load_checkpoint_extra()), e.g. what an application needs to
+ * continue its own output files.
+ * @param st      the stepper
+ * @param t       the time of the state
+ * @param path    file to write
+ * @param extra   the caller's bytes (may be NULL when nextra = 0)
+ * @param nextra  their count
+ * @return as hf_stepper_save_checkpoint()
+ */
+HF_API int hf_stepper_save_checkpoint_extra(hf_stepper *st, double t, const char *path, const void *extra,
+                                            size_t nextra);
+
+/**
+ * @brief hf_stepper_load_checkpoint() that also reads the caller's bytes
+ * saved by hf_stepper_save_checkpoint_extra().
+ * @param st        the stepper
+ * @param t         receives the saved time
+ * @param path      file to read
+ * @param extra     receives the caller's bytes (may be NULL when capacity = 0)
+ * @param capacity  size of the extra buffer
+ * @param nextra    receives the count of the caller's bytes in the file (0
+ *                  for a checkpoint of hf_stepper_save_checkpoint()); may be NULL
+ * @return as hf_stepper_load_checkpoint(), and ::HF_EDIM when the file holds
+ *         more than @p capacity bytes of the caller's (*nextra says how many;
+ *         the stepper is unchanged)
+ */
+HF_API int hf_stepper_load_checkpoint_extra(hf_stepper *st, double *t, const char *path, void *extra,
+                                            size_t capacity, size_t *nextra);
 
 /**
  * @brief Load a checkpoint written by hf_stepper_save_checkpoint() into @p st
