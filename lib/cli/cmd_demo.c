@@ -4,12 +4,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <fcntl.h>
 #include <sys/stat.h>
-#include <sys/types.h>
-#include <sys/wait.h>
 #include <time.h>
-#include <unistd.h>
 
 #include "cli.h"
 #include "hydrofiber.h"
@@ -32,7 +28,8 @@ static void help(FILE *f) {
           "                    replaces its own DIR/S1..S4 and figures there\n"
           "  --t-end T         end time (default 1600)\n"
           "  --mobility MODEL  multipole, rp or free (default multipole)\n"
-          "  --paper [...]     the paper's full reproduction instead (= hydrofiber paper [...])\n");
+          "\n"
+          "The paper's full reproduction is the example program hf-paper (examples/paper/).\n");
 }
 
 static double wall(void) {
@@ -74,32 +71,6 @@ static double fall_time(const char *csv, double depth) {
   fclose(f);
   return result;
 }
-
-/* Run gnuplot with one argument in directory dir, without a shell (no quoting
- * of dir or arg can go wrong); quiet: output to /dev/null. 0 on exit status 0. */
-static int run_gnuplot(const char *dir, const char *arg, int quiet) {
-  fflush(NULL);
-  const pid_t pid = fork();
-  if (pid < 0) return -1;
-  if (pid == 0) {
-    if (quiet) {
-      const int null = open("/dev/null", O_WRONLY);
-      if (null >= 0) {
-        dup2(null, STDOUT_FILENO);
-        dup2(null, STDERR_FILENO);
-      }
-    }
-    if (dir != NULL && chdir(dir) != 0) _exit(126);
-    execlp("gnuplot", "gnuplot", arg, (char *)NULL);
-    _exit(127);
-  }
-  int st;
-  while (waitpid(pid, &st, 0) < 0)
-    if (errno != EINTR) return -1;
-  return WIFEXITED(st) && WEXITSTATUS(st) == 0 ? 0 : -1;
-}
-
-static int have_gnuplot(void) { return run_gnuplot(NULL, "--version", 1) == 0; }
 
 /* Column `name` of a CSV file, rows in order: *n values (NULL if missing). */
 static double *csv_column(const char *csv, const char *name, size_t *n) {
@@ -207,6 +178,7 @@ static void describe(hf_scene *sc, char *buf, size_t len) {
     snprintf(buf, len, "%s, %s rtol %s", strcmp(mob, "free") == 0 ? "free draining" : "Rotne–Prager–Yamakawa", stp, rtol);
 }
 
+/* The figures: 0, 1 without gnuplot, -1 on failure. */
 static int plot(const char *dir, const char *model) {
   char path[4096];
   snprintf(path, sizeof path, "%s/figures.gp", dir);
@@ -253,7 +225,7 @@ static int plot(const char *dir, const char *model) {
           "  set autoscale y\n  unset multiplot\n}\n",
           model);
   if (fclose(g) != 0) return -1;
-  return run_gnuplot(dir, "figures.gp", 0);
+  return cli_gnuplot(dir, "figures.gp"); /* without a shell (lib/cli/gnuplot.c) */
 }
 
 /* S2 is where our runs and the paper differ most: say so, with the number, and where it is discussed. */
@@ -282,8 +254,6 @@ int cmd_demo(int argc, char **argv) {
       help(stdout);
       return 0;
     }
-    if (strcmp(a, "--paper") == 0) /* the full reproduction: hydrofiber paper */
-      return cmd_paper(argc - i, argv + i);
     const char *val = i + 1 < argc ? argv[i + 1] : NULL;
     if (val == NULL) {
       fprintf(stderr, "hydrofiber demo: unknown argument or missing value: %s\n", a);
@@ -346,15 +316,14 @@ int cmd_demo(int argc, char **argv) {
     hf_scene_destroy(&sc);
   }
   s2_note(outdir);
-  if (have_gnuplot()) {
-    if (plot(outdir, model) == 0)
-      printf("figures: %s/thetat.png %s/dH.png %s/dZ.png %s/S?/observables.png\n", outdir, outdir, outdir, outdir);
-    else {
-      fprintf(stderr, "hydrofiber demo: gnuplot failed; the CSVs are in %s\n", outdir);
-      status = 1;
-    }
-  } else {
+  const int pl = plot(outdir, model);
+  if (pl == 0)
+    printf("figures: %s/thetat.png %s/dH.png %s/dZ.png %s/S?/observables.png\n", outdir, outdir, outdir, outdir);
+  else if (pl == 1)
     printf("gnuplot not found: wrote the CSVs only (install gnuplot for the figures)\n");
+  else {
+    fprintf(stderr, "hydrofiber demo: gnuplot failed; the CSVs are in %s\n", outdir);
+    status = 1;
   }
   printf("demo wall time: %.2f s\n", wall() - w0);
   return status;
