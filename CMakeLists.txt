@@ -70,6 +70,8 @@ endif()
 if(HF_BUILD_EXAMPLES)
   add_subdirectory(examples)
 endif()
+# The Python package and its tests (owns python/).
+include(${PROJECT_SOURCE_DIR}/python/python.cmake)
 
 # ---- install: headers, scenes, pkg-config, CMake package ----
 install(FILES include/hydrofiber.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -1,0 +1,296 @@
+"""Scenes and runs like ``hydrofiber run`` (scene.h)."""
+from __future__ import annotations
+
+import csv
+import ctypes
+import os
+import re
+import tempfile
+from typing import Any, Callable, Dict, Optional, Tuple, Union
+
+import numpy as np
+
+from . import _lib
+from ._handle import Handle
+from .errors import Error, OutputExistsError, make_error
+from .mobility import Mobility
+from .stepper import Stepper, StopReason
+from .system import Pending, System, callback_result
+
+__all__ = ["Scene", "run_scene", "read_observables", "read_run_record", "PREVIOUS_RUN_FILES",
+           "ProgressFn"]
+
+PathLike = Union[str, "os.PathLike[str]"]
+
+#: A progress callback ``fn(t, t_end)`` called after accepted steps; return a
+#: true value to stop the run (UserStopError).
+ProgressFn = Callable[[float, float], Optional[int]]
+
+#: Files a run writes into its output folder; a folder holding any of them is
+#: refused by run_scene(out=...) unless overwrite or resume is given.
+PREVIOUS_RUN_FILES = ("observables.csv", "run.txt", "final.scene", "trajectory.xyz", "checkpoint",
+                      "checkpoint.tmp", "pairs.csv", "progress")
+
+
+def _value_text(key: str, value: Any) -> str:
+    """A Python value as the text of a scene line ``key = value``."""
+    if isinstance(value, bool):
+        return "on" if value else "off"
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        return repr(float(value))  # the shortest decimal that reads back exactly
+    if isinstance(value, str):
+        return value
+    raise ValueError(f"scene key {key!r}: value must be a str, int, float or bool, got {value!r}")
+
+
+class Scene(Handle):
+    """A scene (``hf_scene``): physical parameters, fibers and run settings.
+
+    Args:
+        path: a scene file to read (format in docs/guide.md §5), or None for
+            the built-in defaults and no fibers.
+
+    Keys are set and read as text, as in a scene file: ``scene["t_end"] = 300``
+    or ``scene.set("mobility", "rp")``; ``scene["t_end"]`` gives ``"300"``.
+    """
+
+    _kind = "scene"
+
+    def __init__(self, path: Optional[PathLike] = None) -> None:
+        self._ptr = None
+        out = ctypes.c_void_p()
+        rc = _lib.lib.hf_scene_create(ctypes.byref(out))
+        if rc != 0:
+            raise make_error(rc, "cannot create a scene")
+        self._own(out.value)
+        self._pending = Pending()
+        if path is not None:
+            try:
+                self.load(path)
+            except BaseException:
+                self.close()
+                raise
+
+    @classmethod
+    def from_string(cls, text: str, name: str = "<string>") -> "Scene":
+        """A scene read from the text of a scene file (``name`` labels messages)."""
+        sc = cls()
+        try:
+            sc._check(_lib.lib.hf_scene_parse_string(sc._h, text.encode(), name.encode()))
+        except BaseException:
+            sc.close()
+            raise
+        return sc
+
+    def load(self, path: PathLike) -> None:
+        """Read a scene file: its keys override the current values, its fibers are appended."""
+        self._check(_lib.lib.hf_scene_load_file(self._h, os.fsencode(path)))
+
+    def set(self, key: str, value: Any) -> None:
+        """Set one key, as the line ``key = value`` of a scene file would."""
+        if not isinstance(key, str):
+            raise ValueError(f"scene key must be a string, got {key!r}")
+        self._check(_lib.lib.hf_scene_set(self._h, key.encode(), _value_text(key, value).encode()))
+
+    def get(self, key: str) -> str:
+        """The current value of a key, as it would be written in a scene file."""
+        buf = ctypes.create_string_buffer(256)
+        self._check(_lib.lib.hf_scene_get(self._h, key.encode(), buf, len(buf)))
+        return buf.value.decode()
+
+    __setitem__ = set
+    __getitem__ = get
+
+    @property
+    def num_fibers(self) -> int:
+        """Number of fibers in the scene."""
+        return int(_lib.lib.hf_scene_num_fibers(self._h))
+
+    def write(self, path: PathLike) -> None:
+        """Write the scene (all keys and fibers) to a scene file."""
+        self._check(_lib.lib.hf_scene_write_file(self._h, os.fsencode(path)))
+
+    # ---- building the objects a run uses ----
+    def build_system(self) -> System:
+        """The system the scene describes (beads, radius, viscosity, potentials)."""
+        out = ctypes.c_void_p()
+        self._check(_lib.lib.hf_scene_build_system(self._h, ctypes.byref(out)))
+        return System._wrap(out.value)
+
+    def build_mobility(self) -> Mobility:
+        """The scene's mobility evaluator."""
+        out = ctypes.c_void_p()
+        self._check(_lib.lib.hf_scene_build_mobility(self._h, ctypes.byref(out)))
+        return Mobility._wrap(out.value)
+
+    def build_stepper(self, system: System, mobility: Mobility) -> Stepper:
+        """The scene's stepper (tolerances, dt, stop distance) for system and mobility."""
+        out = ctypes.c_void_p()
+        self._check(_lib.lib.hf_scene_build_stepper(self._h, system._h, mobility._h, ctypes.byref(out)))
+        return Stepper._wrap(out.value, system, mobility)
+
+    def build(self) -> Tuple[System, Mobility, Stepper]:
+        """(system, mobility, stepper) of the scene, as hydrofiber run makes them."""
+        system = self.build_system()
+        mobility = self.build_mobility()
+        return system, mobility, self.build_stepper(system, mobility)
+
+    # ---- running ----
+    def run(self, out: PathLike, progress: Optional[ProgressFn] = None, *,
+            resume: bool = False) -> Tuple[float, StopReason]:
+        """Run the scene into folder ``out`` (``hf_scene_run``; with resume,
+        ``hf_scene_resume``), writing observables.csv, run.txt, final.scene.
+
+        This is the C function as it is: it does not refuse a folder holding a
+        previous run (see :func:`run_scene` for the safe entry). Returns
+        (time reached, stop reason); raises hydrofiber.Error on failure (the
+        files written so far are kept) or the exception ``progress`` raised.
+        """
+        fn = _lib.lib.hf_scene_resume if resume else _lib.lib.hf_scene_run
+        prog_c = _lib.PROGRESS_FN()
+        if progress is not None:
+            if not callable(progress):
+                raise ValueError(f"progress must be callable or None, got {progress!r}")
+            pending = self._pending
+
+            def trampoline(t, t_end, _ud):  # runs with the GIL held (ctypes takes it)
+                if pending.exc is not None:
+                    return 1
+                try:
+                    return 1 if callback_result(progress(t, t_end), "progress") else 0
+                except BaseException as e:
+                    pending.exc = e
+                    return 1
+
+            prog_c = _lib.PROGRESS_FN(trampoline)
+        t_final, stop = ctypes.c_double(), ctypes.c_int()
+        rc = fn(self._h, os.fsencode(out), prog_c, None, ctypes.byref(t_final), ctypes.byref(stop))
+        if self._pending.exc is not None:
+            self._pending.raise_if_any(rc, self._fail(rc) if rc else None)
+        self._check(rc)
+        return t_final.value, StopReason(stop.value)
+
+
+def read_observables(path: PathLike) -> Dict[str, np.ndarray]:
+    """The columns of an observables.csv as 1-D float64 arrays, keyed by the
+    header's names ("nan" cells, written where a quantity is undefined, become NaN)."""
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    if not rows:
+        raise make_error(-14, f"{os.fspath(path)}: empty file, no header")
+    names = rows[0]
+    data = np.array([[float(v) for v in r] for r in rows[1:] if r], dtype=np.float64).reshape(-1, len(names))
+    return {n: np.ascontiguousarray(data[:, i]) for i, n in enumerate(names)}
+
+
+def read_run_record(path: PathLike) -> Dict[str, Any]:
+    """The ``key = value`` lines of a run.txt, numbers as int or float, the rest as text."""
+    rec: Dict[str, Any] = {}
+    with open(path) as f:
+        for line in f:
+            if line.startswith("#") or "=" not in line:
+                continue
+            key, _, val = line.partition("=")
+            key, val = key.strip(), val.strip()
+            if key == "message":
+                rec[key] = rec[key] + "; " + val if key in rec else val
+                continue
+            rec[key] = _number(key, re.split(r"\s+#\s", val, maxsplit=1)[0])
+    return rec
+
+
+# run.txt keys whose values are counts (the others that read as numbers are reals)
+_INT_KEYS = {"steps", "rejected", "force_evals", "mobility_evals", "mobility_matrices",
+             "mobility_reuses", "jacobian_evals", "linear_solves", "fibers", "beads",
+             "stepper_order", "multipole_order", "lubrication_on", "order", "trajectory"}
+
+
+def _number(key: str, text: str) -> Any:
+    try:
+        return int(text) if key in _INT_KEYS else float(text)
+    except ValueError:
+        return text
+
+
+def _prepare_out(out: PathLike, overwrite: bool, resume: bool) -> None:
+    """The rule of ``hydrofiber run``: a folder with a previous run's files is
+    refused unless overwrite (remove them first) or resume is asked for."""
+    if overwrite and resume:
+        raise ValueError("give overwrite=True or resume=True, not both")
+    if not os.path.isdir(out):
+        if resume:
+            raise make_error(-13, f"cannot resume: {os.fspath(out)} is not a folder of a previous run")
+        return
+    previous = [n for n in PREVIOUS_RUN_FILES if os.path.lexists(os.path.join(out, n))]
+    if not previous or resume:
+        return
+    if not overwrite:
+        raise OutputExistsError(
+            f"{os.fspath(out)} holds a previous run's files ({', '.join(previous)}): give "
+            "overwrite=True to replace them or resume=True to continue that run")
+    for n in previous:
+        os.remove(os.path.join(out, n))
+
+
+def run_scene(path: PathLike, out: Optional[PathLike] = None, *, overwrite: bool = False,
+              resume: bool = False, progress: Optional[ProgressFn] = None,
+              **overrides: Any) -> Dict[str, Any]:
+    """Run a scene file like ``hydrofiber run`` and return its observables.
+
+    Args:
+        path: the scene file.
+        out: folder for the run's files (observables.csv, run.txt,
+            final.scene, ...); None runs in a temporary folder that is removed.
+            A folder holding a previous run's files is refused
+            (:class:`OutputExistsError`) unless ``overwrite=True`` (its previous
+            run's files are removed first) or ``resume=True`` (continue from
+            its checkpoint, as ``hydrofiber run --resume``).
+        progress: optional ``fn(t, t_end)`` called after accepted steps; a true
+            return value stops the run.
+        **overrides: scene keys and values, e.g. ``t_end=300, dt_out=10,
+            mobility="rp"`` (applied after the file, as the CLI's options).
+
+    Returns:
+        A dict of 1-D float64 numpy arrays keyed by the observables.csv column
+        names (``t``, ``xc1``, ..., ``thetat1``, ..., and for two fibers ``dH``,
+        ``dZ``, ``dtheta``, ``dend``, ``res_*``; angles in degrees, as the
+        file), read back from the file the C run wrote (12 significant
+        digits), plus ``"stats"``: the run record run.txt as a dict
+        (``steps``, ``t_final``, ``stop_reason``, ``cpu_seconds``, ...).
+
+    Raises:
+        hydrofiber.Error: the scene or the run failed (its ``result``
+            attribute then holds what was written, or None).
+    """
+    with Scene(path) as sc:
+        for key, value in overrides.items():
+            sc.set(key, value)
+        if out is None:
+            if resume or overwrite:
+                raise ValueError("resume and overwrite need out=DIR")
+            with tempfile.TemporaryDirectory(prefix="hydrofiber-") as tmp:
+                return _run_and_read(sc, tmp, progress, False)
+        _prepare_out(out, overwrite, resume)
+        return _run_and_read(sc, out, progress, resume)
+
+
+def _run_and_read(sc: Scene, out: PathLike, progress: Optional[ProgressFn], resume: bool) -> Dict[str, Any]:
+    try:
+        sc.run(out, progress, resume=resume)
+    except Error as e:
+        e.result = _read_result(out, partial=True)
+        raise
+    res = _read_result(out)
+    assert res is not None
+    return res
+
+
+def _read_result(out: PathLike, partial: bool = False) -> Optional[Dict[str, Any]]:
+    csv_path, txt_path = os.path.join(out, "observables.csv"), os.path.join(out, "run.txt")
+    if partial and not (os.path.exists(csv_path) and os.path.exists(txt_path)):
+        return None
+    res: Dict[str, Any] = dict(read_observables(csv_path))
+    res["stats"] = read_run_record(txt_path)
+    return res
