@@ -1,7 +1,7 @@
 # The Python package `hydrofiber` (pure Python over the shared library, ctypes + numpy).
 # Included by the top-level CMakeLists.txt. Python is optional: without an interpreter
 # nothing is installed and the Python tests are not registered; without the shared
-# library (-DHF_BUILD_SHARED=OFF) the tests are registered and report "skipped".
+# library (-DHF_BUILD_SHARED=OFF) or with sanitizers the tests are registered and report "skipped".
 #   - build tree: ${PROJECT_BINARY_DIR}/python/hydrofiber (copies + _libpath.py -> the build's library)
 #   - install:    <prefix>/${HF_PYTHON_INSTALL_DIR}/hydrofiber (+ _libpath.py -> the installed library)
 option(HF_BUILD_PYTHON "Install and test the Python package (needs a Python 3 interpreter)" ON)
@@ -99,14 +99,14 @@ if(HF_BUILD_TESTS AND NOT HF_BUILD_FUZZERS)
        ${CMAKE_CURRENT_LIST_DIR}/tests/test_*.py)
   foreach(_t IN LISTS _hf_py_tests)
     string(REGEX REPLACE "^test_(.*)\\.py$" "python_\\1" _name ${_t})
-    if(HF_BUILD_SHARED)
+    if(HF_BUILD_SHARED AND NOT HF_SANITIZE)
       add_test(NAME ${_name} COMMAND ${Python3_EXECUTABLE} -B ${CMAKE_CURRENT_LIST_DIR}/tests/run.py
                ${CMAKE_CURRENT_LIST_DIR}/tests/${_t})
       set_tests_properties(${_name} PROPERTIES ENVIRONMENT
         "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;OPENBLAS_NUM_THREADS=1;HF_CLI=$<TARGET_FILE:hydrofiber_cli>;HF_BUILD_DIR=${PROJECT_BINARY_DIR};HF_CMAKE=${CMAKE_COMMAND}")
       set_tests_properties(${_name} PROPERTIES ENVIRONMENT_MODIFICATION "HYDROFIBER_LIBRARY=unset:")
-    else()
-      add_test(NAME ${_name} COMMAND sh -c "echo 'skipped: no shared library (-DHF_BUILD_SHARED=OFF); the Python package needs libhydrofiber.so'; exit 77")
+    else()  # a sanitized library cannot be loaded into an interpreter built without the runtime
+      add_test(NAME ${_name} COMMAND sh -c "echo 'skipped: no shared library without sanitizers (HF_BUILD_SHARED=OFF or HF_SANITIZE set); the Python package needs libhydrofiber.so'; exit 77")
     endif()
     set_tests_properties(${_name} PROPERTIES LABELS "python;bindings" SKIP_RETURN_CODE 77)
   endforeach()
