@@ -15,7 +15,7 @@ from ._handle import Handle
 from .errors import Error, OutputExistsError, make_error
 from .mobility import Mobility
 from .stepper import Stepper, StopReason
-from .system import Pending, System, callback_result
+from .system import Pending, System, callback_result, guarded
 
 __all__ = ["Scene", "run_scene", "read_observables", "read_run_record", "PREVIOUS_RUN_FILES",
            "ProgressFn"]
@@ -153,17 +153,8 @@ class Scene(Handle):
         if progress is not None:
             if not callable(progress):
                 raise ValueError(f"progress must be callable or None, got {progress!r}")
-            pending = self._pending
-
-            def trampoline(t, t_end, _ud):  # runs with the GIL held (ctypes takes it)
-                if pending.exc is not None:
-                    return 1
-                try:
-                    return 1 if callback_result(progress(t, t_end), "progress") else 0
-                except BaseException as e:
-                    pending.exc = e
-                    return 1
-
+            trampoline = guarded(self._pending, 1, lambda t, t_end, _ud:
+                                 1 if callback_result(progress(t, t_end), "progress") else 0)
             prog_c = _lib.PROGRESS_FN(trampoline)
         t_final, stop = ctypes.c_double(), ctypes.c_int()
         rc = fn(self._h, os.fsencode(out), prog_c, None, ctypes.byref(t_final), ctypes.byref(stop))

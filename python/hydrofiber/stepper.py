@@ -11,7 +11,7 @@ from ._arrays import as_count, as_real
 from ._handle import Handle
 from .errors import make_error
 from .mobility import Mobility
-from .system import Pending, System, callback_result
+from .system import Pending, System, callback_result, guarded
 
 __all__ = ["Stepper", "StopReason", "Integration", "ObserverFn", "STEPPERS"]
 
@@ -109,6 +109,13 @@ class Stepper(Handle):
         self._pending = Pending()
         self._own(ptr)
         system._users.add(self)
+
+    def close(self) -> None:
+        """Destroy the C stepper now (before its system and mobility; idempotent)."""
+        system = getattr(self, "system", None)
+        if system is not None:
+            system._users.discard(self)
+        super().close()
 
     @classmethod
     def _wrap(cls, ptr: int, system: System, mobility: Mobility) -> "Stepper":
@@ -244,18 +251,9 @@ class Stepper(Handle):
         return Integration(tt.value, self.stop_reason)
 
     def _observer_trampoline(self, observer: ObserverFn) -> Callable[..., int]:
-        pending, system = self._pending, self.system
-
-        def trampoline(sys_ptr, t, k, _ud):  # runs with the GIL held (ctypes takes it)
-            if pending.exc is not None:
-                return -1
-            try:
-                return callback_result(observer(system, t, k), "observer")
-            except BaseException as e:
-                pending.exc = e
-                return -1
-
-        return trampoline
+        system = self.system
+        return guarded(self._pending, -1,
+                       lambda _sys, t, k, _ud: callback_result(observer(system, t, k), "observer"))
 
     @property
     def stop_reason(self) -> StopReason:

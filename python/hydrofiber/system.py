@@ -36,6 +36,21 @@ class Pending:
             raise exc.with_traceback(exc.__traceback__) from cause
 
 
+def guarded(pending: Pending, fail: int, body: Callable[..., int]) -> Callable[..., int]:
+    """A ctypes trampoline around ``body``: ctypes holds the GIL while it runs.
+    The first exception is kept in ``pending`` (re-raised by the Python call
+    that led here) and makes the C side stop with ``fail``; no later callback runs."""
+    def trampoline(*args: Any) -> int:
+        if pending.exc is not None:
+            return fail
+        try:
+            return body(*args)
+        except BaseException as e:  # KeyboardInterrupt too: nothing may escape into C
+            pending.exc = e
+            return fail
+    return trampoline
+
+
 def callback_result(value: Any, what: str) -> int:
     """A callback's return value as the C int (None -> 0)."""
     if value is None:
@@ -230,7 +245,9 @@ class System(Handle):
     @property
     def positions(self) -> np.ndarray:
         """Bead centres, a new (M, 3) float64 array (a copy: it does not follow
-        later changes of the system). Assign an (M, 3) array to move the beads."""
+        later changes of the system). Assign an (M, 3) array to move the beads
+        (the system's steppers are reset, as after any change of its potentials
+        or force callback)."""
         n = self.num_beads
         p = _lib.lib.hf_system_positions(self._h)
         if n == 0 or not p:
@@ -241,8 +258,14 @@ class System(Handle):
     def positions(self, x: Any) -> None:
         x = as_input(x, "positions", rows=self.num_beads)
         self._check(_lib.lib.hf_system_set_positions(self._h, _lib.dptr(x)))
-        for st in list(self._users):  # the C steppers cache stages of the old positions
-            st.reset()
+        self._changed()
+
+    def _changed(self) -> None:
+        """Reset the steppers of this system: they cache stages of the old
+        positions and forces (stepper.h asks for hf_stepper_reset)."""
+        for st in list(self._users):
+            if not st.closed:
+                st.reset()
 
     # ---- potentials ----
     def add(self, potential: Potential) -> "System":
@@ -251,6 +274,7 @@ class System(Handle):
         if not isinstance(potential, Potential):
             raise ValueError(f"not a hydrofiber potential: {potential!r}")
         self._check(potential._add(self), type(potential).__name__)
+        self._changed()
         return self
 
     def add_fene(self, k: float, l0: float, delta: float) -> None:
@@ -281,6 +305,7 @@ class System(Handle):
     def clear_potentials(self) -> None:
         """Remove all potentials."""
         self._check(_lib.lib.hf_system_clear_potentials(self._h))
+        self._changed()
 
     # ---- the force callback ----
     @property
@@ -299,26 +324,21 @@ class System(Handle):
         if fn is None:
             self._check(_lib.lib.hf_system_set_force_fn(self._h, _lib.FORCE_FN(), None))
             self._force_fn = self._force_c = None
+            self._changed()
             return
         if not callable(fn):
             raise ValueError(f"force_fn must be callable or None, got {fn!r}")
-        pending = self._pending
+        def body(t: float, n: int, xp: Any, fp: Any, _ud: Any) -> int:
+            x = np.ctypeslib.as_array(xp, shape=(n, 3))
+            x.flags.writeable = False
+            f = np.ctypeslib.as_array(fp, shape=(n, 3))
+            return callback_result(fn(t, x, f), "force_fn")
 
-        def trampoline(t, n, xp, fp, _ud):  # runs with the GIL held (ctypes takes it)
-            if pending.exc is not None:
-                return -1
-            try:
-                x = np.ctypeslib.as_array(xp, shape=(n, 3))
-                x.flags.writeable = False
-                f = np.ctypeslib.as_array(fp, shape=(n, 3))
-                return callback_result(fn(t, x, f), "force_fn")
-            except BaseException as e:  # re-raised by the Python call that led here
-                pending.exc = e
-                return -1
-
+        trampoline = guarded(self._pending, -1, body)
         c = _lib.FORCE_FN(trampoline)
         self._check(_lib.lib.hf_system_set_force_fn(self._h, c, None))
         self._force_fn, self._force_c = fn, c
+        self._changed()
 
     def _after_call(self, status: int, context: str = "") -> None:
         """Raise a callback's exception, else the C failure, after a C call."""

@@ -122,3 +122,18 @@ def test_help_is_enough():
         for attr, member in vars(cls).items():
             if not attr.startswith("_") and (callable(member) or isinstance(member, property)):
                 assert member.__doc__, f"{cls.__name__}.{attr}"
+
+
+def test_changing_the_system_resets_its_steppers():
+    """After system.positions = x0 the stepper starts afresh (hf_stepper_reset):
+    the rerun is bit-identical to the first run, not continued with stale stages."""
+    with paper_system() as s, hf.Mobility("rp") as m, hf.Stepper("dopri5", s, m) as st:
+        x0 = s.positions
+        st.integrate(0.0, 5.0)
+        x5, n5 = s.positions, st.num_steps
+        s.positions = x0
+        assert st.num_steps == 0
+        st.integrate(0.0, 5.0)
+        assert np.array_equal(s.positions, x5) and st.num_steps == n5
+        st.close()
+        s.positions = x0  # a closed stepper is no longer reset (nor an error)
