@@ -91,6 +91,7 @@ _PROTOTYPES = {
     "hf_mobility_lubrication": (c_int, [c_void_p]),
     "hf_mobility_set_lubrication_tolerance": (c_int, [c_void_p, c_double]),
     "hf_mobility_lubrication_cutoff": (c_double, [c_void_p]),
+    "hf_mobility_lubrication_achieved_tolerance": (c_double, [c_void_p]),
     "hf_mobility_num_evaluations": (c_size_t, [c_void_p]),
     # stepper.h
     "hf_stepper_create": (c_int, [_pp, c_char_p, c_void_p, c_void_p]),

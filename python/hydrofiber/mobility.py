@@ -104,6 +104,12 @@ class Mobility(Handle):
         return float(_lib.lib.hf_mobility_lubrication_cutoff(self._h))
 
     @property
+    def lubrication_achieved_tolerance(self) -> float:
+        """The tolerance the lubrication correction achieves (never above the
+        set one); 0 when it is off or the model is not "multipole"."""
+        return float(_lib.lib.hf_mobility_lubrication_achieved_tolerance(self._h))
+
+    @property
     def num_evaluations(self) -> int:
         """Number of evaluations (apply or matrix) since creation."""
         return int(_lib.lib.hf_mobility_num_evaluations(self._h))

@@ -384,7 +384,7 @@ class System(Handle):
         self._check(_lib.lib.hf_system_force_jvp(self._h, xp, _lib.dptr(v), _lib.dptr(out)))
         return out
 
-    # ---- observables (model.md §5): angles in radians ----
+    # ---- observables (docs/model.md §6): angles in radians ----
     def _vec3(self, fn: Any, k: int) -> np.ndarray:
         out = np.empty(3)
         self._check_plain(fn(self._h, _index(k, "k"), _lib.dptr(out)))

@@ -11,7 +11,7 @@ import hydrofiber as hf
 
 SRC = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SCENES = os.path.join(SRC, "examples", "scenes")
-# The paper's material in its units (d = 2a = 1, N m g = 1, pi eta = 1): model.md §3.
+# The paper's material in its units (d = 2a = 1, N m g = 1, pi eta = 1): docs/model.md §4.
 A_RADIUS, ETA = 0.5, 0.3183098861837907
 K, BEND, L0, DELTA, WEIGHT = 14.544, 0.91809, 1.01, 0.01, 0.25
 

@@ -70,8 +70,9 @@ def test_properties_and_settings():
         m.set_lubrication(True)
         m.set_lubrication_tolerance(1e-8)
         assert m.lubrication and m.lubrication_cutoff > 2.0
+        assert 0.0 < m.lubrication_achieved_tolerance <= 1e-8
         n0 = m.num_evaluations
         m.matrix(s1_positions())
         assert m.num_evaluations == n0 + 1
     with hf.Mobility("rpy") as m:  # alias; order and lubrication ignored
-        assert (m.name, m.order) == ("rp", 0)
+        assert (m.name, m.order, m.lubrication_achieved_tolerance) == ("rp", 0, 0.0)
