@@ -77,8 +77,8 @@ class Handle:
 
     def _fail(self, status: int, context: str = "") -> Error:
         code, msg = _lib.last_error(getattr(_lib.lib, f"hf_{self._kind}_last_error"), self._ptr)
-        if code != status or not msg:
-            msg = msg or _lib.strerror(status)
+        if code != status or not msg:  # nothing recorded for this failure: a stale message misleads
+            msg = _lib.strerror(status)
         return make_error(status, f"{context}: {msg}" if context else msg)
 
     def _check(self, status: int, context: str = "") -> None:

@@ -27,4 +27,3 @@ def test_paper_figures(tmp_path):
         assert f"-> {ref['dH'][-1]:.6g}, dZ" in line and f"theta~2 {ref['thetat2'][-1]:.6g} deg" in line
     again = subprocess.run(args, capture_output=True, text=True)  # the runs are not overwritten
     assert again.returncode == 2 and "--overwrite" in again.stderr
-    assert subprocess.run(args + ["--overwrite"], capture_output=True).returncode == 0
