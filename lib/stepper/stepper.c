@@ -17,14 +17,21 @@ static const hf__stepper_ops *find_stepper(const char *name) {
   return NULL;
 }
 
-int hf_stepper_create(hf_stepper **out, const char *name, hf_system *sys, hf_mobility *mob) {
-  if (out == NULL) return HF_EINVAL;
+int hf_stepper_create_ex(hf_stepper **out, const char *name, hf_system *sys, hf_mobility *mob,
+                         char *errbuf, size_t errlen) {
+  hf__errbuf(errbuf, errlen, HF_OK, "%s", ""); /* "" on success */
+  if (out == NULL) return hf__errbuf(errbuf, errlen, HF_EINVAL, "hf_stepper_create: out is NULL");
   *out = NULL;
-  if (name == NULL || sys == NULL || mob == NULL) return HF_EINVAL;
+  if (name == NULL || sys == NULL || mob == NULL)
+    return hf__errbuf(errbuf, errlen, HF_EINVAL, "hf_stepper_create: name, system or mobility is NULL");
   const hf__stepper_ops *ops = find_stepper(name);
-  if (ops == NULL || sys->nbeads == 0) return HF_EINVAL;
+  if (ops == NULL)
+    return hf__errbuf(errbuf, errlen, HF_EINVAL, "unknown stepper \"%s\" (known: euler, rk4, dopri5, ros34pw2)", name);
+  if (sys->nbeads == 0) return hf__errbuf(errbuf, errlen, HF_EINVAL, "the system has no beads");
+  hf__error perr = {HF_OK, ""};
+  if (hf__check_parameters(sys, mob, &perr) != HF_OK) return hf__errbuf(errbuf, errlen, perr.status, "%s", perr.msg);
   hf_stepper *st = calloc(1, sizeof *st);
-  if (st == NULL) return HF_ENOMEM;
+  if (st == NULL) return hf__errbuf(errbuf, errlen, HF_ENOMEM, "out of memory");
   st->ops = ops;
   st->sys = sys;
   st->mob = mob;
@@ -33,7 +40,7 @@ int hf_stepper_create(hf_stepper **out, const char *name, hf_system *sys, hf_mob
   double *buf = calloc((11 + HF__MAX_STAGES) * st->n3, sizeof *buf);
   if (buf == NULL) {
     free(st);
-    return HF_ENOMEM;
+    return hf__errbuf(errbuf, errlen, HF_ENOMEM, "out of memory");
   }
   st->y = buf;
   st->ynew = buf + st->n3;
@@ -55,13 +62,19 @@ int hf_stepper_create(hf_stepper **out, const char *name, hf_system *sys, hf_mob
   st->dt_max = 0.0;
   st->gap_floor = -1.0; /* the default, relative to the bead diameter */
   st->reuse = ops->implicit;
+  st->mob_generation = hf_mobility_settings_generation(mob);
   if (ops->implicit && hf__stepper_alloc_implicit(st) != HF_OK) {
+    const int rc = hf__errbuf(errbuf, errlen, st->err.status, "%s", st->err.msg);
     free(buf);
     free(st);
-    return HF_ENOMEM;
+    return rc;
   }
   *out = st;
   return HF_OK;
+}
+
+int hf_stepper_create(hf_stepper **out, const char *name, hf_system *sys, hf_mobility *mob) {
+  return hf_stepper_create_ex(out, name, sys, mob, NULL, 0);
 }
 
 void hf_stepper_destroy(hf_stepper **st) {
@@ -82,6 +95,7 @@ int hf_stepper_last_error(const hf_stepper *st, const char **msg) {
 
 int hf_stepper_set_dt(hf_stepper *st, double dt) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   const int ok = st->ops->adaptive ? (isfinite(dt) && dt >= 0.0) : (isfinite(dt) && dt > 0.0);
   if (!ok) return hf__fail(&st->err, HF_EINVAL, "dt must be finite and > 0 (got %g)", dt);
   st->dt = dt;
@@ -91,6 +105,7 @@ int hf_stepper_set_dt(hf_stepper *st, double dt) {
 
 int hf_stepper_set_tolerances(hf_stepper *st, double rtol, double atol) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   if (!(isfinite(rtol) && isfinite(atol) && rtol >= 0.0 && atol >= 0.0 && rtol + atol > 0.0))
     return hf__fail(&st->err, HF_EINVAL,
                     "tolerances must be finite, >= 0 and not both 0 (rtol %g, atol %g)", rtol, atol);
@@ -101,6 +116,7 @@ int hf_stepper_set_tolerances(hf_stepper *st, double rtol, double atol) {
 
 int hf_stepper_set_dt_limits(hf_stepper *st, double dt_min, double dt_max) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   if (!(isfinite(dt_min) && dt_min > 0.0 && isfinite(dt_max) && dt_max >= 0.0 &&
         (dt_max == 0.0 || dt_max >= dt_min)))
     return hf__fail(&st->err, HF_EINVAL, "need 0 < dt_min <= dt_max or dt_max = 0 (got %g, %g)",
@@ -112,12 +128,14 @@ int hf_stepper_set_dt_limits(hf_stepper *st, double dt_min, double dt_max) {
 
 int hf_stepper_set_max_steps(hf_stepper *st, size_t max_steps) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   st->max_steps = max_steps;
   return HF_OK;
 }
 
 int hf_stepper_set_dense_output(hf_stepper *st, int on) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   if (on != 0 && on != 1) return hf__fail(&st->err, HF_EINVAL, "dense output must be 0 or 1 (got %d)", on);
   if (on && !st->ops->adaptive)
     return hf__fail(&st->err, HF_ENOTSUP, "the fixed-step %s stepper lands on its output times", st->ops->name);
@@ -131,6 +149,7 @@ void hf__stepper_set_landing(hf_stepper *st, double t_land) { st->land_at = t_la
 
 int hf_stepper_set_stop_end_distance(hf_stepper *st, double dend) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   if (!(isfinite(dend) && dend >= 0.0))
     return hf__fail(&st->err, HF_EINVAL, "stop distance must be finite and >= 0 (got %g)", dend);
   st->stop_dend = dend;
@@ -139,6 +158,7 @@ int hf_stepper_set_stop_end_distance(hf_stepper *st, double dend) {
 
 int hf_stepper_set_gap_floor(hf_stepper *st, double gap_floor) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   if (!(isfinite(gap_floor) && gap_floor >= 0.0))
     return hf__fail(&st->err, HF_EINVAL, "gap floor must be finite and >= 0 (got %g)", gap_floor);
   st->gap_floor = gap_floor;
@@ -164,6 +184,7 @@ int hf_stepper_gap_stop(const hf_stepper *st, size_t *bead_i, size_t *bead_j, do
 
 int hf_stepper_reset(hf_stepper *st) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   st->have_k0 = 0;
   st->have_state = 0;
   st->h_next = 0.0;
@@ -190,6 +211,7 @@ size_t hf_stepper_num_mobility_reuses(const hf_stepper *st) { return st ? st->nr
 
 int hf_stepper_set_mobility_reuse(hf_stepper *st, int on) {
   if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
   if (on != 0 && on != 1) return hf__fail(&st->err, HF_EINVAL, "reuse must be 0 or 1 (got %d)", on);
   if (!st->ops->implicit)
     return hf__fail(&st->err, HF_ENOTSUP, "the %s stepper uses no mobility matrix", st->ops->name);
@@ -212,7 +234,7 @@ int hf__stepper_rhs(hf_stepper *st, double t, const double *y, double *dydt) {
   if (st->ops->implicit && st->have_mob) {
     /* velocities from the cached matrix: exact at its own configuration, and
      * within the reuse tolerance when reuse is on */
-    const double ch = st->mob->ops->constant ? 0.0 : hf__config_change(st, y, st->mob_y);
+    const double ch = hf__cache_change(st, y);
     if (ch == 0.0 || ch <= hf__reuse_tol_rhs(st)) {
       st->nreuse++;
       cblas_dgemv(CblasRowMajor, CblasNoTrans, (int)st->n3, (int)st->n3, 1.0, st->mob_mat,
@@ -223,7 +245,7 @@ int hf__stepper_rhs(hf_stepper *st, double t, const double *y, double *dydt) {
     }
   }
   st->nmobility++;
-  rc = hf_mobility_apply(st->mob, st->sys->nbeads, y, st->force, dydt);
+  rc = hf_mobility_apply(st->mob, st->sys->nbeads, hf__mobility_positions(st, y, st->xscratch), st->force, dydt);
   if (rc != HF_OK) {
     hf__propagate(&st->err, &st->mob->err);
     return rc == HF_EINVAL ? hf__fail(&st->err, HF_EDOMAIN, "%s", st->mob->err.msg) : rc;
@@ -258,14 +280,21 @@ static void rebase(hf_stepper *st) {
   for (int a = 0; a < 3; a++) c[a] /= (double)n;
   for (size_t b = 0; b < n; b++)
     for (int a = 0; a < 3; a++) st->y[3 * b + a] -= c[a];
+  if (st->mob_y != NULL) /* the cached configuration follows the origin (absolute tests) */
+    for (size_t b = 0; b < n; b++)
+      for (int a = 0; a < 3; a++) st->mob_y[3 * b + a] -= c[a];
   for (int a = 0; a < 3; a++) st->origin[a] += c[a];
 }
 
 int hf__stepper_sync(hf_stepper *st, double t) {
   if (st->sys->nbeads * 3 != st->n3)
     return hf__fail(&st->err, HF_EDIM, "the system's bead count changed after the stepper was made");
+  int rc0 = hf__mobility_cache_check(st);
+  if (rc0 != HF_OK) return rc0;
   if (!st->have_state || memcmp(st->xabs, st->sys->x, st->n3 * sizeof(double)) != 0) {
     /* first use, or the positions were changed from outside: start afresh */
+    if (st->mob_y != NULL) /* keep the cached configuration's absolute position */
+      for (size_t i = 0; i < st->n3; i++) st->mob_y[i] += st->origin[i % 3];
     st->origin[0] = st->origin[1] = st->origin[2] = 0.0;
     memcpy(st->y, st->sys->x, st->n3 * sizeof(double));
     rebase(st);
@@ -344,8 +373,8 @@ static double initial_step(hf_stepper *st, double t, double t_max) {
   return fmin(100.0 * h0, h1);
 }
 
-int hf_stepper_step(hf_stepper *st, double *t, double t_max) {
-  if (st == NULL) return HF_EINVAL;
+/* One accepted step; the public call scopes the error record to itself. */
+static int step_once(hf_stepper *st, double *t, double t_max) {
   if (t == NULL || !isfinite(*t) || !isfinite(t_max))
     return hf__fail(&st->err, HF_EINVAL, "time and t_max must be finite");
   if (!(t_max > *t)) return hf__fail(&st->err, HF_EINVAL, "t_max (%.17g) must exceed t (%.17g)", t_max, *t);
@@ -431,4 +460,13 @@ int hf_stepper_step(hf_stepper *st, double *t, double t_max) {
     *t = t_new;
     return HF_OK;
   }
+}
+
+int hf_stepper_step(hf_stepper *st, double *t, double t_max) {
+  if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
+  const int rc = step_once(st, t, t_max);
+  /* trials refused on the way (and retried) are no failure of this call */
+  if (rc == HF_OK) hf__clear(&st->err);
+  return rc;
 }
