@@ -43,6 +43,7 @@ _PROTOTYPES = {
     "hf_version": (None, [_ip, _ip, _ip]),
     # system.h
     "hf_system_create": (c_int, [_pp]),
+    "hf_system_create_ex": (c_int, [_pp, c_char_p, c_size_t]),
     "hf_system_destroy": (None, [_pp]),
     "hf_system_last_error": (c_int, [c_void_p, _cpp]),
     "hf_system_set_radius": (c_int, [c_void_p, c_double]),
@@ -79,6 +80,7 @@ _PROTOTYPES = {
     "hf_pair_aligned_residuals": (c_int, [c_void_p, c_size_t, c_size_t, _dp]),
     # mobility.h
     "hf_mobility_create": (c_int, [_pp, c_char_p, c_double, c_double]),
+    "hf_mobility_create_ex": (c_int, [_pp, c_char_p, c_double, c_double, c_char_p, c_size_t]),
     "hf_mobility_destroy": (None, [_pp]),
     "hf_mobility_name": (c_char_p, [c_void_p]),
     "hf_mobility_last_error": (c_int, [c_void_p, _cpp]),
@@ -95,6 +97,7 @@ _PROTOTYPES = {
     "hf_mobility_num_evaluations": (c_size_t, [c_void_p]),
     # stepper.h
     "hf_stepper_create": (c_int, [_pp, c_char_p, c_void_p, c_void_p]),
+    "hf_stepper_create_ex": (c_int, [_pp, c_char_p, c_void_p, c_void_p, c_char_p, c_size_t]),
     "hf_stepper_destroy": (None, [_pp]),
     "hf_stepper_name": (c_char_p, [c_void_p]),
     "hf_stepper_order": (c_int, [c_void_p]),
@@ -129,6 +132,7 @@ _PROTOTYPES = {
     "hf_stepper_load_checkpoint": (c_int, [c_void_p, _dp, c_char_p]),
     # scene.h
     "hf_scene_create": (c_int, [_pp]),
+    "hf_scene_create_ex": (c_int, [_pp, c_char_p, c_size_t]),
     "hf_scene_destroy": (None, [_pp]),
     "hf_scene_last_error": (c_int, [c_void_p, _cpp]),
     "hf_scene_load_file": (c_int, [c_void_p, c_char_p]),
@@ -219,6 +223,14 @@ def last_error(getter: ctypes._CFuncPtr, handle: Optional[int]) -> Tuple[int, st
     msg = c_char_p()
     code = getter(handle, ctypes.byref(msg))
     return code, (msg.value.decode(errors="replace") if msg.value else "")
+
+
+def create(fn: ctypes._CFuncPtr, *args: object) -> Tuple[int, Optional[int], str]:
+    """Call a ``hf_*_create_ex`` function: (status, handle or None, its message)."""
+    out = c_void_p()
+    buf = ctypes.create_string_buffer(512)  # holds every message (the headers' size)
+    rc = fn(ctypes.byref(out), *args, buf, len(buf))
+    return rc, out.value, buf.value.decode(errors="replace")
 
 
 def dptr(a) -> "ctypes._Pointer":

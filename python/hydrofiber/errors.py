@@ -26,8 +26,9 @@ class Error(Exception):
     Attributes:
         code: the C status (negative ``hf_status`` value, e.g. -11 for HF_EDOMAIN).
         name: the status name, e.g. ``"HF_EDOMAIN"``.
-        message: the library's message (the handle's last error), or its
-            description of the code when the failure has no handle to carry one.
+        message: the library's message (the handle's last error, or at
+            creation the message of ``hf_*_create_ex``), or its description of
+            the code when the library recorded none.
     """
 
     code: int = 0

@@ -51,12 +51,10 @@ class Mobility(Handle):
             raise ValueError(f"model must be a string, one of {MODELS}, got {model!r}")
         radius = as_real(radius, "radius")
         viscosity = as_real(viscosity, "viscosity")
-        out = ctypes.c_void_p()
-        rc = _lib.lib.hf_mobility_create(ctypes.byref(out), model.encode(), radius, viscosity)
+        rc, ptr, msg = _lib.create(_lib.lib.hf_mobility_create_ex, model.encode(), radius, viscosity)
         if rc != 0:
-            raise make_error(rc, f"cannot create mobility {model!r} (radius {radius!r}, viscosity "
-                                 f"{viscosity!r}; models: {', '.join(MODELS)})")
-        self._own(out.value)
+            raise make_error(rc, msg or f"cannot create mobility {model!r}")
+        self._own(ptr)
         if self.name == "multipole":
             if isinstance(order, bool) or not isinstance(order, (int, np.integer)):
                 self.close()

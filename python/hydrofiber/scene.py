@@ -60,11 +60,10 @@ class Scene(Handle):
 
     def __init__(self, path: Optional[PathLike] = None) -> None:
         self._ptr = None
-        out = ctypes.c_void_p()
-        rc = _lib.lib.hf_scene_create(ctypes.byref(out))
+        rc, ptr, msg = _lib.create(_lib.lib.hf_scene_create_ex)
         if rc != 0:
-            raise make_error(rc, "cannot create a scene")
-        self._own(out.value)
+            raise make_error(rc, msg or "cannot create a scene")
+        self._own(ptr)
         self._pending = Pending()
         if path is not None:
             try:

@@ -73,12 +73,10 @@ class Stepper(Handle):
                              "and mobility a hydrofiber.Mobility")
         if not isinstance(name, str):
             raise ValueError(f"name must be a string, one of {STEPPERS}, got {name!r}")
-        out = ctypes.c_void_p()
-        rc = _lib.lib.hf_stepper_create(ctypes.byref(out), name.encode(), system._h, mobility._h)
+        rc, ptr, msg = _lib.create(_lib.lib.hf_stepper_create_ex, name.encode(), system._h, mobility._h)
         if rc != 0:
-            why = " (the system has no beads)" if system.num_beads == 0 else ""
-            raise make_error(rc, f"cannot create stepper {name!r}{why}; steppers: {', '.join(STEPPERS)}")
-        self._attach(out.value, system, mobility)
+            raise make_error(rc, msg or f"cannot create stepper {name!r}")
+        self._attach(ptr, system, mobility)
         try:
             if dt is not None:
                 self.set_dt(dt)

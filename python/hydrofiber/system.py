@@ -148,11 +148,10 @@ class System(Handle):
     def __init__(self, radius: float = 0.5, viscosity: float = 1.0 / math.pi) -> None:
         self._ptr = None
         self._init_common()
-        out = ctypes.c_void_p()
-        rc = _lib.lib.hf_system_create(ctypes.byref(out))
+        rc, ptr, msg = _lib.create(_lib.lib.hf_system_create_ex)
         if rc != 0:
-            raise make_error(rc, "cannot create a system")
-        self._own(out.value)
+            raise make_error(rc, msg or "cannot create a system")
+        self._own(ptr)
         try:
             self.radius = radius
             self.viscosity = viscosity

@@ -26,7 +26,8 @@ def test_overlap_under_multipole_is_domain_error():
 def test_create_errors():
     with pytest.raises(hf.InvalidArgumentError) as ei:
         hf.Mobility("stokeslet")
-    assert ei.value.code == -1 and "stokeslet" in str(ei.value)
+    assert ei.value.code == -1 and "stokeslet" in ei.value.message
+    assert "known: rp" in ei.value.message  # the library's own create-time message
     with pytest.raises(hf.InvalidArgumentError):
         hf.Mobility("multipole", order=17)
     with pytest.raises(hf.InvalidArgumentError):
