@@ -117,9 +117,9 @@ static int progress_noop(double t, double t_end, void *ud) {
 static void test_common(void **state) {
   (void)state;
   const int codes[] = {HF_OK,    HF_EINVAL,  HF_ENOMEM,   HF_EDIM,   HF_ENOTSUP,    HF_ENUMERIC, HF_ENOCONV, HF_ESTEP,
-                       HF_EUSER, HF_ELAPACK, HF_EVERSION, HF_EDOMAIN, HF_EUNDEFINED, HF_EIO,      HF_EPARSE};
+                       HF_EUSER, HF_ELAPACK, HF_EVERSION, HF_EDOMAIN, HF_EUNDEFINED, HF_EIO,      HF_EPARSE, HF_EEXIST, HF_ENOSPC};
   for (size_t i = 0; i < sizeof codes / sizeof codes[0]; i++) assert_string_not_equal(hf_strerror(codes[i]), "unknown status");
-  const int odd[] = {1, -15, INT32_MAX, INT32_MIN, 12345};
+  const int odd[] = {1, -17, INT32_MAX, INT32_MIN, 12345};
   for (size_t i = 0; i < sizeof odd / sizeof odd[0]; i++) assert_string_equal(hf_strerror(odd[i]), "unknown status");
   assert_non_null(hf_version_string());
   int M = -1;
@@ -214,6 +214,9 @@ static void test_null_handles(void **state) {
   assert_true(hf_mobility_lubrication_cutoff(NULL) == 0.0);
   assert_true(hf_mobility_lubrication_achieved_tolerance(NULL) == 0.0);
   assert_int_equal(hf_mobility_num_evaluations(NULL), 0);
+  EXPECT_NULL_EINVAL(hf_mobility_set_solver(NULL, "auto"));
+  assert_string_equal(hf_mobility_solver(NULL, 1), "");
+  assert_int_equal(hf_mobility_solver_iterations(NULL), 0);
   /* stepper.h */
   EXPECT_NULL_EINVAL(hf_stepper_create(&st, "rk4", NULL, F->rp));
   assert_null(st);
@@ -244,6 +247,9 @@ static void test_null_handles(void **state) {
   assert_int_equal(hf_stepper_num_mobility_reuses(NULL), 0);
   EXPECT_NULL_EINVAL(hf_stepper_save_checkpoint(NULL, 0.0, "ck"));
   EXPECT_NULL_EINVAL(hf_stepper_load_checkpoint(NULL, &d, "ck"));
+  EXPECT_NULL_EINVAL(hf_stepper_save_checkpoint_extra(NULL, 0.0, "ck", NULL, 0));
+  EXPECT_NULL_EINVAL(hf_stepper_load_checkpoint_extra(NULL, &d, "ck", NULL, 0, NULL));
+  EXPECT_NULL_EINVAL(hf_stepper_set_step_callback(NULL, NULL, NULL));
   EXPECT_NULL_EINVAL(hf_stepper_set_gap_floor(NULL, 1e-10));
   EXPECT_NULL_EINVAL(hf_stepper_set_dense_output(NULL, 1));
   assert_int_equal(hf_stepper_dense_output(NULL), 0);
@@ -266,6 +272,8 @@ static void test_null_handles(void **state) {
   assert_null(st);
   EXPECT_NULL_EINVAL(hf_scene_run(NULL, "out", progress_noop, NULL, &d, NULL));
   EXPECT_NULL_EINVAL(hf_scene_resume(NULL, "out", progress_noop, NULL, &d, NULL));
+  EXPECT_NULL_EINVAL(hf_scene_run_checked(NULL, "out", HF_OUTPUT_REFUSE, NULL, NULL, NULL, &d, NULL));
+  EXPECT_NULL_EINVAL(hf_scene_planned_output(NULL, &d, &d));
   EXPECT_NULL_EINVAL(hf_scene_write_file(NULL, "x.scene"));
 }
 
@@ -356,6 +364,8 @@ static void test_null_arguments(void **state) {
   assert_null(st);
   EXPECT_ERR(scene, F->sc, HF_EINVAL, hf_scene_run(F->sc, NULL, NULL, NULL, NULL, NULL));
   EXPECT_ERR(scene, F->sc, HF_EINVAL, hf_scene_resume(F->sc, NULL, NULL, NULL, NULL, NULL));
+  EXPECT_ERR(scene, F->sc, HF_EINVAL, hf_scene_run_checked(F->sc, NULL, HF_OUTPUT_REFUSE, NULL, NULL, NULL, NULL, NULL));
+  EXPECT_ERR(scene, F->sc, HF_EINVAL, hf_scene_run_checked(F->sc, "out", 3, NULL, NULL, NULL, NULL, NULL));
   EXPECT_ERR(scene, F->sc, HF_EINVAL, hf_scene_write_file(F->sc, NULL));
   /* nothing changed */
   assert_int_equal(hf_system_num_beads(sys), 8);
@@ -428,6 +438,13 @@ static void test_sizes(void **state) {
   assert_int_equal(hf_mobility_lubrication(F->rp), 0);
   assert_true(hf_mobility_lubrication_cutoff(F->rp) == 0.0);
   assert_finite(hf_mobility_lubrication_cutoff(F->mp));
+  EXPECT_ERR(mobility, F->mp, HF_EINVAL, hf_mobility_set_solver(F->mp, "cholesky"));
+  EXPECT_ERR(mobility, F->mp, HF_EINVAL, hf_mobility_set_solver(F->mp, NULL));
+  assert_string_equal(hf_mobility_solver(F->mp, 256), "dense");
+  assert_string_equal(hf_mobility_solver(F->mp, 257), "iterative");
+  assert_int_equal(hf_mobility_set_solver(F->rp, "iterative"), HF_OK); /* accepted and ignored */
+  assert_string_equal(hf_mobility_solver(F->rp, 10), "");
+  assert_int_equal(hf_mobility_solver_iterations(F->rp), 0);
   assert_true(hf_mobility_lubrication_achieved_tolerance(F->rp) == 0.0);
   assert_finite(hf_mobility_lubrication_achieved_tolerance(F->mp));
   /* stepper */

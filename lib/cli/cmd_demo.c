@@ -24,10 +24,12 @@ static void help(FILE *f) {
           "of S1 and S2), DIR/dH.png and DIR/dZ.png (S1-S4) and DIR/S?/observables.png.\n"
           "Prints the time each scene needs to fall 250 d and the wall time.\n"
           "\n"
-          "  --out DIR         output directory (default: hydrofiber-demo)\n"
+          "  --out DIR         output directory (default: hydrofiber-demo); the demo\n"
+          "                    replaces its own DIR/S1..S4 and figures there\n"
           "  --t-end T         end time (default 1600)\n"
           "  --mobility MODEL  multipole, rp or free (default multipole)\n"
-          "  --paper [...]     the paper's full reproduction instead (= hydrofiber paper [...])\n");
+          "\n"
+          "The paper's full reproduction is the example program hf-paper (examples/paper/).\n");
 }
 
 static double wall(void) {
@@ -70,8 +72,7 @@ static double fall_time(const char *csv, double depth) {
   return result;
 }
 
-static int have_gnuplot(void) { return system("gnuplot --version >/dev/null 2>&1") == 0; }
-
+/* The figures: 0, 1 without gnuplot, -1 on failure. */
 static int plot(const char *dir) {
   char path[4096];
   snprintf(path, sizeof path, "%s/figures.gp", dir);
@@ -101,9 +102,7 @@ static int plot(const char *dir) {
           "  set ylabel 'Delta Z / d'\n  plot s.'/observables.csv' u 't':'dZ' w l notitle\n"
           "  unset multiplot\n}\n");
   if (fclose(g) != 0) return -1;
-  char cmd[8192];
-  snprintf(cmd, sizeof cmd, "cd '%s' && gnuplot figures.gp", dir);
-  return system(cmd) == 0 ? 0 : -1;
+  return cli_gnuplot(dir, "figures.gp");
 }
 
 int cmd_demo(int argc, char **argv) {
@@ -114,8 +113,6 @@ int cmd_demo(int argc, char **argv) {
       help(stdout);
       return 0;
     }
-    if (strcmp(a, "--paper") == 0) /* the full reproduction: hydrofiber paper */
-      return cmd_paper(argc - i, argv + i);
     const char *val = i + 1 < argc ? argv[i + 1] : NULL;
     if (val == NULL) {
       fprintf(stderr, "hydrofiber demo: unknown argument or missing value: %s\n", a);
@@ -137,7 +134,8 @@ int cmd_demo(int argc, char **argv) {
   const char *names[4] = {"S1", "S2", "S3", "S4"};
   const char *texts[4] = {demo_scene_S1, demo_scene_S2, demo_scene_S3, demo_scene_S4};
   const double w0 = wall();
-  printf("hydrofiber %s demo: scenes S1-S4, mobility %s, t_end %s tau\n", hf_version_string(), mobility, t_end);
+  printf("hydrofiber %s demo: scenes S1-S4, mobility %s, t_end %s tau (replacing %s/S1..S4 of an earlier demo)\n",
+         hf_version_string(), mobility, t_end, outdir);
   printf("%-5s %-16s %-14s %s\n", "scene", "fall 250 d (tau)", "wall time (s)", "outputs");
   int status = 0;
   for (int s = 0; s < 4; s++) {
@@ -174,15 +172,14 @@ int cmd_demo(int argc, char **argv) {
     fflush(stdout);
     hf_scene_destroy(&sc);
   }
-  if (have_gnuplot()) {
-    if (plot(outdir) == 0)
-      printf("figures: %s/thetat.png %s/dH.png %s/dZ.png %s/S?/observables.png\n", outdir, outdir, outdir, outdir);
-    else {
-      fprintf(stderr, "hydrofiber demo: gnuplot failed; the CSVs are in %s\n", outdir);
-      status = 1;
-    }
-  } else {
+  const int pl = plot(outdir);
+  if (pl == 0)
+    printf("figures: %s/thetat.png %s/dH.png %s/dZ.png %s/S?/observables.png\n", outdir, outdir, outdir, outdir);
+  else if (pl == 1)
     printf("gnuplot not found: wrote the CSVs only (install gnuplot for the figures)\n");
+  else {
+    fprintf(stderr, "hydrofiber demo: gnuplot failed; the CSVs are in %s\n", outdir);
+    status = 1;
   }
   printf("demo wall time: %.2f s\n", wall() - w0);
   return status;
