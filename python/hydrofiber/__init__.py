@@ -24,10 +24,10 @@ from . import _lib
 from ._handle import live_handles
 from .errors import (DimensionError, DomainError, Error, FileError, InvalidArgumentError,
                      LapackError, NoConvergenceError, NotSupportedError, NumericError,
-                     OutOfMemoryError, OutputExistsError, ParseError, StepError, UndefinedError,
+                     OutOfMemoryError, OutputExistsError, OutputTooLargeError, ParseError, StepError, UndefinedError,
                      UserStopError, VersionError, error_class)
 from .mobility import MODELS, Mobility
-from .scene import PREVIOUS_RUN_FILES, Scene, read_observables, read_run_record, run_scene
+from .scene import Scene, read_observables, read_run_record, run_scene
 from .stepper import STEPPERS, Integration, Stepper, StopReason
 from .system import Bending, ConstantForce, ContactRepulsion, Fene, Harmonic, Potential, System
 
@@ -65,9 +65,9 @@ def scenes_dir() -> Optional[str]:
 __all__ = [
     "Mobility", "MODELS", "System", "Potential", "Fene", "Harmonic", "Bending", "ConstantForce",
     "ContactRepulsion", "Stepper", "STEPPERS", "StopReason", "Integration", "Scene", "run_scene",
-    "read_observables", "read_run_record", "PREVIOUS_RUN_FILES", "Error", "InvalidArgumentError",
+    "read_observables", "read_run_record", "Error", "InvalidArgumentError",
     "OutOfMemoryError", "DimensionError", "NotSupportedError", "NumericError",
     "NoConvergenceError", "StepError", "UserStopError", "LapackError", "VersionError",
-    "DomainError", "UndefinedError", "FileError", "ParseError", "OutputExistsError",
+    "DomainError", "UndefinedError", "FileError", "ParseError", "OutputExistsError", "OutputTooLargeError",
     "error_class", "library_path", "version", "strerror", "scenes_dir", "live_handles",
 ]

@@ -30,10 +30,19 @@ _sp = POINTER(c_size_t)
 _ip = POINTER(c_int)
 _cpp = POINTER(c_char_p)
 
+class RunStatus(ctypes.Structure):
+    """hf_run_status (scene.h): the state handed to hf_scene_run_checked's progress callback."""
+    _fields_ = [("struct_size", c_size_t), ("t", c_double), ("t_start", c_double),
+                ("t_end", c_double), ("steps", c_size_t), ("rejected", c_size_t),
+                ("mobility_evals", c_size_t), ("beads", c_size_t), ("stop_dend", c_double),
+                ("dend", c_double)]
+
+
 #: C callback types (system.h, stepper.h, scene.h).
 FORCE_FN = ctypes.CFUNCTYPE(c_int, c_double, c_size_t, _dp, _dp, c_void_p)
 OBSERVER_FN = ctypes.CFUNCTYPE(c_int, c_void_p, c_double, c_size_t, c_void_p)
 PROGRESS_FN = ctypes.CFUNCTYPE(c_int, c_double, c_double, c_void_p)
+RUN_PROGRESS_FN = ctypes.CFUNCTYPE(c_int, POINTER(RunStatus), c_void_p)
 
 # name: (restype, argtypes). Only functions of the public headers.
 _PROTOTYPES = {
@@ -146,6 +155,8 @@ _PROTOTYPES = {
     "hf_scene_run": (c_int, [c_void_p, c_char_p, PROGRESS_FN, c_void_p, _dp, _ip]),
     "hf_scene_resume": (c_int, [c_void_p, c_char_p, PROGRESS_FN, c_void_p, _dp, _ip]),
     "hf_scene_write_file": (c_int, [c_void_p, c_char_p]),
+    # (sig_atomic_t is int on the platforms this package supports)
+    "hf_scene_run_checked": (c_int, [c_void_p, c_char_p, c_int, _ip, RUN_PROGRESS_FN, c_void_p, _dp, _ip]),
 }
 
 def _pkg_config_candidates() -> List[str]:

@@ -16,7 +16,7 @@ __all__ = [
     "Error", "InvalidArgumentError", "OutOfMemoryError", "DimensionError", "NotSupportedError",
     "NumericError", "NoConvergenceError", "StepError", "UserStopError", "LapackError",
     "VersionError", "DomainError", "UndefinedError", "FileError", "ParseError",
-    "OutputExistsError", "error_class",
+    "OutputExistsError", "OutputTooLargeError", "error_class",
 ]
 
 
@@ -115,15 +115,22 @@ class ParseError(Error):
     code, name = -14, "HF_EPARSE"
 
 
-class OutputExistsError(FileError, FileExistsError):
-    """An output folder holds a previous run's files and neither ``overwrite``
-    nor ``resume`` was given (the rule of ``hydrofiber run``)."""
+class OutputExistsError(Error, FileExistsError):
+    """HF_EEXIST: an output folder holds a previous run's files and neither
+    ``overwrite`` nor ``resume`` was given (the rule of ``hydrofiber run``)."""
+    code, name = -15, "HF_EEXIST"
+
+
+class OutputTooLargeError(Error):
+    """HF_ENOSPC: the planned output exceeds 1 GB or the free space (``allow_large=True`` forces it)."""
+    code, name = -16, "HF_ENOSPC"
 
 
 _BY_CODE: Dict[int, Type[Error]] = {
     c.code: c for c in (InvalidArgumentError, OutOfMemoryError, DimensionError, NotSupportedError,
                         NumericError, NoConvergenceError, StepError, UserStopError, LapackError,
-                        VersionError, DomainError, UndefinedError, FileError, ParseError)
+                        VersionError, DomainError, UndefinedError, FileError, ParseError,
+                        OutputExistsError, OutputTooLargeError)
 }
 
 

@@ -17,20 +17,13 @@ from .mobility import Mobility
 from .stepper import Stepper, StopReason
 from .system import Pending, System, callback_result, guarded
 
-__all__ = ["Scene", "run_scene", "read_observables", "read_run_record", "PREVIOUS_RUN_FILES",
-           "ProgressFn"]
+__all__ = ["Scene", "run_scene", "read_observables", "read_run_record", "ProgressFn"]
 
 PathLike = Union[str, "os.PathLike[str]"]
 
 #: A progress callback ``fn(t, t_end)`` called after accepted steps; return a
 #: true value to stop the run (UserStopError).
 ProgressFn = Callable[[float, float], Optional[int]]
-
-#: Files a run writes into its output folder; a folder holding any of them is
-#: refused by run_scene(out=...) unless overwrite or resume is given.
-PREVIOUS_RUN_FILES = ("observables.csv", "run.txt", "final.scene", "trajectory.xyz", "checkpoint",
-                      "checkpoint.tmp", "pairs.csv", "progress")
-
 
 def _value_text(key: str, value: Any) -> str:
     """A Python value as the text of a scene line ``key = value``."""
@@ -163,6 +156,37 @@ class Scene(Handle):
         return t_final.value, StopReason(stop.value)
 
 
+    def run_checked(self, out: PathLike, *, overwrite: bool = False, resume: bool = False,
+                    allow_large: bool = False,
+                    progress: Optional[ProgressFn] = None) -> Tuple[float, StopReason]:
+        """Run the scene into folder ``out`` as ``hydrofiber run`` does
+        (``hf_scene_run_checked``): a folder holding a previous run's files is
+        refused (:class:`OutputExistsError`, no file changed) unless
+        ``overwrite`` (remove them first) or ``resume`` (continue from its
+        checkpoint); an invalid initial state is refused (DomainError) and a
+        planned output above 1 GB or the free space too (OutputTooLargeError)
+        unless ``allow_large``. Returns (time reached, stop reason)."""
+        if overwrite and resume:
+            raise ValueError("give overwrite=True or resume=True, not both")
+        policy = (2 if resume else 1 if overwrite else 0) | (16 if allow_large else 0)
+        prog_c = _lib.RUN_PROGRESS_FN()
+        if progress is not None:
+            if not callable(progress):
+                raise ValueError(f"progress must be callable or None, got {progress!r}")
+            prog_c = _lib.RUN_PROGRESS_FN(guarded(self._pending, 1, lambda st, _ud: 1 if callback_result(
+                progress(st.contents.t, st.contents.t_end), "progress") else 0))
+        t_final, stop = ctypes.c_double(), ctypes.c_int()
+        rc = _lib.lib.hf_scene_run_checked(self._h, os.fsencode(out), policy, None, prog_c, None,
+                                           ctypes.byref(t_final), ctypes.byref(stop))
+        if self._pending.exc is not None:
+            self._pending.raise_if_any(rc, self._fail(rc) if rc else None)
+        if rc == OutputExistsError.code:
+            raise OutputExistsError(f"{self._fail(rc).message} (from Python: overwrite=True replaces "
+                                    "them, resume=True continues that run)")
+        self._check(rc)
+        return t_final.value, StopReason(stop.value)
+
+
 def read_observables(path: PathLike) -> Dict[str, np.ndarray]:
     """The columns of an observables.csv as 1-D float64 arrays, keyed by the
     header's names ("nan" cells, written where a quantity is undefined, become NaN)."""
@@ -204,29 +228,9 @@ def _number(key: str, text: str) -> Any:
         return text
 
 
-def _prepare_out(out: PathLike, overwrite: bool, resume: bool) -> None:
-    """The rule of ``hydrofiber run``: a folder with a previous run's files is
-    refused unless overwrite (remove them first) or resume is asked for."""
-    if overwrite and resume:
-        raise ValueError("give overwrite=True or resume=True, not both")
-    if not os.path.isdir(out):
-        if resume:
-            raise make_error(-13, f"cannot resume: {os.fspath(out)} is not a folder of a previous run")
-        return
-    previous = [n for n in PREVIOUS_RUN_FILES if os.path.lexists(os.path.join(out, n))]
-    if not previous or resume:
-        return
-    if not overwrite:
-        raise OutputExistsError(
-            f"{os.fspath(out)} holds a previous run's files ({', '.join(previous)}): give "
-            "overwrite=True to replace them or resume=True to continue that run")
-    for n in previous:
-        os.remove(os.path.join(out, n))
-
-
 def run_scene(path: PathLike, out: Optional[PathLike] = None, *, overwrite: bool = False,
-              resume: bool = False, progress: Optional[ProgressFn] = None,
-              **overrides: Any) -> Dict[str, Any]:
+              resume: bool = False, allow_large: bool = False,
+              progress: Optional[ProgressFn] = None, **overrides: Any) -> Dict[str, Any]:
     """Run a scene file like ``hydrofiber run`` and return its observables.
 
     Args:
@@ -234,11 +238,14 @@ def run_scene(path: PathLike, out: Optional[PathLike] = None, *, overwrite: bool
         out: folder for the run's files (observables.csv, run.txt,
             final.scene, ...); None runs in a temporary folder that is removed.
             A folder holding a previous run's files is refused
-            (:class:`OutputExistsError`) unless ``overwrite=True`` (its previous
-            run's files are removed first) or ``resume=True`` (continue from
-            its checkpoint, as ``hydrofiber run --resume``).
+            (:class:`OutputExistsError`, no file changed) unless
+            ``overwrite=True`` (those files are removed first, no other) or
+            ``resume=True`` (continue from its checkpoint, as
+            ``hydrofiber run --resume``): ``hf_scene_run_checked``.
+        allow_large: run even when the planned output exceeds 1 GB or the free
+            space (else :class:`OutputTooLargeError`).
         progress: optional ``fn(t, t_end)`` called after accepted steps; a true
-            return value stops the run.
+            return value stops the run (UserStopError).
         **overrides: scene keys and values, e.g. ``t_end=300, dt_out=10,
             mobility="rp"`` (applied after the file, as the CLI's options).
 
@@ -254,21 +261,25 @@ def run_scene(path: PathLike, out: Optional[PathLike] = None, *, overwrite: bool
         hydrofiber.Error: the scene or the run failed (its ``result``
             attribute then holds what was written, or None).
     """
+    if overwrite and resume:
+        raise ValueError("give overwrite=True or resume=True, not both")
+    if out is None and (overwrite or resume):
+        raise ValueError("resume and overwrite need out=DIR")
     with Scene(path) as sc:
         for key, value in overrides.items():
             sc.set(key, value)
+        kw = dict(overwrite=overwrite, resume=resume, allow_large=allow_large, progress=progress)
         if out is None:
-            if resume or overwrite:
-                raise ValueError("resume and overwrite need out=DIR")
             with tempfile.TemporaryDirectory(prefix="hydrofiber-") as tmp:
-                return _run_and_read(sc, tmp, progress, False)
-        _prepare_out(out, overwrite, resume)
-        return _run_and_read(sc, out, progress, resume)
+                return _run_and_read(sc, tmp, kw)
+        return _run_and_read(sc, out, kw)
 
 
-def _run_and_read(sc: Scene, out: PathLike, progress: Optional[ProgressFn], resume: bool) -> Dict[str, Any]:
+def _run_and_read(sc: Scene, out: PathLike, kw: Dict[str, Any]) -> Dict[str, Any]:
     try:
-        sc.run(out, progress, resume=resume)
+        sc.run_checked(out, **kw)
+    except OutputExistsError:
+        raise
     except Error as e:
         e.result = _read_result(out, partial=True)
         raise
