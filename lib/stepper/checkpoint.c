@@ -441,11 +441,25 @@ static int checkpoint_load(hf_stepper *st, double *t, const char *path, void *ex
                   path, (unsigned long long)ne, capacity);
     goto out;
   }
+  /* The system owns its positions: they go in through the one publishing call
+   * (from an aligned copy: the payload is a byte buffer), before anything else
+   * is committed, so that a refusal leaves the stepper as it was. */
+  double *xsys = malloc(vb ? vb : 1);
+  if (xsys == NULL) {
+    rc = hf__fail(&st->err, HF_ENOMEM, "out of memory reading %s", path);
+    goto out;
+  }
+  memcpy(xsys, p.b + o_pos, vb);
+  rc = hf__system_publish_positions(st->sys, xsys, st->n3);
+  free(xsys);
+  if (rc != HF_OK) {
+    hf__fail(&st->err, rc, "%s: the system refused the checkpoint's positions", path);
+    goto out;
+  }
   if (ne > 0 && !skip_extra) memcpy(extra, all + CK_HEADER + np, (size_t)ne);
   /* commit */
   *t = t0;
   memcpy(st->origin, origin, sizeof origin);
-  memcpy(st->sys->x, p.b + o_pos, vb);
   memcpy(st->y, p.b + o_pos + vb, vb);
   memcpy(st->xabs, p.b + o_pos + 2 * vb, vb);
   st->have_state = (int)have_state;
