@@ -16,6 +16,7 @@ option(HF_BUILD_STATIC   "Build the static library"             ON)
 option(HF_BUILD_TESTS    "Build the cmocka test suite"          ${HF_TOP_LEVEL})
 option(HF_BUILD_EXAMPLES "Build the example programs"           ${HF_TOP_LEVEL})
 option(HF_WERROR         "Treat compiler warnings as errors"    ON)
+option(HF_OPENMP         "Run the matrix-free pair loops on threads with OpenMP when the compiler has it" ON)
 option(HF_LONG_TESTS     "Register the full-length stability tests (ctest label stability-long)" OFF)
 set(HF_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address;undefined")
 
@@ -39,6 +40,19 @@ pkg_check_modules(HF_LAPACKE IMPORTED_TARGET lapacke)
 if(NOT HF_LAPACKE_FOUND)
   message(FATAL_ERROR "hydrofiber: LAPACKE not found (Debian: apt-get install liblapacke-dev)")
 endif()
+
+# OpenMP (optional; gcc: libgomp): the matrix-free engine's pair loops take
+# hf_mobility_set_threads() threads. Without it everything runs on the calling thread.
+set(HF_WITH_OPENMP OFF)
+set(HF_PC_OPENMP "")
+if(HF_OPENMP)
+  find_package(OpenMP COMPONENTS C)
+  if(OpenMP_C_FOUND)
+    set(HF_WITH_OPENMP ON)
+    set(HF_PC_OPENMP " ${OpenMP_C_FLAGS}") # what a static consumer links with (gcc: -fopenmp, libgomp)
+  endif()
+endif()
+message(STATUS "hydrofiber: OpenMP threads ${HF_WITH_OPENMP}")
 
 # ---- warnings and sanitizers, per target ----
 add_library(hf_build_flags INTERFACE)

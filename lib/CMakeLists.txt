@@ -40,6 +40,12 @@ target_include_directories(hf_objects
           $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hf_objects PRIVATE hf_build_flags PkgConfig::HF_LAPACKE PkgConfig::HF_OPENBLAS)
+if(HF_WITH_OPENMP)
+  target_link_libraries(hf_objects PRIVATE OpenMP::OpenMP_C)
+  set(HF_OMP_LINK OpenMP::OpenMP_C)
+else()
+  set(HF_OMP_LINK)
+endif()
 
 # While the major version is 0 the ABI is promised within a minor release only.
 if(PROJECT_VERSION_MAJOR EQUAL 0)
@@ -54,7 +60,7 @@ if(HF_BUILD_SHARED)
     VERSION ${PROJECT_VERSION}
     SOVERSION ${HF_SOVERSION}
     C_VISIBILITY_PRESET hidden)
-  target_link_libraries(hydrofiber PRIVATE hf_build_flags PkgConfig::HF_LAPACKE PkgConfig::HF_OPENBLAS m)
+  target_link_libraries(hydrofiber PRIVATE hf_build_flags PkgConfig::HF_LAPACKE PkgConfig::HF_OPENBLAS ${HF_OMP_LINK} m)
   target_link_options(hydrofiber PRIVATE -Wl,--no-undefined)
   list(APPEND HF_INSTALL_TARGETS hydrofiber)
 endif()
@@ -63,7 +69,7 @@ if(HF_BUILD_STATIC)
   set_target_properties(hydrofiber_static PROPERTIES OUTPUT_NAME hydrofiber)
   target_link_libraries(hydrofiber_static PUBLIC
     $<BUILD_INTERFACE:PkgConfig::HF_LAPACKE> $<BUILD_INTERFACE:PkgConfig::HF_OPENBLAS>
-    $<INSTALL_INTERFACE:PkgConfig::HF_LAPACKE> $<INSTALL_INTERFACE:PkgConfig::HF_OPENBLAS> m)
+    $<INSTALL_INTERFACE:PkgConfig::HF_LAPACKE> $<INSTALL_INTERFACE:PkgConfig::HF_OPENBLAS> ${HF_OMP_LINK} m)
   list(APPEND HF_INSTALL_TARGETS hydrofiber_static)
 endif()
 foreach(t IN LISTS HF_INSTALL_TARGETS)
@@ -82,7 +88,7 @@ if(HF_BUILD_STATIC)
   set(HF_TEST_LIB hydrofiber_static PARENT_SCOPE)
 else()
   add_library(hf_test_lib STATIC $<TARGET_OBJECTS:hf_objects>)
-  target_link_libraries(hf_test_lib PUBLIC PkgConfig::HF_LAPACKE PkgConfig::HF_OPENBLAS m)
+  target_link_libraries(hf_test_lib PUBLIC PkgConfig::HF_LAPACKE PkgConfig::HF_OPENBLAS ${HF_OMP_LINK} m)
   target_include_directories(hf_test_lib PUBLIC ${PROJECT_SOURCE_DIR}/include ${PROJECT_BINARY_DIR}/include)
   set(HF_TEST_LIB hf_test_lib PARENT_SCOPE)
 endif()

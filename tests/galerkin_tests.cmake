@@ -11,6 +11,9 @@ target_link_libraries(galerkin_bench PRIVATE ${HF_TEST_LIB} hf_build_flags m)
 
 # Matrix-free engine and cell lists against the dense path (lib/multipole/galerkin_matfree.c, cells.c).
 hf_add_unit_test(matfree test_matfree.c LABELS multipole)
+# Its pair loops on 1..4 threads: the same bits (and the setter hf_mobility_set_threads).
+hf_add_unit_test(matfree_threads test_matfree_threads.c LABELS multipole)
+target_compile_definitions(test_matfree_threads PRIVATE HF_TEST_OPENMP=$<BOOL:${HF_WITH_OPENMP}>)
 
 # Benchmark (not a test): matfree_bench L tol dense_max M1 [M2 ...] (tol 0: default)
 add_executable(matfree_bench ${CMAKE_CURRENT_SOURCE_DIR}/matfree_bench.c)
@@ -19,3 +22,11 @@ target_compile_features(matfree_bench PRIVATE c_std_11)
 target_compile_definitions(matfree_bench PRIVATE _POSIX_C_SOURCE=200809L)
 target_include_directories(matfree_bench PRIVATE ${PROJECT_SOURCE_DIR}/lib ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(matfree_bench PRIVATE ${HF_TEST_LIB} hf_build_flags m)
+
+# Benchmark (not a test): matfree_threads_bench T reps M1 [M2 ...], 1 thread against T, wall clock.
+add_executable(matfree_threads_bench ${CMAKE_CURRENT_SOURCE_DIR}/matfree_threads_bench.c)
+set_target_properties(matfree_threads_bench PROPERTIES C_EXTENSIONS OFF)
+target_compile_features(matfree_threads_bench PRIVATE c_std_11)
+target_compile_definitions(matfree_threads_bench PRIVATE _POSIX_C_SOURCE=200809L)
+target_include_directories(matfree_threads_bench PRIVATE ${PROJECT_SOURCE_DIR}/lib ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(matfree_threads_bench PRIVATE ${HF_TEST_LIB} hf_build_flags m)

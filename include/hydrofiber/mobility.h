@@ -180,6 +180,29 @@ HF_API double hf_mobility_lubrication_cutoff(const hf_mobility *m);
  */
 HF_API int hf_mobility_set_solver(hf_mobility *m, const char *solver);
 
+/** Largest thread count accepted by hf_mobility_set_threads(). */
+#define HF_MOBILITY_MAX_THREADS 256
+
+/**
+ * @brief Threads for this handle's pair loops: the matrix-free path of the
+ * "multipole" evaluator (hf_mobility_set_solver() "iterative", or "auto" above
+ * 256 beads) runs its pair data set-up and every pair product on this many
+ * threads (OpenMP), its own team per call, no process-wide setting touched.
+ * Default 1. The results are bit for bit the same for every thread count (a
+ * fixed partition of the pairs, summed in a fixed order). BLAS threads are
+ * not affected (docs/THREADS.md). Accepted and ignored by the dense path and
+ * the other models, and by a library built without OpenMP
+ * (hf_mobility_threads_available()).
+ * @return ::HF_OK, ::HF_EINVAL (NULL, or threads outside 1..::HF_MOBILITY_MAX_THREADS)
+ */
+HF_API int hf_mobility_set_threads(hf_mobility *m, int threads);
+
+/** @brief The thread count set by hf_mobility_set_threads() (1 by default; 0 for NULL). */
+HF_API int hf_mobility_threads(const hf_mobility *m);
+
+/** @brief 1 if the library was built with OpenMP (hf_mobility_set_threads() takes effect), else 0. */
+HF_API int hf_mobility_threads_available(void);
+
 /**
  * @brief The path ("dense" or "iterative") a "multipole" evaluator's
  * hf_mobility_apply() takes for n beads with its solver setting; "" for the

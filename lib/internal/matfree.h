@@ -17,7 +17,8 @@
  * Cholesky (CG) or LU (GMRES) per cluster.
  * Lifecycle: create (per order), prepare (per configuration: pair data,
  * clusters, factors), apply (per force vector; warm-started), destroy.
- * A handle must not be used by two threads at once; there is no global state. */
+ * A handle must not be used by two threads at once; there is no global state.
+ * With hf__mf_set_threads > 1 (OpenMP builds) the handle runs its own team. */
 #ifndef HF_INTERNAL_MATFREE_H
 #define HF_INTERNAL_MATFREE_H
 
@@ -33,6 +34,14 @@ typedef struct hf__mf hf__mf;
  * most HF__MF_CLUSTER beads a cluster. */
 #define HF__MF_CLUSTER_DIST 2.5
 #define HF__MF_CLUSTER 8
+/* The pair tiling of the G product: blocks of at least HF__MF_TILE beads, at
+ * most HF__MF_BLOCKS blocks (fixed by n: the summation order, hence the result,
+ * must not depend on the thread count). Tile buffers: about
+ * HF__MF_BLOCKS x 45 x 4 bytes a bead at L = 3 (12 MB at 1 024 beads). */
+#define HF__MF_TILE 16
+#define HF__MF_BLOCKS 128
+/* Largest thread count accepted. */
+#define HF__MF_MAX_THREADS 256
 /* GMRES restart length. */
 #define HF__MF_RESTART 40
 
@@ -42,6 +51,11 @@ void hf__mf_destroy(hf__mf *mf);
 const char *hf__mf_message(const hf__mf *mf);
 /* Relative residual tolerance of the solve, in (0, 1). */
 int hf__mf_set_tolerance(hf__mf *mf, double tol);
+/* Threads for the pair loops (prepare's pair data, every G product), 1..
+ * HF__MF_MAX_THREADS; 1 by default. Results are bit for bit the same for any
+ * count. Without OpenMP the loops run on the calling thread whatever the count. */
+int hf__mf_set_threads(hf__mf *mf, int threads);
+int hf__mf_threads(const hf__mf *mf);
 /* Cap in bytes for stored pair data (0: always recompute). */
 void hf__mf_set_memory(hf__mf *mf, size_t bytes);
 

@@ -18,6 +18,7 @@ struct hf_mobility {
   double radius, viscosity;
   size_t nevals;
   uint64_t generation; /* settings generation, >= 1 */
+  int threads;         /* hf_mobility_set_threads(), >= 1 */
   /* the configuration of the last successful prepare (ops->prepare only) */
   double *prep_x;
   size_t prep_n, prep_cap;

@@ -29,6 +29,7 @@ static hf_mobility *new_handle(const hf_mobility_ops *ops, double radius, double
   m->radius = radius;
   m->viscosity = viscosity;
   m->generation = 1;
+  m->threads = 1;
   return m;
 }
 
@@ -332,4 +333,23 @@ int hf_mobility_solver_iterations(const hf_mobility *m) {
 
 double hf_mobility_lubrication_achieved_tolerance(const hf_mobility *m) {
   return (m && m->ops == &hf__multipole_ops) ? hf__multipole_achieved_tolerance(m) : 0.0;
+}
+
+int hf_mobility_set_threads(hf_mobility *m, int threads) {
+  if (m == NULL) return HF_EINVAL;
+  hf__clear(&m->err);
+  if (threads < 1 || threads > HF_MOBILITY_MAX_THREADS)
+    return hf__fail(&m->err, HF_EINVAL, "thread count must be in 1..%d (got %d)", HF_MOBILITY_MAX_THREADS, threads);
+  m->threads = threads; /* no settings bump: the results do not depend on it */
+  return HF_OK;
+}
+
+int hf_mobility_threads(const hf_mobility *m) { return m ? m->threads : 0; }
+
+int hf_mobility_threads_available(void) {
+#ifdef _OPENMP
+  return 1;
+#else
+  return 0;
+#endif
 }

@@ -372,11 +372,20 @@ static int iterative_for(const mp_impl *p, size_t n, int matrix) {
   return n > AUTO_DENSE_MAX;
 }
 
-/* Matrix-free velocities (internal units) for the prepared configuration. */
-static int iterative_apply(hf_mobility *m, mp_impl *p, size_t n, const double *f, double *u) {
+/* The matrix-free engine, made on first use, on the handle's thread count. */
+static int engine(hf_mobility *m, mp_impl *p) {
   int rc = HF_OK;
   if (p->mf == NULL && (rc = hf__mf_create(&p->mf, p->L)) != HF_OK)
     return hf__fail(&m->err, rc, "multipole: cannot create the matrix-free solver");
+  if (hf__mf_threads(p->mf) != m->threads && (rc = hf__mf_set_threads(p->mf, m->threads)) != HF_OK)
+    return hf__fail(&m->err, rc, "multipole: %s", hf__mf_message(p->mf));
+  return HF_OK;
+}
+
+/* Matrix-free velocities (internal units) for the prepared configuration. */
+static int iterative_apply(hf_mobility *m, mp_impl *p, size_t n, const double *f, double *u) {
+  int rc = engine(m, p);
+  if (rc != HF_OK) return rc;
   rc = hf__mf_prepare(p->mf, n, p->xs, p->npairs, p->pi, p->pj, p->pdelta);
   if (rc == HF_OK) rc = hf__mf_apply(p->mf, f, u);
   if (rc != HF_OK) return hf__fail(&m->err, rc, "multipole (L = %d, iterative): %s", p->L, hf__mf_message(p->mf));
@@ -442,8 +451,7 @@ static int multipole_grand(hf_mobility *m, void *impl, size_t n, const double *x
   int rc;
   if (iterative_for(p, n, 1)) { /* columns from unit forces and torques, one prepared configuration */
     if ((rc = prepare(m, p, n, x)) != HF_OK) return rc;
-    if (p->mf == NULL && (rc = hf__mf_create(&p->mf, p->L)) != HF_OK)
-      return hf__fail(&m->err, rc, "multipole: cannot create the matrix-free solver");
+    if ((rc = engine(m, p)) != HF_OK) return rc;
     rc = hf__mf_prepare(p->mf, n, p->xs, p->npairs, p->pi, p->pj, p->pdelta);
     double *e = rc == HF_OK ? calloc(2 * N6, sizeof *e) : NULL;
     if (rc == HF_OK && e == NULL) return hf__fail(&m->err, HF_ENOMEM, "multipole: out of memory for %zu beads", n);

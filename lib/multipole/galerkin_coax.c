@@ -281,6 +281,8 @@ static void coax_poly(const hf__mp *mp, double D, int mmax, double *K) {
   }
 }
 
+void hf__mp_coax_into(const hf__mp *mp, double D, int mmax, double *K) { coax_poly(mp, D, mmax, K); }
+
 const double *hf__mp_coax(hf__mp *mp, double D, int mmax) {
   if (mp->poly) {
     coax_poly(mp, D, mmax, mp->kbuf);
@@ -354,7 +356,9 @@ int hf__mp_init_wigner(hf__mp *mp) {
   return HF_OK;
 }
 
-int hf__mp_wigner(hf__mp *mp, const double Q[9], double *D) {
+int hf__mp_wigner(hf__mp *mp, const double Q[9], double *D) { return hf__mp_wigner_ws(mp, Q, D, mp->wr); }
+
+int hf__mp_wigner_ws(const hf__mp *mp, const double Q[9], double *D, double *wr) {
   const int L = mp->L, nh = (L + 1) * (L + 1);
   /* n = 1: Y_1m ~ (y, z, x) for m = -1, 0, 1, so D_1[m][m'] = Q[c(m)][c(m')] */
   static const int cm[3] = {1, 2, 0};
@@ -364,13 +368,13 @@ int hf__mp_wigner(hf__mp *mp, const double Q[9], double *D) {
   size_t off = 9;
   for (int n = 2; n <= L; ++n) {
     const int w = 2 * n + 1;
-    double *Yq = mp->wr;
+    double *Yq = wr;
     for (int k = 0; k < w; ++k) {
       const double *u = mp->wu + 3 * (n * n - 1 + k);
       const double v[3] = {Q[0] * u[0] + Q[3] * u[1] + Q[6] * u[2], Q[1] * u[0] + Q[4] * u[1] + Q[7] * u[2],
                            Q[2] * u[0] + Q[5] * u[1] + Q[8] * u[2]};
-      hf__mp_ylm_real_n(&mp->lt, n, v, mp->wr + (size_t)(2 * L + 1) * w + (size_t)k * nh);
-      memcpy(Yq + (size_t)k * w, mp->wr + (size_t)(2 * L + 1) * w + (size_t)k * nh + n * n, sizeof(double) * w);
+      hf__mp_ylm_real_n(&mp->lt, n, v, wr + (size_t)(2 * L + 1) * w + (size_t)k * nh);
+      memcpy(Yq + (size_t)k * w, wr + (size_t)(2 * L + 1) * w + (size_t)k * nh + n * n, sizeof(double) * w);
     }
     const double *Bi = mp->wyi + off;
     double *Dn = D + off;

@@ -55,6 +55,13 @@ struct hf__mp {
 /* Coaxial sector blocks K_m (m = 0..mmax) for centre distance D into K (layout koff);
  * returns a pointer to cached storage valid until the next call. */
 const double *hf__mp_coax(hf__mp *mp, double D, int mmax);
+/* Same into the caller's K, from the polynomial form (mp->poly only); touches
+ * no workspace of mp, so threads may call it at once. */
+void hf__mp_coax_into(const hf__mp *mp, double D, int mmax, double *K);
+/* Wigner matrices of the rotation Q (hf__mp_wigner) with the caller's workspace
+ * wr of HF__MP_WR_SIZE(L) doubles; touches no workspace of mp. */
+#define HF__MP_WR_SIZE(L) ((size_t)(2 * (L) + 1) * (size_t)(2 * (L) + 1 + ((L) + 1) * ((L) + 1)))
+int hf__mp_wigner_ws(const hf__mp *mp, const double Q[9], double *D, double *wr);
 
 /* Set-up steps and kernels shared by galerkin.c and galerkin_coax.c. */
 void hf__mp_chat(int n, double Ch[9]);              /* Lamb coefficients of the unit densities */

@@ -11,6 +11,9 @@
 #include <stdlib.h>
 #include <string.h>
 #include <lapacke.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "galerkin_impl.h"
 #include "internal/cells.h"
@@ -37,6 +40,12 @@ struct hf__mf {
   unsigned char *ish;                /* NL: 1 for h unknowns */
   double tol;
   size_t mem_cap;
+  int threads;                       /* pair loops on this many threads (OpenMP builds) */
+  size_t wssize;                     /* per-thread scratch: 4 NL pair work, psize pair data, Wigner work */
+  double *tws;                       /* threads x wssize */
+  size_t tws_cap;
+  double *tbuf;                      /* per off-diagonal pair tile: its terms for the second block's rows */
+  size_t tbuf_cap;
   char msg[256];
   /* configuration */
   int ready;                         /* prepare succeeded for (x, lubrication pairs) */
@@ -46,8 +55,6 @@ struct hf__mf {
   size_t nstored;                    /* pairs stored: the first nstored in (i, j) order */
   double *pd;                        /* psize per stored pair (i < j, lexicographic) */
   size_t pd_cap;
-  double *pbuf;                      /* one pair's data when recomputed (psize) */
-  double *work;                      /* 4 NL pair workspace */
   double *blk;                       /* NL x NL pair block */
   /* lubrication */
   size_t nlub, lub_cap;
@@ -72,6 +79,8 @@ struct hf__mf {
   double resid;
 };
 
+static int grow_d(double **p, size_t *cap, size_t want);
+
 static int fail(hf__mf *mf, int st, const char *what) {
   snprintf(mf->msg, sizeof mf->msg, "%s", what);
   return st;
@@ -88,6 +97,14 @@ void hf__mf_set_memory(hf__mf *mf, size_t bytes) {
   mf->ready = 0; /* the next prepare redoes the pair data */
 }
 
+int hf__mf_set_threads(hf__mf *mf, int threads) {
+  if (threads < 1 || threads > HF__MF_MAX_THREADS) return fail(mf, HF_EINVAL, "thread count out of range");
+  if (grow_d(&mf->tws, &mf->tws_cap, (size_t)threads * mf->wssize)) return fail(mf, HF_ENOMEM, "out of memory for the threads");
+  mf->threads = threads;
+  return HF_OK;
+}
+int hf__mf_threads(const hf__mf *mf) { return mf->threads; }
+
 int hf__mf_set_tolerance(hf__mf *mf, double tol) {
   if (!(tol > 0.0 && tol < 1.0)) return fail(mf, HF_EINVAL, "solver tolerance must be in (0, 1)");
   mf->tol = tol;
@@ -96,7 +113,7 @@ int hf__mf_set_tolerance(hf__mf *mf, double tol) {
 
 /* Approximate: the handle's growing buffers (not the Galerkin core's fixed tables). */
 size_t hf__mf_bytes(const hf__mf *mf) {
-  return sizeof *mf + sizeof(double) * (3 * mf->cap_n + mf->pd_cap + 4 * mf->NL + 144 * mf->lub_cap +
+  return sizeof *mf + sizeof(double) * (3 * mf->cap_n + mf->pd_cap + mf->tws_cap + mf->tbuf_cap + 144 * mf->lub_cap +
                                         mf->fac_cap + mf->kv_cap + mf->kv_cap / 8) +
          sizeof(size_t) * (2 * mf->lub_cap + 5 * mf->cap_n + 3) + mf->near.cap * (2 * sizeof(size_t) + sizeof(double));
 }
@@ -107,9 +124,9 @@ void hf__mf_destroy(hf__mf *mf) {
   free(mf->ish);
   free(mf->x);
   free(mf->pd);
-  free(mf->work);
+  free(mf->tws);
+  free(mf->tbuf);
   free(mf->blk);
-  free(mf->pbuf);
   free(mf->li);
   free(mf->lj);
   free(mf->ld);
@@ -148,10 +165,10 @@ int hf__mf_create(hf__mf **out, int L) {
   mf->doff[1] = 0;
   for (int n = 1; n <= L; ++n) mf->doff[n + 1] = mf->doff[n] + (size_t)(2 * n + 1) * (2 * n + 1);
   mf->ish = malloc(mf->NL);
-  mf->work = malloc(sizeof(double) * 4 * mf->NL);
+  mf->threads = 1;
+  mf->wssize = 4 * mf->NL + mf->psize + HF__MP_WR_SIZE(L);
   mf->blk = malloc(sizeof(double) * mf->NL * mf->NL);
-  mf->pbuf = malloc(sizeof(double) * mf->psize);
-  if (!mf->ish || !mf->work || !mf->blk || !mf->pbuf) {
+  if (!mf->ish || !mf->blk || !mp->poly || grow_d(&mf->tws, &mf->tws_cap, mf->wssize)) {
     hf__mf_destroy(mf);
     return HF_ENOMEM;
   }
@@ -187,12 +204,12 @@ int hf__mf_create(hf__mf **out, int L) {
 /* ---- one pair: data and action ---- */
 
 /* Wigner matrices (wsize) then coaxial blocks (ksize) of the pair with
- * R_i - R_j = r e. */
-static void pair_data(hf__mf *mf, double r, const double e[3], double *P) {
+ * R_i - R_j = r e; ws: a thread's scratch (wssize). */
+static void pair_data(const hf__mf *mf, double r, const double e[3], double *P, double *ws) {
   double Q[9];
   hf__mp_frame(e, Q);
-  hf__mp_wigner(mf->mp, Q, P);
-  memcpy(P + mf->wsize, hf__mp_coax(mf->mp, r, mf->L), sizeof(double) * mf->ksize);
+  hf__mp_wigner_ws(mf->mp, Q, P, ws + 4 * mf->NL + mf->psize);
+  hf__mp_coax_into(mf->mp, r, mf->L, P + mf->wsize);
 }
 
 /* chat = D c (per degree n: chat[n, mu, f] = sum_m D_n[mu][m] c[n, m, f]) */
@@ -294,9 +311,10 @@ static void coax_act(const hf__mf *mf, const double *K, const double *ci, const 
   }
 }
 
-/* ti += G_ij cj, tj += G_ji ci = G_ij^T ci */
-static void pair_act(hf__mf *mf, const double *P, const double *ci, const double *cj, double *ti, double *tj) {
-  double *a = mf->work, *b = a + mf->NL, *c = b + mf->NL, *d = c + mf->NL;
+/* ti += G_ij cj, tj += G_ji ci = G_ij^T ci; ws: a thread's scratch */
+static void pair_act(const hf__mf *mf, const double *P, const double *ci, const double *cj, double *ti, double *tj,
+                     double *ws) {
+  double *a = ws, *b = a + mf->NL, *c = b + mf->NL, *d = c + mf->NL;
   rot_fwd(mf, P, ci, a);
   rot_fwd(mf, P, cj, b);
   coax_act(mf, P + mf->wsize, a, b, c, d);
@@ -310,32 +328,109 @@ static void pair_geometry(const double *x, size_t i, size_t j, double *r, double
   for (int k = 0; k < 3; ++k) e[k] = d[k] / *r;
 }
 
-/* t = G c (full vectors of n NL unknowns). */
-static void galerkin_apply(hf__mf *mf, const double *c, double *t) {
-  const size_t n = mf->n, NL = mf->NL;
-  for (size_t i = 0; i < n; ++i) { /* self blocks: 3x3 per (degree, order) on the families */
-    for (int l = 1; l <= mf->L; ++l) {
-      const double *S = mf->mp->self[l];
-      for (int m = -l; m <= l; ++m) {
-        const size_t o = i * NL + hf__mp_idx(l, m, 0);
-        for (int a = 0; a < 3; ++a) t[o + a] = S[3 * a] * c[o] + S[3 * a + 1] * c[o + 1] + S[3 * a + 2] * c[o + 2];
-      }
-    }
-  }
-  size_t p = 0;
-  for (size_t i = 0; i < n; ++i)
-    for (size_t j = i + 1; j < n; ++j, ++p) {
+/* Index of pair (i, j), i < j, in lexicographic order (the stored pair data). */
+static size_t pair_index(size_t n, size_t i, size_t j) { return i * n - i * (i + 1) / 2 + (j - i - 1); }
+
+/* Beads a block of the pair tiling: fixed by n alone (never by the thread
+ * count), HF__MF_TILE or more so that there are at most HF__MF_BLOCKS blocks. */
+static size_t tile_beads(size_t n) {
+  const size_t b = (n + HF__MF_BLOCKS - 1) / HF__MF_BLOCKS;
+  return b > HF__MF_TILE ? b : HF__MF_TILE;
+}
+
+/* Pair tile (bi, bj), bi <= bj, of blocks of B beads: every pair i < j with i
+ * in block bi and j in block bj, in (i, j) order, both directions; the terms
+ * for the rows of bi go to t, those for the rows of bj to tj (rows of bj
+ * relative to its first bead; tj = t + first row of bj on the diagonal). */
+static void tile_act(const hf__mf *mf, size_t B, size_t bi, size_t bj, const double *c, double *t, double *tj,
+                     double *ws) {
+  const size_t n = mf->n, NL = mf->NL, j0 = bj * B;
+  const size_t i1 = (bi + 1) * B < n ? (bi + 1) * B : n, j1 = (bj + 1) * B < n ? (bj + 1) * B : n;
+  double *pbuf = ws + 4 * NL;
+  for (size_t i = bi * B; i < i1; ++i)
+    for (size_t j = bi == bj ? i + 1 : j0; j < j1; ++j) {
+      const size_t p = pair_index(n, i, j);
       const double *P;
       if (p < mf->nstored) {
         P = mf->pd + p * mf->psize;
       } else {
         double r, e[3];
         pair_geometry(mf->x, i, j, &r, e);
-        pair_data(mf, r, e, mf->pbuf);
-        P = mf->pbuf;
+        pair_data(mf, r, e, pbuf, ws);
+        P = pbuf;
       }
-      pair_act(mf, P, c + i * NL, c + j * NL, t + i * NL, t + j * NL);
+      pair_act(mf, P, c + i * NL, c + j * NL, t + i * NL, tj + (j - j0) * NL, ws);
     }
+}
+
+/* Threads for a loop of this many independent tasks (1 without OpenMP). */
+static int team(const hf__mf *mf, size_t tasks) {
+#ifdef _OPENMP
+  return tasks > 1 && mf->threads > 1 ? mf->threads : 1;
+#else
+  (void)mf;
+  (void)tasks;
+  return 1;
+#endif
+}
+
+static int thread_id(void) {
+#ifdef _OPENMP
+  return omp_get_thread_num();
+#else
+  return 0;
+#endif
+}
+
+/* t = G c (full vectors of n NL unknowns).
+ * Deterministic for any thread count: the beads are cut into nb blocks of B
+ * (tile_beads: a function of n only). Phase 1, one task a block bi: the self
+ * blocks of bi, then the tiles (bi, bj), bj >= bi, in order; the terms for
+ * bi's rows go straight to t (only task bi writes them), those for bj's rows
+ * to the tile's own buffer. Phase 2, one task a block bj: add the buffers of
+ * the tiles (0, bj) .. (bj - 1, bj) in that order. Every row thus receives its
+ * terms in the same order on 1, 2 or 16 threads: the result is the same bit
+ * for bit. Two barriers a product, so a loaded machine costs little. */
+static void galerkin_apply(hf__mf *mf, const double *c, double *t) {
+  const size_t n = mf->n, NL = mf->NL, B = tile_beads(n), nb = (n + B - 1) / B, slot = B * NL;
+  const int nth = team(mf, nb);
+#ifdef _OPENMP
+#pragma omp parallel num_threads(nth) if (nth > 1)
+#endif
+  {
+    double *ws = mf->tws + (size_t)thread_id() * mf->wssize;
+#ifdef _OPENMP
+#pragma omp for schedule(dynamic, 1)
+#endif
+    for (size_t bi = 0; bi < nb; ++bi) { /* the longest tasks (bi small) first */
+      const size_t i1 = (bi + 1) * B < n ? (bi + 1) * B : n;
+      for (size_t i = bi * B; i < i1; ++i) /* self blocks: 3x3 per (degree, order) on the families */
+        for (int l = 1; l <= mf->L; ++l) {
+          const double *S = mf->mp->self[l];
+          for (int m = -l; m <= l; ++m) {
+            const size_t o = i * NL + hf__mp_idx(l, m, 0);
+            for (int a = 0; a < 3; ++a) t[o + a] = S[3 * a] * c[o] + S[3 * a + 1] * c[o + 1] + S[3 * a + 2] * c[o + 2];
+          }
+        }
+      tile_act(mf, B, bi, bi, c, t, t + bi * slot, ws);
+      for (size_t bj = bi + 1; bj < nb; ++bj) {
+        double *buf = mf->tbuf + pair_index(nb, bi, bj) * slot;
+        memset(buf, 0, slot * sizeof *buf);
+        tile_act(mf, B, bi, bj, c, t, buf, ws);
+      }
+    }
+#ifdef _OPENMP
+#pragma omp for schedule(static)
+#endif
+    for (size_t bj = 1; bj < nb; ++bj) {
+      const size_t len = ((bj + 1) * B < n ? B : n - bj * B) * NL;
+      double *tj = t + bj * slot;
+      for (size_t bi = 0; bi < bj; ++bi) {
+        const double *buf = mf->tbuf + pair_index(nb, bi, bj) * slot;
+        for (size_t k = 0; k < len; ++k) tj[k] += buf[k];
+      }
+    }
+  }
 }
 
 int hf__mf_galerkin_apply(hf__mf *mf, const double *c, double *t) {
@@ -610,13 +705,26 @@ int hf__mf_prepare(hf__mf *mf, size_t n, const double *x, size_t npairs, const s
   if (mf->nstored && grow_d(&mf->pd, &mf->pd_cap, mf->nstored * mf->psize)) mf->nstored = 0;
   mf->stored = npair > 0 && mf->nstored == npair;
   {
-    size_t p = 0;
-    for (size_t i = 0; i < n && p < mf->nstored; ++i)
-      for (size_t j = i + 1; j < n && p < mf->nstored; ++j, ++p) {
+    const size_t ns = mf->nstored;
+    const int nth = team(mf, n);
+#ifdef _OPENMP
+#pragma omp parallel for num_threads(nth) if (nth > 1) schedule(dynamic, 8)
+#endif
+    for (size_t i = 0; i < n; ++i) { /* every pair's data written by one thread: any thread count gives the same */
+      double *ws = mf->tws + (size_t)thread_id() * mf->wssize;
+      for (size_t j = i + 1; j < n; ++j) {
+        const size_t p = pair_index(n, i, j);
+        if (p >= ns) break;
         double r, e[3];
         pair_geometry(x, i, j, &r, e);
-        pair_data(mf, r, e, mf->pd + p * mf->psize);
+        pair_data(mf, r, e, mf->pd + p * mf->psize, ws);
       }
+    }
+  }
+  { /* tile buffers of the G product */
+    const size_t B = tile_beads(n), nb = (n + B - 1) / B;
+    if (nb > 1 && grow_d(&mf->tbuf, &mf->tbuf_cap, nb * (nb - 1) / 2 * B * mf->NL))
+      return fail(mf, HF_ENOMEM, "out of memory for the pair tiles");
   }
   if ((st = make_clusters(mf))) return fail(mf, st, "out of memory for the clusters");
   if ((st = factor_clusters(mf))) return st;
