@@ -13,7 +13,8 @@ static void help(FILE *f) {
   fprintf(f,
           "usage: hydrofiber mobility [--model rp|free|multipole] [--order L] [--lubrication on|off]\n"
           "                           [--grand] [--radius A] [--viscosity ETA]\n"
-          "                           [--solver dense|iterative|auto] [--apply FORCES] [FILE]\n"
+          "                           [--solver dense|iterative|auto] [--threads N] [--apply FORCES]\n"
+          "                           [FILE]\n"
           "\n"
           "Reads bead centres, one 'x y z' a line ('#' starts a comment), from FILE or\n"
           "standard input, and prints the 3M x 3M translational mobility of torque-free\n"
@@ -30,6 +31,8 @@ static void help(FILE *f) {
           "  --grand         print the grand mobility (translation and rotation)\n"
           "  --solver S      dense, iterative (matrix-free) or auto (default: dense up to 256\n"
           "                  beads); multipole model only, accepted and ignored by rp and free\n"
+          "  --threads N     threads of the matrix-free pair loops (default 1; same numbers\n"
+          "                  for any N; ignored by the dense path, rp and free)\n"
           "  --apply FORCES  print the velocities under these forces instead of the matrix\n"
           "  --radius A      bead radius (default 0.5)\n"
           "  --viscosity E   fluid viscosity (default 0.3183098861837907 = 1/pi)\n");
@@ -78,7 +81,7 @@ static int apply_forces(hf_mobility *m, const char *file, size_t n, const double
 
 int cmd_mobility(int argc, char **argv) {
   const char *model = "rp", *file = NULL, *solver = "auto", *forces = NULL;
-  double radius = 0.5, viscosity = 0.3183098861837907, order = 3;
+  double radius = 0.5, viscosity = 0.3183098861837907, order = 3, threads = 1;
   int lubrication = 1, grand = 0, order_set = 0, lub_set = 0;
   for (int i = 1; i < argc; i++) {
     const char *a = argv[i];
@@ -114,6 +117,12 @@ int cmd_mobility(int argc, char **argv) {
           return 2;
         }
         solver = val;
+      } else if (strcmp(name, "--threads") == 0) {
+        if (!cli_real(name, val, &threads)) return 2;
+        if (threads != floor(threads) || threads < 1 || threads > HF_MOBILITY_MAX_THREADS) {
+          fprintf(stderr, "hydrofiber mobility: --threads needs an integer in 1..%d\n", HF_MOBILITY_MAX_THREADS);
+          return 2;
+        }
       } else if (strcmp(name, "--apply") == 0)
         forces = val;
       else if (strcmp(name, "--radius") == 0) {
@@ -163,6 +172,7 @@ int cmd_mobility(int argc, char **argv) {
             model, hf_strerror(rc));
     return 2;
   }
+  hf_mobility_set_threads(m, (int)threads); /* in range: checked above */
   if (strcmp(hf_mobility_name(m), "multipole") == 0) {
     if ((rc = hf_mobility_set_order(m, (int)order)) == HF_OK) rc = hf_mobility_set_lubrication(m, lubrication);
     if (rc == HF_OK) rc = hf_mobility_set_solver(m, solver);

@@ -16,7 +16,7 @@ static const char *const option_keys[][2] = {
     {"--rtol", "rtol"},     {"--atol", "atol"},         {"--dt-out", "dt_out"},
     {"--stop-dend", "stop_dend"}, {"--dt", "dt"}, {"--order", "order"}, {"--lubrication", "lubrication"},
     {"--checkpoint-every", "checkpoint_every"},
-    {"--gap-floor", "gap_floor"},
+    {"--gap-floor", "gap_floor"},  {"--threads", "threads"},
 };
 #define NOPT (sizeof option_keys / sizeof option_keys[0])
 
@@ -47,6 +47,8 @@ static void help(FILE *f) {
           "  --mobility MODEL   multipole, rp or free (default %s)\n"
           "  --order L          multipole order 1..16 (default %s)\n"
           "  --lubrication S    on or off, for the multipole model (default %s)\n"
+          "  --threads N        threads of the matrix-free multipole path (default %s; the\n"
+          "                     same results for any N)\n"
           "  --stepper NAME     euler, rk4, dopri5 or ros34pw2 (default %s)\n"
           "  --rtol R           relative tolerance (default %s)\n"
           "  --atol A           absolute tolerance (default %s)\n"
@@ -78,7 +80,7 @@ static void help(FILE *f) {
           "error (also: DIR holds a previous run, output too large); 3 when it stopped at\n"
           "the gap floor (the pair, its gap and the time on stderr and in run.txt;\n"
           "final.scene holds the last accepted state); 128 + N after signal N.\n",
-          v[0], v[1], v[8], v[9], v[2], v[3], v[4], v[7], v[5], v[6], v[11], v[10]);
+          v[0], v[1], v[8], v[9], v[12], v[2], v[3], v[4], v[7], v[5], v[6], v[11], v[10]);
 }
 
 /* Progress of `hydrofiber run` (hf_scene_run_checked()): a line on stderr

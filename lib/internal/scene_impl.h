@@ -23,6 +23,7 @@ typedef struct hf__scene_params {
   double t_start, t_end, dt_out, stop_dend;
   char mobility[HF__NAME_LEN], stepper[HF__NAME_LEN], solver[HF__NAME_LEN];
   int order, lubrication;
+  int threads; /* hf_mobility_set_threads() of the built mobility */
   double rtol, atol, dt;
   int trajectory;
   double repulsion_force, repulsion_range;

@@ -12,7 +12,7 @@
 
 /* ---- the key table (const: the single description of every key) ---- */
 
-typedef enum { K_REAL, K_POSREAL, K_NONNEG, K_NAME, K_BOOL, K_ORDER } key_type;
+typedef enum { K_REAL, K_POSREAL, K_NONNEG, K_NAME, K_BOOL, K_ORDER, K_THREADS } key_type;
 
 typedef struct key_info {
   const char *name;
@@ -39,6 +39,7 @@ static const key_info keys[] = {
     {"order", K_ORDER, OFF(order), "multipole order L (1..16)"},
     {"lubrication", K_BOOL, OFF(lubrication), "lubrication correction of the multipole model (on/off)"},
     {"solver", K_NAME, OFF(solver), "multipole solver: dense, iterative (matrix-free) or auto (dense up to 256 beads)"},
+    {"threads", K_THREADS, OFF(threads), "threads of the matrix-free pair loops (1..256; the same numbers for any count)"},
     {"stepper", K_NAME, OFF(stepper), "stepper: euler, rk4, dopri5 or ros34pw2"},
     {"rtol", K_NONNEG, OFF(rtol), "relative tolerance (adaptive steppers)"},
     {"atol", K_NONNEG, OFF(atol), "absolute tolerance (adaptive steppers, length)"},
@@ -71,6 +72,7 @@ static void set_defaults(hf__scene_params *p) {
   p->order = 3;
   p->lubrication = 1;
   snprintf(p->solver, sizeof p->solver, "auto");
+  p->threads = 1;
   /* chosen from docs/accuracy-steppers.md: over the paper's long runs dopri5
    * is held at ~3 tau steps by the bond modes, ros34pw2 is not */
   snprintf(p->stepper, sizeof p->stepper, "ros34pw2");
@@ -145,6 +147,15 @@ static int set_key(hf__scene_params *p, const key_info *k, const char *value, ch
     memcpy(field, &o, sizeof o);
     return HF_OK;
   }
+  case K_THREADS: {
+    if (!parse_real(value, &v) || v != floor(v) || v < 1 || v > HF_MOBILITY_MAX_THREADS) {
+      snprintf(msg, len, "'%s' needs an integer in 1..%d, got '%s'", k->name, HF_MOBILITY_MAX_THREADS, value);
+      return HF_EPARSE;
+    }
+    const int t = (int)v;
+    memcpy(field, &t, sizeof t);
+    return HF_OK;
+  }
   case K_BOOL: {
     int b;
     if (strcmp(value, "1") == 0 || strcmp(value, "yes") == 0 || strcmp(value, "on") == 0 ||
@@ -211,6 +222,7 @@ static void format_key(const hf__scene_params *p, const key_info *k, char *buf, 
     snprintf(buf, len, strcmp(k->name, "lubrication") == 0 ? (b ? "on" : "off") : "%d", b);
     return;
   case K_ORDER:
+  case K_THREADS:
     memcpy(&b, field, sizeof b);
     snprintf(buf, len, "%d", b);
     return;
@@ -516,7 +528,10 @@ int hf_scene_write_file(const hf_scene *sc, const char *path) {
 uint64_t hf__scene_fingerprint(const hf_scene *sc) {
   uint64_t h = 0;
   for (size_t i = 0; i < NKEYS; i++) {
-    if (strcmp(keys[i].name, "t_end") == 0 || strcmp(keys[i].name, "checkpoint_every") == 0) continue;
+    /* threads: the same trajectory on any count, and checkpoints made before the key existed keep resuming */
+    if (strcmp(keys[i].name, "t_end") == 0 || strcmp(keys[i].name, "checkpoint_every") == 0 ||
+        strcmp(keys[i].name, "threads") == 0)
+      continue;
     char v[64];
     format_key(&sc->p, &keys[i], v, sizeof v);
     h = hf__fnv1a(h, keys[i].name, strlen(keys[i].name) + 1);
@@ -594,6 +609,7 @@ int hf_scene_build_mobility(hf_scene *sc, hf_mobility **out) {
   int rc = hf_mobility_create(out, sc->p.mobility, sc->p.radius, sc->p.viscosity);
   if (rc != HF_OK)
     return hf__fail(&sc->err, rc, "cannot create mobility '%s': %s", sc->p.mobility, hf_strerror(rc));
+  hf_mobility_set_threads(*out, sc->p.threads); /* in range: checked when the key was set */
   if (strcmp(sc->p.mobility, "multipole") == 0) {
     if ((rc = hf_mobility_set_order(*out, sc->p.order)) == HF_OK)
       rc = hf_mobility_set_lubrication(*out, sc->p.lubrication);
