@@ -163,6 +163,40 @@ static void test_mobility_apply(void **state) {
   remove(bad);
 }
 
+/* --threads N: the same printed velocities for any N (36 beads: 3 blocks of the
+ * pair tiling); out-of-range or non-integer counts are usage errors. */
+static void test_mobility_threads(void **state) {
+  (void)state;
+  static char out1[16384], out2[16384];
+  char pos[] = "/tmp/hf_tpos_XXXXXX", frc[] = "/tmp/hf_tfrc_XXXXXX", text[4096], ftext[4096];
+  size_t lp = 0, lf = 0;
+  for (int i = 0; i < 36; i++) { /* a 6 x 6 x 1 grid, spacing 1.5 (radius 0.5), slightly perturbed */
+    lp += (size_t)snprintf(text + lp, sizeof text - lp, "%g %g %g\n", 1.5 * (i % 6) + 0.01 * (i % 5), 1.5 * (i / 6), 0.1 * (i % 3));
+    lf += (size_t)snprintf(ftext + lf, sizeof ftext - lf, "%g 0 -1\n", 0.1 * (i % 7) - 0.3);
+  }
+  write_tmp(pos, text);
+  write_tmp(frc, ftext);
+  char cmd[1024];
+  snprintf(cmd, sizeof cmd, HF_CLI " mobility --model multipole --solver iterative --apply %s %s", frc, pos);
+  assert_int_equal(run(cmd, out1, sizeof out1), 0);
+  snprintf(cmd, sizeof cmd, HF_CLI " mobility --model multipole --solver iterative --threads 2 --apply %s %s", frc, pos);
+  assert_int_equal(run(cmd, out2, sizeof out2), 0);
+  assert_string_equal(out1, out2);
+  snprintf(cmd, sizeof cmd, HF_CLI " mobility --model multipole --solver iterative --threads=3 --apply %s %s", frc, pos);
+  assert_int_equal(run(cmd, out2, sizeof out2), 0);
+  assert_string_equal(out1, out2);
+  snprintf(cmd, sizeof cmd, HF_CLI " mobility --model rp --threads 2 %s", pos);
+  assert_int_equal(run(cmd, out2, sizeof out2), 0); /* accepted and ignored by rp */
+  const char *bad[] = {"0", "-1", "1.5", "257", "two"};
+  for (int k = 0; k < 5; k++) {
+    snprintf(cmd, sizeof cmd, HF_CLI " mobility --model multipole --threads %s %s 2>&1", bad[k], pos);
+    assert_int_equal(run(cmd, out2, sizeof out2), 2);
+    assert_non_null(strstr(out2, "--threads"));
+  }
+  remove(pos);
+  remove(frc);
+}
+
 static void test_mobility_errors(void **state) {
   (void)state;
   char out[256];
@@ -509,7 +543,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_mobility_one_bead), cmocka_unit_test(test_mobility_two_beads_rp_and_free),
       cmocka_unit_test(test_mobility_errors),   cmocka_unit_test(test_help_everywhere),
-      cmocka_unit_test(test_mobility_multipole),   cmocka_unit_test(test_mobility_apply),   cmocka_unit_test(test_paper_parts),
+      cmocka_unit_test(test_mobility_multipole),   cmocka_unit_test(test_mobility_apply), cmocka_unit_test(test_mobility_threads),   cmocka_unit_test(test_paper_parts),
       cmocka_unit_test(test_unwritable_output),
       cmocka_unit_test(test_run_options_and_stop), cmocka_unit_test(test_positions_parser),
       cmocka_unit_test(test_previous_run_kept),    cmocka_unit_test(test_output_size),

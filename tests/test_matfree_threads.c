@@ -3,7 +3,8 @@
  * pair blocks (every pair once, also with an odd number of tiles), and the
  * results of 1, 2 and 3 threads bit for bit equal (G product, velocities
  * with and without lubrication, the grand apply, pair data stored or partly
- * recomputed); the public setter hf_mobility_set_threads() and its errors. */
+ * recomputed); the public setter hf_mobility_set_threads() and its errors;
+ * the scene key threads. */
 #include <lapacke.h>
 #include <stdlib.h>
 #include <string.h>
@@ -14,6 +15,7 @@
 #include "internal/galerkin.h"
 #include "internal/jeffrey_onishi.h"
 #include "internal/matfree.h"
+#include "internal/scene_impl.h"
 
 #ifndef HF_TEST_OPENMP
 #define HF_TEST_OPENMP 0
@@ -206,11 +208,39 @@ static void test_public_threads(void **state) {
   hf_mobility_destroy(&other);
 }
 
+/* Scene key threads: default 1, range checked, passed to the built mobility,
+ * and outside the checkpoint fingerprint (a run resumes on another count, and
+ * checkpoints written before the key existed keep their fingerprint). */
+static void test_scene_key(void **state) {
+  (void)state;
+  hf_scene *sc = NULL;
+  assert_int_equal(hf_scene_create(&sc), HF_OK);
+  char v[32];
+  assert_int_equal(hf_scene_get(sc, "threads", v, sizeof v), HF_OK);
+  assert_string_equal(v, "1");
+  const uint64_t fp = hf__scene_fingerprint(sc);
+  assert_int_equal(hf_scene_set(sc, "threads", "0"), HF_EPARSE);
+  assert_int_equal(hf_scene_set(sc, "threads", "2.5"), HF_EPARSE);
+  assert_int_equal(hf_scene_set(sc, "threads", "257"), HF_EPARSE);
+  assert_int_equal(hf_scene_set(sc, "threads", "4"), HF_OK);
+  assert_int_equal(hf_scene_get(sc, "threads", v, sizeof v), HF_OK);
+  assert_string_equal(v, "4");
+  assert_true(hf__scene_fingerprint(sc) == fp);
+  assert_int_equal(hf_scene_set(sc, "order", "2"), HF_OK); /* a key that counts does change it */
+  assert_true(hf__scene_fingerprint(sc) != fp);
+  hf_mobility *m = NULL;
+  assert_int_equal(hf_scene_build_mobility(sc, &m), HF_OK);
+  assert_int_equal(hf_mobility_threads(m), 4);
+  hf_mobility_destroy(&m);
+  hf_scene_destroy(&sc);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_tiled_product),
     cmocka_unit_test(test_velocities_any_threads),
     cmocka_unit_test(test_public_threads),
+    cmocka_unit_test(test_scene_key),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

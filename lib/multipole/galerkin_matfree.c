@@ -394,6 +394,7 @@ static int thread_id(void) {
 static void galerkin_apply(hf__mf *mf, const double *c, double *t) {
   const size_t n = mf->n, NL = mf->NL, B = tile_beads(n), nb = (n + B - 1) / B, slot = B * NL;
   const int nth = team(mf, nb);
+  (void)nth; /* in the pragma only */
 #ifdef _OPENMP
 #pragma omp parallel num_threads(nth) if (nth > 1)
 #endif
@@ -707,6 +708,7 @@ int hf__mf_prepare(hf__mf *mf, size_t n, const double *x, size_t npairs, const s
   {
     const size_t ns = mf->nstored;
     const int nth = team(mf, n);
+    (void)nth;
 #ifdef _OPENMP
 #pragma omp parallel for num_threads(nth) if (nth > 1) schedule(dynamic, 8)
 #endif
@@ -769,13 +771,19 @@ static double dot(size_t len, const double *a, const double *b) {
   return s;
 }
 
-/* y = A v: CG: (G v)_h with v_g = 0; lubrication: the (c_h, V) system above. */
+/* y = (G v)_h with v_g = 0 (the CG system). */
+static void hh_apply(hf__mf *mf, const double *v, double *y) {
+  const size_t NL = mf->NL, nt = mf->n * NL;
+  galerkin_apply(mf, v, y);
+  for (size_t i = 0; i < nt; ++i)
+    if (!mf->ish[i % NL]) y[i] = 0.0;
+}
+
+/* y = A v: CG: hh_apply; lubrication: the (c_h, V) system above (tmp: nt). */
 static void system_apply(hf__mf *mf, const double *v, double *y, double *tmp) {
   const size_t NL = mf->NL, n = mf->n, nt = n * NL;
   if (mf->nlub == 0) {
-    galerkin_apply(mf, v, y);
-    for (size_t i = 0; i < nt; ++i)
-      if (!mf->ish[i % NL]) y[i] = 0.0;
+    hh_apply(mf, v, y);
     return;
   }
   /* tmp = [c_h; -d Delta V] */
@@ -809,7 +817,7 @@ static int finite_vec(const double *v, size_t len) {
 static int solve_cg(hf__mf *mf, const double *b, double *x, double *w, int maxit) {
   const size_t len = mf->n * mf->NL;
   double *r = w, *z = r + len, *p = z + len, *q = p + len, *buf = q + len;
-  system_apply(mf, x, q, NULL);
+  hh_apply(mf, x, q);
   for (size_t i = 0; i < len; ++i) r[i] = b[i] - q[i];
   const double bn = sqrt(dot(len, b, b));
   mf->iters = 0;
@@ -826,7 +834,7 @@ static int solve_cg(hf__mf *mf, const double *b, double *x, double *w, int maxit
       snprintf(mf->msg, sizeof mf->msg, "CG did not converge in %d iterations (residual %.3g)", maxit, rn / bn);
       return HF_ENUMERIC;
     }
-    system_apply(mf, p, q, NULL);
+    hh_apply(mf, p, q);
     const double pq = dot(len, p, q);
     if (!(pq > 0.0)) return fail(mf, HF_ENUMERIC, "CG breakdown (matrix not positive definite)");
     const double al = rz / pq;
