@@ -138,22 +138,15 @@ static int set_key(hf__scene_params *p, const key_info *k, const char *value, ch
     }
     memcpy(field, &v, sizeof v);
     return HF_OK;
-  case K_ORDER: {
-    if (!parse_real(value, &v) || v != floor(v) || v < 1 || v > HF_MULTIPOLE_MAX_ORDER) {
-      snprintf(msg, len, "'%s' needs an integer in 1..%d, got '%s'", k->name, HF_MULTIPOLE_MAX_ORDER, value);
+  case K_ORDER:
+  case K_THREADS: { /* integers in 1..max */
+    const int max = k->type == K_ORDER ? HF_MULTIPOLE_MAX_ORDER : HF_MOBILITY_MAX_THREADS;
+    if (!parse_real(value, &v) || v != floor(v) || v < 1 || v > max) {
+      snprintf(msg, len, "'%s' needs an integer in 1..%d, got '%s'", k->name, max, value);
       return HF_EPARSE;
     }
     const int o = (int)v;
     memcpy(field, &o, sizeof o);
-    return HF_OK;
-  }
-  case K_THREADS: {
-    if (!parse_real(value, &v) || v != floor(v) || v < 1 || v > HF_MOBILITY_MAX_THREADS) {
-      snprintf(msg, len, "'%s' needs an integer in 1..%d, got '%s'", k->name, HF_MOBILITY_MAX_THREADS, value);
-      return HF_EPARSE;
-    }
-    const int t = (int)v;
-    memcpy(field, &t, sizeof t);
     return HF_OK;
   }
   case K_BOOL: {
