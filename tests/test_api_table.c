@@ -217,6 +217,9 @@ static void test_null_handles(void **state) {
   EXPECT_NULL_EINVAL(hf_mobility_set_solver(NULL, "auto"));
   assert_string_equal(hf_mobility_solver(NULL, 1), "");
   assert_int_equal(hf_mobility_solver_iterations(NULL), 0);
+  EXPECT_NULL_EINVAL(hf_mobility_set_threads(NULL, 2));
+  assert_int_equal(hf_mobility_threads(NULL), 0);
+  assert_true(hf_mobility_threads_available() == 0 || hf_mobility_threads_available() == 1);
   /* stepper.h */
   EXPECT_NULL_EINVAL(hf_stepper_create(&st, "rk4", NULL, F->rp));
   assert_null(st);
@@ -445,6 +448,10 @@ static void test_sizes(void **state) {
   assert_int_equal(hf_mobility_set_solver(F->rp, "iterative"), HF_OK); /* accepted and ignored */
   assert_string_equal(hf_mobility_solver(F->rp, 10), "");
   assert_int_equal(hf_mobility_solver_iterations(F->rp), 0);
+  EXPECT_ERR(mobility, F->mp, HF_EINVAL, hf_mobility_set_threads(F->mp, 0));
+  EXPECT_ERR(mobility, F->mp, HF_EINVAL, hf_mobility_set_threads(F->mp, INT32_MIN));
+  EXPECT_ERR(mobility, F->mp, HF_EINVAL, hf_mobility_set_threads(F->mp, HF_MOBILITY_MAX_THREADS + 1));
+  assert_int_equal(hf_mobility_threads(F->mp), 1); /* unchanged by the refused calls */
   assert_true(hf_mobility_lubrication_achieved_tolerance(F->rp) == 0.0);
   assert_finite(hf_mobility_lubrication_achieved_tolerance(F->mp));
   /* stepper */
