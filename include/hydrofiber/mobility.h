@@ -191,7 +191,8 @@ HF_API int hf_mobility_set_solver(hf_mobility *m, const char *solver);
  * Default 1. The results are bit for bit the same for every thread count (a
  * fixed partition of the pairs, summed in a fixed order). BLAS threads are
  * not affected (docs/THREADS.md). Accepted and ignored by the dense path and
- * the other models, and by a library built without OpenMP
+ * the other models (a plug-in's callbacks may read it with
+ * hf_mobility_threads()), and by a library built without OpenMP
  * (hf_mobility_threads_available()).
  * @return ::HF_OK, ::HF_EINVAL (NULL, or threads outside 1..::HF_MOBILITY_MAX_THREADS)
  */
