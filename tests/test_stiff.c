@@ -3,11 +3,14 @@
  * with deliberately wrong Jacobians (the W-method property), step sizes
  * independent of the spring stiffness, convergence with the tolerance, and the
  * mobility reuse policy. */
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "hydrofiber.h"
 #include "internal/stepper_impl.h"
+#include "internal/system_impl.h"
 #include "test_util.h"
 
 /* ---- coefficients ---- */
@@ -149,7 +152,7 @@ static int scaled_jacobian(hf_stepper *st, const double *y, double *W, void *ctx
 }
 
 /* Error in the bond length at T with fixed steps h (all trials accepted). */
-static double pr_error(double k, double h, double T, jac_kind kind) {
+static double pr_error(double k, double h, double T, jac_kind kind, int mode) {
   hf_system *sys;
   hf_mobility *mob;
   hf_stepper *st;
@@ -164,6 +167,7 @@ static double pr_error(double k, double h, double T, jac_kind kind) {
   hf_system_set_force_fn(sys, pr_force, &c);
   hf_mobility_create(&mob, "free", 1.0, 1.0 / (6 * T_PI));
   assert_int_equal(hf_stepper_create(&st, "ros34pw2", sys, mob), HF_OK);
+  assert_int_equal(hf_stepper_set_jacobian_mode(st, mode), HF_OK);
   if (kind != JAC_EXACT) {
     st->jac_override = wrong_jacobian;
     st->jac_override_ctx = &kind;
@@ -187,8 +191,8 @@ static double pr_error(double k, double h, double T, jac_kind kind) {
   return fabs(r - PR_L0 - pr_phi(T));
 }
 
-static double observed_order(double k, double h, double T, jac_kind kind, double *e_fine) {
-  const double e2 = pr_error(k, h / 2, T, kind), e3 = pr_error(k, h / 4, T, kind);
+static double observed_order(double k, double h, double T, jac_kind kind, double *e_fine, int mode) {
+  const double e2 = pr_error(k, h / 2, T, kind, mode), e3 = pr_error(k, h / 4, T, kind, mode);
   if (e_fine) *e_fine = e3;
   return log2(e2 / e3);
 }
@@ -202,7 +206,7 @@ static double observed_order(double k, double h, double T, jac_kind kind, double
 #define DLAM 0.7
 static t_spin dimer_spin = {DW, DLAM};
 
-static double dimer_error(double k, double h, double T, double jscale) {
+static double dimer_error(double k, double h, double T, double jscale, int mode) {
   hf_system *sys;
   hf_mobility *mob;
   hf_stepper *st;
@@ -215,6 +219,7 @@ static double dimer_error(double k, double h, double T, double jscale) {
   hf_system_set_force_fn(sys, t_spin_field, &dimer_spin);
   hf_mobility_create(&mob, "free", 1.0 / 4, 4.0 / (6 * T_PI));
   hf_stepper_create(&st, "ros34pw2", sys, mob);
+  assert_int_equal(hf_stepper_set_jacobian_mode(st, mode), HF_OK);
   double scale = jscale;
   if (jscale != 1.0) {
     st->jac_override = scaled_jacobian;
@@ -244,23 +249,23 @@ static void test_observed_order(void **state) {
   (void)state;
   double e;
   /* non-stiff (k h ~ 0.1): order 3 with the exact, a zero and a wrong W */
-  const double p_ex = observed_order(1.0, 0.1, 2.0, JAC_EXACT, &e);
-  const double p_zero = observed_order(1.0, 0.1, 2.0, JAC_ZERO, NULL);
-  const double p_wrong = observed_order(1.0, 0.1, 2.0, JAC_WRONG, NULL);
+  const double p_ex = observed_order(1.0, 0.1, 2.0, JAC_EXACT, &e, HF_JACOBIAN_AUTO);
+  const double p_zero = observed_order(1.0, 0.1, 2.0, JAC_ZERO, NULL, HF_JACOBIAN_AUTO);
+  const double p_wrong = observed_order(1.0, 0.1, 2.0, JAC_WRONG, NULL, HF_JACOBIAN_AUTO);
   print_message("Prothero-Robinson, k = 1: orders %.3f (exact W), %.3f (W = 0), %.3f (wrong W)\n", p_ex, p_zero, p_wrong);
   if (fabs(p_ex - 3.0) > 0.3 || fabs(p_zero - 3.0) > 0.3 || fabs(p_wrong - 3.0) > 0.3)
     fail_msg("non-stiff orders: exact W %.3f, W = 0 %.3f, wrong W %.3f (expected 3)", p_ex, p_zero, p_wrong);
   /* stiff (k h = 1e3 .. 2.5e2) with a stiff explicit forcing s(t) = O(k): the
    * omitted time derivative is a stiff Jacobian error, and the order drops to
    * 2 (known for W-methods without f_t); stable and accurate all the same */
-  const double p_pr = observed_order(1e4, 0.1, 2.0, JAC_EXACT, &e);
+  const double p_pr = observed_order(1e4, 0.1, 2.0, JAC_EXACT, &e, HF_JACOBIAN_AUTO);
   print_message("Prothero-Robinson, k = 1e4: order %.3f, error %.3g at h = 0.025\n", p_pr, e);
   if (!(p_pr > 1.8) || !(e < 1e-7)) fail_msg("stiff PR: observed order %.3f, error %.3g", p_pr, e);
   /* stiff spring, slow explicit drive: order 3, also with a 20 % wrong J */
   for (int w = 0; w < 2; w++) {
     const double sc = w ? 1.2 : 1.0;
     double ed[5];
-    for (int i = 0; i < 5; i++) ed[i] = dimer_error(1e4, 0.1 / (1 << i), 2.0, sc);
+    for (int i = 0; i < 5; i++) ed[i] = dimer_error(1e4, 0.1 / (1 << i), 2.0, sc, HF_JACOBIAN_AUTO);
     print_message("stiff dimer (k = 1e4, J x %.1f): errors %.3g %.3g %.3g %.3g %.3g\n", sc, ed[0], ed[1], ed[2], ed[3], ed[4]);
     const double p = log2(ed[3] / ed[4]);
     if (fabs(p - 3.0) > 0.35) fail_msg("stiff dimer: observed order %.3f", p);
@@ -668,6 +673,220 @@ static void test_driver(void **state) {
   hf_system_destroy(&sys);
 }
 
+/* ---- the fiber-block W (hf_stepper_set_jacobian_mode) ---- */
+
+/* Two fibers of the paper's material (S1's geometry, or closer), the
+ * contact repulsion optional; mobility rp. */
+static void make_pair(hf_system **sys, hf_mobility **mob, double k, double sep, int repulsion) {
+  const double c1[3] = {0, 0, 0}, c2[3] = {0, -sep, 0}, g[3] = {0, 0, -0.25};
+  hf_system_create(sys);
+  hf_system_add_straight_fiber(*sys, c1, 110 * T_PI / 180, 0, 4, 1.01);
+  hf_system_add_straight_fiber(*sys, c2, 100 * T_PI / 180, 0.2, 4, 1.01);
+  hf_system_add_fene(*sys, k, 1.01, 0.01);
+  hf_system_add_bending(*sys, 0.91809, 1.01);
+  hf_system_add_constant_force(*sys, g);
+  if (repulsion) hf_system_add_contact_repulsion(*sys, 1.0, 0.5);
+  hf_mobility_create(mob, "rp", 0.5, 1 / T_PI);
+}
+
+/* The setter's errors, auto's choice, and the blocks against the dense
+ * Jacobian: each fiber's block equals the dense Jacobian's diagonal block,
+ * repulsion self-terms included. */
+static void test_block_mode_api(void **state) {
+  (void)state;
+  hf_system *sys;
+  hf_mobility *mob;
+  hf_stepper *st, *ex;
+  make_pair(&sys, &mob, 14.544, 1.3, 1);
+  assert_int_equal(hf_stepper_create(&st, "ros34pw2", sys, mob), HF_OK);
+  assert_int_equal(hf_stepper_jacobian_mode(st), HF_JACOBIAN_DENSE); /* auto, 8 beads, rp */
+  assert_int_equal(hf_stepper_set_jacobian_mode(st, 3), HF_EINVAL);
+  assert_int_equal(hf_stepper_set_jacobian_mode(st, -1), HF_EINVAL);
+  assert_int_equal(hf_stepper_set_jacobian_mode(NULL, HF_JACOBIAN_DENSE), HF_EINVAL);
+  assert_int_equal(hf_stepper_set_jacobian_mode(st, HF_JACOBIAN_FIBER_BLOCKS), HF_OK);
+  assert_int_equal(hf_stepper_jacobian_mode(st), HF_JACOBIAN_FIBER_BLOCKS);
+  assert_int_equal(hf_stepper_create(&ex, "dopri5", sys, mob), HF_OK);
+  assert_int_equal(hf_stepper_set_jacobian_mode(ex, HF_JACOBIAN_DENSE), HF_ENOTSUP);
+  assert_int_equal(hf_stepper_jacobian_mode(ex), 0);
+  hf_stepper_destroy(&ex);
+  /* the blocks against the dense Jacobian */
+  const size_t n3 = 24, boff[3] = {0, 144, 288};
+  double *J = malloc(n3 * n3 * sizeof *J), B[288], xs[24];
+  assert_int_equal(hf_system_force_jacobian(sys, NULL, J), HF_OK);
+  assert_int_equal(hf__system_jacobian_blocks(sys, hf_system_positions(sys), NULL, xs, boff, B), HF_OK);
+  double scale = 0.0, diff = 0.0, rep = 0.0;
+  for (size_t f = 0; f < 2; f++)
+    for (size_t r = 0; r < 12; r++)
+      for (size_t c = 0; c < 12; c++) {
+        const double d = J[(12 * f + r) * n3 + 12 * f + c];
+        scale = fmax(scale, fabs(d));
+        diff = fmax(diff, fabs(B[boff[f] + 12 * r + c] - d));
+      }
+  for (size_t r = 0; r < 12; r++)
+    for (size_t c = 0; c < 12; c++) rep = fmax(rep, fabs(J[r * n3 + 12 + c])); /* off-fiber: repulsion */
+  print_message("fiber blocks vs dense Jacobian: max difference %.3g of %.3g (off-fiber entries up to %.3g)\n",
+                diff, scale, rep);
+  assert_true(rep > 0.0); /* the repulsion is on: the self-terms matter */
+  assert_true(diff <= 1e-14 * scale);
+  free(J);
+  hf_stepper_destroy(&st);
+  hf_mobility_destroy(&mob);
+  hf_system_destroy(&sys);
+}
+
+/* Positions after fixed steps h to T of the stiff pair (k = 1e4) in a mode. */
+static void pair_fixed(double k, double sep, double h, double T, int mode, double x[24], int *no_dense) {
+  hf_system *sys;
+  hf_mobility *mob;
+  hf_stepper *st;
+  make_pair(&sys, &mob, k, sep, 0);
+  assert_int_equal(hf_stepper_create(&st, "ros34pw2", sys, mob), HF_OK);
+  assert_int_equal(hf_stepper_set_jacobian_mode(st, mode), HF_OK);
+  /* dense: no reuse (at these tolerances it would freeze the mobility) */
+  if (mode == HF_JACOBIAN_DENSE) assert_int_equal(hf_stepper_set_mobility_reuse(st, 0), HF_OK);
+  hf_stepper_set_tolerances(st, 1e6, 1e6);
+  hf_stepper_set_dt(st, h);
+  hf_stepper_set_dt_limits(st, 1e-12, h);
+  double t = 0.0;
+  const int n = (int)lround(T / h);
+  for (int i = 1; i <= n; i++) assert_int_equal(hf_stepper_step(st, &t, i * h), HF_OK);
+  memcpy(x, hf_system_positions(sys), 24 * sizeof *x);
+  if (no_dense) *no_dense = st->jac == NULL && st->mob_mat == NULL && hf_stepper_num_mobility_matrices(st) == 0;
+  hf_stepper_destroy(&st);
+  hf_mobility_destroy(&mob);
+  hf_system_destroy(&sys);
+}
+
+static double diff24(const double *a, const double *b) {
+  double e = 0.0;
+  for (int i = 0; i < 24; i++) e = fmax(e, fabs(a[i] - b[i]));
+  return e;
+}
+
+/* The order tests in block mode: on one fiber (Prothero-Robinson, the stiff
+ * dimer) the block W is the whole W; on two hydrodynamically coupled stiff
+ * fibers it is not (the coupling is left out), and the order stays 3. */
+static void test_block_mode_order(void **state) {
+  (void)state;
+  double e;
+  const double p1 = observed_order(1.0, 0.1, 2.0, JAC_EXACT, &e, HF_JACOBIAN_FIBER_BLOCKS);
+  const double p_pr = observed_order(1e4, 0.1, 2.0, JAC_EXACT, &e, HF_JACOBIAN_FIBER_BLOCKS);
+  double ed[5];
+  for (int i = 0; i < 5; i++) ed[i] = dimer_error(1e4, 0.1 / (1 << i), 2.0, 1.0, HF_JACOBIAN_FIBER_BLOCKS);
+  const double p_d = log2(ed[3] / ed[4]);
+  print_message("block W, one fiber: Prothero-Robinson order %.3f (k = 1), %.3f (k = 1e4); stiff dimer %.3f\n",
+                p1, p_pr, p_d);
+  assert_true(fabs(p1 - 3.0) < 0.3);
+  assert_true(p_pr > 1.8);
+  assert_true(fabs(p_d - 3.0) < 0.35);
+  /* two fibers, fixed steps h = 0.4 ... 0.05 to T = 4; reference: the dense
+   * W at h = 0.05 / 16. Close (2.2 d) with the paper's and a stiff spring,
+   * and far (8 d) with the stiff one */
+  const double T = 4.0, ks[3] = {14.544, 1e4, 1e4}, seps[3] = {2.2, 2.2, 8.0};
+  for (int c = 0; c < 3; c++) {
+    double ref[24], xb[24], xd[24], eb[4];
+    int no_dense = 0;
+    pair_fixed(ks[c], seps[c], 0.05 / 16, T, HF_JACOBIAN_DENSE, ref, NULL);
+    for (int i = 0; i < 4; i++) {
+      pair_fixed(ks[c], seps[c], 0.4 / (1 << i), T, HF_JACOBIAN_FIBER_BLOCKS, xb, i == 0 ? &no_dense : NULL);
+      eb[i] = diff24(xb, ref);
+    }
+    pair_fixed(ks[c], seps[c], 0.05, T, HF_JACOBIAN_DENSE, xd, NULL);
+    const double p2 = log2(eb[2] / eb[3]);
+    print_message("block W, two coupled fibers (k = %g, %.1f d apart): errors %.3g %.3g %.3g %.3g (dense W at "
+                  "h = 0.05: %.3g), orders %.3f, %.3f, %.3f\n", ks[c], seps[c], eb[0], eb[1], eb[2], eb[3],
+                  diff24(xd, ref), log2(eb[0] / eb[1]), log2(eb[1] / eb[2]), p2);
+    if (c == 0) {
+      assert_true(fabs(p2 - 3.0) < 0.4);
+    } else {
+      /* k = 1e4: the stiff bond forces of one fiber drive the other through
+       * the mobility left out of W (h k |M_12| >> 1): order reduction at
+       * these steps, errors decreasing and small all the same (docs/steppers.md) */
+      assert_true(eb[1] < eb[0] && eb[2] < eb[1] && eb[3] < eb[2]);
+      assert_true(eb[3] < (c == 1 ? 1e-4 : 1e-5));
+    }
+    assert_true(no_dense); /* no 3M x 3M array, no whole-system matrix */
+  }
+}
+
+/* Adaptive runs of two fibers: the accepted step in block mode stays nearly
+ * independent of the spring constant (the stiff bonds are inside the blocks),
+ * and block mode agrees with the dense mode to the tolerance. */
+static run_stats run_pair(double k, double sep, int mode, double T) {
+  hf_system *sys;
+  hf_mobility *mob;
+  hf_stepper *st;
+  make_pair(&sys, &mob, k, sep, 0);
+  assert_int_equal(hf_stepper_create(&st, "ros34pw2", sys, mob), HF_OK);
+  assert_int_equal(hf_stepper_set_jacobian_mode(st, mode), HF_OK);
+  hf_stepper_set_tolerances(st, 1e-6, 1e-8);
+  double t = 0.0;
+  assert_int_equal(hf_stepper_integrate(st, &t, T, 0.0, NULL, NULL), HF_OK);
+  run_stats r = {0};
+  r.steps = hf_stepper_num_steps(st);
+  r.rejected = hf_stepper_num_rejected(st);
+  r.nmat = hf_stepper_num_mobility_matrices(st);
+  r.mean_dt = T / (double)r.steps;
+  memcpy(r.x, hf_system_positions(sys), sizeof r.x); /* fiber 1 */
+  hf_stepper_destroy(&st);
+  hf_mobility_destroy(&mob);
+  hf_system_destroy(&sys);
+  return r;
+}
+
+static void test_block_mode_stiffness(void **state) {
+  (void)state;
+  const double T = 20.0, seps[3] = {8.0, 4.0, 2.2};
+  for (int c = 0; c < 3; c++) {
+    const run_stats soft = run_pair(14.544, seps[c], HF_JACOBIAN_FIBER_BLOCKS, T);
+    const run_stats hard = run_pair(1e4, seps[c], HF_JACOBIAN_FIBER_BLOCKS, T);
+    const run_stats dense = run_pair(14.544, seps[c], HF_JACOBIAN_DENSE, T);
+    const run_stats dhard = run_pair(1e4, seps[c], HF_JACOBIAN_DENSE, T);
+    print_message("two fibers %.1f d apart, mean dt: block W k = 14.544 %.4g (%zu steps, %zu rejected), "
+                  "k = 1e4 %.4g (%zu, %zu); dense W %.4g, %.4g; block vs dense positions %.3g\n",
+                  seps[c], soft.mean_dt, soft.steps, soft.rejected, hard.mean_dt, hard.steps, hard.rejected,
+                  dense.mean_dt, dhard.mean_dt, max_diff(soft.x, dense.x));
+    assert_true(soft.mean_dt > 0.8 * dense.mean_dt);
+    assert_true(max_diff(soft.x, dense.x) < 1e-4);
+    assert_int_equal(soft.nmat, 0);
+    /* far: independent of k; close (2.2 d): the stiff coupling between the
+     * fibers left out of W costs steps (measured 2.7x), bounded here */
+    const double lim = seps[c] >= 8.0 ? 2.0 : seps[c] >= 4.0 ? 2.0 : 4.0;
+    assert_true(hard.mean_dt > soft.mean_dt / lim && hard.mean_dt < 2.0 * soft.mean_dt);
+  }
+}
+
+/* A checkpoint in block mode (no dense arrays) resumes bit-identically. */
+static void test_block_mode_checkpoint(void **state) {
+  (void)state;
+  hf_system *sys;
+  hf_mobility *mob;
+  hf_stepper *st;
+  make_pair(&sys, &mob, 14.544, 2.2, 0);
+  hf_stepper_create(&st, "ros34pw2", sys, mob);
+  assert_int_equal(hf_stepper_set_jacobian_mode(st, HF_JACOBIAN_FIBER_BLOCKS), HF_OK);
+  double t = 0.0;
+  assert_int_equal(hf_stepper_integrate(st, &t, 5.0, 0.0, NULL, NULL), HF_OK);
+  char path[] = "/tmp/hf_stiff_block_ckXXXXXX";
+  const int fd = mkstemp(path);
+  assert_true(fd >= 0);
+  close(fd);
+  assert_int_equal(hf_stepper_save_checkpoint(st, t, path), HF_OK);
+  assert_int_equal(hf_stepper_integrate(st, &t, 10.0, 0.0, NULL, NULL), HF_OK);
+  double x1[24];
+  memcpy(x1, hf_system_positions(sys), sizeof x1);
+  double t2 = 0.0;
+  assert_int_equal(hf_stepper_load_checkpoint(st, &t2, path), HF_OK);
+  assert_true(t2 == 5.0);
+  assert_int_equal(hf_stepper_integrate(st, &t2, 10.0, 0.0, NULL, NULL), HF_OK);
+  assert_memory_equal(x1, hf_system_positions(sys), sizeof x1);
+  assert_null(st->jac);
+  remove(path);
+  hf_stepper_destroy(&st);
+  hf_mobility_destroy(&mob);
+  hf_system_destroy(&sys);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_order_conditions),
@@ -682,6 +901,10 @@ int main(void) {
       cmocka_unit_test(test_refused_trials_retried),
       cmocka_unit_test(test_s1_symmetry),
       cmocka_unit_test(test_multipole_stiff),
+      cmocka_unit_test(test_block_mode_api),
+      cmocka_unit_test(test_block_mode_order),
+      cmocka_unit_test(test_block_mode_stiffness),
+      cmocka_unit_test(test_block_mode_checkpoint),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

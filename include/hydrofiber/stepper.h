@@ -327,6 +327,54 @@ HF_API size_t hf_stepper_num_mobility_matrices(const hf_stepper *st);
 /** @brief Velocities computed from the reused mobility matrix (no mobility evaluation) since creation or reset; 0 for NULL. */
 HF_API size_t hf_stepper_num_mobility_reuses(const hf_stepper *st);
 
+/* ---- the approximate Jacobian W of implicit steppers ---- */
+
+/** @brief Jacobian mode: block mode when the evaluator is matrix-free or the system is large (the default). */
+#define HF_JACOBIAN_AUTO 0
+/** @brief Jacobian mode: W = M(x) dF/dx dense (3M x 3M), one LU a trial step. */
+#define HF_JACOBIAN_DENSE 1
+/** @brief Jacobian mode: W block-diagonal by fiber, each block the fiber's own mobility times its own force Jacobian. */
+#define HF_JACOBIAN_FIBER_BLOCKS 2
+/** @brief Above this many beads ::HF_JACOBIAN_AUTO takes fiber blocks whatever the evaluator. */
+#define HF_JACOBIAN_AUTO_BEADS 512
+
+/**
+ * @brief How the linearly implicit stepper ("ros34pw2") approximates the
+ * Jacobian W of dx/dt = M(x) F(x).
+ *
+ * ::HF_JACOBIAN_DENSE: W = M dF/dx with the whole mobility matrix (cached and
+ * reused, hf_stepper_set_mobility_reuse()) and one LU of the 3M x 3M
+ * I - h gamma W a trial step: four 3M x 3M arrays.
+ * ::HF_JACOBIAN_FIBER_BLOCKS: W block-diagonal, fiber f's block
+ * M_f J_ff, with M_f = hf_mobility_matrix() of the evaluator on that fiber's
+ * beads alone and J_ff the fiber's diagonal block of the analytic force
+ * Jacobian (hf_system_force_jacobian()); one small LU a fiber. The
+ * hydrodynamic coupling between fibers and the off-fiber force couplings
+ * (contact repulsion) leave W; ros34pw2 is a W-method, so the order (3) is
+ * kept, and the stiff bonds and bending, which live inside the fibers, stay
+ * implicit. Velocities all come from hf_mobility_apply() (no mobility matrix
+ * of the whole system is formed or reused; the reuse policy does not apply).
+ * Work and memory beyond the applies grow like M for fibers of bounded length
+ * (a user potential with a Jacobian is still evaluated dense).
+ * ::HF_JACOBIAN_AUTO (the default): fiber blocks when the evaluator's apply
+ * is matrix-free (hf_mobility_solver() reports "iterative" for the system's
+ * size) or the system has more than ::HF_JACOBIAN_AUTO_BEADS beads, else dense.
+ * Changing the mode drops the current W and cached matrix (the steps from
+ * then on change, not the state).
+ * @param st    the stepper
+ * @param mode  ::HF_JACOBIAN_AUTO, ::HF_JACOBIAN_DENSE or ::HF_JACOBIAN_FIBER_BLOCKS
+ * @return ::HF_OK, ::HF_EINVAL (NULL, unknown mode), ::HF_ENOTSUP (explicit
+ *         steppers), ::HF_ENOMEM (dense arrays of a system too large)
+ */
+HF_API int hf_stepper_set_jacobian_mode(hf_stepper *st, int mode);
+
+/**
+ * @brief The Jacobian mode in effect for the next step: ::HF_JACOBIAN_DENSE or
+ * ::HF_JACOBIAN_FIBER_BLOCKS (::HF_JACOBIAN_AUTO resolved); 0 for explicit
+ * steppers and NULL.
+ */
+HF_API int hf_stepper_jacobian_mode(const hf_stepper *st);
+
 /* ---- checkpoints ---- */
 
 /**

@@ -20,6 +20,7 @@
  * and Hess(beta^2) over (a, b) is g'' (u u^T) + g' (c_xx). It is exact and
  * finite at beta = 0; beta^2 has a conical point at beta = pi (not smooth). */
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "internal/system_impl.h"
@@ -99,9 +100,28 @@ static int bend_hessian(const double *a, const double *b, double *H, size_t fib,
   return HF_OK;
 }
 
-/* J[p, q] += s * B (3x3 block of bead p, bead q), ld = row stride. */
-static void add_block(double *J, size_t ld, size_t p, size_t q, double s, const double *B,
-                      size_t bstride) {
+/* Where Jacobian blocks go: the dense 3M x 3M matrix J (boff NULL), or only
+ * the diagonal fiber blocks, fiber f's (3 n_f)^2 row-major block at J + boff[f]. */
+typedef struct jsink {
+  double *J;
+  const hf_system *sys;
+  const size_t *boff;
+} jsink;
+
+/* J[p, q] += s * B (3x3 block of bead p of fiber fp, bead q of fiber fq);
+ * blocks between different fibers are dropped by a fiber-block sink. */
+static void add_block(const jsink *sk, size_t fp, size_t fq, size_t p, size_t q, double s,
+                      const double *B, size_t bstride) {
+  double *J = sk->J;
+  size_t ld = 3 * sk->sys->nbeads;
+  if (sk->boff != NULL) {
+    if (fp != fq) return;
+    const size_t first = sk->sys->fiber_off[fp];
+    J += sk->boff[fp];
+    ld = 3 * (sk->sys->fiber_off[fp + 1] - first);
+    p -= first;
+    q -= first;
+  }
   for (int i = 0; i < 3; i++)
     for (int j = 0; j < 3; j++) J[(3 * p + i) * ld + 3 * q + j] += s * B[i * bstride + j];
 }
@@ -110,11 +130,11 @@ static void mat3_vec(const double *H, size_t stride, const double *v, double *ou
   for (int i = 0; i < 3; i++) out[i] = H[i * stride] * v[0] + H[i * stride + 1] * v[1] + H[i * stride + 2] * v[2];
 }
 
-/* One potential's contribution to J (dense, ld = 3M) and/or Jv (either may be NULL). */
-int hf__potential_jacobian(const hf__potential *p, const hf_system *sys, const double *x,
-                           const double *v, double *J, double *Jv, hf__error *err) {
+/* One potential's contribution to the sink's J (if sk->J != NULL) and/or Jv (may be NULL). */
+static int potential_jacobian(const hf__potential *p, const hf_system *sys, const double *x,
+                              const double *v, const jsink *sk, double *Jv, hf__error *err) {
   if (hf__potential_is_inert(p)) return HF_OK;
-  const size_t ld = 3 * sys->nbeads;
+  double *const J = sk->J;
   switch (p->kind) {
   case HF__POT_CONSTANT_FORCE:
     return HF_OK; /* position-independent */
@@ -130,10 +150,10 @@ int hf__potential_jacobian(const hf__potential *p, const hf_system *sys, const d
         int rc = bond_hessian(p, b, H, fib, n - first, err);
         if (rc != HF_OK) return rc;
         if (J != NULL) {
-          add_block(J, ld, n, n, -1.0, H, 3);
-          add_block(J, ld, n + 1, n + 1, -1.0, H, 3);
-          add_block(J, ld, n, n + 1, 1.0, H, 3);
-          add_block(J, ld, n + 1, n, 1.0, H, 3);
+          add_block(sk, fib, fib, n, n, -1.0, H, 3);
+          add_block(sk, fib, fib, n + 1, n + 1, -1.0, H, 3);
+          add_block(sk, fib, fib, n, n + 1, 1.0, H, 3);
+          add_block(sk, fib, fib, n + 1, n, 1.0, H, 3);
         }
         if (Jv != NULL) {
           const double d[3] = {v[3 * n + 3] - v[3 * n], v[3 * n + 4] - v[3 * n + 1], v[3 * n + 5] - v[3 * n + 2]};
@@ -167,10 +187,10 @@ int hf__potential_jacobian(const hf__potential *p, const hf_system *sys, const d
                 H[3 * a + b] = u2 * rr + (u1 / r) * ((a == b) - rr);
               }
             if (J != NULL) {
-              add_block(J, ld, i, i, -1.0, H, 3);
-              add_block(J, ld, j, j, -1.0, H, 3);
-              add_block(J, ld, i, j, 1.0, H, 3);
-              add_block(J, ld, j, i, 1.0, H, 3);
+              add_block(sk, fa, fa, i, i, -1.0, H, 3);
+              add_block(sk, fb, fb, j, j, -1.0, H, 3);
+              add_block(sk, fa, fb, i, j, 1.0, H, 3);
+              add_block(sk, fb, fa, j, i, 1.0, H, 3);
             }
             if (Jv != NULL) {
               const double dv[3] = {v[3 * i] - v[3 * j], v[3 * i + 1] - v[3 * j + 1], v[3 * i + 2] - v[3 * j + 2]};
@@ -207,7 +227,7 @@ int hf__potential_jacobian(const hf__potential *p, const hf_system *sys, const d
                   blk[3 * i + j] = Da[P] * Da[Q] * H[6 * i + j] + Da[P] * Db[Q] * H[6 * i + j + 3] +
                                    Db[P] * Da[Q] * H[6 * (i + 3) + j] +
                                    Db[P] * Db[Q] * H[6 * (i + 3) + j + 3];
-              add_block(J, ld, n - 1 + (size_t)P, n - 1 + (size_t)Q, -C, blk, 3);
+              add_block(sk, fib, fib, n - 1 + (size_t)P, n - 1 + (size_t)Q, -C, blk, 3);
             }
         }
         if (Jv != NULL) {
@@ -234,6 +254,45 @@ int hf__potential_jacobian(const hf__potential *p, const hf_system *sys, const d
   }
   }
   return hf__fail(err, HF_EINVAL, "unknown potential kind %d", (int)p->kind);
+}
+
+int hf__potential_jacobian(const hf__potential *p, const hf_system *sys, const double *x,
+                           const double *v, double *J, double *Jv, hf__error *err) {
+  const jsink sk = {J, sys, NULL};
+  return potential_jacobian(p, sys, x, v, &sk, Jv, err);
+}
+
+int hf__system_jacobian_blocks(hf_system *sys, const double *y, const double *origin, double *xabs,
+                               const size_t *boff, double *B) {
+  const size_t n3 = 3 * sys->nbeads, nb = boff[sys->nfibers];
+  hf__clear(&sys->err);
+  if (!hf__all_finite(y, n3)) return hf__fail(&sys->err, HF_EDOMAIN, "positions are not finite");
+  memset(B, 0, nb * sizeof *B);
+  const jsink sk = {B, sys, boff};
+  double *D = NULL; /* a user potential's Jacobian comes dense (its callbacks' contract) */
+  int rc = HF_OK;
+  for (size_t i = 0; i < sys->npot && rc == HF_OK; i++) {
+    const hf__potential *p = &sys->pot[i];
+    if (p->kind != HF__POT_USER) {
+      rc = potential_jacobian(p, sys, y, NULL, &sk, NULL, &sys->err);
+      continue;
+    }
+    if (!hf__user_potential_has_jacobian(p, sys)) continue;
+    if (D == NULL && (D = malloc(n3 * n3 * sizeof *D)) == NULL)
+      return hf__fail(&sys->err, HF_ENOMEM, "out of memory for a user potential's %zu x %zu Jacobian", n3, n3);
+    memset(D, 0, n3 * n3 * sizeof *D);
+    for (size_t k = 0; k < n3; k++) xabs[k] = y[k] + (origin ? origin[k % 3] : 0.0);
+    rc = hf__user_potential_jacobian(p, sys, xabs, NULL, D, NULL, &sys->err);
+    for (size_t f = 0; f < sys->nfibers && rc == HF_OK; f++) {
+      const size_t first = sys->fiber_off[f], m3 = 3 * (sys->fiber_off[f + 1] - first);
+      for (size_t r = 0; r < m3; r++)
+        for (size_t c = 0; c < m3; c++) B[boff[f] + r * m3 + c] += D[(3 * first + r) * n3 + 3 * first + c];
+    }
+  }
+  free(D);
+  if (rc != HF_OK) return rc;
+  if (!hf__all_finite(B, nb)) return hf__fail(&sys->err, HF_EDOMAIN, "the force Jacobian is not finite");
+  return HF_OK;
 }
 
 int hf__system_jacobian_at(hf_system *sys, const double *x, const double *v, double *J,

@@ -98,6 +98,11 @@ int hf__user_potential_eval(const hf__potential *p, hf_system *sys, const double
   return HF_OK;
 }
 
+int hf__user_potential_has_jacobian(const hf__potential *p, const hf_system *sys) {
+  const struct hf__user_potential *u = user_of(p, sys);
+  return u->ops.jacobian != NULL || u->ops.jvp != NULL;
+}
+
 int hf__user_potential_jacobian(const hf__potential *p, hf_system *sys, const double *x,
                                 const double *v, double *J, double *Jv, hf__error *err) {
   const struct hf__user_potential *u = user_of(p, sys);

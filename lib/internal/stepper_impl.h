@@ -93,6 +93,15 @@ struct hf_stepper {
   double *jac, *wmat, *lu, *w_y; /* dF/dx, W = M dF/dx, LU of I - h gamma W; y of W */
   void *ipiv;                    /* lapack_int[n3] */
   int have_w;                    /* W is valid for the configuration w_y */
+  /* the Jacobian mode (HF_JACOBIAN_*) as set, and the fiber-block W
+   * (allocated on first use): fiber f's (3 n_f)^2 blocks of dF/dx, its own
+   * mobility, W and the LU of I - h gamma W at offset boff[f] */
+  int jac_mode;
+  size_t *boff;                   /* [nfibers + 1] */
+  double *bjac, *bmob, *bw, *blu; /* boff[nfibers] doubles each */
+  void *bipiv;                    /* lapack_int[n3] */
+  double *bw_y;                   /* y of the block W */
+  int have_bw;
   /* Jacobian test hook: when set, W is computed from this instead of the
    * analytic Jacobian (tests of the W-method property); never set by the API. */
   int (*jac_override)(hf_stepper *st, const double *y, double *W, void *ctx);
@@ -189,6 +198,12 @@ int hf__check_parameters(const hf_system *sys, const hf_mobility *mob, hf__error
 
 /* Allocate the n3 x n3 work arrays of implicit steppers and the cache. */
 int hf__stepper_alloc_implicit(hf_stepper *st);
+
+/* 1 when the next implicit step uses the fiber-block W (mode resolved). */
+int hf__stepper_uses_blocks(const hf_stepper *st);
+
+/* Allocate the fiber-block arrays (O(M) for fibers of bounded length). */
+int hf__stepper_alloc_blocks(hf_stepper *st);
 
 /* ---- checkpoints (lib/stepper/checkpoint.c) ---- */
 

@@ -80,7 +80,19 @@ int hf__system_jacobian_at(hf_system *sys, const double *x, const double *v, dou
 int hf__system_jacobian_origin(hf_system *sys, const double *y, const double *origin, double *xabs,
                                const double *v, double *J, double *Jv);
 
+/* Only the diagonal fiber blocks of the Jacobian of all potentials' forces at
+ * y (+ origin as for hf__system_jacobian_origin): fiber f's (3 n_f)^2 row-major
+ * block at B + boff[f], boff[f + 1] = boff[f] + (3 n_f)^2 (B overwritten).
+ * O(M) work and memory for the built-in intra-fiber potentials; a user
+ * potential with a Jacobian is evaluated dense into a temporary (its callbacks
+ * give the whole matrix). Used by the block W of ros34pw2. */
+int hf__system_jacobian_blocks(hf_system *sys, const double *y, const double *origin, double *xabs,
+                               const size_t *boff, double *B);
+
 /* ---- user potentials (lib/core/user_potential.c) ---- */
+
+/* 1 when the user potential offers a Jacobian (jacobian or jvp), else 0. */
+int hf__user_potential_has_jacobian(const hf__potential *p, const hf_system *sys);
 
 /* Forces into f (may be NULL) and energy into *U (may be NULL) at absolute x. */
 int hf__user_potential_eval(const hf__potential *p, hf_system *sys, const double *x, double *f,

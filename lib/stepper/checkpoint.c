@@ -153,7 +153,14 @@ static void put_state(const hf_stepper *st, double t, ck_buf *w) {
   put_u64(w, (uint64_t)st->max_steps);
   put_u64(w, (uint64_t)st->reuse);
   put_u64(w, (uint64_t)st->dense);
-  if (st->ops->implicit) {
+  if (st->ops->implicit && st->jac == NULL) {
+    /* fiber-block mode without the dense arrays: the same layout, nothing
+     * cached (the block W is recomputed from the state, deterministically) */
+    put_u64(w, 0);
+    put_u64(w, 0);
+    memset(w->b + w->pos, 0, (2 * n3 + 2 * n3 * n3) * sizeof(double));
+    w->pos += (2 * n3 + 2 * n3 * n3) * sizeof(double);
+  } else if (st->ops->implicit) {
     put_u64(w, (uint64_t)st->have_mob);
     put_u64(w, (uint64_t)st->have_w);
     put_vec(w, st->mob_y, n3);
@@ -477,7 +484,11 @@ static int checkpoint_load(hf_stepper *st, double *t, const char *path, void *ex
   st->max_steps = (size_t)max_steps;
   st->reuse = (int)reuse;
   st->dense = (int)dense;
-  if (st->ops->implicit) {
+  st->have_bw = 0;
+  if (st->ops->implicit && st->jac == NULL) {
+    st->have_mob = 0; /* fiber-block mode: no dense arrays to restore */
+    st->have_w = 0;
+  } else if (st->ops->implicit) {
     st->have_mob = (int)have_mob;
     st->have_w = (int)have_w;
     memcpy(st->mob_y, p.b + o_imp, vb);

@@ -128,6 +128,7 @@ int hf__mobility_cache_check(hf_stepper *st) {
     /* everything computed with the old settings is stale */
     st->have_mob = 0;
     st->have_w = 0;
+    st->have_bw = 0;
     st->have_k0 = 0;
     st->mob_generation = g;
   }
@@ -153,5 +154,47 @@ int hf__mobility_cache(hf_stepper *st, const double *y, double tol) {
   memcpy(st->mob_y, y, st->n3 * sizeof *y);
   st->have_mob = 1;
   st->have_w = 0;
+  return HF_OK;
+}
+
+int hf__stepper_uses_blocks(const hf_stepper *st) {
+  if (!st->ops->implicit || st->jac_override != NULL) return 0; /* the test hook writes a dense W */
+  if (st->jac_mode == HF_JACOBIAN_FIBER_BLOCKS) return 1;
+  if (st->jac_mode == HF_JACOBIAN_DENSE) return 0;
+  const size_t n = st->n3 / 3;
+  return n > HF_JACOBIAN_AUTO_BEADS || strcmp(hf_mobility_solver(st->mob, n), "iterative") == 0;
+}
+
+int hf__stepper_alloc_blocks(hf_stepper *st) {
+  if (st->boff != NULL) return HF_OK;
+  const hf_system *sys = st->sys;
+  size_t *boff = malloc((sys->nfibers + 1) * sizeof *boff);
+  if (boff == NULL) return hf__fail(&st->err, HF_ENOMEM, "out of memory for the fiber blocks");
+  boff[0] = 0;
+  for (size_t f = 0; f < sys->nfibers; f++) {
+    const size_t m3 = 3 * (sys->fiber_off[f + 1] - sys->fiber_off[f]);
+    if (m3 > (size_t)INT_MAX || m3 > (SIZE_MAX / sizeof(double) / 4 - boff[f]) / m3) {
+      free(boff);
+      return hf__fail(&st->err, HF_ENOMEM, "fiber %zu too long for a dense fiber block (%zu beads)", f + 1, m3 / 3);
+    }
+    boff[f + 1] = boff[f] + m3 * m3;
+  }
+  const size_t nb = boff[sys->nfibers];
+  double *buf = malloc((4 * nb + st->n3) * sizeof *buf);
+  lapack_int *ipiv = malloc(st->n3 * sizeof *ipiv);
+  if (buf == NULL || ipiv == NULL) {
+    free(boff);
+    free(buf);
+    free(ipiv);
+    return hf__fail(&st->err, HF_ENOMEM, "cannot allocate the fiber blocks (%zu doubles)", 4 * nb);
+  }
+  st->boff = boff;
+  st->bjac = buf;
+  st->bmob = buf + nb;
+  st->bw = buf + 2 * nb;
+  st->blu = buf + 3 * nb;
+  st->bw_y = buf + 4 * nb;
+  st->bipiv = ipiv;
+  st->have_bw = 0;
   return HF_OK;
 }

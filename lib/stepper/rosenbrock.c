@@ -7,7 +7,9 @@
  * configuration, see mobility_cache.c), (dM/dx) F neglected, the user force
  * callback explicit, and no time derivative. Each stage solves
  * (I - h gamma W) K_i = h f_i + h W sum_j g_ij K_j with one LU factorisation
- * of I - h gamma W per trial step (LAPACK dgetrf/dgetrs). */
+ * of I - h gamma W per trial step (LAPACK dgetrf/dgetrs). In fiber-block mode
+ * (hf_stepper_set_jacobian_mode) W keeps only each fiber's own mobility times
+ * its own force Jacobian, factorised fiber by fiber. */
 #include <math.h>
 #include <string.h>
 
@@ -79,23 +81,98 @@ static int build_w(hf_stepper *st, const double *y) {
   return HF_OK;
 }
 
+/* The fiber-block W at y (unless still valid): fiber f's block is M_f J_ff,
+ * M_f the evaluator's mobility of the fiber's beads alone (at the positions
+ * the evaluator takes: absolute for evaluators that are not translation
+ * invariant), J_ff the fiber's block of dF/dx. No 3M x 3M array. */
+static int build_w_blocks(hf_stepper *st, const double *y) {
+  int rc = hf__stepper_alloc_blocks(st);
+  if (rc != HF_OK) return rc;
+  const size_t n3 = st->n3;
+  if (st->have_bw && memcmp(st->bw_y, y, n3 * sizeof *y) == 0) return HF_OK;
+  st->have_bw = 0;
+  st->njac++;
+  const hf_system *sys = st->sys;
+  rc = hf__system_jacobian_blocks(st->sys, y, st->origin, st->xscratch, st->boff, st->bjac);
+  if (rc != HF_OK) return hf__propagate(&st->err, &st->sys->err);
+  const double *x = hf__mobility_positions(st, y, st->xscratch);
+  for (size_t f = 0; f < sys->nfibers; f++) {
+    const size_t first = sys->fiber_off[f], nf = sys->fiber_off[f + 1] - first, o = st->boff[f];
+    rc = hf_mobility_matrix(st->mob, nf, x + 3 * first, st->bmob + o);
+    if (rc != HF_OK) {
+      hf__propagate(&st->err, &st->mob->err);
+      return rc == HF_EINVAL ? hf__fail(&st->err, HF_EDOMAIN, "%s", st->mob->err.msg) : rc;
+    }
+    const int m3 = (int)(3 * nf);
+    cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, m3, m3, m3, 1.0, st->bmob + o, m3, st->bjac + o, m3,
+                0.0, st->bw + o, m3);
+  }
+  memcpy(st->bw_y, y, n3 * sizeof *y);
+  st->have_bw = 1;
+  return HF_OK;
+}
+
+/* W and the LU of I - h gamma W at y, dense or by fiber blocks. Row-major
+ * I - h gamma W is factorised as its transpose in column-major storage (no
+ * copy) and solved with trans = 'T'. */
+static int factorize(hf_stepper *st, const double *y, double h, int blocks) {
+  const double hg = h * hf__ros34pw2_tableau.gamma;
+  int rc = blocks ? build_w_blocks(st, y) : build_w(st, y);
+  if (rc != HF_OK) return rc;
+  const size_t nblk = blocks ? st->sys->nfibers : 1;
+  for (size_t f = 0; f < nblk; f++) {
+    const size_t m3 = blocks ? 3 * (st->sys->fiber_off[f + 1] - st->sys->fiber_off[f]) : st->n3;
+    const double *w = blocks ? st->bw + st->boff[f] : st->wmat;
+    double *lu = blocks ? st->blu + st->boff[f] : st->lu;
+    lapack_int *ipiv = blocks ? (lapack_int *)st->bipiv + 3 * st->sys->fiber_off[f] : st->ipiv;
+    for (size_t i = 0; i < m3 * m3; i++) lu[i] = -hg * w[i];
+    for (size_t i = 0; i < m3; i++) lu[i * m3 + i] += 1.0;
+    const lapack_int info = LAPACKE_dgetrf_work(LAPACK_COL_MAJOR, (lapack_int)m3, (lapack_int)m3, lu,
+                                                (lapack_int)m3, ipiv);
+    if (info != 0)
+      return hf__fail(&st->err, info > 0 ? HF_ENUMERIC : HF_ELAPACK,
+                      "I - h gamma W is singular at h = %.6g (dgetrf info %d%s)", h, (int)info,
+                      blocks ? ", fiber block" : "");
+  }
+  return HF_OK;
+}
+
+/* wg = W g (dense, or block by block). */
+static void w_times(const hf_stepper *st, int blocks, const double *g, double *wg) {
+  if (!blocks) {
+    cblas_dgemv(CblasRowMajor, CblasNoTrans, (int)st->n3, (int)st->n3, 1.0, st->wmat, (int)st->n3, g, 1, 0.0, wg, 1);
+    return;
+  }
+  for (size_t f = 0; f < st->sys->nfibers; f++) {
+    const size_t first = st->sys->fiber_off[f];
+    const int m3 = (int)(3 * (st->sys->fiber_off[f + 1] - first));
+    cblas_dgemv(CblasRowMajor, CblasNoTrans, m3, m3, 1.0, st->bw + st->boff[f], m3, g + 3 * first, 1, 0.0,
+                wg + 3 * first, 1);
+  }
+}
+
+/* K <- (I - h gamma W)^{-1} K with the factorisation of factorize(). */
+static int solve(hf_stepper *st, int blocks, double *K) {
+  const size_t nblk = blocks ? st->sys->nfibers : 1;
+  for (size_t f = 0; f < nblk; f++) {
+    const size_t first = blocks ? st->sys->fiber_off[f] : 0;
+    const size_t m3 = blocks ? 3 * (st->sys->fiber_off[f + 1] - first) : st->n3;
+    const double *lu = blocks ? st->blu + st->boff[f] : st->lu;
+    const lapack_int *ipiv = blocks ? (const lapack_int *)st->bipiv + 3 * first : st->ipiv;
+    const lapack_int info = LAPACKE_dgetrs_work(LAPACK_COL_MAJOR, 'T', (lapack_int)m3, 1, lu, (lapack_int)m3,
+                                                ipiv, K + 3 * first, (lapack_int)m3);
+    if (info != 0) return hf__fail(&st->err, HF_ELAPACK, "dgetrs failed (info %d)", (int)info);
+  }
+  return HF_OK;
+}
+
 static int ros_trial(hf_stepper *st, double t, const double *y, double h, double *ynew,
                      double *err) {
   const hf__ros_tableau *tb = &hf__ros34pw2_tableau;
   const size_t n3 = st->n3;
-  int rc = build_w(st, y);
+  const int blocks = hf__stepper_uses_blocks(st);
+  int rc = factorize(st, y, h, blocks);
   if (rc != HF_OK) return rc;
-  /* I - h gamma W, row-major; factorised as its transpose in column-major
-   * storage (no copy) and solved with trans = 'T'. */
-  const double hg = h * tb->gamma;
-  for (size_t i = 0; i < n3 * n3; i++) st->lu[i] = -hg * st->wmat[i];
-  for (size_t i = 0; i < n3; i++) st->lu[i * n3 + i] += 1.0;
-  lapack_int *ipiv = st->ipiv;
-  lapack_int info = LAPACKE_dgetrf_work(LAPACK_COL_MAJOR, (lapack_int)n3, (lapack_int)n3, st->lu,
-                                        (lapack_int)n3, ipiv);
-  if (info != 0)
-    return hf__fail(&st->err, info > 0 ? HF_ENUMERIC : HF_ELAPACK,
-                    "I - h gamma W is singular at h = %.6g (dgetrf info %d)", h, (int)info);
   double *const *K = st->k + 1; /* K[0..3] = st->k[1..4] */
   double *g = st->k[5], *wg = st->k[6];
   for (int i = 0; i < tb->stages; i++) {
@@ -115,13 +192,12 @@ static int ros_trial(hf_stepper *st, double t, const double *y, double h, double
       }
       for (int j = 0; j < i; j++) ai += tb->a[i][j];
       if ((rc = hf__stepper_rhs(st, t + ai * h, st->ytmp, Ki)) != HF_OK) return rc;
-      cblas_dgemv(CblasRowMajor, CblasNoTrans, (int)n3, (int)n3, 1.0, st->wmat, (int)n3, g, 1, 0.0, wg, 1);
+      w_times(st, blocks, g, wg);
       for (size_t m = 0; m < n3; m++) Ki[m] = h * (Ki[m] + wg[m]);
     }
-    info = LAPACKE_dgetrs_work(LAPACK_COL_MAJOR, 'T', (lapack_int)n3, 1, st->lu, (lapack_int)n3,
-                               ipiv, Ki, (lapack_int)n3);
+    rc = solve(st, blocks, Ki);
     st->nlinsolve++;
-    if (info != 0) return hf__fail(&st->err, HF_ELAPACK, "dgetrs failed (info %d)", (int)info);
+    if (rc != HF_OK) return rc;
     if (!hf__all_finite(Ki, n3))
       return hf__fail(&st->err, HF_ENUMERIC, "stage %d of the step h = %.6g is not finite", i + 1, h);
   }

@@ -66,7 +66,10 @@ int hf_stepper_create_ex(hf_stepper **out, const char *name, hf_system *sys, hf_
   st->gap_floor = -1.0; /* the default, relative to the bead diameter */
   st->reuse = ops->implicit;
   st->mob_generation = hf_mobility_settings_generation(mob);
-  if (ops->implicit && hf__stepper_alloc_implicit(st) != HF_OK) {
+  st->jac_mode = HF_JACOBIAN_AUTO;
+  /* the dense arrays now (a clear error for a system too large), unless the
+   * fiber blocks are taken: those come on first use */
+  if (ops->implicit && !hf__stepper_uses_blocks(st) && hf__stepper_alloc_implicit(st) != HF_OK) {
     const int rc = hf__errbuf(errbuf, errlen, st->err.status, "%s", st->err.msg);
     free(buf);
     free(st);
@@ -85,6 +88,9 @@ void hf_stepper_destroy(hf_stepper **st) {
   free((*st)->y);
   free((*st)->jac);
   free((*st)->ipiv);
+  free((*st)->boff);
+  free((*st)->bjac);
+  free((*st)->bipiv);
   free(*st);
   *st = NULL;
 }
@@ -200,6 +206,7 @@ int hf_stepper_reset(hf_stepper *st) {
   st->nsteps = st->nrejected = st->nforce = st->nmobility = 0;
   st->njac = st->nlinsolve = st->nmatrix = st->nreuse = 0;
   st->have_w = 0;
+  st->have_bw = 0;
   st->have_mob = 0;
   st->last_dt = 0.0;
   st->stop_reason = HF_STOP_NONE;
@@ -231,6 +238,40 @@ int hf_stepper_set_mobility_reuse(hf_stepper *st, int on) {
 
 int hf_stepper_mobility_reuse(const hf_stepper *st) { return st ? st->reuse : 0; }
 
+int hf_stepper_set_jacobian_mode(hf_stepper *st, int mode) {
+  if (st == NULL) return HF_EINVAL;
+  hf__clear(&st->err);
+  if (mode != HF_JACOBIAN_AUTO && mode != HF_JACOBIAN_DENSE && mode != HF_JACOBIAN_FIBER_BLOCKS)
+    return hf__fail(&st->err, HF_EINVAL, "unknown Jacobian mode %d (HF_JACOBIAN_AUTO, _DENSE or _FIBER_BLOCKS)", mode);
+  if (!st->ops->implicit)
+    return hf__fail(&st->err, HF_ENOTSUP, "the %s stepper uses no Jacobian", st->ops->name);
+  const int old = st->jac_mode;
+  st->jac_mode = mode;
+  if (!hf__stepper_uses_blocks(st)) {
+    const int rc = hf__stepper_alloc_implicit(st);
+    if (rc != HF_OK) {
+      st->jac_mode = old;
+      return rc;
+    }
+  } else if (st->jac != NULL) { /* block mode keeps no 3M x 3M array */
+    free(st->jac);
+    free(st->ipiv);
+    st->jac = st->wmat = st->lu = st->mob_mat = st->w_y = st->mob_y = NULL;
+    st->ipiv = NULL;
+  }
+  /* W and the velocities from the cached matrix belong to the old mode */
+  st->have_mob = 0;
+  st->have_w = 0;
+  st->have_bw = 0;
+  st->have_k0 = 0;
+  return HF_OK;
+}
+
+int hf_stepper_jacobian_mode(const hf_stepper *st) {
+  if (st == NULL || !st->ops->implicit) return 0;
+  return hf__stepper_uses_blocks(st) ? HF_JACOBIAN_FIBER_BLOCKS : HF_JACOBIAN_DENSE;
+}
+
 int hf__is_recoverable(int status) {
   return status == HF_EDOMAIN || status == HF_ESTEP || status == HF_ENUMERIC;
 }
@@ -239,7 +280,7 @@ int hf__stepper_rhs(hf_stepper *st, double t, const double *y, double *dydt) {
   st->nforce++;
   int rc = hf__system_forces_at(st->sys, t, y, st->origin, st->xscratch, st->force);
   if (rc != HF_OK) return hf__propagate(&st->err, &st->sys->err);
-  if (st->ops->implicit && st->have_mob) {
+  if (st->ops->implicit && st->have_mob && !hf__stepper_uses_blocks(st)) {
     /* velocities from the cached matrix: exact at its own configuration, and
      * within the reuse tolerance when reuse is on */
     const double ch = hf__cache_change(st, y);
@@ -317,7 +358,7 @@ int hf__stepper_sync(hf_stepper *st, double t) {
     st->have_k0 = 0;
   }
   if (!st->have_k0 || st->t_k0 != t) {
-    if (st->ops->implicit) {
+    if (st->ops->implicit && !hf__stepper_uses_blocks(st)) {
       /* the step needs the mobility matrix here (unless a nearby one is
        * reused): evaluate it first, so that y' comes from it */
       int rc = hf__mobility_cache(st, st->y, hf__reuse_tol_w(st));
