@@ -2,6 +2,8 @@
 # stability suite (owned with lib/stepper; included from tests/CMakeLists.txt).
 hf_add_unit_test(jacobian test_jacobian.c)
 hf_add_unit_test(stiff test_stiff.c)
+# The stepper's cell-list pair searches against the all-pairs loops.
+hf_add_unit_test(pair_search test_pair_search.c)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_stability.c)
   hf_add_unit_test(stability test_stability.c LABELS stability)
 endif()
@@ -52,3 +54,10 @@ foreach(_c "ros34pw2;1e-6;1e-8" "ros34pw2;1e-3;1e-5" "dopri5;1e-6;1e-8" "dopri5;
                        LABELS "grazing-long" TIMEOUT 1200)
 endforeach()
 endif()
+# Benchmark (not a test): stiff_bench STEPS M1 [M2 ...]: the cost of a ros34pw2
+# step beyond its mobility applies and the peak memory, dense W against fiber blocks.
+add_executable(stiff_bench ${CMAKE_CURRENT_SOURCE_DIR}/stiff_bench.c)
+set_target_properties(stiff_bench PROPERTIES C_EXTENSIONS OFF)
+target_compile_features(stiff_bench PRIVATE c_std_11)
+target_compile_definitions(stiff_bench PRIVATE _DEFAULT_SOURCE)
+target_link_libraries(stiff_bench PRIVATE ${HF_TEST_LIB} hf_build_flags m)

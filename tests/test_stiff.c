@@ -856,6 +856,43 @@ static void test_block_mode_stiffness(void **state) {
   }
 }
 
+/* Auto under a matrix-free evaluator: the multipole evaluator (L = 3 +
+ * lubrication) on its iterative path gives fiber blocks, no dense array, and
+ * the run agrees with the dense path (dense solver, dense W) to the tolerance. */
+static void test_block_mode_auto_matfree(void **state) {
+  (void)state;
+  double x[2][24];
+  size_t steps[2];
+  for (int v = 0; v < 2; v++) {
+    hf_system *sys;
+    hf_mobility *mob, *rp;
+    hf_stepper *st;
+    make_pair(&sys, &rp, 14.544, 2.2, 0);
+    hf_mobility_destroy(&rp);
+    assert_int_equal(hf_mobility_create(&mob, "multipole", 0.5, 1 / T_PI), HF_OK);
+    assert_int_equal(hf_mobility_set_solver(mob, v ? "iterative" : "dense"), HF_OK);
+    assert_int_equal(hf_stepper_create(&st, "ros34pw2", sys, mob), HF_OK);
+    assert_int_equal(hf_stepper_jacobian_mode(st), v ? HF_JACOBIAN_FIBER_BLOCKS : HF_JACOBIAN_DENSE);
+    hf_stepper_set_tolerances(st, 1e-6, 1e-8);
+    double t = 0.0;
+    assert_int_equal(hf_stepper_integrate(st, &t, 5.0, 0.0, NULL, NULL), HF_OK);
+    if (v) {
+      assert_null(st->jac);
+      assert_null(st->mob_mat);
+      assert_int_equal(hf_stepper_num_mobility_matrices(st), 0);
+    }
+    steps[v] = hf_stepper_num_steps(st);
+    memcpy(x[v], hf_system_positions(sys), sizeof x[v]);
+    hf_stepper_destroy(&st);
+    hf_mobility_destroy(&mob);
+    hf_system_destroy(&sys);
+  }
+  const double d = diff24(x[0], x[1]);
+  print_message("multipole iterative + auto (fiber blocks) vs dense: %zu vs %zu steps, positions differ by %.3g\n",
+                steps[1], steps[0], d);
+  assert_true(d < 1e-5);
+}
+
 /* A checkpoint in block mode (no dense arrays) resumes bit-identically. */
 static void test_block_mode_checkpoint(void **state) {
   (void)state;
@@ -904,6 +941,7 @@ int main(void) {
       cmocka_unit_test(test_block_mode_api),
       cmocka_unit_test(test_block_mode_order),
       cmocka_unit_test(test_block_mode_stiffness),
+      cmocka_unit_test(test_block_mode_auto_matfree),
       cmocka_unit_test(test_block_mode_checkpoint),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

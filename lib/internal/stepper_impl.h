@@ -5,6 +5,7 @@
 #include <stdint.h>
 
 #include "hydrofiber/stepper.h"
+#include "internal/cells.h"
 #include "internal/hf_internal.h"
 
 #define HF__MAX_STAGES 7
@@ -120,6 +121,7 @@ struct hf_stepper {
   size_t gap_i, gap_j;
   double gap_value, gap_t;
   char gap_msg[HF_ERRMSG_LEN];
+  hf__pairs pairs; /* scratch of the cell-list pair searches */
 };
 
 /* y' = M(y) F(t, y) into dydt; counts evaluations. */
@@ -151,6 +153,22 @@ int hf__interp_first_below(const hf_stepper *st, size_t i, size_t j, double L, d
 /* Cheap filter: 0 when beads i and j stay at least L apart over the step,
  * from a bound of their relative motion on the interpolant; 1 if they may not. */
 int hf__interp_may_come_within(const hf_stepper *st, size_t i, size_t j, double L);
+
+/* ---- pair searches by cell lists (lib/stepper/pair_search.c) ---- */
+
+/* The smallest surface gap below gfloor between beads that are not bonded
+ * neighbours at positions x (relative or absolute): *gap (INFINITY if none)
+ * and its pair, the first in (i, j) order among equal gaps, as the all-pairs
+ * loop finds them. pairs is scratch storage (reused). HF_OK, HF_EDOMAIN
+ * (non-finite positions) or HF_ENOMEM. */
+int hf__gap_floor_search(const hf_system *sys, const double *x, double gfloor, hf__pairs *pairs, size_t *bi,
+                         size_t *bj, double *gap);
+
+/* The first point in the last step (st->interp) where such a gap falls below
+ * gfloor: *found, *theta and the pair, as the all-pairs loop over
+ * hf__interp_may_come_within / hf__interp_first_below finds them. */
+int hf__gap_inside_search(hf_stepper *st, double gfloor, hf__pairs *pairs, double *theta, size_t *bi, size_t *bj,
+                          int *found);
 
 /* Statuses after which a trial step may be retried with a smaller step. */
 int hf__is_recoverable(int status);

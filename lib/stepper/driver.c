@@ -73,52 +73,23 @@ static int dend_inside(const hf_stepper *st, double D, double *theta) {
 }
 
 /* The first time in the last step at which a surface gap between beads that
- * are not bonded neighbours falls below gfloor: 1, the step fraction and the
- * pair, else 0. Only the pairs whose relative motion over the step could bring
- * them that close are examined. */
-static int gap_inside(const hf_stepper *st, double gfloor, double *theta, size_t *bi, size_t *bj) {
-  const hf_system *sys = st->sys;
-  const double L = 2.0 * sys->radius + gfloor;
-  int found = 0;
-  for (size_t f = 0; f < sys->nfibers; f++)
-    for (size_t i = sys->fiber_off[f]; i < sys->fiber_off[f + 1]; i++)
-      for (size_t j = i + 1; j < sys->nbeads; j++) {
-        if (j == i + 1 && j < sys->fiber_off[f + 1]) continue; /* bonded */
-        if (!hf__interp_may_come_within(st, i, j, L)) continue;
-        double th;
-        if (hf__interp_first_below(st, i, j, L, &th) && (!found || th < *theta)) {
-          *theta = th;
-          *bi = i;
-          *bj = j;
-          found = 1;
-        }
-      }
-  return found;
+ * are not bonded neighbours falls below gfloor: *found, the step fraction and
+ * the pair. Only the pairs whose relative motion over the step could bring
+ * them that close are examined (cell lists: lib/stepper/pair_search.c). */
+static int gap_inside(hf_stepper *st, double gfloor, double *theta, size_t *bi, size_t *bj, int *found) {
+  const int rc = hf__gap_inside_search(st, gfloor, &st->pairs, theta, bi, bj, found);
+  return rc == HF_OK ? rc : hf__fail(&st->err, rc, "gap floor: the pair search inside the step failed");
 }
 
 /* Is a surface gap between beads that are not bonded neighbours below gfloor
- * at positions x (relative or absolute)? Then 1, with the pair of the smallest
- * such gap. Squared distances first: pairs clear of the floor need no sqrt. */
-static int below_gap_floor(const hf_system *sys, const double *x, double gfloor, size_t *bi, size_t *bj,
-                           double *gap) {
-  const double dia = 2.0 * sys->radius, lim = (dia + gfloor) * (dia + gfloor);
-  double best = INFINITY;
-  for (size_t f = 0; f < sys->nfibers; f++)
-    for (size_t i = sys->fiber_off[f]; i < sys->fiber_off[f + 1]; i++)
-      for (size_t j = i + 1; j < sys->nbeads; j++) {
-        if (j == i + 1 && j < sys->fiber_off[f + 1]) continue; /* bonded: its bond keeps it apart */
-        const double dx = x[3 * i] - x[3 * j], dy = x[3 * i + 1] - x[3 * j + 1], dz = x[3 * i + 2] - x[3 * j + 2];
-        const double d2 = dx * dx + dy * dy + dz * dz;
-        if (!(d2 < lim)) continue;
-        const double g = sqrt(d2) - dia;
-        if (g < best) {
-          best = g;
-          *bi = i;
-          *bj = j;
-        }
-      }
-  *gap = best;
-  return best < gfloor;
+ * at positions x (relative or absolute)? *below, with the pair of the
+ * smallest such gap (cell lists: lib/stepper/pair_search.c). */
+static int below_gap_floor(hf_stepper *st, const double *x, double gfloor, size_t *bi, size_t *bj, double *gap,
+                           int *below) {
+  const int rc = hf__gap_floor_search(st->sys, x, gfloor, &st->pairs, bi, bj, gap);
+  if (rc != HF_OK) return hf__fail(&st->err, rc, "gap floor: the pair search failed");
+  *below = *gap < gfloor;
+  return HF_OK;
 }
 
 /* Fiber of bead b. */
@@ -247,7 +218,12 @@ int hf_stepper_integrate(hf_stepper *st, double *t, double t_end, double dt_out,
   const double gfloor = hf_stepper_gap_floor(st);
   size_t gi = 0, gj = 0;
   double gap = INFINITY;
-  if (gfloor > 0.0 && below_gap_floor(st->sys, st->sys->x, gfloor, &gi, &gj, &gap)) {
+  int below0 = 0;
+  if (gfloor > 0.0) {
+    int rc = below_gap_floor(st, st->sys->x, gfloor, &gi, &gj, &gap, &below0);
+    if (rc != HF_OK) return rc;
+  }
+  if (below0) {
     record_gap_stop(st, gi, gj, gap, gfloor, *t);
     return HF_OK;
   }
@@ -296,13 +272,16 @@ int hf_stepper_integrate(hf_stepper *st, double *t, double t_end, double dt_out,
     }
     /* gaps from the relative state: resolved to round-off of the configuration,
      * not of the distance fallen */
-    const int floored = gfloor > 0.0 && below_gap_floor(st->sys, st->y, gfloor, &gi, &gj, &gap);
+    int floored = 0;
+    if (gfloor > 0.0 && (rc = below_gap_floor(st, st->y, gfloor, &gi, &gj, &gap, &floored)) != HF_OK) return rc;
     /* a dip below the stop distance or the gap floor that recovers within the
      * step: the first one on the interpolant */
     double th_d = 2.0, th_g = 2.0;
     size_t pi = 0, pj = 0;
     if (event && !dend_inside(st, st->stop_dend, &th_d)) th_d = 2.0;
-    if (gfloor > 0.0 && !floored && !gap_inside(st, gfloor, &th_g, &pi, &pj)) th_g = 2.0;
+    int gfound = 0;
+    if (gfloor > 0.0 && !floored && (rc = gap_inside(st, gfloor, &th_g, &pi, &pj, &gfound)) != HF_OK) return rc;
+    if (!gfound) th_g = 2.0;
     const int dip = th_d <= 1.0 || th_g <= 1.0;
     const double t_dip = t0 + fmin(th_d, th_g) * (t1 - t0);
     int observed_t1 = 0;

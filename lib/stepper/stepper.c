@@ -88,6 +88,7 @@ void hf_stepper_destroy(hf_stepper **st) {
   free((*st)->y);
   free((*st)->jac);
   free((*st)->ipiv);
+  hf__pairs_free(&(*st)->pairs);
   free((*st)->boff);
   free((*st)->bjac);
   free((*st)->bipiv);

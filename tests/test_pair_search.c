@@ -1,0 +1,134 @@
+/* The stepper's cell-list pair searches (lib/stepper/pair_search.c) against
+ * the all-pairs loops they replace, on random clouds of fibers: the same pair,
+ * the same gap and step fraction, bit for bit. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "hydrofiber.h"
+#include "internal/stepper_impl.h"
+#include "internal/system_impl.h"
+#include "test_util.h"
+
+static double urand(unsigned long long *s) {
+  *s = *s * 6364136223846793005ULL + 1442695040888963407ULL;
+  return (double)(*s >> 11) / 9007199254740992.0;
+}
+
+/* The all-pairs loops of lib/stepper/driver.c before cell lists. */
+static int ref_below(const hf_system *sys, const double *x, double gfloor, size_t *bi, size_t *bj, double *gap) {
+  const double dia = 2.0 * sys->radius, lim = (dia + gfloor) * (dia + gfloor);
+  double best = INFINITY;
+  for (size_t f = 0; f < sys->nfibers; f++)
+    for (size_t i = sys->fiber_off[f]; i < sys->fiber_off[f + 1]; i++)
+      for (size_t j = i + 1; j < sys->nbeads; j++) {
+        if (j == i + 1 && j < sys->fiber_off[f + 1]) continue;
+        const double dx = x[3 * i] - x[3 * j], dy = x[3 * i + 1] - x[3 * j + 1], dz = x[3 * i + 2] - x[3 * j + 2];
+        const double d2 = dx * dx + dy * dy + dz * dz;
+        if (!(d2 < lim)) continue;
+        const double g = sqrt(d2) - dia;
+        if (g < best) {
+          best = g;
+          *bi = i;
+          *bj = j;
+        }
+      }
+  *gap = best;
+  return best < gfloor;
+}
+
+static int ref_inside(const hf_stepper *st, double gfloor, double *theta, size_t *bi, size_t *bj) {
+  const hf_system *sys = st->sys;
+  const double L = 2.0 * sys->radius + gfloor;
+  int found = 0;
+  for (size_t f = 0; f < sys->nfibers; f++)
+    for (size_t i = sys->fiber_off[f]; i < sys->fiber_off[f + 1]; i++)
+      for (size_t j = i + 1; j < sys->nbeads; j++) {
+        if (j == i + 1 && j < sys->fiber_off[f + 1]) continue;
+        if (!hf__interp_may_come_within(st, i, j, L)) continue;
+        double th;
+        if (hf__interp_first_below(st, i, j, L, &th) && (!found || th < *theta)) {
+          *theta = th;
+          *bi = i;
+          *bj = j;
+          found = 1;
+        }
+      }
+  return found;
+}
+
+/* Random fibers of 1..5 beads (bond 1.01, random directions) with centres in
+ * a box of side `box`, and random quartic motions of size `move` over the step. */
+static void test_random_clouds(void **state) {
+  (void)state;
+  unsigned long long seed = 2026;
+  size_t nfound_at = 0, nfound_in = 0, ncases = 0;
+  for (int c = 0; c < 60; c++) {
+    hf_system *sys;
+    hf_mobility *mob;
+    hf_stepper *st;
+    hf_system_create(&sys);
+    const size_t nf = 5 + (size_t)(urand(&seed) * 40);
+    const double box = 4.0 + 30.0 * urand(&seed);
+    for (size_t f = 0; f < nf; f++) {
+      const double ctr[3] = {box * urand(&seed), box * urand(&seed), box * urand(&seed)};
+      const double th = acos(2.0 * urand(&seed) - 1.0), ph = 2.0 * T_PI * urand(&seed);
+      assert_int_equal(hf_system_add_straight_fiber(sys, ctr, th, ph, 1 + (size_t)(urand(&seed) * 5), 1.01), HF_OK);
+    }
+    hf_mobility_create(&mob, "rp", 0.5, 1 / T_PI);
+    assert_int_equal(hf_stepper_create(&st, "dopri5", sys, mob), HF_OK);
+    const size_t n3 = st->n3;
+    const double *x = hf_system_positions(sys);
+    const double move = c % 3 == 0 ? 0.0 : 0.5 * urand(&seed);
+    hf__interp *ip = &st->interp;
+    for (size_t i = 0; i < n3; i++) {
+      ip->y0[i] = x[i];
+      double s = x[i];
+      for (int k = 0; k < 4; k++) {
+        ip->p[k][i] = move * (2.0 * urand(&seed) - 1.0) / (k + 1);
+        s += ip->p[k][i];
+      }
+      ip->y1[i] = s;
+    }
+    const double floors[3] = {1e-10, 0.05, 0.4};
+    for (int q = 0; q < 3; q++) {
+      const double gf = floors[q];
+      size_t ri = 0, rj = 0, ci = 0, cj = 0;
+      double rg = 0, cg = 0;
+      const int rb = ref_below(sys, ip->y1, gf, &ri, &rj, &rg);
+      assert_int_equal(hf__gap_floor_search(sys, ip->y1, gf, &st->pairs, &ci, &cj, &cg), HF_OK);
+      assert_int_equal(rb, cg < gf);
+      assert_memory_equal(&rg, &cg, sizeof rg);
+      if (isfinite(rg)) {
+        assert_int_equal(ri, ci);
+        assert_int_equal(rj, cj);
+      }
+      nfound_at += (size_t)rb;
+      double rth = -1.0, cth = -1.0;
+      int cfound = -1;
+      ri = rj = ci = cj = 0;
+      const int rf = ref_inside(st, gf, &rth, &ri, &rj);
+      assert_int_equal(hf__gap_inside_search(st, gf, &st->pairs, &cth, &ci, &cj, &cfound), HF_OK);
+      assert_int_equal(rf, cfound);
+      if (rf) {
+        assert_memory_equal(&rth, &cth, sizeof rth);
+        assert_int_equal(ri, ci);
+        assert_int_equal(rj, cj);
+      }
+      nfound_in += (size_t)rf;
+      ncases++;
+    }
+    hf_stepper_destroy(&st);
+    hf_mobility_destroy(&mob);
+    hf_system_destroy(&sys);
+  }
+  print_message("%zu cases: %zu below the floor at the end, %zu inside the step; all as the all-pairs loops\n", ncases,
+                nfound_at, nfound_in);
+  /* the clouds exercise both outcomes */
+  assert_true(nfound_at > 10 && nfound_at < ncases);
+  assert_true(nfound_in > 10 && nfound_in < ncases);
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {cmocka_unit_test(test_random_clouds)};
+  return cmocka_run_group_tests(tests, NULL, NULL);
+}
