@@ -241,6 +241,8 @@ static void test_null_handles(void **state) {
   assert_true(hf_stepper_last_dt(NULL) == 0.0);
   EXPECT_NULL_EINVAL(hf_stepper_set_mobility_reuse(NULL, 1));
   assert_int_equal(hf_stepper_mobility_reuse(NULL), 0);
+  EXPECT_NULL_EINVAL(hf_stepper_set_jacobian_mode(NULL, HF_JACOBIAN_DENSE));
+  assert_int_equal(hf_stepper_jacobian_mode(NULL), 0);
   assert_int_equal(hf_stepper_num_jacobian_evals(NULL), 0);
   assert_int_equal(hf_stepper_num_linear_solves(NULL), 0);
   assert_int_equal(hf_stepper_num_mobility_matrices(NULL), 0);
@@ -453,6 +455,9 @@ static void test_sizes(void **state) {
   EXPECT_ERR(stepper, F->rk4, HF_EINVAL, hf_stepper_set_mobility_reuse(F->rk4, 2));
   EXPECT_ERR(stepper, F->rk4, HF_ENOTSUP, hf_stepper_set_mobility_reuse(F->rk4, 1));
   assert_int_equal(hf_stepper_mobility_reuse(F->rk4), 0);
+  EXPECT_ERR(stepper, F->rk4, HF_EINVAL, hf_stepper_set_jacobian_mode(F->rk4, 7));
+  EXPECT_ERR(stepper, F->rk4, HF_ENOTSUP, hf_stepper_set_jacobian_mode(F->rk4, HF_JACOBIAN_DENSE));
+  assert_int_equal(hf_stepper_jacobian_mode(F->rk4), 0);
   /* stepper on a system without beads */
   hf_stepper *st = (hf_stepper *)F;
   assert_int_equal(hf_stepper_create(&st, "rk4", F->empty, F->rp), HF_EINVAL);

@@ -128,7 +128,54 @@ static void test_random_clouds(void **state) {
   assert_true(nfound_in > 10 && nfound_in < ncases);
 }
 
+/* The mobility-reuse test's configuration change (hf__config_change, cell
+ * lists from 64 beads) against its all-pairs loop, for clouds of 64..400
+ * beads and displacements from 0 to a bead diameter, some of them rigid
+ * translations (no pair changes). */
+static void test_config_change_clouds(void **state) {
+  (void)state;
+  unsigned long long seed = 77;
+  size_t ncases = 0, ncells = 0;
+  for (int c = 0; c < 40; c++) {
+    hf_system *sys;
+    hf_mobility *mob;
+    hf_stepper *st;
+    hf_system_create(&sys);
+    const size_t nf = 16 + (size_t)(urand(&seed) * 85);
+    const double box = 5.0 + 25.0 * urand(&seed);
+    for (size_t f = 0; f < nf; f++) {
+      const double ctr[3] = {box * urand(&seed), box * urand(&seed), box * urand(&seed)};
+      const double th = acos(2.0 * urand(&seed) - 1.0), ph = 2.0 * T_PI * urand(&seed);
+      assert_int_equal(hf_system_add_straight_fiber(sys, ctr, th, ph, 4, 1.01), HF_OK);
+    }
+    hf_mobility_create(&mob, "rp", 0.5, 1 / T_PI);
+    assert_int_equal(hf_stepper_create(&st, "ros34pw2", sys, mob), HF_OK);
+    const size_t n3 = st->n3;
+    const double *x = hf_system_positions(sys);
+    double *y = malloc(n3 * sizeof *y);
+    const double scales[6] = {0.0, 1e-9, 1e-5, 1e-2, 0.3, 1.0};
+    for (int q = 0; q < 8; q++) {
+      const double sc = q < 6 ? scales[q] : 0.0;
+      for (size_t i = 0; i < n3; i++) y[i] = x[i] + (q < 6 ? sc * (2.0 * urand(&seed) - 1.0) : 0.25 * (double)(i % 3 + 1));
+      if (q == 7) /* one fiber moved rigidly: only pairs with other fibers change, often all far */
+        for (size_t i = 0; i < n3; i++) y[i] = x[i] + (i < 12 ? 1e-3 * (double)(i % 3 + 1) : 0.0);
+      const double ref = hf__config_change_all(st, y, x), got = hf__config_change(st, y, x);
+      if (memcmp(&ref, &got, sizeof ref) != 0)
+        fail_msg("case %d, %zu beads, scale %g: cells %.17g, all pairs %.17g", c, n3 / 3, sc, got, ref);
+      ncases++;
+      ncells += n3 / 3 >= 64;
+    }
+    free(y);
+    hf_stepper_destroy(&st);
+    hf_mobility_destroy(&mob);
+    hf_system_destroy(&sys);
+  }
+  print_message("configuration change: %zu cases (%zu by cell lists), all equal to the all-pairs loop\n", ncases,
+                ncells);
+  assert_true(ncells > ncases / 2);
+}
+
 int main(void) {
-  const struct CMUnitTest tests[] = {cmocka_unit_test(test_random_clouds)};
+  const struct CMUnitTest tests[] = {cmocka_unit_test(test_random_clouds), cmocka_unit_test(test_config_change_clouds)};
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -329,7 +329,7 @@ HF_API size_t hf_stepper_num_mobility_reuses(const hf_stepper *st);
 
 /* ---- the approximate Jacobian W of implicit steppers ---- */
 
-/** @brief Jacobian mode: block mode when the evaluator is matrix-free or the system is large (the default). */
+/** @brief Jacobian mode: fiber blocks when the evaluator is matrix-free or the system is large (the default). */
 #define HF_JACOBIAN_AUTO 0
 /** @brief Jacobian mode: W = M(x) dF/dx dense (3M x 3M), one LU a trial step. */
 #define HF_JACOBIAN_DENSE 1
@@ -356,9 +356,10 @@ HF_API size_t hf_stepper_num_mobility_reuses(const hf_stepper *st);
  * of the whole system is formed or reused; the reuse policy does not apply).
  * Work and memory beyond the applies grow like M for fibers of bounded length
  * (a user potential with a Jacobian is still evaluated dense).
- * ::HF_JACOBIAN_AUTO (the default): fiber blocks when the evaluator's apply
- * is matrix-free (hf_mobility_solver() reports "iterative" for the system's
- * size) or the system has more than ::HF_JACOBIAN_AUTO_BEADS beads, else dense.
+ * ::HF_JACOBIAN_AUTO (the default): for two fibers or more, fiber blocks when
+ * the evaluator's apply is matrix-free (hf_mobility_solver() reports
+ * "iterative" for the system's size) or the system has more than
+ * ::HF_JACOBIAN_AUTO_BEADS beads; else dense (one fiber's block is the whole W).
  * Changing the mode drops the current W and cached matrix (the steps from
  * then on change, not the state).
  * @param st    the stepper

@@ -184,8 +184,13 @@ extern const hf__stepper_ops hf__euler_ops, hf__rk4_ops, hf__dopri5_ops, hf__ros
  * (both relative coordinates): the largest over bead pairs of
  * max(|d - d_c| / s, |r/d - r_c/d_c|), with r the pair vector, d = |r| and
  * s = min(d_c, gap_c) the distance scale (gap_c = d_c - 2a the surface gap; a
- * for overlapping pairs). 0 for a single bead. */
+ * for overlapping pairs). 0 for a single bead. Cell lists for 64 beads and
+ * more (lib/stepper/mobility_cache.c), the all-pairs result bit for bit. */
 double hf__config_change(const hf_stepper *st, const double *y, const double *c);
+
+/* The same by the all-pairs loop (O(M^2); the reference, and the path for
+ * small systems and non-finite input). */
+double hf__config_change_all(const hf_stepper *st, const double *y, const double *c);
 
 /* hf__config_change against the cached configuration, and for evaluators
  * that are not translation invariant also the largest bead displacement in

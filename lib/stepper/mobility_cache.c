@@ -8,6 +8,7 @@
 
 #include <lapacke.h>
 
+#include "internal/cells.h"
 #include "internal/mobility_impl.h"
 #include "internal/stepper_impl.h"
 #include "internal/system_impl.h"
@@ -40,35 +41,90 @@ int hf__stepper_alloc_implicit(hf_stepper *st) {
   return HF_OK;
 }
 
-double hf__config_change(const hf_stepper *st, const double *y, const double *c) {
+/* The change of pair (i, j) (see hf__config_change); INFINITY when one of
+ * its distances is 0 and the other is not, -1 when both are 0 (no change). */
+static double pair_change(const double *y, const double *c, size_t i, size_t j, double a) {
+  double r[3], rc[3];
+  for (int k = 0; k < 3; k++) {
+    r[k] = y[3 * i + k] - y[3 * j + k];
+    rc[k] = c[3 * i + k] - c[3 * j + k];
+  }
+  const double d = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+  const double dc = sqrt(rc[0] * rc[0] + rc[1] * rc[1] + rc[2] * rc[2]);
+  if (!(d > 0.0 && dc > 0.0)) return d != dc ? INFINITY : -1.0;
+  const double gap = dc - 2.0 * a;
+  double s = gap > 0.0 ? fmin(dc, gap) : a; /* overlapping pairs (rp): scale a */
+  s = fmax(s, 1e-12 * a);
+  double dir = 0.0;
+  for (int k = 0; k < 3; k++) {
+    const double q = r[k] / d - rc[k] / dc;
+    dir += q * q;
+  }
+  return fmax(fabs(d - dc) / s, sqrt(dir));
+}
+
+double hf__config_change_all(const hf_stepper *st, const double *y, const double *c) {
   const size_t n = st->n3 / 3;
   const double a = st->sys->radius;
   double worst = 0.0;
   for (size_t i = 0; i < n; i++)
     for (size_t j = i + 1; j < n; j++) {
-      double r[3], rc[3];
-      for (int k = 0; k < 3; k++) {
-        r[k] = y[3 * i + k] - y[3 * j + k];
-        rc[k] = c[3 * i + k] - c[3 * j + k];
-      }
-      const double d = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
-      const double dc = sqrt(rc[0] * rc[0] + rc[1] * rc[1] + rc[2] * rc[2]);
-      if (!(d > 0.0 && dc > 0.0)) {
-        if (d != dc) return INFINITY;
-        continue;
-      }
-      const double gap = dc - 2.0 * a;
-      double s = gap > 0.0 ? fmin(dc, gap) : a; /* overlapping pairs (rp): scale a */
-      s = fmax(s, 1e-12 * a);
-      double dir = 0.0;
-      for (int k = 0; k < 3; k++) {
-        const double q = r[k] / d - rc[k] / dc;
-        dir += q * q;
-      }
-      const double ch = fmax(fabs(d - dc) / s, sqrt(dir));
+      const double ch = pair_change(y, c, i, j, a);
+      if (ch == INFINITY) return INFINITY;
       if (!(ch <= worst)) worst = ch; /* NaN propagates as "changed" */
     }
   return isnan(worst) ? INFINITY : worst;
+}
+
+/* Below this many beads the all-pairs loop is cheaper than the cell lists. */
+#define HF__CHANGE_CELLS_MIN 64
+
+/* The largest pair change by cell lists: only the pairs closer than R in the
+ * cached configuration c are evaluated, and R is grown until the bound on all
+ * farther pairs, ch <= 4 delta / (R - 2a) (delta the largest bead
+ * displacement: |d - d_c| <= 2 delta, |r/d - r_c/d_c| <= 4 delta / d_c), is
+ * below the largest change found (twice the bound, for rounding): the same
+ * maximum as the all-pairs loop, bit for bit. */
+double hf__config_change(const hf_stepper *st, const double *y, const double *c) {
+  const size_t n = st->n3 / 3;
+  const double a = st->sys->radius;
+  if (n < HF__CHANGE_CELLS_MIN) return hf__config_change_all(st, y, c);
+  double delta = 0.0, lo[3], hi[3];
+  for (int k = 0; k < 3; k++) lo[k] = hi[k] = c[k];
+  for (size_t b = 0; b < n; b++) {
+    double q = 0.0;
+    for (int k = 0; k < 3; k++) {
+      const double e = y[3 * b + k] - c[3 * b + k];
+      q += e * e;
+      lo[k] = fmin(lo[k], c[3 * b + k]);
+      hi[k] = fmax(hi[k], c[3 * b + k]);
+    }
+    q = sqrt(q);
+    if (!(q <= delta)) delta = q;
+  }
+  if (!isfinite(delta) || !(a > 0.0)) return hf__config_change_all(st, y, c); /* NaN semantics of the loop */
+  if (delta == 0.0) return hf__config_change_all(st, y, c);
+  const double extent = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                             (hi[2] - lo[2]) * (hi[2] - lo[2]));
+  hf__pairs pairs = {0};
+  double R = fmax(4.0 * a, 2.5 * delta), result = -1.0;
+  for (int pass = 0; pass < 4 && R < extent && result < 0.0; pass++) {
+    if (hf__cell_pairs(n, c, R, &pairs) != HF_OK) break;
+    double worst = 0.0;
+    for (size_t k = 0; k < pairs.n; k++) {
+      const double ch = pair_change(y, c, pairs.i[k], pairs.j[k], a);
+      if (ch == INFINITY) {
+        worst = INFINITY;
+        break;
+      }
+      if (!(ch <= worst)) worst = ch;
+    }
+    const double bound = 8.0 * delta / (R - 2.0 * a);
+    if (bound <= worst) result = worst;
+    else R = worst > 0.0 ? fmax(2.0 * R, 2.0 * a + 1.01 * 8.0 * delta / worst) : 4.0 * R;
+  }
+  hf__pairs_free(&pairs);
+  return result >= 0.0 ? result : hf__config_change_all(st, y, c);
 }
 
 static int invariant(const hf_stepper *st) {
@@ -161,6 +217,8 @@ int hf__stepper_uses_blocks(const hf_stepper *st) {
   if (!st->ops->implicit || st->jac_override != NULL) return 0; /* the test hook writes a dense W */
   if (st->jac_mode == HF_JACOBIAN_FIBER_BLOCKS) return 1;
   if (st->jac_mode == HF_JACOBIAN_DENSE) return 0;
+  /* one fiber: its block is the whole W, and the dense path has the reuse cache */
+  if (st->sys->nfibers < 2) return 0;
   const size_t n = st->n3 / 3;
   return n > HF_JACOBIAN_AUTO_BEADS || strcmp(hf_mobility_solver(st->mob, n), "iterative") == 0;
 }

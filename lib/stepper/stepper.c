@@ -67,9 +67,10 @@ int hf_stepper_create_ex(hf_stepper **out, const char *name, hf_system *sys, hf_
   st->reuse = ops->implicit;
   st->mob_generation = hf_mobility_settings_generation(mob);
   st->jac_mode = HF_JACOBIAN_AUTO;
-  /* the dense arrays now (a clear error for a system too large), unless the
-   * fiber blocks are taken: those come on first use */
-  if (ops->implicit && !hf__stepper_uses_blocks(st) && hf__stepper_alloc_implicit(st) != HF_OK) {
+  /* the work arrays now (a clear error for a system too large): dense, or
+   * the fiber blocks */
+  if (ops->implicit &&
+      (hf__stepper_uses_blocks(st) ? hf__stepper_alloc_blocks(st) : hf__stepper_alloc_implicit(st)) != HF_OK) {
     const int rc = hf__errbuf(errbuf, errlen, st->err.status, "%s", st->err.msg);
     free(buf);
     free(st);
@@ -254,7 +255,14 @@ int hf_stepper_set_jacobian_mode(hf_stepper *st, int mode) {
       st->jac_mode = old;
       return rc;
     }
-  } else if (st->jac != NULL) { /* block mode keeps no 3M x 3M array */
+  } else {
+    const int rc = hf__stepper_alloc_blocks(st);
+    if (rc != HF_OK) {
+      st->jac_mode = old;
+      return rc;
+    }
+  }
+  if (hf__stepper_uses_blocks(st) && st->jac != NULL) { /* block mode keeps no 3M x 3M array */
     free(st->jac);
     free(st->ipiv);
     st->jac = st->wmat = st->lu = st->mob_mat = st->w_y = st->mob_y = NULL;
