@@ -175,7 +175,84 @@ static void test_config_change_clouds(void **state) {
   assert_true(ncells > ncases / 2);
 }
 
+/* The stop-distance searches over end beads (from 32 fibers by cell lists)
+ * against the all-pairs loops of lib/stepper/driver.c. */
+static void test_end_beads_clouds(void **state) {
+  (void)state;
+  unsigned long long seed = 99;
+  size_t ncases = 0, ndips = 0;
+  for (int c = 0; c < 30; c++) {
+    hf_system *sys;
+    hf_mobility *mob;
+    hf_stepper *st;
+    hf_system_create(&sys);
+    const size_t nf = 32 + (size_t)(urand(&seed) * 60);
+    const double box = 10.0 + 40.0 * urand(&seed);
+    for (size_t f = 0; f < nf; f++) {
+      const double ctr[3] = {box * urand(&seed), box * urand(&seed), box * urand(&seed)};
+      const double th = acos(2.0 * urand(&seed) - 1.0), ph = 2.0 * T_PI * urand(&seed);
+      assert_int_equal(hf_system_add_straight_fiber(sys, ctr, th, ph, 1 + (size_t)(urand(&seed) * 5), 1.01), HF_OK);
+    }
+    hf_mobility_create(&mob, "rp", 0.5, 1 / T_PI);
+    assert_int_equal(hf_stepper_create(&st, "dopri5", sys, mob), HF_OK);
+    const double *x = hf_system_positions(sys);
+    hf__interp *ip = &st->interp;
+    const double move = 0.1 * urand(&seed);
+    for (size_t i = 0; i < st->n3; i++) {
+      ip->y0[i] = x[i];
+      double v = x[i];
+      for (int k = 0; k < 4; k++) {
+        ip->p[k][i] = move * (2.0 * urand(&seed) - 1.0) / (k + 1);
+        v += ip->p[k][i];
+      }
+      ip->y1[i] = v;
+    }
+    /* all pairs of end beads of different fibers */
+    double ref = INFINITY, ref_th = 2.0;
+    const double Ds[3] = {1.005, 2.0, 4.0};
+    int ref_found[3] = {0, 0, 0};
+    double ref_ths[3] = {2.0, 2.0, 2.0};
+    for (size_t f = 0; f < sys->nfibers; f++)
+      for (size_t g = f + 1; g < sys->nfibers; g++) {
+        const size_t ef[2] = {sys->fiber_off[f], sys->fiber_off[f + 1] - 1}, eg[2] = {sys->fiber_off[g], sys->fiber_off[g + 1] - 1};
+        for (int a = 0; a < 2; a++)
+          for (int b = 0; b < 2; b++) {
+            const double *p = ip->y1 + 3 * ef[a], *q = ip->y1 + 3 * eg[b];
+            const double d = sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]));
+            if (d < ref) ref = d;
+            for (int q3 = 0; q3 < 3; q3++) {
+              double th;
+              if (hf__interp_first_below(st, ef[a], eg[b], Ds[q3], &th) && (!ref_found[q3] || th < ref_ths[q3])) {
+                ref_ths[q3] = th;
+                ref_found[q3] = 1;
+              }
+            }
+          }
+      }
+    (void)ref_th;
+    double got;
+    assert_int_equal(hf__end_distance_search(sys, ip->y1, &st->pairs, &got), HF_OK);
+    assert_memory_equal(&ref, &got, sizeof ref);
+    for (int q3 = 0; q3 < 3; q3++) {
+      double th = -1.0;
+      int found = -1;
+      assert_int_equal(hf__end_dip_search(st, Ds[q3], &st->pairs, &th, &found), HF_OK);
+      assert_int_equal(found, ref_found[q3]);
+      if (found) assert_memory_equal(&th, &ref_ths[q3], sizeof th);
+      ndips += (size_t)found;
+      ncases++;
+    }
+    hf_stepper_destroy(&st);
+    hf_mobility_destroy(&mob);
+    hf_system_destroy(&sys);
+  }
+  print_message("end beads: %zu dip searches (%zu found) and 30 closest distances, all as the all-pairs loops\n", ncases,
+                ndips);
+  assert_true(ndips > 10 && ndips < ncases);
+}
+
 int main(void) {
-  const struct CMUnitTest tests[] = {cmocka_unit_test(test_random_clouds), cmocka_unit_test(test_config_change_clouds)};
+  const struct CMUnitTest tests[] = {cmocka_unit_test(test_random_clouds), cmocka_unit_test(test_config_change_clouds),
+                                      cmocka_unit_test(test_end_beads_clouds)};
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -170,6 +170,16 @@ int hf__gap_floor_search(const hf_system *sys, const double *x, double gfloor, h
 int hf__gap_inside_search(hf_stepper *st, double gfloor, hf__pairs *pairs, double *theta, size_t *bi, size_t *bj,
                           int *found);
 
+/* The closest distance between end beads of different fibers at x, by cell
+ * lists (the all-pairs loop's value): HF_OK and *dmin, or HF_ENOTSUP (fewer
+ * than 32 fibers, or the search cannot run: use the all-pairs loop). */
+int hf__end_distance_search(const hf_system *sys, const double *x, hf__pairs *pairs, double *dmin);
+
+/* The first step fraction in the last step (st->interp) where end beads of
+ * different fibers come closer than D: *found and *theta as the all-pairs
+ * loop finds them; HF_ENOTSUP as for hf__end_distance_search. */
+int hf__end_dip_search(hf_stepper *st, double D, hf__pairs *pairs, double *theta, int *found);
+
 /* Statuses after which a trial step may be retried with a smaller step. */
 int hf__is_recoverable(int status);
 

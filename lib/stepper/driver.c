@@ -41,10 +41,14 @@ static void closer(size_t bi, size_t bj, void *ctx) {
 }
 
 /* Closest end-bead distance over all pairs of fibers at positions x (relative
- * or absolute: differences only), as hf_pair_end_distance(). */
-static double min_end_distance(const hf_system *sys, const double *x) {
+ * or absolute: differences only), as hf_pair_end_distance(): by cell lists for
+ * many fibers (lib/stepper/pair_search.c), else (or if that cannot run: out
+ * of memory, non-finite positions) by the all-pairs loop; the same value. */
+static double min_end_distance(hf_stepper *st, const double *x) {
+  double d;
+  if (hf__end_distance_search(st->sys, x, &st->pairs, &d) == HF_OK) return d;
   closest c = {x, INFINITY};
-  each_end_pair(sys, closer, &c);
+  each_end_pair(st->sys, closer, &c);
   return c.best;
 }
 
@@ -65,7 +69,9 @@ static void earlier_dip(size_t bi, size_t bj, void *ctx) {
 
 /* The first time in the last step (st->interp) at which two end beads of
  * different fibers come closer than D: 1 and the step fraction *theta, else 0. */
-static int dend_inside(const hf_stepper *st, double D, double *theta) {
+static int dend_inside(hf_stepper *st, double D, double *theta) {
+  int found;
+  if (hf__end_dip_search(st, D, &st->pairs, theta, &found) == HF_OK) return found;
   first_dip f = {st, D, 2.0, 0};
   each_end_pair(st->sys, earlier_dip, &f);
   *theta = f.theta;
@@ -134,7 +140,7 @@ static int locate_event(hf_stepper *st, double t0, double t1, double g0, double 
     double err;
     int rc = st->ops->trial(st, t0, st->y, h, ynew_save, &err);
     if (rc != HF_OK) return rc;
-    g = min_end_distance(st->sys, ynew_save) - D;
+    g = min_end_distance(st, ynew_save) - D;
     if (g > 0.0) {
       a = h;
       ga = g;
@@ -211,7 +217,7 @@ int hf_stepper_integrate(hf_stepper *st, double *t, double t_end, double dt_out,
     if (rc > 0) { st->stop_reason = HF_STOP_OBSERVER; return HF_OK; }
     k = 1;
   }
-  if (event && min_end_distance(st->sys, st->sys->x) <= st->stop_dend) {
+  if (event && min_end_distance(st, st->sys->x) <= st->stop_dend) {
     st->stop_reason = HF_STOP_EVENT;
     return HF_OK;
   }
@@ -242,7 +248,7 @@ int hf_stepper_integrate(hf_stepper *st, double *t, double t_end, double dt_out,
       memcpy(st->ev_y0, st->y, st->n3 * sizeof(double));
       memcpy(st->ev_k0, st->k[0], st->n3 * sizeof(double));
       memcpy(origin0, st->origin, sizeof origin0);
-      if (event) g0 = min_end_distance(st->sys, st->y) - st->stop_dend;
+      if (event) g0 = min_end_distance(st, st->y) - st->stop_dend;
     }
     int rc = hf_stepper_step(st, t, t_max);
     if (rc != HF_OK) return rc;
@@ -255,7 +261,7 @@ int hf_stepper_integrate(hf_stepper *st, double *t, double t_end, double dt_out,
       if (rc != HF_OK) return rc;
       hf__interp_build(st, t0, t1, origin0);
     }
-    const double g1 = event ? min_end_distance(st->sys, st->y) - st->stop_dend : 1.0;
+    const double g1 = event ? min_end_distance(st, st->y) - st->stop_dend : 1.0;
     if (g1 <= 0.0) {
       /* the step ends past the distance: land a re-taken step on it */
       rc = locate_event(st, t0, t1, g0, g1, t, st->ev_y0, st->ev_k0, origin0);
@@ -301,7 +307,7 @@ int hf_stepper_integrate(hf_stepper *st, double *t, double t_end, double dt_out,
     }
     if (dip) {
       if ((rc = stop_inside(st, t_dip, t)) != HF_OK) return rc;
-      const double D = st->stop_dend, miss = th_d <= th_g ? fabs(min_end_distance(st->sys, st->y) - D) : 0.0;
+      const double D = st->stop_dend, miss = th_d <= th_g ? fabs(min_end_distance(st, st->y) - D) : 0.0;
       if (miss > 1e-10 * fmax(1.0, D))
         return hf__fail(&st->err, HF_ENOCONV, "could not locate the stop event inside the step (|dend - D| = %.3g)",
                         miss);

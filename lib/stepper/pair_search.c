@@ -4,6 +4,7 @@
  * exactly as the all-pairs loops test every pair, in the same (i, j) order,
  * so the results are identical to theirs (tests/test_pair_search.c). */
 #include <math.h>
+#include <stdlib.h>
 
 #include "internal/cells.h"
 #include "internal/stepper_impl.h"
@@ -78,4 +79,120 @@ int hf__gap_inside_search(hf_stepper *st, double gfloor, hf__pairs *pairs, doubl
     }
   }
   return HF_OK;
+}
+
+/* ---- end beads (the stop distance) ---- */
+
+/* Below this many fibers the all-pairs loops over end beads are cheaper. */
+#define END_CELLS_MIN_FIBERS 32
+
+/* The end beads of the fibers (a one-bead fiber's bead once) at positions x:
+ * packed positions xe, their beads and fibers, and their count m. */
+typedef struct ends {
+  double *xe;
+  size_t *bead, *fib, m;
+} ends;
+
+static int ends_make(const hf_system *sys, const double *x, ends *E) {
+  const size_t cap = 2 * sys->nfibers;
+  E->xe = malloc(3 * cap * sizeof *E->xe);
+  E->bead = malloc(2 * cap * sizeof *E->bead);
+  if (E->xe == NULL || E->bead == NULL) {
+    free(E->xe);
+    free(E->bead);
+    return HF_ENOMEM;
+  }
+  E->fib = E->bead + cap;
+  E->m = 0;
+  for (size_t f = 0; f < sys->nfibers; f++) {
+    const size_t e[2] = {sys->fiber_off[f], sys->fiber_off[f + 1] - 1};
+    for (int a = 0; a < (e[0] == e[1] ? 1 : 2); a++, E->m++) {
+      for (int k = 0; k < 3; k++) E->xe[3 * E->m + k] = x[3 * e[a] + k];
+      E->bead[E->m] = e[a];
+      E->fib[E->m] = f;
+    }
+  }
+  return HF_OK;
+}
+
+static void ends_free(ends *E) {
+  free(E->xe);
+  free(E->bead);
+}
+
+/* Distance of beads bi, bj as the all-pairs loop computes it. */
+static double bead_distance(const double *x, size_t bi, size_t bj) {
+  const double *p = x + 3 * bi, *q = x + 3 * bj;
+  return sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]));
+}
+
+int hf__end_distance_search(const hf_system *sys, const double *x, hf__pairs *pairs, double *dmin) {
+  *dmin = INFINITY;
+  if (sys->nfibers < END_CELLS_MIN_FIBERS) return HF_ENOTSUP;
+  ends E;
+  int rc = ends_make(sys, x, &E);
+  if (rc != HF_OK) return rc;
+  double lo[3], hi[3];
+  for (int k = 0; k < 3; k++) lo[k] = hi[k] = E.xe[k];
+  for (size_t i = 0; i < 3 * E.m; i++) {
+    lo[i % 3] = fmin(lo[i % 3], E.xe[i]);
+    hi[i % 3] = fmax(hi[i % 3], E.xe[i]);
+  }
+  const double extent = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                             (hi[2] - lo[2]) * (hi[2] - lo[2]));
+  /* grow the cut-off until a pair of different fibers falls inside it: every
+   * pair outside is farther than the closest one inside */
+  rc = HF_ENOTSUP;
+  for (double R = 4.0 * sys->radius; rc == HF_ENOTSUP && R <= 4.0 * extent + 4.0 * sys->radius; R *= 4.0) {
+    const int crc = hf__cell_pairs(E.m, E.xe, R, pairs);
+    if (crc != HF_OK) {
+      rc = crc == HF_EINVAL ? HF_ENOTSUP : crc;
+      break;
+    }
+    double best = INFINITY;
+    for (size_t k = 0; k < pairs->n; k++)
+      if (E.fib[pairs->i[k]] != E.fib[pairs->j[k]])
+        best = fmin(best, bead_distance(x, E.bead[pairs->i[k]], E.bead[pairs->j[k]]));
+    if (best * CUTOFF_MARGIN < R) {
+      *dmin = best;
+      rc = HF_OK;
+    }
+  }
+  ends_free(&E);
+  return rc; /* HF_ENOTSUP: the caller's all-pairs loop */
+}
+
+int hf__end_dip_search(hf_stepper *st, double D, hf__pairs *pairs, double *theta, int *found) {
+  const hf_system *sys = st->sys;
+  *found = 0;
+  if (sys->nfibers < END_CELLS_MIN_FIBERS) return HF_ENOTSUP;
+  const hf__interp *ip = &st->interp;
+  ends E;
+  int rc = ends_make(sys, ip->y1, &E);
+  if (rc != HF_OK) return rc;
+  /* as for the gap floor: a dip needs an end distance below D + dev_i + dev_j */
+  double maxdev = 0.0;
+  for (size_t m = 0; m < E.m; m++) {
+    double dev = 0.0;
+    for (int k = 0; k < 4; k++)
+      for (int a = 0; a < 3; a++) dev += fabs(ip->p[k][3 * E.bead[m] + a]);
+    if (!(dev <= maxdev)) maxdev = dev;
+  }
+  rc = isfinite(maxdev) ? hf__cell_pairs(E.m, E.xe, (D + 2.0 * maxdev) * CUTOFF_MARGIN, pairs) : HF_EINVAL;
+  if (rc == HF_OK) {
+    double th_min = 2.0;
+    for (size_t k = 0; k < pairs->n; k++) {
+      if (E.fib[pairs->i[k]] == E.fib[pairs->j[k]]) continue;
+      double th;
+      if (hf__interp_first_below(st, E.bead[pairs->i[k]], E.bead[pairs->j[k]], D, &th) && (!*found || th < th_min)) {
+        th_min = th;
+        *found = 1;
+      }
+    }
+    if (*found) *theta = th_min;
+  } else if (rc == HF_EINVAL) {
+    rc = HF_ENOTSUP;
+  }
+  ends_free(&E);
+  return rc;
 }
