@@ -197,7 +197,7 @@ static void test_end_beads_clouds(void **state) {
     assert_int_equal(hf_stepper_create(&st, "dopri5", sys, mob), HF_OK);
     const double *x = hf_system_positions(sys);
     hf__interp *ip = &st->interp;
-    const double move = 0.1 * urand(&seed);
+    const double move = (c % 2 ? 0.1 : 1.5) * urand(&seed);
     for (size_t i = 0; i < st->n3; i++) {
       ip->y0[i] = x[i];
       double v = x[i];
