@@ -1,4 +1,4 @@
-/* hydrofiber bench long: the paper's long run of a scene (S1 by default) to
+/* hf-bench long: the paper's long run of a scene (S1 by default) to
  * the closest end-bead distance 1.005 d with the scene's settings (the CLI's
  * defaults), against a baseline setting timed in the same process, and the
  * error of the bead positions at t = 1500 tau against a tight reference.
@@ -9,21 +9,15 @@
 #include <string.h>
 #include <time.h>
 
-#include "cli.h"
-#include "hydrofiber.h"
+#include <hydrofiber.h>
 
-extern const char demo_scene_S1[], demo_scene_S2[], demo_scene_S3[], demo_scene_S4[];
-
-static double clock_s(clockid_t id) {
-  struct timespec ts;
-  clock_gettime(id, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
+#include "bench.h"
+#include "example.h"
 
 typedef struct lr_run {
   int status, stop;
   double t, wall, cpu;
-  size_t steps, rejected, forces, mobility, matrices, reuses, jacobians;
+  bench_counts cnt;
   double *x; /* final positions (3 n) */
   size_t n;
   char stepper[32], rtol[32];
@@ -59,23 +53,17 @@ static int run_one(const char *text, const char *const *kv, double t_end, double
   }
   if (rc == HF_OK) {
     double t = 0.0;
-    const double w0 = clock_s(CLOCK_MONOTONIC), c0 = clock_s(CLOCK_PROCESS_CPUTIME_ID);
+    const double w0 = ex_wall(), c0 = ex_cpu();
     rc = hf_stepper_integrate(st, &t, t_end, dt_out, NULL, NULL);
-    r->wall = clock_s(CLOCK_MONOTONIC) - w0;
-    r->cpu = clock_s(CLOCK_PROCESS_CPUTIME_ID) - c0;
+    r->wall = ex_wall() - w0;
+    r->cpu = ex_cpu() - c0;
     if (rc != HF_OK) {
       hf_stepper_last_error(st, &msg);
       fprintf(stderr, "bench long: run failed: %s\n", msg);
     }
     r->t = t;
     r->stop = hf_stepper_stop_reason(st);
-    r->steps = hf_stepper_num_steps(st);
-    r->rejected = hf_stepper_num_rejected(st);
-    r->forces = hf_stepper_num_force_evals(st);
-    r->mobility = hf_stepper_num_mobility_evals(st);
-    r->matrices = hf_stepper_num_mobility_matrices(st);
-    r->reuses = hf_stepper_num_mobility_reuses(st);
-    r->jacobians = hf_stepper_num_jacobian_evals(st);
+    bench_counts_read(st, &r->cnt);
     r->n = hf_system_num_beads(sys);
     r->x = malloc(3 * r->n * sizeof *r->x);
     if (r->x == NULL)
@@ -89,6 +77,17 @@ static int run_one(const char *text, const char *const *kv, double t_end, double
   hf_system_destroy(&sys);
   hf_scene_destroy(&sc);
   return rc;
+}
+
+void bench_counts_read(const hf_stepper *st, bench_counts *c) {
+  c->steps = hf_stepper_num_steps(st);
+  c->rejected = hf_stepper_num_rejected(st);
+  c->forces = hf_stepper_num_force_evals(st);
+  c->mobility = hf_stepper_num_mobility_evals(st);
+  c->matrices = hf_stepper_num_mobility_matrices(st);
+  c->reuses = hf_stepper_num_mobility_reuses(st);
+  c->jacobians = hf_stepper_num_jacobian_evals(st);
+  c->solves = hf_stepper_num_linear_solves(st);
 }
 
 double bench_max_bead_distance(const double *a, const double *b, size_t nb) {
@@ -112,13 +111,13 @@ static double max_distance(const lr_run *a, const lr_run *b) {
 static void print_row(const char *label, const lr_run *r) {
   printf("| %s | %s %g | %s | %.3f | %.2f | %.2f | %zu | %zu | %zu | %zu | %zu |\n", label, r->stepper, strtod(r->rtol, NULL),
          r->status == HF_OK ? (r->stop == HF_STOP_EVENT ? "contact" : "t_end") : hf_strerror(r->status), r->t,
-         r->wall, r->cpu, r->steps, r->rejected, r->mobility, r->matrices, r->reuses);
+         r->wall, r->cpu, r->cnt.steps, r->cnt.rejected, r->cnt.mobility, r->cnt.matrices, r->cnt.reuses);
 }
 
 static void usage(FILE *f) {
   fprintf(f,
-          "usage: hydrofiber bench long [--scene S1|S2|S3|S4] [--baseline STEPPER:RTOL] [--t-check T]\n"
-          "                             [--t-end T] [--dt-out T] [--set KEY=VALUE]...\n\n"
+          "usage: hf-bench long [--scene S1|S2|S3|S4] [--baseline STEPPER:RTOL] [--t-check T]\n"
+          "                     [--t-end T] [--dt-out T] [--set KEY=VALUE]...\n\n"
           "Runs the scene's long run to the closest end-bead distance 1.005 d with the scene's own\n"
           "settings (the CLI defaults: what `hydrofiber run SCENE --stop-dend 1.005` does), then\n"
           "the same with the baseline stepper and tolerance (default dopri5:1e-8), and prints wall\n"
@@ -131,13 +130,13 @@ static void usage(FILE *f) {
           "Run with OPENBLAS_NUM_THREADS=1 for one-core numbers.\n");
 }
 
-int cmd_bench_long(int argc, char **argv) {
+int bench_long(int argc, char **argv) {
   const char *scene = "S1", *baseline = "dopri5:1e-8";
   double t_check = 1500.0, t_end = 40000.0, dt_out = 10.0;
   const char *sets[32];
   size_t nsets = 0;
   char setbuf[16][256];
-  for (int i = 0; i < argc; i++) {
+  for (int i = 1; i < argc; i++) {
     const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
     if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
       usage(stdout);
@@ -177,11 +176,9 @@ int cmd_bench_long(int argc, char **argv) {
       return 2;
     }
   }
-  const char *names[4] = {"S1", "S2", "S3", "S4"};
-  const char *texts[4] = {demo_scene_S1, demo_scene_S2, demo_scene_S3, demo_scene_S4};
   const char *text = NULL;
-  for (int k = 0; k < 4; k++)
-    if (strcmp(scene, names[k]) == 0) text = texts[k];
+  for (int k = 0; k < EX_NSCENES; k++)
+    if (strcmp(scene, ex_scene_names[k]) == 0) text = ex_scene_text(k);
   char bstep[32], btol[32];
   const char *colon = strchr(baseline, ':');
   if (text == NULL || colon == NULL || (size_t)(colon - baseline) >= sizeof bstep || strlen(colon + 1) >= sizeof btol) {
@@ -203,7 +200,7 @@ int cmd_bench_long(int argc, char **argv) {
   for (size_t j = 0; ref_extra[j]; j++) kv_ref[k + j] = ref_extra[j];
   kv_ref[k + 6] = NULL;
 
-  printf("# hydrofiber bench long (libhydrofiber %s): scene %s, long run to dend = 1.005 d (t <= %g), "
+  printf("# hf-bench long (libhydrofiber %s): scene %s, long run to dend = 1.005 d (t <= %g), "
          "output interval %g tau\n\n",
          hf_version_string(), scene, t_end, dt_out);
   printf("| run | stepper rtol | stop | t (tau) | wall (s) | cpu (s) | steps | rejected | mobility evals | matrices | reuses |\n");
@@ -226,7 +223,7 @@ int cmd_bench_long(int argc, char **argv) {
   printf("\nlong run: default %.2f s CPU (%.2f s wall), baseline %.2f s CPU: ratio baseline/default %.2f (CPU), "
          "%.2f (mobility evaluations)\n",
          def.cpu, def.wall, base.cpu, def.cpu > 0 ? base.cpu / def.cpu : NAN,
-         def.mobility ? (double)base.mobility / (double)def.mobility : NAN);
+         def.cnt.mobility ? (double)base.cnt.mobility / (double)def.cnt.mobility : NAN);
   printf("contact time: default %.3f tau, baseline %.3f tau, difference %.3g tau\n", def.t, base.t, def.t - base.t);
   printf("positions at t = %g: largest bead distance from the reference: default %.3g d, baseline %.3g d\n",
          t_check, max_distance(&def_c, &ref_c), max_distance(&base_c, &ref_c));
@@ -249,10 +246,10 @@ int bench_long_run(const char *scene_text, const char *const *kv, double t_end, 
   out->t = r.t;
   out->wall = r.wall;
   out->cpu = r.cpu;
-  out->steps = r.steps;
-  out->rejected = r.rejected;
-  out->mobility = r.mobility;
-  out->matrices = r.matrices;
+  out->steps = r.cnt.steps;
+  out->rejected = r.cnt.rejected;
+  out->mobility = r.cnt.mobility;
+  out->matrices = r.cnt.matrices;
   free(r.x);
   return rc;
 }
