@@ -14,6 +14,32 @@ static double urand(unsigned long long *s) {
   return (double)(*s >> 11) / 9007199254740992.0;
 }
 
+/* A stepper `name` (rp) on a random cloud: nf fibers of 1..maxb beads (bond
+ * 1.01, random directions) with centres in a box of side box. */
+static hf_stepper *random_cloud(unsigned long long *seed, size_t nf, double box, size_t maxb, const char *name) {
+  hf_system *sys;
+  hf_mobility *mob;
+  hf_stepper *st;
+  hf_system_create(&sys);
+  for (size_t f = 0; f < nf; f++) {
+    const double ctr[3] = {box * urand(seed), box * urand(seed), box * urand(seed)};
+    const double th = acos(2.0 * urand(seed) - 1.0), ph = 2.0 * T_PI * urand(seed);
+    const size_t nb = maxb == 4 ? 4 : 1 + (size_t)(urand(seed) * (double)maxb);
+    assert_int_equal(hf_system_add_straight_fiber(sys, ctr, th, ph, nb, 1.01), HF_OK);
+  }
+  hf_mobility_create(&mob, "rp", 0.5, 1 / T_PI);
+  assert_int_equal(hf_stepper_create(&st, name, sys, mob), HF_OK);
+  return st;
+}
+
+static void free_cloud(hf_stepper *st) {
+  hf_system *sys = st->sys;
+  hf_mobility *mob = st->mob;
+  hf_stepper_destroy(&st);
+  hf_mobility_destroy(&mob);
+  hf_system_destroy(&sys);
+}
+
 /* The all-pairs loops of lib/stepper/driver.c before cell lists. */
 static int ref_below(const hf_system *sys, const double *x, double gfloor, size_t *bi, size_t *bj, double *gap) {
   const double dia = 2.0 * sys->radius, lim = (dia + gfloor) * (dia + gfloor);
@@ -63,19 +89,10 @@ static void test_random_clouds(void **state) {
   unsigned long long seed = 2026;
   size_t nfound_at = 0, nfound_in = 0, ncases = 0;
   for (int c = 0; c < 60; c++) {
-    hf_system *sys;
-    hf_mobility *mob;
-    hf_stepper *st;
-    hf_system_create(&sys);
     const size_t nf = 5 + (size_t)(urand(&seed) * 40);
     const double box = 4.0 + 30.0 * urand(&seed);
-    for (size_t f = 0; f < nf; f++) {
-      const double ctr[3] = {box * urand(&seed), box * urand(&seed), box * urand(&seed)};
-      const double th = acos(2.0 * urand(&seed) - 1.0), ph = 2.0 * T_PI * urand(&seed);
-      assert_int_equal(hf_system_add_straight_fiber(sys, ctr, th, ph, 1 + (size_t)(urand(&seed) * 5), 1.01), HF_OK);
-    }
-    hf_mobility_create(&mob, "rp", 0.5, 1 / T_PI);
-    assert_int_equal(hf_stepper_create(&st, "dopri5", sys, mob), HF_OK);
+    hf_stepper *st = random_cloud(&seed, nf, box, 5, "dopri5");
+    const hf_system *sys = st->sys;
     const size_t n3 = st->n3;
     const double *x = hf_system_positions(sys);
     const double move = c % 3 == 0 ? 0.0 : 0.5 * urand(&seed);
@@ -117,9 +134,7 @@ static void test_random_clouds(void **state) {
       nfound_in += (size_t)rf;
       ncases++;
     }
-    hf_stepper_destroy(&st);
-    hf_mobility_destroy(&mob);
-    hf_system_destroy(&sys);
+    free_cloud(st);
   }
   print_message("%zu cases: %zu below the floor at the end, %zu inside the step; all as the all-pairs loops\n", ncases,
                 nfound_at, nfound_in);
@@ -137,19 +152,10 @@ static void test_config_change_clouds(void **state) {
   unsigned long long seed = 77;
   size_t ncases = 0, ncells = 0;
   for (int c = 0; c < 40; c++) {
-    hf_system *sys;
-    hf_mobility *mob;
-    hf_stepper *st;
-    hf_system_create(&sys);
     const size_t nf = 16 + (size_t)(urand(&seed) * 85);
     const double box = 5.0 + 25.0 * urand(&seed);
-    for (size_t f = 0; f < nf; f++) {
-      const double ctr[3] = {box * urand(&seed), box * urand(&seed), box * urand(&seed)};
-      const double th = acos(2.0 * urand(&seed) - 1.0), ph = 2.0 * T_PI * urand(&seed);
-      assert_int_equal(hf_system_add_straight_fiber(sys, ctr, th, ph, 4, 1.01), HF_OK);
-    }
-    hf_mobility_create(&mob, "rp", 0.5, 1 / T_PI);
-    assert_int_equal(hf_stepper_create(&st, "ros34pw2", sys, mob), HF_OK);
+    hf_stepper *st = random_cloud(&seed, nf, box, 4, "ros34pw2");
+    const hf_system *sys = st->sys;
     const size_t n3 = st->n3;
     const double *x = hf_system_positions(sys);
     double *y = malloc(n3 * sizeof *y);
@@ -166,9 +172,7 @@ static void test_config_change_clouds(void **state) {
       ncells += n3 / 3 >= 64;
     }
     free(y);
-    hf_stepper_destroy(&st);
-    hf_mobility_destroy(&mob);
-    hf_system_destroy(&sys);
+    free_cloud(st);
   }
   print_message("configuration change: %zu cases (%zu by cell lists), all equal to the all-pairs loop\n", ncases,
                 ncells);
@@ -182,19 +186,10 @@ static void test_end_beads_clouds(void **state) {
   unsigned long long seed = 99;
   size_t ncases = 0, ndips = 0;
   for (int c = 0; c < 30; c++) {
-    hf_system *sys;
-    hf_mobility *mob;
-    hf_stepper *st;
-    hf_system_create(&sys);
     const size_t nf = 32 + (size_t)(urand(&seed) * 60);
     const double box = 10.0 + 40.0 * urand(&seed);
-    for (size_t f = 0; f < nf; f++) {
-      const double ctr[3] = {box * urand(&seed), box * urand(&seed), box * urand(&seed)};
-      const double th = acos(2.0 * urand(&seed) - 1.0), ph = 2.0 * T_PI * urand(&seed);
-      assert_int_equal(hf_system_add_straight_fiber(sys, ctr, th, ph, 1 + (size_t)(urand(&seed) * 5), 1.01), HF_OK);
-    }
-    hf_mobility_create(&mob, "rp", 0.5, 1 / T_PI);
-    assert_int_equal(hf_stepper_create(&st, "dopri5", sys, mob), HF_OK);
+    hf_stepper *st = random_cloud(&seed, nf, box, 5, "dopri5");
+    const hf_system *sys = st->sys;
     const double *x = hf_system_positions(sys);
     hf__interp *ip = &st->interp;
     const double move = (c % 2 ? 0.1 : 1.5) * urand(&seed);
@@ -242,9 +237,7 @@ static void test_end_beads_clouds(void **state) {
       ndips += (size_t)found;
       ncases++;
     }
-    hf_stepper_destroy(&st);
-    hf_mobility_destroy(&mob);
-    hf_system_destroy(&sys);
+    free_cloud(st);
   }
   print_message("end beads: %zu dip searches (%zu found) and 30 closest distances, all as the all-pairs loops\n", ncases,
                 ndips);
