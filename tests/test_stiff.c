@@ -893,6 +893,65 @@ static void test_block_mode_auto_matfree(void **state) {
   assert_true(d < 1e-5);
 }
 
+/* A stiff user potential with a Jacobian: every bead's height tied to its
+ * start by a spring K = 1e4 (J = -K on the z diagonal). The block W takes its
+ * fiber blocks (from the dense callback): steps as with the dense W. */
+typedef struct tether {
+  double K, z0[24];
+} tether;
+
+static int tether_forces(hf_system *sys, void *impl, size_t n, const double *x, double *f, double *energy) {
+  (void)sys;
+  const tether *T = impl;
+  for (size_t b = 0; b < n; b++) {
+    const double dz = x[3 * b + 2] - T->z0[b];
+    if (f) f[3 * b + 2] -= T->K * dz;
+    if (energy) *energy += 0.5 * T->K * dz * dz;
+  }
+  return HF_OK;
+}
+
+static int tether_jacobian(hf_system *sys, void *impl, size_t n, const double *x, double *J) {
+  (void)sys;
+  (void)x;
+  const tether *T = impl;
+  for (size_t b = 0; b < n; b++) J[(3 * b + 2) * 3 * n + 3 * b + 2] -= T->K;
+  return HF_OK;
+}
+
+static void test_block_mode_user_jacobian(void **state) {
+  (void)state;
+  size_t steps[2];
+  double x[2][24];
+  for (int v = 0; v < 2; v++) {
+    hf_system *sys;
+    hf_mobility *mob;
+    hf_stepper *st;
+    make_pair(&sys, &mob, 14.544, 8.0, 0);
+    tether *T = malloc(sizeof *T);
+    T->K = 1e4;
+    for (int b = 0; b < 8; b++) T->z0[b] = hf_system_positions(sys)[3 * b + 2];
+    const hf_potential_ops ops = {HF_POTENTIAL_OPS_VERSION, sizeof ops, "tether", 0, tether_forces, tether_jacobian,
+                                  NULL, free};
+    assert_int_equal(hf_system_add_potential(sys, &ops, T), HF_OK);
+    assert_int_equal(hf_stepper_create(&st, "ros34pw2", sys, mob), HF_OK);
+    assert_int_equal(hf_stepper_set_jacobian_mode(st, v ? HF_JACOBIAN_FIBER_BLOCKS : HF_JACOBIAN_DENSE), HF_OK);
+    hf_stepper_set_tolerances(st, 1e-6, 1e-8);
+    hf_stepper_set_max_steps(st, 100);
+    double t = 0.0;
+    assert_int_equal(hf_stepper_integrate(st, &t, 20.0, 0.0, NULL, NULL), HF_OK);
+    steps[v] = hf_stepper_num_steps(st);
+    memcpy(x[v], hf_system_positions(sys), sizeof x[v]);
+    hf_stepper_destroy(&st);
+    hf_mobility_destroy(&mob);
+    hf_system_destroy(&sys);
+  }
+  print_message("stiff user potential with a Jacobian: %zu steps (block W), %zu (dense W); positions differ by %.3g\n",
+                steps[1], steps[0], diff24(x[0], x[1]));
+  assert_true(steps[1] < 2 * steps[0] + 5);
+  assert_true(diff24(x[0], x[1]) < 1e-5);
+}
+
 /* A checkpoint in block mode (no dense arrays) resumes bit-identically. */
 static void test_block_mode_checkpoint(void **state) {
   (void)state;
@@ -942,6 +1001,7 @@ int main(void) {
       cmocka_unit_test(test_block_mode_order),
       cmocka_unit_test(test_block_mode_stiffness),
       cmocka_unit_test(test_block_mode_auto_matfree),
+      cmocka_unit_test(test_block_mode_user_jacobian),
       cmocka_unit_test(test_block_mode_checkpoint),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
