@@ -278,6 +278,32 @@ typedef struct run_stats {
   double mean_dt, x[12];
 } run_stats;
 
+/* Integrate st from 0 to T; its counters, mean step and the first 4 beads'
+ * positions; st, its system and mobility destroyed. */
+static run_stats integrate_stats(hf_stepper *st, double T) {
+  hf_system *sys = st->sys;
+  hf_mobility *mob = st->mob;
+  double t = 0.0;
+  assert_int_equal(hf_stepper_integrate(st, &t, T, 0.0, NULL, NULL), HF_OK);
+  run_stats r;
+  r.steps = hf_stepper_num_steps(st);
+  r.rejected = hf_stepper_num_rejected(st);
+  r.nforce = hf_stepper_num_force_evals(st);
+  r.nmob = hf_stepper_num_mobility_evals(st);
+  r.nmat = hf_stepper_num_mobility_matrices(st);
+  r.nreuse = hf_stepper_num_mobility_reuses(st);
+  r.njac = hf_stepper_num_jacobian_evals(st);
+  r.mean_dt = T / (double)r.steps;
+  memcpy(r.x, hf_system_positions(sys), sizeof r.x);
+  double *f = malloc(3 * hf_system_num_beads(sys) * sizeof *f);
+  assert_int_equal(hf_system_forces(sys, t, NULL, f), HF_OK); /* bonds inside the window */
+  free(f);
+  hf_stepper_destroy(&st);
+  hf_mobility_destroy(&mob);
+  hf_system_destroy(&sys);
+  return r;
+}
+
 static run_stats run_fiber(const char *stepper, double k, double rtol, double T, int reuse) {
   hf_system *sys;
   hf_mobility *mob;
@@ -292,24 +318,7 @@ static run_stats run_fiber(const char *stepper, double k, double rtol, double T,
   assert_int_equal(hf_stepper_create(&st, stepper, sys, mob), HF_OK);
   hf_stepper_set_tolerances(st, rtol, rtol * 1e-2);
   if (reuse >= 0) assert_int_equal(hf_stepper_set_mobility_reuse(st, reuse), HF_OK);
-  double t = 0.0;
-  assert_int_equal(hf_stepper_integrate(st, &t, T, 0.0, NULL, NULL), HF_OK);
-  run_stats r;
-  r.steps = hf_stepper_num_steps(st);
-  r.rejected = hf_stepper_num_rejected(st);
-  r.nforce = hf_stepper_num_force_evals(st);
-  r.nmob = hf_stepper_num_mobility_evals(st);
-  r.nmat = hf_stepper_num_mobility_matrices(st);
-  r.nreuse = hf_stepper_num_mobility_reuses(st);
-  r.njac = hf_stepper_num_jacobian_evals(st);
-  r.mean_dt = T / (double)r.steps;
-  memcpy(r.x, hf_system_positions(sys), sizeof r.x);
-  double f[12];
-  assert_int_equal(hf_system_forces(sys, t, NULL, f), HF_OK); /* bonds inside the window */
-  hf_stepper_destroy(&st);
-  hf_mobility_destroy(&mob);
-  hf_system_destroy(&sys);
-  return r;
+  return integrate_stats(st, T);
 }
 
 static double max_diff(const double *a, const double *b) {
@@ -820,18 +829,7 @@ static run_stats run_pair(double k, double sep, int mode, double T) {
   assert_int_equal(hf_stepper_create(&st, "ros34pw2", sys, mob), HF_OK);
   assert_int_equal(hf_stepper_set_jacobian_mode(st, mode), HF_OK);
   hf_stepper_set_tolerances(st, 1e-6, 1e-8);
-  double t = 0.0;
-  assert_int_equal(hf_stepper_integrate(st, &t, T, 0.0, NULL, NULL), HF_OK);
-  run_stats r = {0};
-  r.steps = hf_stepper_num_steps(st);
-  r.rejected = hf_stepper_num_rejected(st);
-  r.nmat = hf_stepper_num_mobility_matrices(st);
-  r.mean_dt = T / (double)r.steps;
-  memcpy(r.x, hf_system_positions(sys), sizeof r.x); /* fiber 1 */
-  hf_stepper_destroy(&st);
-  hf_mobility_destroy(&mob);
-  hf_system_destroy(&sys);
-  return r;
+  return integrate_stats(st, T);
 }
 
 static void test_block_mode_stiffness(void **state) {
