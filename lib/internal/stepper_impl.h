@@ -5,6 +5,7 @@
 #include <stdint.h>
 
 #include "hydrofiber/stepper.h"
+#include "internal/cells.h"
 #include "internal/hf_internal.h"
 
 #define HF__MAX_STAGES 7
@@ -93,6 +94,15 @@ struct hf_stepper {
   double *jac, *wmat, *lu, *w_y; /* dF/dx, W = M dF/dx, LU of I - h gamma W; y of W */
   void *ipiv;                    /* lapack_int[n3] */
   int have_w;                    /* W is valid for the configuration w_y */
+  /* the Jacobian mode (HF_JACOBIAN_*) as set, and the fiber-block W
+   * (allocated on first use): fiber f's (3 n_f)^2 blocks of dF/dx, its own
+   * mobility, W and the LU of I - h gamma W at offset boff[f] */
+  int jac_mode;
+  size_t *boff;                   /* [nfibers + 1] */
+  double *bjac, *bmob, *bw, *blu; /* boff[nfibers] doubles each */
+  void *bipiv;                    /* lapack_int[n3] */
+  double *bw_y;                   /* y of the block W */
+  int have_bw;
   /* Jacobian test hook: when set, W is computed from this instead of the
    * analytic Jacobian (tests of the W-method property); never set by the API. */
   int (*jac_override)(hf_stepper *st, const double *y, double *W, void *ctx);
@@ -111,6 +121,7 @@ struct hf_stepper {
   size_t gap_i, gap_j;
   double gap_value, gap_t;
   char gap_msg[HF_ERRMSG_LEN];
+  hf__pairs pairs; /* scratch of the cell-list pair searches */
 };
 
 /* y' = M(y) F(t, y) into dydt; counts evaluations. */
@@ -143,6 +154,32 @@ int hf__interp_first_below(const hf_stepper *st, size_t i, size_t j, double L, d
  * from a bound of their relative motion on the interpolant; 1 if they may not. */
 int hf__interp_may_come_within(const hf_stepper *st, size_t i, size_t j, double L);
 
+/* ---- pair searches by cell lists (lib/stepper/pair_search.c) ---- */
+
+/* The smallest surface gap below gfloor between beads that are not bonded
+ * neighbours at positions x (relative or absolute): *gap (INFINITY if none)
+ * and its pair, the first in (i, j) order among equal gaps, as the all-pairs
+ * loop finds them. pairs is scratch storage (reused). HF_OK, HF_EDOMAIN
+ * (non-finite positions) or HF_ENOMEM. */
+int hf__gap_floor_search(const hf_system *sys, const double *x, double gfloor, hf__pairs *pairs, size_t *bi,
+                         size_t *bj, double *gap);
+
+/* The first point in the last step (st->interp) where such a gap falls below
+ * gfloor: *found, *theta and the pair, as the all-pairs loop over
+ * hf__interp_may_come_within / hf__interp_first_below finds them. */
+int hf__gap_inside_search(hf_stepper *st, double gfloor, hf__pairs *pairs, double *theta, size_t *bi, size_t *bj,
+                          int *found);
+
+/* The closest distance between end beads of different fibers at x, by cell
+ * lists (the all-pairs loop's value): HF_OK and *dmin, or HF_ENOTSUP (fewer
+ * than 32 fibers, or the search cannot run: use the all-pairs loop). */
+int hf__end_distance_search(const hf_system *sys, const double *x, hf__pairs *pairs, double *dmin);
+
+/* The first step fraction in the last step (st->interp) where end beads of
+ * different fibers come closer than D: *found and *theta as the all-pairs
+ * loop finds them; HF_ENOTSUP as for hf__end_distance_search. */
+int hf__end_dip_search(hf_stepper *st, double D, hf__pairs *pairs, double *theta, int *found);
+
 /* Statuses after which a trial step may be retried with a smaller step. */
 int hf__is_recoverable(int status);
 
@@ -157,8 +194,13 @@ extern const hf__stepper_ops hf__euler_ops, hf__rk4_ops, hf__dopri5_ops, hf__ros
  * (both relative coordinates): the largest over bead pairs of
  * max(|d - d_c| / s, |r/d - r_c/d_c|), with r the pair vector, d = |r| and
  * s = min(d_c, gap_c) the distance scale (gap_c = d_c - 2a the surface gap; a
- * for overlapping pairs). 0 for a single bead. */
+ * for overlapping pairs). 0 for a single bead. Cell lists for 64 beads and
+ * more (lib/stepper/mobility_cache.c), the all-pairs result bit for bit. */
 double hf__config_change(const hf_stepper *st, const double *y, const double *c);
+
+/* The same by the all-pairs loop (O(M^2); the reference, and the path for
+ * small systems and non-finite input). */
+double hf__config_change_all(const hf_stepper *st, const double *y, const double *c);
 
 /* hf__config_change against the cached configuration, and for evaluators
  * that are not translation invariant also the largest bead displacement in
@@ -189,6 +231,12 @@ int hf__check_parameters(const hf_system *sys, const hf_mobility *mob, hf__error
 
 /* Allocate the n3 x n3 work arrays of implicit steppers and the cache. */
 int hf__stepper_alloc_implicit(hf_stepper *st);
+
+/* 1 when the next implicit step uses the fiber-block W (mode resolved). */
+int hf__stepper_uses_blocks(const hf_stepper *st);
+
+/* Allocate the fiber-block arrays (O(M) for fibers of bounded length). */
+int hf__stepper_alloc_blocks(hf_stepper *st);
 
 /* ---- checkpoints (lib/stepper/checkpoint.c) ---- */
 
