@@ -56,3 +56,31 @@ if(BUILD_TESTING AND HF_BUILD_TESTS)
   set_tests_properties(example_wall_mobility PROPERTIES LABELS "examples" ENVIRONMENT "OPENBLAS_NUM_THREADS=1"
                        PASS_REGULAR_EXPRESSION "wall_mobility: all checks passed" FAIL_REGULAR_EXPRESSION "FAILED")
 endif()
+
+# Clouds of fibers (issue 12 §3): scene generator, initial speed against the drop
+# limit, runs with cloud observables: hydrofiber-cloud generate|speed|check|run.
+add_executable(hydrofiber_cloud cloud/cloud.c)
+set_target_properties(hydrofiber_cloud PROPERTIES OUTPUT_NAME hydrofiber-cloud C_EXTENSIONS OFF
+                      RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+target_compile_features(hydrofiber_cloud PRIVATE c_std_11)
+target_link_libraries(hydrofiber_cloud PRIVATE hydrofiber::hydrofiber hf_build_flags m)
+if(BUILD_TESTING AND HF_BUILD_TESTS)
+  add_test(NAME example_cloud_drop_limit COMMAND hydrofiber_cloud check)
+  set_tests_properties(example_cloud_drop_limit PROPERTIES LABELS "examples" ENVIRONMENT "OPENBLAS_NUM_THREADS=1"
+                       PASS_REGULAR_EXPRESSION "cloud check: all checks passed" FAIL_REGULAR_EXPRESSION "FAILED")
+  # The generator refuses to overwrite a file, and a cloud that cannot fit.
+  add_test(NAME example_cloud_no_overwrite
+           COMMAND hydrofiber_cloud generate --fibers 4 --out ${PROJECT_SOURCE_DIR}/examples/scenes/cloud.scene)
+  set_tests_properties(example_cloud_no_overwrite PROPERTIES LABELS "examples"
+                       PASS_REGULAR_EXPRESSION "File exists \\(use --overwrite")
+  add_test(NAME example_cloud_no_fit COMMAND hydrofiber_cloud generate --fibers 200 --radius 3 --out cloud-nofit.scene)
+  set_tests_properties(example_cloud_no_fit PROPERTIES LABELS "examples" PASS_REGULAR_EXPRESSION "do not fit in R = 3")
+endif()
+
+# Benchmark of the multipole evaluator on clouds (issue 12 §4; not a test):
+# hydrofiber-clouds-bench [--out DIR] [--big]; writes the page docs/clouds-bench.md.
+add_executable(hydrofiber_clouds_bench bench/clouds.c)
+set_target_properties(hydrofiber_clouds_bench PROPERTIES OUTPUT_NAME hydrofiber-clouds-bench C_EXTENSIONS OFF
+                      RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+target_compile_features(hydrofiber_clouds_bench PRIVATE c_std_11)
+target_link_libraries(hydrofiber_clouds_bench PRIVATE hydrofiber::hydrofiber hf_build_flags m)

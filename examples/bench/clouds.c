@@ -1,0 +1,289 @@
+/* Benchmark of the multipole evaluator on clouds of fibers (issue 12 §4), on
+ * the public API. Not a test: it prints a table and, with --out DIR, writes
+ * DIR/clouds.dat, DIR/clouds-bench.md (the page docs/clouds-bench.md) and
+ * DIR/clouds-cost.png (cost against M, by gnuplot without a shell).
+ *
+ *   hydrofiber-clouds-bench [--out DIR] [--big] [--sizes 64,128,256] [--large 1024]
+ *
+ * Clouds: four-bead fibers of the paper's material (examples/cloud/cloud_gen.h),
+ * centres in a ball sized for a mean bead spacing of 3 d, surface gaps >= 0.2 d,
+ * seed 1; forces: gravity plus a seeded random part of the same size (so that
+ * the velocities are not all alike). Multipole L = 3 with lubrication,
+ * torque-free velocities (hf_mobility_apply), one thread: run it with
+ * OPENBLAS_NUM_THREADS=1. Every apply is on a fresh evaluator (the iterative
+ * path's per-configuration set-up included), then once more with the forces
+ * changed by 0.1 % ("warm": the warm-started Krylov solve). Times are CPU
+ * seconds of this process (robust to other jobs on a shared machine); peak
+ * memory is the process's peak resident size, measured in order of growing
+ * need: the Rotne-Prager rate and the large iterative applies first, the dense
+ * ones last. --big adds M = 4096 (about five minutes). */
+#define _POSIX_C_SOURCE 200809L
+#include "../cloud/cloud_gen.h"
+#include "../cloud/gnuplot_run.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <time.h>
+
+static double cpu_now(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static double peak_mb(void) {
+  struct rusage ru;
+  getrusage(RUSAGE_SELF, &ru);
+  return (double)ru.ru_maxrss / 1024.0; /* Linux: kilobytes */
+}
+
+typedef struct row {
+  size_t m;
+  double t_dense, t_iter, t_warm, err, peak_mb;
+  int iters, warm_iters;
+} row;
+
+typedef struct problem {
+  size_t n;
+  double *x, *f, *f2;
+} problem;
+
+static void problem_free(problem *p) {
+  free(p->x);
+  free(p->f);
+  free(p->f2);
+}
+
+static int problem_make(size_t m, problem *p) {
+  cloud c;
+  const size_t nf = m / CLOUD_BEADS;
+  p->n = CLOUD_BEADS * nf;
+  p->x = p->f = p->f2 = NULL;
+  if (cloud_make(&c, nf, cloud_radius_for_spacing(nf, 3.0), 0.2, 1)) return -1;
+  p->x = c.x;
+  c.x = NULL;
+  cloud_free(&c);
+  p->f = malloc(3 * p->n * sizeof *p->f);
+  p->f2 = malloc(3 * p->n * sizeof *p->f2);
+  if (!p->f || !p->f2) return -1;
+  uint64_t s = 12345;
+  for (size_t i = 0; i < 3 * p->n; ++i) {
+    p->f[i] = CLOUD_BEAD_WEIGHT * (2.0 * cloud_rand(&s) - 1.0) - (i % 3 == 2 ? CLOUD_BEAD_WEIGHT : 0.0);
+    p->f2[i] = p->f[i] * (1.0 + 1e-3 * (2.0 * cloud_rand(&s) - 1.0));
+  }
+  return 0;
+}
+
+static int make_mobility(const char *model, const char *solver, hf_mobility **m) {
+  int rc = hf_mobility_create(m, model, CLOUD_RADIUS, CLOUD_VISCOSITY);
+  if (!rc && !strcmp(model, "multipole")) {
+    rc = hf_mobility_set_order(*m, 3);
+    if (!rc) rc = hf_mobility_set_lubrication(*m, 1);
+    if (!rc) rc = hf_mobility_set_solver(*m, solver);
+  }
+  if (rc) {
+    fprintf(stderr, "clouds-bench: mobility %s/%s: %s\n", model, solver, hf_strerror(rc));
+    hf_mobility_destroy(m);
+  }
+  return rc;
+}
+
+/* One cold apply on a fresh evaluator, then a warm one; times in CPU s. */
+static int timed_apply(const problem *p, const char *solver, double *u, double *t_cold, double *t_warm, int *it,
+                       int *it_warm) {
+  hf_mobility *m = NULL;
+  double *u2 = malloc(3 * p->n * sizeof *u2);
+  int rc = u2 ? make_mobility("multipole", solver, &m) : HF_ENOMEM;
+  double t0 = cpu_now();
+  if (!rc) rc = hf_mobility_apply(m, p->n, p->x, p->f, u);
+  *t_cold = cpu_now() - t0;
+  *it = m ? hf_mobility_solver_iterations(m) : 0;
+  t0 = cpu_now();
+  if (!rc) rc = hf_mobility_apply(m, p->n, p->x, p->f2, u2);
+  *t_warm = cpu_now() - t0;
+  *it_warm = m ? hf_mobility_solver_iterations(m) : 0;
+  if (rc) {
+    const char *msg = hf_strerror(rc);
+    if (m) hf_mobility_last_error(m, &msg);
+    fprintf(stderr, "clouds-bench: %s apply at M = %zu: %s\n", solver, p->n, msg);
+  }
+  hf_mobility_destroy(&m);
+  free(u2);
+  return rc;
+}
+
+static double rp_rate(size_t m) {
+  problem p;
+  hf_mobility *rp = NULL;
+  double best = 1e30;
+  double *u = NULL;
+  if (problem_make(m, &p) || make_mobility("rp", "", &rp) || !(u = malloc(3 * p.n * sizeof *u))) best = -1;
+  for (int r = 0; r < 10 && best > 0; ++r) {
+    const double t0 = cpu_now();
+    if (hf_mobility_apply(rp, p.n, p.x, p.f, u)) best = -1;
+    else best = fmin(best, cpu_now() - t0);
+  }
+  hf_mobility_destroy(&rp);
+  free(u);
+  problem_free(&p);
+  return best > 0 ? (double)p.n * (double)p.n / best : -1;
+}
+
+static int parse_sizes(const char *s, size_t *out, int max) {
+  int n = 0;
+  while (*s && n < max) {
+    char *end;
+    const unsigned long v = strtoul(s, &end, 10);
+    if (end == s || v < CLOUD_BEADS || (*end && *end != ',')) return -1;
+    out[n++] = v;
+    s = *end ? end + 1 : end;
+  }
+  return n;
+}
+
+static void write_table(FILE *fp, const row *rows, const double *expo, int nrows) {
+  fprintf(fp, "| M | dense s | iterative s | iterations | warm s (it.) | dense / iterative | rel. error | "
+              "cost exponent from previous M | peak MB |\n|---|---|---|---|---|---|---|---|---|\n");
+  for (int i = 0; i < nrows; ++i) {
+    const row *r = &rows[i];
+    char dense[32] = "—", ratio[32] = "—", err[32] = "—", ex[32] = "—";
+    if (isfinite(r->t_dense)) snprintf(dense, sizeof dense, "%.3f", r->t_dense);
+    if (isfinite(r->t_dense)) snprintf(ratio, sizeof ratio, "%.1f", r->t_dense / r->t_iter);
+    if (isfinite(r->err)) snprintf(err, sizeof err, "%.1e", r->err);
+    if (isfinite(expo[i])) snprintf(ex, sizeof ex, "%.2f", expo[i]);
+    fprintf(fp, "| %zu | %s | %.3f | %d | %.3f (%d) | %s | %s | %s | %.0f |\n", r->m, dense, r->t_iter, r->iters,
+            r->t_warm, r->warm_iters, ratio, err, ex, r->peak_mb);
+  }
+}
+
+int main(int argc, char **argv) {
+  const char *out = NULL;
+  size_t small[8] = {64, 128, 256}, large[4] = {1024};
+  int nsmall = 3, nlarge = 1;
+  for (int i = 1; i < argc; ++i) {
+    if (!strcmp(argv[i], "--big")) {
+      large[nlarge < 4 ? nlarge++ : 3] = 4096;
+    } else if (!strcmp(argv[i], "--out") && i + 1 < argc) {
+      out = argv[++i];
+    } else if (!strcmp(argv[i], "--sizes") && i + 1 < argc) {
+      if ((nsmall = parse_sizes(argv[++i], small, 8)) < 1) return fprintf(stderr, "clouds-bench: bad --sizes\n"), 2;
+    } else if (!strcmp(argv[i], "--large") && i + 1 < argc) {
+      if ((nlarge = parse_sizes(argv[++i], large, 4)) < 0) return fprintf(stderr, "clouds-bench: bad --large\n"), 2;
+    } else {
+      fprintf(stderr, "usage: hydrofiber-clouds-bench [--out DIR] [--big] [--sizes M,..] [--large M,..]\n");
+      return 2;
+    }
+  }
+  const char *blas = getenv("OPENBLAS_NUM_THREADS");
+  if (!blas || strcmp(blas, "1"))
+    fprintf(stderr, "clouds-bench: set OPENBLAS_NUM_THREADS=1 for one-core numbers\n");
+  if (out && mkdir(out, 0755) && errno != EEXIST) {
+    fprintf(stderr, "clouds-bench: %s: %s\n", out, strerror(errno));
+    return 1;
+  }
+
+  const size_t rp_m = 1024;
+  const double rate = rp_rate(rp_m);
+  printf("Rotne-Prager apply at M = %zu: M^2/(CPU time of one apply) = %.3g per second\n", rp_m, rate);
+
+  row rows[12];
+  int nrows = 0;
+  for (int k = 0; k < nlarge; ++k) { /* iterative only: the dense path would need ~16 GB at 1024 */
+    problem p;
+    row *r = &rows[nrows];
+    double *u = NULL;
+    if (problem_make(large[k], &p) || !(u = malloc(3 * p.n * sizeof *u))) return 1;
+    *r = (row){.m = p.n, .t_dense = NAN, .err = NAN};
+    if (timed_apply(&p, "iterative", u, &r->t_iter, &r->t_warm, &r->iters, &r->warm_iters)) return 1;
+    r->peak_mb = peak_mb();
+    printf("M = %5zu  iterative %8.3f s (%d it.), warm %8.3f s (%d it.), peak %7.0f MB\n", r->m, r->t_iter, r->iters,
+           r->t_warm, r->warm_iters, r->peak_mb);
+    fflush(stdout);
+    free(u);
+    problem_free(&p);
+    ++nrows;
+  }
+  for (int k = 0; k < nsmall; ++k) {
+    problem p;
+    row *r = &rows[nrows];
+    double *ud = NULL, *ui = NULL, tw, num = 0, den = 0;
+    int itd, itdw;
+    if (problem_make(small[k], &p) || !(ud = malloc(3 * p.n * sizeof *ud)) || !(ui = malloc(3 * p.n * sizeof *ui)))
+      return 1;
+    *r = (row){.m = p.n};
+    if (timed_apply(&p, "iterative", ui, &r->t_iter, &r->t_warm, &r->iters, &r->warm_iters)) return 1;
+    if (timed_apply(&p, "dense", ud, &r->t_dense, &tw, &itd, &itdw)) return 1;
+    for (size_t i = 0; i < 3 * p.n; ++i) num += (ui[i] - ud[i]) * (ui[i] - ud[i]), den += ud[i] * ud[i];
+    r->err = sqrt(num / den);
+    r->peak_mb = peak_mb();
+    printf("M = %5zu  dense %8.3f s, iterative %8.3f s (%d it.), warm %8.3f s (%d it.), dense/iterative %6.1f, "
+           "rel. error %.2e\n", r->m, r->t_dense, r->t_iter, r->iters, r->t_warm, r->warm_iters,
+           r->t_dense / r->t_iter, r->err);
+    fflush(stdout);
+    free(ud);
+    free(ui);
+    problem_free(&p);
+    ++nrows;
+  }
+  /* rows sorted by M for the table, the exponents and the plot */
+  for (int i = 1; i < nrows; ++i)
+    for (int j = i; j > 0 && rows[j].m < rows[j - 1].m; --j) {
+      const row t = rows[j];
+      rows[j] = rows[j - 1];
+      rows[j - 1] = t;
+    }
+  double expo[12];
+  for (int i = 0; i < nrows; ++i)
+    expo[i] = i ? log(rows[i].t_iter / rows[i - 1].t_iter) / log((double)rows[i].m / (double)rows[i - 1].m) : NAN;
+  printf("\n");
+  write_table(stdout, rows, expo, nrows);
+  if (!out) return 0;
+
+  char path[4096];
+  snprintf(path, sizeof path, "%s/clouds.dat", out);
+  FILE *fp = fopen(path, "w");
+  if (!fp) return fprintf(stderr, "clouds-bench: %s: %s\n", path, strerror(errno)), 1;
+  fprintf(fp, "# M dense_cpu_s iterative_cpu_s iterations warm_cpu_s warm_iterations rel_error peak_MB\n");
+  for (int i = 0; i < nrows; ++i)
+    fprintf(fp, "%zu %.6g %.6g %d %.6g %d %.3g %.1f\n", rows[i].m, rows[i].t_dense, rows[i].t_iter, rows[i].iters,
+            rows[i].t_warm, rows[i].warm_iters, rows[i].err, rows[i].peak_mb);
+  if (fclose(fp)) return 1;
+
+  snprintf(path, sizeof path, "%s/clouds-cost.gp", out);
+  if (!(fp = fopen(path, "w"))) return 1;
+  fprintf(fp, "set terminal pngcairo size 800,560\nset output '%s/clouds-cost.png'\n", out);
+  fprintf(fp, "set logscale xy\nset xlabel 'beads M'\nset ylabel 'CPU seconds of one apply (one core)'\n");
+  fprintf(fp, "set title 'multipole L = 3 + lubrication, clouds of four-bead fibers at 3 d spacing'\nset key top left\n");
+  fprintf(fp, "plot '%s/clouds.dat' using 1:2 with linespoints title 'dense', "
+              "'' using 1:3 with linespoints title 'iterative (cold: set-up included)', "
+              "'' using 1:5 with linespoints title 'iterative (warm start)', "
+              "[64:4096] 0.4*(x/256)**2 with lines dashtype 2 title 'M^2', "
+              "[64:512] 10*(x/256)**3 with lines dashtype 3 title 'M^3'\n", out);
+  if (fclose(fp)) return 1;
+  gnuplot_run(path);
+
+  snprintf(path, sizeof path, "%s/clouds-bench.md", out);
+  if (!(fp = fopen(path, "w"))) return 1;
+  fprintf(fp, "# Clouds of fibers: the multipole evaluator's cost (generated)\n\n");
+  fprintf(fp, "Written by `hydrofiber-clouds-bench --out DIR%s` (examples/bench/clouds.c, public API), "
+              "`OPENBLAS_NUM_THREADS=%s`, library %s. Do not edit: rerun it. The physics of the clouds "
+              "is in docs/clouds.md.\n\n", nlarge > 1 ? " --big" : "", blas ? blas : "(unset)", hf_version_string());
+  fprintf(fp, "Clouds of four-bead fibers of the paper's material, centres in a ball for a mean bead spacing "
+              "of 3 d, surface gaps >= 0.2 d (seed 1); forces gravity plus a random part of the same size; "
+              "multipole L = 3 with lubrication, torque-free velocities (`hf_mobility_apply`), solver "
+              "tolerance at its default. CPU seconds of this process, one thread; each apply on a fresh "
+              "evaluator (\"cold\", the iterative path's set-up included), then \"warm\": the next apply "
+              "with forces changed by 0.1 %%. Relative error: ||u_iterative - u_dense|| / ||u_dense||. "
+              "Peak: the process's peak resident memory after that row, rows measured in order of growing "
+              "need (the large iterative ones first, then M <= 256 with the dense path).\n\n");
+  write_table(fp, rows, expo, nrows);
+  fprintf(fp, "\nRotne–Prager apply at M = %zu: M²/(CPU time of one apply, best of 10) = %.3g per second.\n\n",
+          rp_m, rate);
+  fprintf(fp, "![cost against M](clouds-cost.png)\n");
+  if (fclose(fp)) return 1;
+  printf("wrote %s/clouds.dat, clouds-bench.md, clouds-cost.png\n", out);
+  return 0;
+}
