@@ -397,7 +397,7 @@ static int observe(const hf_system *sys, double t, size_t k, void *ud) {
   return ferror(r->fp) || (r->snap && ferror(r->snap)) ? -1 : 0;
 }
 
-static int write_plot(const char *dir, double snap_dt) {
+static int write_plot(const char *dir, double snap_dt, double R) {
   char gp[4096], csv[4096], png[4096];
   snprintf(gp, sizeof gp, "%s/cloud.gp", dir);
   snprintf(csv, sizeof csv, "%s/cloud.csv", dir);
@@ -409,7 +409,8 @@ static int write_plot(const char *dir, double snap_dt) {
   fprintf(fp, "plot '%s' using 1:(-$7) with lines title '-u_z (mean bead velocity)'\n", csv);
   fprintf(fp, "set ylabel 'gyration tensor, d^2'\nset key top left\n");
   fprintf(fp, "plot '%s' using 1:8 w l t 'G_{xx}', '' using 1:9 w l t 'G_{yy}', '' using 1:10 w l t 'G_{zz}'\n", csv);
-  fprintf(fp, "set size ratio -1\nset xlabel 'x - x_c, d'\nset ylabel 'z - z_c, d'\nset key outside top center horizontal\n");
+  fprintf(fp, "set size ratio -1\nset xlabel 'x - x_c, d'\nset ylabel 'z - z_c, d (a tail may leave the frame)'\n");
+  fprintf(fp, "set xrange [%g:%g]\nset yrange [%g:%g]\nset key top left horizontal\n", -2 * R, 2 * R, -3 * R, 3 * R);
   fprintf(fp, "plot for [i=0:*] '%s/beads.dat' index i using 1:3 with points pt 7 ps 0.3 "
               "title sprintf('t = %%g tau', i * %.17g)\n", dir, snap_dt);
   fprintf(fp, "unset multiplot\n");
@@ -465,7 +466,7 @@ static int cmd_run(const opts *o) {
          hf_stepper_num_rejected(st), hf_stepper_stop_reason(st));
   if (fclose(r.fp) | fclose(r.snap)) rc = 1;
   r.fp = r.snap = NULL;
-  if (!rc && o->plot && write_plot(o->out, (double)r.snap_every * o->dt_out)) rc = 1;
+  if (!rc && o->plot && write_plot(o->out, (double)r.snap_every * o->dt_out, c.R)) rc = 1;
 done:
   if (r.fp) fclose(r.fp);
   if (r.snap) fclose(r.snap);
