@@ -7,6 +7,28 @@ foreach(ex paper_scenes single_fiber)
   target_link_libraries(example_${ex} PRIVATE hydrofiber::hydrofiber hf_build_flags m)
 endforeach()
 
+# The paper's reproduction (hf-paper) and the benchmarks (hf-bench): programs of
+# the source tree, run from the build tree (build/bin), not installed. They share
+# examples/common (the embedded scene files, observables.csv by column, runs
+# into folders, gnuplot without a shell).
+add_library(hf_example STATIC common/example.c ${HF_DEMO_SCENES_C})
+set_target_properties(hf_example PROPERTIES C_EXTENSIONS OFF)
+target_compile_features(hf_example PUBLIC c_std_11)
+target_compile_definitions(hf_example PUBLIC _POSIX_C_SOURCE=200809L)
+target_include_directories(hf_example PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
+target_link_libraries(hf_example PUBLIC hydrofiber::hydrofiber m PRIVATE hf_build_flags)
+
+add_executable(hf_paper paper/paper.c)
+add_executable(hf_bench bench/main.c bench/mobility.c bench/steppers.c bench/long.c)
+# hf-bench times a bare LAPACK factorisation as the baseline of the multipole cost
+target_link_libraries(hf_bench PRIVATE PkgConfig::HF_LAPACKE PkgConfig::HF_OPENBLAS)
+foreach(t hf_paper hf_bench)
+  string(REPLACE "_" "-" _name ${t})
+  set_target_properties(${t} PROPERTIES OUTPUT_NAME ${_name} C_EXTENSIONS OFF
+                        RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+  target_link_libraries(${t} PRIVATE hf_example hf_build_flags m)
+endforeach()
+
 # Benchmark of the Rotne-Prager apply (not a test): hydrofiber-rp-bench [M ...]
 add_executable(hydrofiber_rp_bench bench/rp_apply.c)
 set_target_properties(hydrofiber_rp_bench PROPERTIES OUTPUT_NAME hydrofiber-rp-bench C_EXTENSIONS OFF
@@ -30,16 +52,19 @@ if(MPI_C_FOUND)
 else()
   message(STATUS "hydrofiber: MPI not found, the sweep driver runs in one process (Debian: libopenmpi-dev)")
 endif()
-install(TARGETS hydrofiber_sweep RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 if(BUILD_TESTING AND HF_BUILD_TESTS)
-  # A reduced sweep (a few RP runs); with MPI also on two processes, and the two
-  # tables must be identical (the runs' generators do not depend on the rank).
-  set(_sweep_args --runs 3 --beads 3,4 --scales 1 --mobility rp --depth 40)
+  # A reduced sweep (a few RP runs, every run listed); with MPI also on two
+  # processes, and the two outputs must be identical (the runs' generators do
+  # not depend on the rank). Its numbers are checked (sweep/check_sweep.sh): the
+  # pairs at deviation scale 0 against the exact Rotne-Prager fall, the table
+  # against a recount of the listed runs.
+  set(_sweep_args --runs 3 --beads 2,4 --scales 1,0 --mobility rp --depth 40 --list)
   string(JOIN " " _sweep_str ${_sweep_args})
+  set(_sweep_check "bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep/check_sweep.sh")
   if(MPI_C_FOUND)
-    add_test(NAME sweep_mpi COMMAND sh -c "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe $<TARGET_FILE:hydrofiber_sweep> ${_sweep_str} > sweep2.txt && $<TARGET_FILE:hydrofiber_sweep> ${_sweep_str} > sweep1.txt && cmp sweep1.txt sweep2.txt && cat sweep2.txt")
+    add_test(NAME sweep_mpi COMMAND sh -c "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe $<TARGET_FILE:hydrofiber_sweep> ${_sweep_str} > sweep2.txt && $<TARGET_FILE:hydrofiber_sweep> ${_sweep_str} > sweep1.txt && cmp sweep1.txt sweep2.txt && ${_sweep_check} sweep2.txt 40")
   else()
-    add_test(NAME sweep_mpi COMMAND hydrofiber_sweep ${_sweep_args})
+    add_test(NAME sweep_mpi COMMAND sh -c "$<TARGET_FILE:hydrofiber_sweep> ${_sweep_str} > sweep1.txt && ${_sweep_check} sweep1.txt 40")
   endif()
   set_tests_properties(sweep_mpi PROPERTIES LABELS "examples;mpi")
 endif()
