@@ -88,7 +88,7 @@ add_executable(hydrofiber_cloud cloud/cloud.c)
 set_target_properties(hydrofiber_cloud PROPERTIES OUTPUT_NAME hydrofiber-cloud C_EXTENSIONS OFF
                       RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 target_compile_features(hydrofiber_cloud PRIVATE c_std_11)
-target_link_libraries(hydrofiber_cloud PRIVATE hydrofiber::hydrofiber hf_build_flags m)
+target_link_libraries(hydrofiber_cloud PRIVATE hf_example hydrofiber::hydrofiber hf_build_flags m)
 if(BUILD_TESTING AND HF_BUILD_TESTS)
   add_test(NAME example_cloud_drop_limit COMMAND hydrofiber_cloud check)
   set_tests_properties(example_cloud_drop_limit PROPERTIES LABELS "examples" ENVIRONMENT "OPENBLAS_NUM_THREADS=1"
@@ -108,4 +108,4 @@ add_executable(hydrofiber_clouds_bench bench/clouds.c)
 set_target_properties(hydrofiber_clouds_bench PROPERTIES OUTPUT_NAME hydrofiber-clouds-bench C_EXTENSIONS OFF
                       RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 target_compile_features(hydrofiber_clouds_bench PRIVATE c_std_11)
-target_link_libraries(hydrofiber_clouds_bench PRIVATE hydrofiber::hydrofiber hf_build_flags m)
+target_link_libraries(hydrofiber_clouds_bench PRIVATE hf_example hydrofiber::hydrofiber hf_build_flags m)

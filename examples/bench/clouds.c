@@ -19,7 +19,7 @@
  * ones last. --big adds M = 4096 (about five minutes). */
 #define _POSIX_C_SOURCE 200809L
 #include "../cloud/cloud_gen.h"
-#include "../cloud/gnuplot_run.h"
+#include "example.h"
 
 #include <errno.h>
 #include <stdio.h>
@@ -252,18 +252,16 @@ int main(int argc, char **argv) {
             rows[i].t_warm, rows[i].warm_iters, rows[i].err, rows[i].peak_mb);
   if (fclose(fp)) return 1;
 
-  snprintf(path, sizeof path, "%s/clouds-cost.gp", out);
-  if (!(fp = fopen(path, "w"))) return 1;
-  fprintf(fp, "set terminal pngcairo size 800,560\nset output '%s/clouds-cost.png'\n", out);
-  fprintf(fp, "set logscale xy\nset xlabel 'beads M'\nset ylabel 'CPU seconds of one apply (one core)'\n");
-  fprintf(fp, "set title 'multipole L = 3 + lubrication, clouds of four-bead fibers at 3 d spacing'\nset key top left\n");
-  fprintf(fp, "plot '%s/clouds.dat' using 1:2 with linespoints title 'dense', "
-              "'' using 1:3 with linespoints title 'iterative (cold: set-up included)', "
-              "'' using 1:5 with linespoints title 'iterative (warm start)', "
-              "[64:4096] 0.4*(x/256)**2 with lines dashtype 2 title 'M^2', "
-              "[64:512] 10*(x/256)**3 with lines dashtype 3 title 'M^3'\n", out);
-  if (fclose(fp)) return 1;
-  gnuplot_run(path);
+  ex_gnuplot("hydrofiber-clouds-bench", out, "clouds-cost.gp",
+             "set terminal pngcairo size 800,560\nset output 'clouds-cost.png'\n"
+             "set logscale xy\nset xlabel 'beads M'\nset ylabel 'CPU seconds of one apply (one core)'\n"
+             "set title 'multipole L = 3 + lubrication, clouds of four-bead fibers at 3 d spacing'\n"
+             "set key top left\n"
+             "plot 'clouds.dat' using 1:2 with linespoints title 'dense', "
+             "'' using 1:3 with linespoints title 'iterative (cold: set-up included)', "
+             "'' using 1:5 with linespoints title 'iterative (warm start)', "
+             "[64:4096] 0.4*(x/256)**2 with lines dashtype 2 title 'M^2', "
+             "[64:512] 10*(x/256)**3 with lines dashtype 3 title 'M^3'\n");
 
   snprintf(path, sizeof path, "%s/clouds-bench.md", out);
   if (!(fp = fopen(path, "w"))) return 1;

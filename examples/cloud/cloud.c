@@ -38,7 +38,7 @@
  * (Oseen tensor between fiber centres) to tell sampling from hydrodynamics. */
 #define _POSIX_C_SOURCE 200809L
 #include "cloud_gen.h"
-#include "gnuplot_run.h"
+#include "example.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -398,24 +398,19 @@ static int observe(const hf_system *sys, double t, size_t k, void *ud) {
 }
 
 static int write_plot(const char *dir, double snap_dt, double R) {
-  char gp[4096], csv[4096], png[4096];
-  snprintf(gp, sizeof gp, "%s/cloud.gp", dir);
-  snprintf(csv, sizeof csv, "%s/cloud.csv", dir);
-  snprintf(png, sizeof png, "%s/cloud.png", dir);
-  FILE *fp = fopen(gp, "w");
-  if (!fp) return -1;
-  fprintf(fp, "set terminal pngcairo size 1500,440\nset output '%s'\nset multiplot layout 1,3\n", png);
-  fprintf(fp, "set xlabel 't / tau'\nset ylabel 'fall speed of the centroid, d / tau'\nset key bottom right\n");
-  fprintf(fp, "plot '%s' using 1:(-$7) with lines title '-u_z (mean bead velocity)'\n", csv);
-  fprintf(fp, "set ylabel 'gyration tensor, d^2'\nset key top left\n");
-  fprintf(fp, "plot '%s' using 1:8 w l t 'G_{xx}', '' using 1:9 w l t 'G_{yy}', '' using 1:10 w l t 'G_{zz}'\n", csv);
-  fprintf(fp, "set size ratio -1\nset xlabel 'x - x_c, d'\nset ylabel 'z - z_c, d (a tail may leave the frame)'\n");
-  fprintf(fp, "set xrange [%g:%g]\nset yrange [%g:%g]\nset key top left horizontal\n", -2 * R, 2 * R, -3 * R, 3 * R);
-  fprintf(fp, "plot for [i=0:*] '%s/beads.dat' index i using 1:3 with points pt 7 ps 0.3 "
-              "title sprintf('t = %%g tau', i * %.17g)\n", dir, snap_dt);
-  fprintf(fp, "unset multiplot\n");
-  if (fclose(fp)) return -1;
-  return gnuplot_run(gp);
+  char gp[4096];
+  snprintf(gp, sizeof gp,
+           "set terminal pngcairo size 1500,440\nset output 'cloud.png'\nset multiplot layout 1,3\n"
+           "set xlabel 't / tau'\nset ylabel 'fall speed of the centroid, d / tau'\nset key bottom right\n"
+           "plot 'cloud.csv' using 1:(-$7) with lines title '-u_z (mean bead velocity)'\n"
+           "set ylabel 'gyration tensor, d^2'\nset key top left\n"
+           "plot 'cloud.csv' using 1:8 w l t 'G_{xx}', '' using 1:9 w l t 'G_{yy}', '' using 1:10 w l t 'G_{zz}'\n"
+           "set size ratio -1\nset xlabel 'x - x_c, d'\nset ylabel 'z - z_c, d (a tail may leave the frame)'\n"
+           "set xrange [%g:%g]\nset yrange [%g:%g]\nset key top left horizontal\n"
+           "plot for [i=0:*] 'beads.dat' index i using 1:3 with points pt 7 ps 0.3 "
+           "title sprintf('t = %%g tau', i * %.17g)\nunset multiplot\n",
+           -2 * R, 2 * R, -3 * R, 3 * R, snap_dt);
+  return ex_gnuplot("hydrofiber-cloud", dir, "cloud.gp", gp) < 0 ? -1 : 0;
 }
 
 static int cmd_run(const opts *o) {
