@@ -26,6 +26,7 @@ hf_add_unit_test(steppers test_steppers.c)
 hf_add_unit_test(observables test_observables.c)
 hf_add_unit_test(physics test_physics.c)
 hf_add_unit_test(scene test_scene.c)
+hf_add_unit_test(materials test_materials.c)
 hf_add_unit_test(multipole test_multipole.c LABELS multipole)
 hf_add_unit_test(lubrication_cutoff test_lubrication_cutoff.c LABELS multipole)
 target_compile_definitions(test_lubrication_cutoff PRIVATE HF_CLI="$<TARGET_FILE:hydrofiber_cli>")
@@ -64,6 +65,10 @@ if(NOT HF_SANITIZE)
   add_test(NAME install_consumer COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.sh
            ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_C_COMPILER})
   set_tests_properties(install_consumer PROPERTIES LABELS "install")
+  # README "Using it": its program, command and CMake file as written, against an install
+  add_test(NAME readme_program COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readme_program.sh
+           ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_C_COMPILER})
+  set_tests_properties(readme_program PROPERTIES LABELS "install" ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 endif()
 
 # The C examples run, and their printed numbers match independent values.

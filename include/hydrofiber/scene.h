@@ -80,6 +80,30 @@ HF_API int hf_scene_get(const hf_scene *sc, const char *key, char *buf, size_t l
 /** @brief Number of fibers in the scene. */
 HF_API size_t hf_scene_num_fibers(const hf_scene *sc);
 
+/**
+ * @brief Number of warnings about the scene: one for each of the paper's
+ * values (radius, viscosity, bead_weight, k, A, l0) the scene does not give
+ * and therefore takes as a default (a material key given on every fiber line
+ * is not defaulted). The library never prints; the CLI writes them to stderr.
+ * 0 for NULL.
+ */
+HF_API size_t hf_scene_num_warnings(const hf_scene *sc);
+
+/**
+ * @brief Warning @p i (from 0) as text into buf[len] (truncated to fit),
+ * e.g. "'k' not given: using the paper's k = 14.544".
+ * @return ::HF_OK, ::HF_EINVAL (NULL, len 0), ::HF_EDIM (no warning i)
+ */
+HF_API int hf_scene_warning(const hf_scene *sc, size_t i, char *buf, size_t len);
+
+/**
+ * @brief The pair of fibers (numbered from 0) whose end beads reached
+ * stop_dend and stopped the last hf_scene_run() or hf_scene_resume() (run.txt:
+ * `stop_pair = i j`, numbered from 1).
+ * @return ::HF_OK, ::HF_EINVAL (NULL), ::HF_EUNDEFINED (the last run did not stop at stop_dend)
+ */
+HF_API int hf_scene_stop_pair(const hf_scene *sc, size_t *i, size_t *j);
+
 /** @brief Build the system the scene describes (beads, radius, viscosity, potentials). */
 HF_API int hf_scene_build_system(hf_scene *sc, hf_system **out);
 /** @brief Create the scene's mobility evaluator. */
@@ -91,6 +115,8 @@ HF_API int hf_scene_build_stepper(hf_scene *sc, hf_system *sys, hf_mobility *mob
 /**
  * @brief Run the scene and write its outputs into directory @p outdir
  * (created if missing): observables.csv (every dt_out and at the stop),
+ * pairs.csv (the same rows for every pair of fibers the key `pairs` selects;
+ * not written when it selects none),
  * run.txt (resolved parameters, library version, models, tolerances,
  * statistics), final.scene (a scene file that continues the run), with
  * key trajectory = 1 also trajectory.xyz (extended XYZ), and with key
@@ -175,7 +201,8 @@ typedef int (*hf_run_progress_fn)(const hf_run_status *status, void *user_data);
 /**
  * @brief The planned size of a run's output: the rows of observables.csv
  * ((t_end - t_start) / dt_out + 2) and, estimated from the columns and beads,
- * the bytes of observables.csv plus trajectory.xyz (when on). An upper bound
+ * the bytes of observables.csv, pairs.csv (its selected pairs) and
+ * trajectory.xyz (when on). An upper bound
  * when a stop distance or the gap floor ends the run early.
  * @param sc     the scene
  * @param rows   receives the row count (may be NULL)

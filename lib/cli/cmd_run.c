@@ -17,6 +17,7 @@ static const char *const option_keys[][2] = {
     {"--stop-dend", "stop_dend"}, {"--dt", "dt"}, {"--order", "order"}, {"--lubrication", "lubrication"},
     {"--checkpoint-every", "checkpoint_every"},
     {"--gap-floor", "gap_floor"},
+    {"--pairs", "pairs"},
 };
 #define NOPT (sizeof option_keys / sizeof option_keys[0])
 
@@ -33,7 +34,8 @@ static void help(FILE *f) {
           "Runs a scene file and writes into DIR: observables.csv (a row every dt_out and\n"
           "at the stop), run.txt (resolved parameters, version, models, statistics),\n"
           "final.scene (the last state; continue from it into a new folder with\n"
-          "'hydrofiber run DIR/final.scene --t-end T --out NEWDIR') and, with\n"
+          "'hydrofiber run DIR/final.scene --t-end T --out NEWDIR'), pairs.csv (the pair\n"
+          "observables of every selected pair of fibers, see --pairs) and, with\n"
           "--trajectory, trajectory.xyz (extended XYZ). Options may come before or after\n"
           "SCENE; they override the scene file, which overrides the defaults.\n"
           "A DIR holding a previous run's files is refused (exit 2) unless --resume or\n"
@@ -55,6 +57,9 @@ static void help(FILE *f) {
           "  --stop-dend D      stop when the closest end beads are D apart (default %s = never)\n"
           "  --gap-floor G      stop (exit status 3) when a surface gap between beads that\n"
           "                     are not bonded neighbours falls below G (default %s; 0 = never)\n"
+          "  --pairs SEL        pairs of DIR/pairs.csv (a row per output time and pair):\n"
+          "                     all, none, or i-j,k-l,... (fibers from 1); default %s =\n"
+          "                     all pairs up to 16 fibers, none above\n"
           "  --trajectory       also write trajectory.xyz\n"
           "  --checkpoint-every T  write DIR/checkpoint (atomically) at the end of the\n"
           "                     first step after every multiple of T (default %s = never;\n"
@@ -78,7 +83,7 @@ static void help(FILE *f) {
           "error (also: DIR holds a previous run, output too large); 3 when it stopped at\n"
           "the gap floor (the pair, its gap and the time on stderr and in run.txt;\n"
           "final.scene holds the last accepted state); 128 + N after signal N.\n",
-          v[0], v[1], v[8], v[9], v[2], v[3], v[4], v[7], v[5], v[6], v[11], v[10]);
+          v[0], v[1], v[8], v[9], v[2], v[3], v[4], v[7], v[5], v[6], v[11], v[12], v[10]);
 }
 
 /* Progress of `hydrofiber run` (hf_scene_run_checked()): a line on stderr
@@ -246,6 +251,11 @@ static int run_and_report(hf_scene *sc, const char *scene_path, const char *outd
             scene_path, t_start, t_start);
     return 2;
   }
+  /* the paper's values a scene leaves out still run in 0.x, but not silently */
+  for (size_t i = 0; i < hf_scene_num_warnings(sc); i++) {
+    char w[256];
+    if (hf_scene_warning(sc, i, w, sizeof w) == HF_OK) fprintf(stderr, "hydrofiber run: %s: warning: %s\n", scene_path, w);
+  }
   cli_run_progress prog;
   cli_run_progress_init(&prog, scene_path, model, stepper);
   if (progress_every >= 0.0) prog.interval = progress_every;
@@ -290,8 +300,13 @@ static int run_and_report(hf_scene *sc, const char *scene_path, const char *outd
             tf, line[0] ? line + 10 : "see run.txt", outdir);
     return 3;
   }
-  fprintf(stderr, "hydrofiber run: %s: reached t = %.10g (%s); outputs in %s/\n", scene_path, tf,
-          stop == HF_STOP_EVENT ? "stop distance reached" : "t_end", outdir);
+  size_t pi, pj;
+  char why[96] = "t_end";
+  if (stop == HF_STOP_EVENT && hf_scene_stop_pair(sc, &pi, &pj) == HF_OK)
+    snprintf(why, sizeof why, "stop distance reached by fibers %zu and %zu", pi + 1, pj + 1);
+  else if (stop == HF_STOP_EVENT)
+    snprintf(why, sizeof why, "stop distance reached");
+  fprintf(stderr, "hydrofiber run: %s: reached t = %.10g (%s); outputs in %s/\n", scene_path, tf, why, outdir);
   return 0;
 }
 

@@ -55,7 +55,7 @@ int hf_system_add_potential(hf_system *sys, const hf_potential_ops *ops, void *i
     sys->upot = np;
     sys->upot_cap = cap;
   }
-  int rc = hf__system_push_potential(sys, (hf__potential){HF__POT_USER, {(double)sys->nupot, 0.0, 0.0}});
+  int rc = hf__system_push_potential(sys, (hf__potential){HF__POT_USER, {(double)sys->nupot, 0.0, 0.0}, 0});
   if (rc != HF_OK) {
     free(u); /* impl stays the caller's */
     return rc;

@@ -30,6 +30,8 @@ typedef struct run_ctx {
   hf_scene *sc;
   const hf_system *sys;
   FILE *csv, *xyz;
+  FILE *pairs_csv;    /* pairs.csv, NULL when no pair is selected */
+  size_t *pairs, np;  /* the selected pairs (fibers from 0), 2 a pair */
   hf_progress_fn progress;          /* hf_scene_run(): at output times */
   hf_run_progress_fn step_progress; /* hf_scene_run_checked(): after every step */
   void *user_data;
@@ -72,6 +74,31 @@ static void write_header(FILE *f, size_t nf) {
   fputc('\n', f);
 }
 
+/* The pair columns dH,dZ,dtheta,dend,res_* of fibers i, j (observables.csv and pairs.csv). */
+static void put_pair(FILE *f, const hf_system *sys, size_t i, size_t j) {
+  double dH = 0, dZ = 0, dth = 0, dend = 0, r[4] = {0};
+  int ok = hf_pair_separation(sys, i, j, &dH, &dZ, NULL) == HF_OK;
+  put(f, dH, ok);
+  put(f, dZ, ok);
+  ok = hf_pair_separation(sys, i, j, NULL, NULL, &dth) == HF_OK;
+  put(f, deg(dth), ok);
+  ok = hf_pair_end_distance(sys, i, j, &dend) == HF_OK;
+  put(f, dend, ok);
+  ok = hf_pair_aligned_residuals(sys, i, j, r) == HF_OK;
+  for (int k = 0; k < 4; k++) put(f, r[k], ok);
+}
+
+#define PAIRS_HEADER "t,i,j,dH,dZ,dtheta,dend,res_parallel,res_horizontal,res_perpendicular,res_level\n"
+
+/* pairs.csv: one row per selected pair, fibers numbered from 1. */
+static void write_pair_rows(FILE *f, const hf_system *sys, double t, const size_t *pairs, size_t np) {
+  for (size_t q = 0; q < np; q++) {
+    fprintf(f, "%.12g,%zu,%zu", t, pairs[2 * q] + 1, pairs[2 * q + 1] + 1);
+    put_pair(f, sys, pairs[2 * q], pairs[2 * q + 1]);
+    fputc('\n', f);
+  }
+}
+
 static void write_row(FILE *f, const hf_system *sys, double t) {
   const size_t nf = hf_system_num_fibers(sys);
   fprintf(f, "%.12g", t);
@@ -93,18 +120,7 @@ static void write_row(FILE *f, const hf_system *sys, double t) {
     int ok = hf_fiber_theta_tilde(sys, i, &tt) == HF_OK;
     put(f, deg(tt), ok);
   }
-  if (nf == 2) {
-    double dH = 0, dZ = 0, dth = 0, dend = 0, r[4] = {0};
-    int ok = hf_pair_separation(sys, 0, 1, &dH, &dZ, NULL) == HF_OK;
-    put(f, dH, ok);
-    put(f, dZ, ok);
-    ok = hf_pair_separation(sys, 0, 1, NULL, NULL, &dth) == HF_OK;
-    put(f, deg(dth), ok);
-    ok = hf_pair_end_distance(sys, 0, 1, &dend) == HF_OK;
-    put(f, dend, ok);
-    ok = hf_pair_aligned_residuals(sys, 0, 1, r) == HF_OK;
-    for (int k = 0; k < 4; k++) put(f, r[k], ok);
-  }
+  if (nf == 2) put_pair(f, sys, 0, 1);
   fputc('\n', f);
 }
 
@@ -214,7 +230,8 @@ static int observe(const hf_system *sys, double t, size_t k, void *ud) {
   }
   write_row(rc->csv, sys, t);
   if (rc->xyz) write_frame(rc->xyz, sys, t);
-  if (ferror(rc->csv) || (rc->xyz && ferror(rc->xyz))) {
+  if (rc->pairs_csv) write_pair_rows(rc->pairs_csv, sys, t, rc->pairs, rc->np);
+  if (ferror(rc->csv) || (rc->xyz && ferror(rc->xyz)) || (rc->pairs_csv && ferror(rc->pairs_csv))) {
     rc->io_error = 1;
     return -1;
   }
@@ -251,12 +268,14 @@ static int write_final(hf_scene *sc, const hf_system *sys, double t, const char 
   for (size_t k = 0; k < hf_system_num_fibers(sys) && rc == HF_OK; k++) {
     size_t first, count;
     hf_system_fiber_range(sys, k, &first, &count);
-    char *text = malloc(32 + count * 80);
+    char *text = malloc(544 + count * 80);
     if (text == NULL) {
       rc = HF_ENOMEM;
       break;
     }
-    size_t off = (size_t)sprintf(text, "beads %zu\n", count);
+    char fields[512] = ""; /* the fiber's own material, if any */
+    if (k < sc->nfib) hf__scene_fiber_fields(&sc->fib[k], fields, sizeof fields);
+    size_t off = (size_t)sprintf(text, "beads %zu%s\n", count, fields);
     for (size_t b = first; b < first + count; b++)
       off += (size_t)sprintf(text + off, "%.17g %.17g %.17g\n", x[3 * b], x[3 * b + 1], x[3 * b + 2]);
     rc = hf_scene_parse_string(fin, text, "final");
@@ -293,6 +312,34 @@ static FILE *reopen_at(hf_scene *sc, const char *dir, const char *name, int64_t 
   return f;
 }
 
+/* pairs.csv of the interrupted run, cut after its rows at the checkpoint time
+ * t_ck (the checkpoint records no length for it: its rows are in time order). */
+static FILE *reopen_pairs_at(hf_scene *sc, const char *dir, double t_ck, int *rc) {
+  char path[4096], line[1024], tck[32];
+  snprintf(path, sizeof path, "%s/pairs.csv", dir);
+  snprintf(tck, sizeof tck, "%.12g", t_ck); /* as the rows print it */
+  const double tmax = strtod(tck, NULL);
+  FILE *f = fopen(path, "r+");
+  if (f == NULL) {
+    *rc = hf__fail(&sc->err, HF_EIO, "cannot resume: cannot open %s: %s", path, strerror(errno));
+    return NULL;
+  }
+  off_t keep = 0;
+  int header = 1;
+  while (fgets(line, sizeof line, f) != NULL && strchr(line, '\n') != NULL) {
+    if (!header && !(strtod(line, NULL) <= tmax)) break;
+    header = 0;
+    keep = ftello(f);
+  }
+  if (keep <= 0 || ftruncate(fileno(f), keep) != 0 || fseeko(f, 0, SEEK_END) != 0) {
+    *rc = hf__fail(&sc->err, HF_EIO, "cannot resume: cannot cut %s back to t = %s", path, tck);
+    fclose(f);
+    return NULL;
+  }
+  *rc = HF_OK;
+  return f;
+}
+
 /* Load DIR/checkpoint into st and reopen the output files where it was written. */
 static int resume_from(run_ctx *ctx, hf_scene *sc, hf_stepper *st, const char *outdir, double *t) {
   unsigned char b[CK_SCENE_SIZE];
@@ -322,6 +369,7 @@ static int resume_from(run_ctx *ctx, hf_scene *sc, hf_stepper *st, const char *o
   ctx->cpu_before = ck.cpu_seconds;
   if ((ctx->csv = reopen_at(sc, outdir, "observables.csv", ck.csv_len, &rc)) == NULL) return rc;
   if (sc->p.trajectory && (ctx->xyz = reopen_at(sc, outdir, "trajectory.xyz", ck.xyz_len, &rc)) == NULL) return rc;
+  if (ctx->np > 0 && (ctx->pairs_csv = reopen_pairs_at(sc, outdir, *t, &rc)) == NULL) return rc;
   ctx->skip_first = 1;
   ctx->skip_t = *t;
   return HF_OK;
@@ -386,6 +434,7 @@ int hf_scene_planned_output(const hf_scene *sc, double *rows, double *bytes) {
   const double cols = 1.0 + 6.0 * nf + (nf == 2 ? 8.0 : 0.0);
   double b = r * cols * CSV_VALUE_BYTES;
   if (sc->p.trajectory) b += r * (80.0 + XYZ_BEAD_BYTES * (double)scene_beads(sc));
+  b += r * (double)hf__scene_num_pairs(sc) * 11.0 * CSV_VALUE_BYTES; /* pairs.csv */
   if (rows) *rows = r;
   if (bytes) *bytes = b;
   return HF_OK;
@@ -441,27 +490,28 @@ static void name_bead(const hf_system *sys, size_t b, char *buf, size_t len) {
 static int check_initial_state(hf_scene *sc, const hf_system *sys, const hf_mobility *mob, const hf_stepper *st) {
   const size_t n = hf_system_num_beads(sys), nf = hf_system_num_fibers(sys);
   const double *x = hf_system_positions(sys), a = hf_system_radius(sys), dia = 2.0 * a;
-  const int fene = strcmp(sc->p.stretching, "fene") == 0;
-  const double l0 = sc->p.l0, delta = hf__scene_delta(sc);
   char b1[64], b2[64];
-  /* coordinates: a bond must be resolved to 1e-3 of the window (FENE) or of l0 */
-  const double scale = fene ? delta : l0;
-  for (size_t i = 0; i < n; i++) {
-    const double m = fmax(fabs(x[3 * i]), fmax(fabs(x[3 * i + 1]), fabs(x[3 * i + 2])));
-    if (!(4.0 * DBL_EPSILON * m <= 1e-3 * scale)) {
-      name_bead(sys, i, b1, sizeof b1);
-      return hf__fail(&sc->err, HF_EDOMAIN,
-                      "%s has a coordinate of %g: too large for its bonds (length %g, %s %g) to be resolved "
-                      "in double precision; place the fibers nearer the origin (|x| below %.3g)",
-                      b1, m, l0, fene ? "finite-extension window half-width" : "bond length", scale,
-                      1e-3 * scale / (4.0 * DBL_EPSILON));
-    }
-  }
-  /* bonds inside the finite-extension window */
-  for (size_t f = 0; fene && f < nf; f++) {
+  for (size_t f = 0; f < nf; f++) {
+    int fene; /* each fiber's own bonds (per-fiber materials) */
+    double l0, delta;
+    hf__scene_fiber_bonds(sc, f, &fene, &l0, &delta);
     size_t first, count;
     hf_system_fiber_range(sys, f, &first, &count);
-    for (size_t b = first; b + 1 < first + count; b++) {
+    /* coordinates: a bond must be resolved to 1e-3 of the window (FENE) or of l0 */
+    const double scale = fene ? delta : l0;
+    for (size_t i = first; i < first + count; i++) {
+      const double m = fmax(fabs(x[3 * i]), fmax(fabs(x[3 * i + 1]), fabs(x[3 * i + 2])));
+      if (!(4.0 * DBL_EPSILON * m <= 1e-3 * scale)) {
+        name_bead(sys, i, b1, sizeof b1);
+        return hf__fail(&sc->err, HF_EDOMAIN,
+                        "%s has a coordinate of %g: too large for its bonds (length %g, %s %g) to be resolved "
+                        "in double precision; place the fibers nearer the origin (|x| below %.3g)",
+                        b1, m, l0, fene ? "finite-extension window half-width" : "bond length", scale,
+                        1e-3 * scale / (4.0 * DBL_EPSILON));
+      }
+    }
+    /* bonds inside the finite-extension window */
+    for (size_t b = first; fene && b + 1 < first + count; b++) {
       const double dx = x[3 * b + 3] - x[3 * b], dy = x[3 * b + 4] - x[3 * b + 1], dz = x[3 * b + 5] - x[3 * b + 2];
       const double r = sqrt(dx * dx + dy * dy + dz * dz);
       if (!(fabs(r - l0) < delta))
@@ -523,6 +573,21 @@ static void explain_stepper_failure(hf_scene *sc, const hf_system *sys, const hf
 
 /* ---- the run ---- */
 
+/* The pair of fibers with the closest end beads (the one a stop_dend event found). */
+static void closest_end_pair(const hf_system *sys, size_t *pair) {
+  double best = INFINITY;
+  const size_t nf = hf_system_num_fibers(sys);
+  for (size_t i = 0; i < nf; i++)
+    for (size_t j = i + 1; j < nf; j++) {
+      double d;
+      if (hf_pair_end_distance(sys, i, j, &d) == HF_OK && d < best) {
+        best = d;
+        pair[0] = i;
+        pair[1] = j;
+      }
+    }
+}
+
 /* What run.txt says the run stopped by. */
 static const char *stop_name(int r, int interrupted) {
   static const char *const reasons[] = {"failed", "t_end", "stop_dend", "observer", "gap_floor"};
@@ -554,9 +619,20 @@ static void write_run_txt(run_ctx *ctx, hf_scene *sc, const char *outdir, hf_sys
   if (hf_mobility_order(mob) > 0) /* the path the solver setting takes for this size */
     fprintf(info, "solver_used = %s\n", hf_mobility_solver(mob, hf_system_num_beads(sys)));
   fprintf(info, "fibers = %zu\nbeads = %zu\n", hf_system_num_fibers(sys), hf_system_num_beads(sys));
+  for (size_t k = 0; k < sc->nfib; k++) /* fibers of their own material (from 1) */
+    if (sc->fib[k].mat_set) {
+      char fields[512];
+      hf__scene_fiber_fields(&sc->fib[k], fields, sizeof fields);
+      fprintf(info, "fiber%zu_material =%s\n", k + 1, fields);
+    }
   fprintf(info, "status = %d (%s)\nstop_reason = %s\nt_final = %.17g\n", *rc, hf_strerror(*rc),
           stop_name(r, ctx->interrupted), t);
   if (ctx->interrupted) fprintf(info, "interrupt = %d\n", ctx->interrupted);
+  for (size_t i = 0; i < hf_scene_num_warnings(sc); i++) { /* the paper's values the scene left out */
+    char w[256];
+    if (hf_scene_warning(sc, i, w, sizeof w) == HF_OK) fprintf(info, "warning = %s\n", w);
+  }
+  if (sc->stop_pair[0] != SIZE_MAX) fprintf(info, "stop_pair = %zu %zu\n", sc->stop_pair[0] + 1, sc->stop_pair[1] + 1);
   if (*rc != HF_OK) fprintf(info, "message = %s\n", sc->err.msg);
   size_t gi, gj;
   double gap, gt;
@@ -603,6 +679,8 @@ static int run_scene(hf_scene *sc, const char *outdir, run_ctx *ctx, double *t_f
   }
   ctx->st = st;
   ctx->sys = sys;
+  sc->stop_pair[0] = sc->stop_pair[1] = SIZE_MAX;
+  if ((rc = hf__scene_pairs(sc, hf_system_num_fibers(sys), &ctx->pairs, &ctx->np)) != HF_OK) goto done;
   if (!resume && (rc = check_initial_state(sc, sys, mob, st)) != HF_OK) goto done;
   if ((rc = make_dir(sc, outdir)) != HF_OK) goto done;
   if (checked >= 0) {
@@ -613,6 +691,7 @@ static int run_scene(hf_scene *sc, const char *outdir, run_ctx *ctx, double *t_f
   if (resume) {
     if ((rc = resume_from(ctx, sc, st, outdir, &t)) != HF_OK) goto done;
     setvbuf(ctx->csv, NULL, _IOLBF, 0);
+    if (ctx->pairs_csv) setvbuf(ctx->pairs_csv, NULL, _IOLBF, 0);
     goto integrate;
   }
   /* a checkpoint of an earlier run in outdir no longer matches its files */
@@ -627,6 +706,15 @@ static int run_scene(hf_scene *sc, const char *outdir, run_ctx *ctx, double *t_f
   /* whole rows only: a run killed from outside keeps every row it wrote */
   setvbuf(ctx->csv, NULL, _IOLBF, 0);
   write_header(ctx->csv, hf_system_num_fibers(sys));
+  if (ctx->np > 0) {
+    ctx->pairs_csv = open_in(outdir, "pairs.csv", path, sizeof path);
+    if (ctx->pairs_csv == NULL) {
+      rc = hf__fail(&sc->err, HF_EIO, "cannot write %s: %s", path, strerror(errno));
+      goto done;
+    }
+    setvbuf(ctx->pairs_csv, NULL, _IOLBF, 0);
+    fputs(PAIRS_HEADER, ctx->pairs_csv);
+  }
   if (sc->p.trajectory) {
     ctx->xyz = open_in(outdir, "trajectory.xyz", path, sizeof path);
     if (ctx->xyz == NULL) {
@@ -666,6 +754,7 @@ integrate:
   }
   if (t_final) *t_final = t;
   if (stop) *stop = ctx->interrupted ? HF_STOP_CALLBACK : hf_stepper_stop_reason(st);
+  if (!ctx->interrupted && hf_stepper_stop_reason(st) == HF_STOP_EVENT) closest_end_pair(sys, sc->stop_pair);
   /* run.txt and final.scene are written whatever happened, for the record and to resume */
   write_run_txt(ctx, sc, outdir, sys, mob, st, t, cpu, &rc);
   snprintf(path, sizeof path, "%s/final.scene", outdir);
@@ -674,7 +763,10 @@ integrate:
 done:
   if (ctx->csv && fclose(ctx->csv) != 0 && rc == HF_OK) rc = hf__fail(&sc->err, HF_EIO, "write error in observables.csv");
   if (ctx->xyz && fclose(ctx->xyz) != 0 && rc == HF_OK) rc = hf__fail(&sc->err, HF_EIO, "write error in trajectory.xyz");
-  ctx->csv = ctx->xyz = NULL;
+  if (ctx->pairs_csv && fclose(ctx->pairs_csv) != 0 && rc == HF_OK) rc = hf__fail(&sc->err, HF_EIO, "write error in pairs.csv");
+  ctx->csv = ctx->xyz = ctx->pairs_csv = NULL;
+  free(ctx->pairs);
+  ctx->pairs = NULL;
   hf_stepper_destroy(&st);
   hf_mobility_destroy(&mob);
   hf_system_destroy(&sys);

@@ -29,7 +29,7 @@ int hf_stepper_create_ex(hf_stepper **out, const char *name, hf_system *sys, hf_
     return hf__errbuf(errbuf, errlen, HF_EINVAL, "unknown stepper \"%s\" (known: euler, rk4, dopri5, ros34pw2)", name);
   if (sys->nbeads == 0) return hf__errbuf(errbuf, errlen, HF_EINVAL, "the system has no beads");
   hf__error perr = {HF_OK, ""};
-  if (hf__check_parameters(sys, mob, &perr) != HF_OK) return hf__errbuf(errbuf, errlen, perr.status, "%s", perr.msg);
+  if (hf__system_check_params(sys, 1, &perr) != HF_OK || hf__check_parameters(sys, mob, &perr) != HF_OK) return hf__errbuf(errbuf, errlen, perr.status, "%s", perr.msg);
   hf_stepper *st = calloc(1, sizeof *st);
   if (st == NULL) return hf__errbuf(errbuf, errlen, HF_ENOMEM, "out of memory");
   st->ops = ops;
