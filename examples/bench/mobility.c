@@ -365,13 +365,13 @@ static void help(FILE *f) {
           "Error against run time of the mobility models (free, rp, multipole L = 1..8 with\n"
           "and without lubrication) on the configurations of docs/accuracy-mobility.md,\n"
           "against multipole L = 12 with lubrication; then the cost against N and L.\n"
-          "Writes DIR/accuracy-mobility.md (default DIR: docs) and DIR/accuracy-mobility.dat,\n"
+          "Writes DIR/accuracy-mobility.md (default DIR: hf-bench-out; docs only when named) and DIR/accuracy-mobility.dat,\n"
           "and the plot DIR/accuracy-mobility.png when gnuplot is installed. Run it with\n"
           "OPENBLAS_NUM_THREADS=1 on a quiet machine.\n");
 }
 
 int bench_mobility(int argc, char **argv) {
-  const char *outdir = "docs";
+  const char *outdir = "hf-bench-out"; /* never docs/ unless named */
   double min_time = 0.2, nmax = 128;
   int speed = 1;
   for (int i = 1; i < argc; i++) {

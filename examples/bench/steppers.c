@@ -457,7 +457,7 @@ static void sb_help(FILE *f) {
           "window does not show, and the reason for the CLI's defaults. Run it with\n"
           "OPENBLAS_NUM_THREADS=1; about 9 min of CPU in full.\n"
           "\n"
-          "  --out DIR          output directory (default docs)\n"
+          "  --out DIR          output directory (default hf-bench-out; docs only when named)\n"
           "  --quick            a few cheap runs under rp to t_end = 50 (a test of the program)\n"
           "  --mobility M       rp, multipole or both (default both; --quick: rp)\n"
           "  --t-end T          end time in tau (default 1500; --quick: 50)\n"
@@ -472,7 +472,7 @@ static void sb_help(FILE *f) {
 static int sb_main(const sb_opts *op, sb_run *const runs[SB_NCASE], int argc, char **argv);
 
 int bench_steppers(int argc, char **argv) {
-  sb_opts o = {"docs", 0, 3, NAN, NAN, 300.0, 1, 1};
+  sb_opts o = {"hf-bench-out", 0, 3, NAN, NAN, 300.0, 1, 1};
   int mob_set = 0;
   for (int i = 1; i < argc; i++) {
     const char *a = argv[i];

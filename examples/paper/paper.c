@@ -895,7 +895,7 @@ static void help(FILE *f) {
           "of 250 d) and the long time (until the closest end beads are 1.005 d apart),\n"
           "figures (gnuplot), the side-by-side table DIR/reproduction.md, convergence checks\n"
           "in L, tolerance, and the error against run time of the mobility models\n"
-          "(DIR/precision.md). Default DIR: docs/paper. Takes tens of minutes. --parts runs\n"
+          "(DIR/precision.md). Default DIR: hf-paper-out (docs/paper only when named). Takes tens of minutes. --parts runs\n"
           "only the parts named (default all) and writes the pages from the runs DIR holds;\n"
           "--parts pages runs nothing and only rewrites the pages and figures. --keep does not\n"
           "make again a run whose folder holds a finished one (to continue an interrupted\n"
@@ -903,7 +903,7 @@ static void help(FILE *f) {
 }
 
 int main(int argc, char **argv) {
-  const char *out = "docs/paper", *parts = "short,long,repulsion,s2,convergence,precision";
+  const char *out = "hf-paper-out", *parts = "short,long,repulsion,s2,convergence,precision";
   double budget = 900;
   for (int i = 1; i < argc; i++) {
     if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
