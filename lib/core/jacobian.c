@@ -262,6 +262,7 @@ int hf__system_jacobian_blocks(hf_system *sys, const double *y, const double *or
   memset(B, 0, nb * sizeof *B);
   const jsink sk = {B, sys, boff};
   double *D = NULL; /* a user potential's Jacobian comes dense (its callbacks' contract) */
+  const double *x = hf__system_absolute(sys, y, origin, xabs);
   int rc = HF_OK;
   for (size_t i = 0; i < sys->npot && rc == HF_OK; i++) {
     const hf__potential *p = &sys->pot[i];
@@ -273,8 +274,7 @@ int hf__system_jacobian_blocks(hf_system *sys, const double *y, const double *or
     if (D == NULL && (D = malloc(n3 * n3 * sizeof *D)) == NULL)
       return hf__fail(&sys->err, HF_ENOMEM, "out of memory for a user potential's %zu x %zu Jacobian", n3, n3);
     memset(D, 0, n3 * n3 * sizeof *D);
-    for (size_t k = 0; k < n3; k++) xabs[k] = y[k] + (origin ? origin[k % 3] : 0.0);
-    rc = hf__user_potential_jacobian(p, sys, xabs, NULL, D, NULL, &sys->err);
+    rc = hf__user_potential_jacobian(p, sys, x, NULL, D, NULL, &sys->err);
     for (size_t f = 0; f < sys->nfibers && rc == HF_OK; f++) {
       const size_t first = sys->fiber_off[f], m3 = 3 * (sys->fiber_off[f + 1] - first);
       for (size_t r = 0; r < m3; r++)
@@ -302,11 +302,7 @@ int hf__system_jacobian_origin(hf_system *sys, const double *y, const double *or
     return HF_EINVAL;
   if (J != NULL) memset(J, 0, n3 * n3 * sizeof *J);
   if (Jv != NULL) memset(Jv, 0, n3 * sizeof *Jv);
-  const double *x = y; /* user potentials see absolute positions */
-  if (origin != NULL) {
-    for (size_t i = 0; i < n3; i++) xabs[i] = y[i] + origin[i % 3];
-    x = xabs;
-  }
+  const double *x = hf__system_absolute(sys, y, origin, xabs);
   for (size_t i = 0; i < sys->npot; i++) {
     const hf__potential *p = &sys->pot[i];
     int rc = p->kind == HF__POT_USER ? hf__user_potential_jacobian(p, sys, x, v, J, Jv, &sys->err)

@@ -204,6 +204,12 @@ int hf_system_set_force_fn(hf_system *sys, hf_force_fn fn, void *user_data) {
   return HF_OK;
 }
 
+const double *hf__system_absolute(const hf_system *sys, const double *y, const double *origin, double *xabs) {
+  if (origin == NULL || (sys->nupot == 0 && sys->user_fn == NULL)) return y;
+  for (size_t i = 0; i < 3 * sys->nbeads; i++) xabs[i] = y[i] + origin[i % 3];
+  return xabs;
+}
+
 int hf__system_forces_at(hf_system *sys, double t, const double *y, const double *origin,
                          double *xabs, double *f) {
   const size_t n3 = 3 * sys->nbeads;
@@ -211,12 +217,7 @@ int hf__system_forces_at(hf_system *sys, double t, const double *y, const double
   if (n3 == 0) return HF_OK;
   if (!hf__all_finite(y, n3)) return hf__fail(&sys->err, HF_EDOMAIN, "positions are not finite");
   memset(f, 0, n3 * sizeof *f);
-  /* user potentials and the callback see absolute positions */
-  const double *x = y;
-  if (origin != NULL) {
-    for (size_t i = 0; i < n3; i++) xabs[i] = y[i] + origin[i % 3];
-    x = xabs;
-  }
+  const double *x = hf__system_absolute(sys, y, origin, xabs);
   if (sys->unset && hf__system_uses_radius(sys) && hf__system_check_params(sys, 0, &sys->err) != HF_OK)
     return HF_EINVAL;
   /* built-in potentials depend on differences only: evaluate them on y */

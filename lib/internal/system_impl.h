@@ -59,6 +59,11 @@ struct hf_system {
  * HF_EDOMAIN (not finite) leave them unchanged. */
 int hf__system_publish_positions(hf_system *sys, const double *x, size_t n3);
 
+/* The positions user potentials and the force callback see: y + origin in
+ * xabs (3M) when there is an origin and someone reads absolute positions,
+ * else y itself (the built-in potentials depend on differences only). */
+const double *hf__system_absolute(const hf_system *sys, const double *y, const double *origin, double *xabs);
+
 /* Add the forces (f may be NULL) and energy (U may be NULL) of one potential
  * at positions x into f and *U. Returns HF_OK or HF_EDOMAIN (message in err). */
 int hf__potential_eval(const hf__potential *p, const hf_system *sys, const double *x,

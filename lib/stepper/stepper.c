@@ -249,18 +249,10 @@ int hf_stepper_set_jacobian_mode(hf_stepper *st, int mode) {
     return hf__fail(&st->err, HF_ENOTSUP, "the %s stepper uses no Jacobian", st->ops->name);
   const int old = st->jac_mode;
   st->jac_mode = mode;
-  if (!hf__stepper_uses_blocks(st)) {
-    const int rc = hf__stepper_alloc_implicit(st);
-    if (rc != HF_OK) {
-      st->jac_mode = old;
-      return rc;
-    }
-  } else {
-    const int rc = hf__stepper_alloc_blocks(st);
-    if (rc != HF_OK) {
-      st->jac_mode = old;
-      return rc;
-    }
+  const int rc = hf__stepper_uses_blocks(st) ? hf__stepper_alloc_blocks(st) : hf__stepper_alloc_implicit(st);
+  if (rc != HF_OK) {
+    st->jac_mode = old;
+    return rc;
   }
   if (hf__stepper_uses_blocks(st) && st->jac != NULL) { /* block mode keeps no 3M x 3M array */
     free(st->jac);
