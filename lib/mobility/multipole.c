@@ -442,6 +442,29 @@ static int grand_internal(hf_mobility *m, mp_impl *p, size_t n, const double *x,
   return rc;
 }
 
+/* The 3n x 3n mobility (t6 = 0) or the 6n x 6n grand mobility (t6 = 1) by the
+ * iterative path, column by column from unit forces (and torques), scaled to
+ * physical units by sc (see multipole_grand); the configuration is prepared
+ * once for all columns. */
+static int iterative_columns(hf_mobility *m, mp_impl *p, size_t n, int t6, const double sc[2][2],
+                             double *mat) {
+  const size_t nc = t6 ? 6 : 3, N = nc * n;
+  int rc = engine(m, p);
+  if (rc != HF_OK) return rc;
+  rc = hf__mf_prepare(p->mf, n, p->xs, p->npairs, p->pi, p->pj, p->pdelta);
+  double *e = rc == HF_OK ? calloc(2 * N, sizeof *e) : NULL;
+  if (rc == HF_OK && e == NULL) return hf__fail(&m->err, HF_ENOMEM, "multipole: out of memory for %zu beads", n);
+  for (size_t c = 0; c < N && rc == HF_OK; c++) {
+    e[c] = 1.0;
+    rc = t6 ? hf__mf_apply_grand(p->mf, e, e + N) : hf__mf_apply(p->mf, e, e + N);
+    e[c] = 0.0;
+    for (size_t r = 0; r < N; r++) mat[r * N + c] = e[N + r] * sc[(r % nc) / 3][(c % nc) / 3];
+  }
+  free(e);
+  if (rc != HF_OK) return hf__fail(&m->err, rc, "multipole (L = %d, iterative): %s", p->L, hf__mf_message(p->mf));
+  return HF_OK;
+}
+
 static int multipole_grand(hf_mobility *m, void *impl, size_t n, const double *x, double *mat) {
   mp_impl *p = impl;
   const double mu = m->viscosity, a = m->radius;
@@ -449,21 +472,9 @@ static int multipole_grand(hf_mobility *m, void *impl, size_t n, const double *x
   /* U ~ F/(mu a), U ~ T/(mu a^2), Omega ~ F/(mu a^2), Omega ~ T/(mu a^3) */
   const double sc[2][2] = {{1.0 / (mu * a), 1.0 / (mu * a * a)}, {1.0 / (mu * a * a), 1.0 / (mu * a * a * a)}};
   int rc;
-  if (iterative_for(p, n, 1)) { /* columns from unit forces and torques, one prepared configuration */
+  if (iterative_for(p, n, 1)) { /* columns from unit forces and torques */
     if ((rc = prepare(m, p, n, x)) != HF_OK) return rc;
-    if ((rc = engine(m, p)) != HF_OK) return rc;
-    rc = hf__mf_prepare(p->mf, n, p->xs, p->npairs, p->pi, p->pj, p->pdelta);
-    double *e = rc == HF_OK ? calloc(2 * N6, sizeof *e) : NULL;
-    if (rc == HF_OK && e == NULL) return hf__fail(&m->err, HF_ENOMEM, "multipole: out of memory for %zu beads", n);
-    for (size_t c = 0; c < N6 && rc == HF_OK; c++) {
-      e[c] = 1.0;
-      rc = hf__mf_apply_grand(p->mf, e, e + N6);
-      e[c] = 0.0;
-      for (size_t r = 0; r < N6; r++) mat[r * N6 + c] = e[N6 + r] * sc[(r % 6) / 3][(c % 6) / 3];
-    }
-    free(e);
-    if (rc != HF_OK) return hf__fail(&m->err, rc, "multipole (L = %d, iterative): %s", p->L, hf__mf_message(p->mf));
-    return HF_OK;
+    return iterative_columns(m, p, n, 1, sc, mat);
   }
   const double *G;
   if ((rc = grand_internal(m, p, n, x, &G)) != HF_OK) return rc;
@@ -477,19 +488,9 @@ static int multipole_matrix(hf_mobility *m, void *impl, size_t n, const double *
   const double scale = 1.0 / (m->viscosity * m->radius);
   int rc = prepare(m, p, n, x);
   if (rc != HF_OK) return rc;
-  if (iterative_for(p, n, 1)) { /* columns from unit forces; the configuration is prepared once */
-    const size_t N3 = 3 * n;
-    double *e = calloc(2 * N3, sizeof *e);
-    if (e == NULL) return hf__fail(&m->err, HF_ENOMEM, "multipole: out of memory for %zu beads", n);
-    double *col = e + N3;
-    for (size_t c = 0; c < N3 && rc == HF_OK; c++) {
-      e[c] = 1.0;
-      rc = iterative_apply(m, p, n, e, col);
-      e[c] = 0.0;
-      for (size_t r = 0; r < N3; r++) mat[r * N3 + c] = scale * col[r];
-    }
-    free(e);
-    return rc;
+  if (iterative_for(p, n, 1)) { /* columns from unit forces */
+    const double sc[2][2] = {{scale, scale}, {scale, scale}}; /* only [0][0] is read for 3 x 3 blocks */
+    return iterative_columns(m, p, n, 0, sc, mat);
   }
   if (p->npairs == 0) {
     rc = hf__mp_translational(p->mp, n, p->xs, mat);
