@@ -39,6 +39,8 @@ typedef struct cli_progress {
   double wall0, last;
   const char *label;
 } cli_progress;
+/* Monotonic wall-clock seconds (progress lines, ETAs). */
+double cli_wall_now(void);
 void cli_progress_init(cli_progress *p, const char *label);
 int cli_progress_cb(double t, double t_end, void *ud);
 void cli_progress_done(cli_progress *p);

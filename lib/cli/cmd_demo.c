@@ -32,12 +32,6 @@ static void help(FILE *f) {
           "The paper's full reproduction is the example program hf-paper (examples/paper/).\n");
 }
 
-static double wall(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 /* Time at which the pair's mean centre height first reaches -depth, from the
  * CSV (linear interpolation between rows); NAN if never. */
 static double fall_time(const char *csv, double depth) {
@@ -274,7 +268,7 @@ int cmd_demo(int argc, char **argv) {
   if (cli_output_dir("hydrofiber demo", outdir) != 0) return 1;
   const char *names[4] = {"S1", "S2", "S3", "S4"};
   const char *texts[4] = {demo_scene_S1, demo_scene_S2, demo_scene_S3, demo_scene_S4};
-  const double w0 = wall();
+  const double w0 = cli_wall_now();
   printf("hydrofiber %s demo: scenes S1-S4, mobility %s, t_end %s tau (replacing %s/S1..S4 of an earlier demo)\n",
          hf_version_string(), mobility, t_end, outdir);
   printf("%-5s %-16s %-14s %s\n", "scene", "fall 250 d (tau)", "wall time (s)", "outputs");
@@ -296,7 +290,7 @@ int cmd_demo(int argc, char **argv) {
     if (s == 0) describe(sc, model, sizeof model);
     cli_progress prog;
     cli_progress_init(&prog, names[s]);
-    const double ws = wall();
+    const double ws = cli_wall_now();
     int rc = hf_scene_run(sc, dir, cli_progress_cb, &prog, NULL, NULL);
     cli_progress_done(&prog);
     if (rc != HF_OK) {
@@ -311,7 +305,7 @@ int cmd_demo(int argc, char **argv) {
       snprintf(ftxt, sizeof ftxt, "not reached");
     else
       snprintf(ftxt, sizeof ftxt, "%.1f", tf);
-    printf("%-5s %-16s %-14.2f %s\n", names[s], ftxt, wall() - ws, csv);
+    printf("%-5s %-16s %-14.2f %s\n", names[s], ftxt, cli_wall_now() - ws, csv);
     fflush(stdout);
     hf_scene_destroy(&sc);
   }
@@ -325,6 +319,6 @@ int cmd_demo(int argc, char **argv) {
     fprintf(stderr, "hydrofiber demo: gnuplot failed; the CSVs are in %s\n", outdir);
     status = 1;
   }
-  printf("demo wall time: %.2f s\n", wall() - w0);
+  printf("demo wall time: %.2f s\n", cli_wall_now() - w0);
   return status;
 }

@@ -103,17 +103,11 @@ typedef struct cli_run_progress {
   size_t steps0, evals0; /* at the start (a resumed run's counts are cumulative) */
 } cli_run_progress;
 
-static double wall_now(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 static void cli_run_progress_init(cli_run_progress *p, const char *label, const char *model, const char *stepper) {
   memset(p, 0, sizeof *p);
   p->tty = isatty(STDERR_FILENO);
   p->interval = p->tty ? 0.5 : 5.0;
-  p->wall0 = wall_now();
+  p->wall0 = cli_wall_now();
   p->last = p->wall0;
   p->label = label;
   p->model = model;
@@ -151,7 +145,7 @@ static double planned_end(const cli_run_progress *p, const hf_run_status *s, con
 
 static int cli_run_progress_cb(const hf_run_status *s, void *ud) {
   cli_run_progress *p = ud;
-  const double now = wall_now(), el = now - p->wall0;
+  const double now = cli_wall_now(), el = now - p->wall0;
   if (s->t == s->t_start && p->steps0 == 0 && p->evals0 == 0 && !p->printed) {
     p->steps0 = s->steps;
     p->evals0 = s->mobility_evals;
@@ -254,10 +248,9 @@ static int run_and_report(hf_scene *sc, const char *scene_path, const char *outd
     return 2;
   }
   /* the paper's values a scene leaves out still run in 0.x, but not silently */
-  for (size_t i = 0; i < hf_scene_num_warnings(sc); i++) {
-    char w[256];
-    if (hf_scene_warning(sc, i, w, sizeof w) == HF_OK) fprintf(stderr, "hydrofiber run: %s: warning: %s\n", scene_path, w);
-  }
+  char w[256];
+  for (size_t i = 0; hf_scene_warning(sc, i, w, sizeof w) == HF_OK; i++)
+    fprintf(stderr, "hydrofiber run: %s: warning: %s\n", scene_path, w);
   cli_run_progress prog;
   cli_run_progress_init(&prog, scene_path, model, stepper);
   if (progress_every >= 0.0) prog.interval = progress_every;

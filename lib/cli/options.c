@@ -46,7 +46,7 @@ int cli_real(const char *opt, const char *text, double *out) {
   return 1;
 }
 
-static double wall_now(void) {
+double cli_wall_now(void) {
   struct timespec ts;
   clock_gettime(CLOCK_MONOTONIC, &ts);
   return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
@@ -54,7 +54,7 @@ static double wall_now(void) {
 
 void cli_progress_init(cli_progress *p, const char *label) {
   p->enabled = isatty(STDERR_FILENO);
-  p->wall0 = wall_now();
+  p->wall0 = cli_wall_now();
   p->last = 0.0;
   p->label = label;
 }
@@ -62,7 +62,7 @@ void cli_progress_init(cli_progress *p, const char *label) {
 int cli_progress_cb(double t, double t_end, void *ud) {
   cli_progress *p = ud;
   if (!p->enabled) return 0;
-  const double now = wall_now();
+  const double now = cli_wall_now();
   if (now - p->last < 0.2) return 0;
   p->last = now;
   const double el = now - p->wall0;

@@ -185,16 +185,24 @@ static int write_checkpoint(run_ctx *rc, double t) {
   return 0;
 }
 
-/* Closest end-bead distance over the pairs of fibers (NaN for fewer than two). */
-static double closest_ends(const hf_system *sys) {
+/* Closest end-bead distance over the pairs of fibers (NaN for fewer than two)
+ * and, when pair is not NULL, that pair (the first in (i, j) order: the one a
+ * stop_dend event found). */
+static double closest_ends(const hf_system *sys, size_t *pair) {
   const size_t nf = hf_system_num_fibers(sys);
-  double best = NAN;
+  double best = INFINITY;
   for (size_t i = 0; i < nf; i++)
     for (size_t j = i + 1; j < nf; j++) {
       double d;
-      if (hf_pair_end_distance(sys, i, j, &d) == HF_OK && !(d >= best)) best = d;
+      if (hf_pair_end_distance(sys, i, j, &d) == HF_OK && d < best) {
+        best = d;
+        if (pair != NULL) {
+          pair[0] = i;
+          pair[1] = j;
+        }
+      }
     }
-  return best;
+  return isinf(best) ? NAN : best;
 }
 
 static int report_progress(run_ctx *rc, hf_stepper *st, double t) {
@@ -204,7 +212,7 @@ static int report_progress(run_ctx *rc, hf_stepper *st, double t) {
   s->steps = hf_stepper_num_steps(st);
   s->rejected = hf_stepper_num_rejected(st);
   s->mobility_evals = hf_stepper_num_mobility_evals(st);
-  s->dend = s->stop_dend > 0.0 ? closest_ends(rc->sys) : NAN;
+  s->dend = s->stop_dend > 0.0 ? closest_ends(rc->sys, NULL) : NAN;
   return rc->step_progress(s, rc->user_data);
 }
 
@@ -573,21 +581,6 @@ static void explain_stepper_failure(hf_scene *sc, const hf_system *sys, const hf
 
 /* ---- the run ---- */
 
-/* The pair of fibers with the closest end beads (the one a stop_dend event found). */
-static void closest_end_pair(const hf_system *sys, size_t *pair) {
-  double best = INFINITY;
-  const size_t nf = hf_system_num_fibers(sys);
-  for (size_t i = 0; i < nf; i++)
-    for (size_t j = i + 1; j < nf; j++) {
-      double d;
-      if (hf_pair_end_distance(sys, i, j, &d) == HF_OK && d < best) {
-        best = d;
-        pair[0] = i;
-        pair[1] = j;
-      }
-    }
-}
-
 /* What run.txt says the run stopped by. */
 static const char *stop_name(int r, int interrupted) {
   static const char *const reasons[] = {"failed", "t_end", "stop_dend", "observer", "gap_floor"};
@@ -628,10 +621,8 @@ static void write_run_txt(run_ctx *ctx, hf_scene *sc, const char *outdir, hf_sys
   fprintf(info, "status = %d (%s)\nstop_reason = %s\nt_final = %.17g\n", *rc, hf_strerror(*rc),
           stop_name(r, ctx->interrupted), t);
   if (ctx->interrupted) fprintf(info, "interrupt = %d\n", ctx->interrupted);
-  for (size_t i = 0; i < hf_scene_num_warnings(sc); i++) { /* the paper's values the scene left out */
-    char w[256];
-    if (hf_scene_warning(sc, i, w, sizeof w) == HF_OK) fprintf(info, "warning = %s\n", w);
-  }
+  char w[256]; /* the paper's values the scene left out */
+  for (size_t i = 0; hf_scene_warning(sc, i, w, sizeof w) == HF_OK; i++) fprintf(info, "warning = %s\n", w);
   if (sc->stop_pair[0] != SIZE_MAX) fprintf(info, "stop_pair = %zu %zu\n", sc->stop_pair[0] + 1, sc->stop_pair[1] + 1);
   if (*rc != HF_OK) fprintf(info, "message = %s\n", sc->err.msg);
   size_t gi, gj;
@@ -754,7 +745,7 @@ integrate:
   }
   if (t_final) *t_final = t;
   if (stop) *stop = ctx->interrupted ? HF_STOP_CALLBACK : hf_stepper_stop_reason(st);
-  if (!ctx->interrupted && hf_stepper_stop_reason(st) == HF_STOP_EVENT) closest_end_pair(sys, sc->stop_pair);
+  if (!ctx->interrupted && hf_stepper_stop_reason(st) == HF_STOP_EVENT) (void)closest_ends(sys, sc->stop_pair);
   /* run.txt and final.scene are written whatever happened, for the record and to resume */
   write_run_txt(ctx, sc, outdir, sys, mob, st, t, cpu, &rc);
   snprintf(path, sizeof path, "%s/final.scene", outdir);
