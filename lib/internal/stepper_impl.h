@@ -2,11 +2,20 @@
 #ifndef HF_STEPPER_IMPL_H
 #define HF_STEPPER_IMPL_H
 
+#include <math.h>
 #include <stdint.h>
 
 #include "hydrofiber/stepper.h"
 #include "internal/cells.h"
 #include "internal/hf_internal.h"
+
+/* Distance of beads bi and bj of the coordinates x (3M): the one formula of
+ * the stepper's pair searches, so that the cell-list paths and the all-pairs
+ * loops they replace agree bit for bit. */
+static inline double hf__bead_distance(const double *x, size_t bi, size_t bj) {
+  const double *p = x + 3 * bi, *q = x + 3 * bj;
+  return sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]));
+}
 
 #define HF__MAX_STAGES 7
 

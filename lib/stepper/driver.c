@@ -34,9 +34,7 @@ typedef struct closest {
 
 static void closer(size_t bi, size_t bj, void *ctx) {
   closest *c = ctx;
-  const double *p = c->x + 3 * bi, *q = c->x + 3 * bj;
-  const double d =
-      sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]));
+  const double d = hf__bead_distance(c->x, bi, bj);
   if (d < c->best) c->best = d;
 }
 
@@ -312,9 +310,7 @@ int hf_stepper_integrate(hf_stepper *st, double *t, double t_end, double dt_out,
         return hf__fail(&st->err, HF_ENOCONV, "could not locate the stop event inside the step (|dend - D| = %.3g)",
                         miss);
       if (th_g < th_d) {
-        const double *p = st->y + 3 * pi, *q = st->y + 3 * pj;
-        gap = sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2])) -
-              2.0 * st->sys->radius;
+        gap = hf__bead_distance(st->y, pi, pj) - 2.0 * st->sys->radius;
         record_gap_stop(st, pi, pj, gap, gfloor, *t);
       } else {
         st->stop_reason = HF_STOP_EVENT;

@@ -49,6 +49,16 @@ int hf__gap_floor_search(const hf_system *sys, const double *x, double gfloor, h
   return HF_OK;
 }
 
+/* How far bead b can move along the step's interpolant: the sum over its
+ * powers of |p_k| (a pair can pass hf__interp_may_come_within only within the
+ * sum of its two beads' reaches). */
+static double bead_reach(const hf__interp *ip, size_t b) {
+  double dev = 0.0;
+  for (int k = 0; k < 4; k++)
+    for (int a = 0; a < 3; a++) dev += fabs(ip->p[k][3 * b + a]);
+  return dev;
+}
+
 int hf__gap_inside_search(hf_stepper *st, double gfloor, hf__pairs *pairs, double *theta, size_t *bi, size_t *bj,
                           int *found) {
   const hf_system *sys = st->sys;
@@ -58,9 +68,7 @@ int hf__gap_inside_search(hf_stepper *st, double gfloor, hf__pairs *pairs, doubl
    * below L + dev_i + dev_j, dev_b = sum over the powers of |p_k| of bead b */
   double maxdev = 0.0;
   for (size_t b = 0; b < sys->nbeads; b++) {
-    double dev = 0.0;
-    for (int k = 0; k < 4; k++)
-      for (int a = 0; a < 3; a++) dev += fabs(ip->p[k][3 * b + a]);
+    const double dev = bead_reach(ip, b);
     if (!(dev <= maxdev)) maxdev = dev;
   }
   *found = 0;
@@ -120,11 +128,6 @@ static void ends_free(ends *E) {
   free(E->bead);
 }
 
-/* Distance of beads bi, bj as the all-pairs loop computes it. */
-static double bead_distance(const double *x, size_t bi, size_t bj) {
-  const double *p = x + 3 * bi, *q = x + 3 * bj;
-  return sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]));
-}
 
 int hf__end_distance_search(const hf_system *sys, const double *x, hf__pairs *pairs, double *dmin) {
   *dmin = INFINITY;
@@ -152,7 +155,7 @@ int hf__end_distance_search(const hf_system *sys, const double *x, hf__pairs *pa
     double best = INFINITY;
     for (size_t k = 0; k < pairs->n; k++)
       if (E.fib[pairs->i[k]] != E.fib[pairs->j[k]])
-        best = fmin(best, bead_distance(x, E.bead[pairs->i[k]], E.bead[pairs->j[k]]));
+        best = fmin(best, hf__bead_distance(x, E.bead[pairs->i[k]], E.bead[pairs->j[k]]));
     if (best * CUTOFF_MARGIN < R) {
       *dmin = best;
       rc = HF_OK;
@@ -173,9 +176,7 @@ int hf__end_dip_search(hf_stepper *st, double D, hf__pairs *pairs, double *theta
   /* as for the gap floor: a dip needs an end distance below D + dev_i + dev_j */
   double maxdev = 0.0;
   for (size_t m = 0; m < E.m; m++) {
-    double dev = 0.0;
-    for (int k = 0; k < 4; k++)
-      for (int a = 0; a < 3; a++) dev += fabs(ip->p[k][3 * E.bead[m] + a]);
+    const double dev = bead_reach(ip, E.bead[m]);
     if (!(dev <= maxdev)) maxdev = dev;
   }
   rc = isfinite(maxdev) ? hf__cell_pairs(E.m, E.xe, (D + 2.0 * maxdev) * CUTOFF_MARGIN, pairs) : HF_EINVAL;
