@@ -408,12 +408,21 @@ static int add_pair(size_t i, size_t j, void *ud) {
   return 0;
 }
 
+/* What the selection sel means for nf fibers: no pairs, all pairs, or a list
+ * (the one place of the rule "auto = all up to 16 fibers, none above"). */
+typedef enum { PAIRS_NONE, PAIRS_ALL, PAIRS_LIST } pairs_mode;
+static pairs_mode pairs_selected(const char *sel, size_t nf) {
+  if (nf < 2 || strcmp(sel, "none") == 0 || (strcmp(sel, "auto") == 0 && nf > 16)) return PAIRS_NONE;
+  return strcmp(sel, "all") == 0 || strcmp(sel, "auto") == 0 ? PAIRS_ALL : PAIRS_LIST;
+}
+
 int hf__scene_pairs(hf_scene *sc, size_t nf, size_t **pairs, size_t *np) {
   *pairs = NULL;
   *np = 0;
   const char *sel = sc->p.pairs;
-  if (nf < 2 || strcmp(sel, "none") == 0 || (strcmp(sel, "auto") == 0 && nf > 16)) return HF_OK;
-  const int all = strcmp(sel, "all") == 0 || strcmp(sel, "auto") == 0;
+  const pairs_mode mode = pairs_selected(sel, nf);
+  if (mode == PAIRS_NONE) return HF_OK;
+  const int all = mode == PAIRS_ALL;
   /* a list has at most strlen/4 + 1 pairs ("1-2," is 4 characters) */
   const size_t cap = all ? nf * (nf - 1) / 2 : strlen(sel) / 4 + 1;
   if (all && nf > 100000) return hf__fail(&sc->err, HF_EINVAL, "pairs = all: %zu fibers have too many pairs", nf);
@@ -439,8 +448,9 @@ int hf__scene_pairs(hf_scene *sc, size_t nf, size_t **pairs, size_t *np) {
 size_t hf__scene_num_pairs(const hf_scene *sc) {
   const size_t nf = sc->nfib;
   const char *sel = sc->p.pairs;
-  if (nf < 2 || strcmp(sel, "none") == 0 || (strcmp(sel, "auto") == 0 && nf > 16)) return 0;
-  if (strcmp(sel, "all") == 0 || strcmp(sel, "auto") == 0) return nf * (nf - 1) / 2;
+  const pairs_mode mode = pairs_selected(sel, nf);
+  if (mode == PAIRS_NONE) return 0;
+  if (mode == PAIRS_ALL) return nf * (nf - 1) / 2;
   size_t n = 1;
   for (const char *c = sel; *c; c++) n += *c == ',';
   return n;
