@@ -1,0 +1,89 @@
+/* Laplace expansions and a fast multipole method for the far field of the
+ * matrix-free Galerkin product (docs/matrix-free.md "Far field").
+ * Internal API, never exported; no global state, handles independent.
+ *
+ * A harmonic function is expanded about a centre c to order p in
+ * hf__lap_ncoef(p) = (p + 1)^2 real numbers:
+ *  - multipole (exterior) expansion: valid for |x - c| > rho (the sources'
+ *    extent), of Phi(x) = sum_k q_k / |x - y_k|;
+ *  - local (interior) expansion: valid for |x - c| < the distance to the
+ *    nearest source.
+ * The layout and normalisation of the coefficients are private to
+ * lib/multipole/laplace.c; callers only combine the functions below (every
+ * function adds into its output, "+=", so that sums need no temporaries).
+ * Several expansions about one centre (nv of them, e.g. the four harmonic
+ * potentials of a Stokes flow) are stored one after the other and share the
+ * geometry work of a translation. */
+#ifndef HF_INTERNAL_LAPLACE_H
+#define HF_INTERNAL_LAPLACE_H
+
+#include <stddef.h>
+
+/* Highest order of any expansion. */
+#define HF__LAP_PMAX 40
+
+/* Real coefficients of one expansion of order p (0 <= p <= HF__LAP_PMAX). */
+size_t hf__lap_ncoef(int p);
+
+/* M += multipole expansion of order p, about the centre, of q / |x - y|
+ * (y relative to the centre). */
+void hf__lap_p2m(int p, double q, const double y[3], double *M);
+/* Mp += the multipole expansion Mc (order p, about the child centre) moved
+ * to the parent centre; d = child centre - parent centre. nv expansions. */
+void hf__lap_m2m(int p, int nv, const double *Mc, const double d[3], double *Mp);
+/* Lt += local expansion of order pl about the target centre of the field of
+ * the multipole expansion M (order pm about the source centre);
+ * d = target centre - source centre (|d| larger than both radii together).
+ * Exact up to order pl when M has only orders <= pm (no truncation of the
+ * sum over M's orders). nv expansions. */
+void hf__lap_m2l(int pm, int pl, int nv, const double *M, const double d[3], double *Lt);
+/* Lc += the local expansion Lp (order pp, about the parent centre) about the
+ * child centre, truncated to order pc; d = child centre - parent centre. */
+void hf__lap_l2l(int pp, int pc, int nv, const double *Lp, const double d[3], double *Lc);
+/* Value and gradient at x (relative to the centre) of the local expansion L
+ * of order p: *phi += value, grad += gradient (grad may be NULL). */
+void hf__lap_l2p(int p, const double *L, const double x[3], double *phi, double grad[3]);
+/* Value and gradient at x (relative to the centre) of the multipole
+ * expansion M of order p (|x| > its radius); for tests and checks. */
+void hf__lap_m2p(int p, const double *M, const double x[3], double *phi, double grad[3]);
+
+/* ---- fast multipole method over points carrying expansions ----
+ *
+ * n points x[3n] (e.g. sphere centres), each a source whose field is given by
+ * nv multipole expansions of order ps about the point, valid outside radius
+ * rad of the point, and a target that wants nv local expansions of order pt
+ * about the point, valid inside radius rad. The far field of target i is the
+ * sum of the fields of all sources j != i except its near partners; the near
+ * pairs (i < j) are returned for the caller to treat exactly. Every ordered
+ * pair (i, j), i != j, is either near or in the far field, never both.
+ *
+ * The tree is adaptive (cells split until they hold at most leaf points) and
+ * the interaction lists come from a dual tree traversal: two cells interact
+ * through their expansions (order p) when (r_A + r_B) <= theta |c_A - c_B|,
+ * with r the cell's radius about its expansion centre including rad; leaf
+ * pairs that never satisfy it are near. Error: decreases like theta^(p+1).
+ * Deterministic: the result does not depend on anything but the inputs. */
+typedef struct hf__fmm hf__fmm;
+
+int hf__fmm_create(hf__fmm **out);
+void hf__fmm_destroy(hf__fmm *f);
+/* Detail of the last failure; never NULL. */
+const char *hf__fmm_message(const hf__fmm *f);
+/* Build the tree and the interaction lists for this configuration.
+ * 0 < theta < 1, p >= max(ps, pt), leaf >= 1, rad >= 0, finite coordinates.
+ * HF_OK, HF_EINVAL (bad argument, message says which), HF_ENOMEM. */
+int hf__fmm_plan(hf__fmm *f, size_t n, const double *x, double rad, int ps, int pt, int p, double theta,
+                 int nv, size_t leaf);
+/* The near pairs (i < j, sorted by (i, j)) of the last plan. */
+size_t hf__fmm_near(const hf__fmm *f, const size_t **pi, const size_t **pj);
+/* Far field: src holds n x nv x ncoef(ps) source multipoles (point by point),
+ * tgt receives (is overwritten with) n x nv x ncoef(pt) local expansions.
+ * HF_OK or HF_EINVAL (no plan). No allocation after the first call of a plan. */
+int hf__fmm_eval(hf__fmm *f, const double *src, double *tgt);
+/* Work counts of the last plan (for benchmarks): cell-cell translations
+ * (M2L) and near pairs. */
+size_t hf__fmm_m2l_count(const hf__fmm *f);
+/* Heap bytes held by the handle. */
+size_t hf__fmm_bytes(const hf__fmm *f);
+
+#endif
