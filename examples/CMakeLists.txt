@@ -100,6 +100,15 @@ if(BUILD_TESTING AND HF_BUILD_TESTS)
                        PASS_REGULAR_EXPRESSION "File exists \\(use --overwrite")
   add_test(NAME example_cloud_no_fit COMMAND hydrofiber_cloud generate --fibers 200 --radius 3 --out cloud-nofit.scene)
   set_tests_properties(example_cloud_no_fit PROPERTIES LABELS "examples" PASS_REGULAR_EXPRESSION "do not fit in R = 3")
+  # A short run writes its observables and ends at t_end; a CPU budget of 0 s ends it at the first output.
+  add_test(NAME example_cloud_run
+           COMMAND hydrofiber_cloud run --fibers 8 --t-end 4 --dt-out 1 --snapshots 3 --repulsion 1 --out cloud-run --overwrite)
+  set_tests_properties(example_cloud_run PROPERTIES LABELS "examples" ENVIRONMENT "OPENBLAS_NUM_THREADS=1"
+                       PASS_REGULAR_EXPRESSION "cloud.csv: t = 4, [0-9]+ steps \\([0-9]+ rejected\\), stop reason 1")
+  add_test(NAME example_cloud_run_budget
+           COMMAND hydrofiber_cloud run --fibers 8 --t-end 4 --dt-out 1 --cpu-budget 1e-9 --out cloud-run-budget --overwrite)
+  set_tests_properties(example_cloud_run_budget PROPERTIES LABELS "examples" ENVIRONMENT "OPENBLAS_NUM_THREADS=1"
+                       PASS_REGULAR_EXPRESSION "cloud.csv: t = 0, 0 steps \\(0 rejected\\), stop reason 3")
 endif()
 
 # Benchmark of the multipole evaluator on clouds (issue 12 §4; not a test):

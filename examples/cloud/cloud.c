@@ -15,11 +15,21 @@
  *   hydrofiber-cloud run [--fibers N] [--radius R | --spacing S] [--seed K] [--gap G]
  *                        [--mobility rp|multipole] [--order L] [--lubrication on|off]
  *                        [--solver S] [--stepper dopri5|ros34pw2] [--t-end T] [--dt-out D]
- *                        [--rtol R] [--repulsion F0] --out DIR [--plot] [--overwrite]
+ *                        [--rtol R] [--repulsion F0] [--snapshots K] [--link H]
+ *                        [--min-cluster F] [--cpu-budget S] --out DIR [--plot] [--overwrite]
  *       runs the cloud and writes DIR/cloud.csv: t, centroid, centroid velocity
  *       (the mean bead velocity, one mobility apply at that state), gyration
- *       tensor, radius of gyration; DIR/beads.dat, four snapshots of the beads
- *       about the centroid; --plot adds DIR/cloud.png by gnuplot. Rotne-Prager
+ *       tensor, radius of gyration; DIR/clusters.csv: the secondary clouds
+ *       (distance linkage at H, default 1.5 x the initial mean bead spacing;
+ *       "big" = at least the fraction F of the beads, default 0.05) and the
+ *       torus indicator of the largest (examples/cloud/cloud_shape.h);
+ *       DIR/beads.dat, K (default 4) snapshots of the beads about the
+ *       centroid (columns 1-3), their cluster rank (4: 1 = the largest big
+ *       cluster, 0 = not in a big one) and their position about the largest
+ *       cluster's centroid (5-7); --plot adds DIR/cloud.png and DIR/views.png
+ *       (side and top views of the snapshots) by gnuplot; --cpu-budget S ends
+ *       the run at the first output time after S CPU seconds (stop reason 3,
+ *       the observer's), for a run "as far as it fits". Rotne-Prager
  *       has no lubrication to keep beads of different fibres apart: --repulsion
  *       F0 adds the contact repulsion of docs/model.md §2 (range 0.05 d; not
  *       the paper's model), else such a run ends at the gap floor.
@@ -38,6 +48,7 @@
  * (Oseen tensor between fiber centres) to tell sampling from hydrodynamics. */
 #define _POSIX_C_SOURCE 200809L
 #include "cloud_gen.h"
+#include "cloud_shape.h"
 #include "example.h"
 
 #include <errno.h>
@@ -45,14 +56,15 @@
 #include <stdio.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 typedef struct opts {
   size_t fibers[32];
   int nfibers;
-  double radius, spacing, gap, t_end, dt_out, rtol, repulsion;
+  double radius, spacing, gap, t_end, dt_out, rtol, repulsion, link, min_cluster, cpu_budget;
   unsigned long seed;
-  int seeds, order, lubrication, overwrite, plot;
+  int seeds, order, lubrication, overwrite, plot, snapshots;
   const char *model, *solver, *stepper, *out;
 } opts;
 
@@ -70,7 +82,8 @@ static int parse_double(const char *s, double *v) {
 
 static int parse_opts(int argc, char **argv, opts *o) {
   *o = (opts){.nfibers = 1, .radius = 0, .spacing = 3.0, .gap = 0.2, .t_end = 300, .dt_out = 1,
-              .rtol = 1e-6, .seed = 1, .seeds = 1, .order = 3, .lubrication = 1,
+              .rtol = 1e-6, .seed = 1, .seeds = 1, .order = 3, .lubrication = 1, .snapshots = 4,
+              .min_cluster = 0.05,
               .model = "rp", .solver = "auto", .stepper = "dopri5"};
   o->fibers[0] = 64;
   for (int i = 2; i < argc; ++i) {
@@ -99,15 +112,16 @@ static int parse_opts(int argc, char **argv, opts *o) {
     else if (!strcmp(a, "--lubrication")) {
       if (strcmp(v, "on") && strcmp(v, "off")) { fprintf(stderr, "hydrofiber-cloud: --lubrication on|off\n"); return -1; }
       o->lubrication = !strcmp(v, "on");
-    } else if (!strcmp(a, "--seed") || !strcmp(a, "--seeds") || !strcmp(a, "--order")) {
+    } else if (!strcmp(a, "--seed") || !strcmp(a, "--seeds") || !strcmp(a, "--order") || !strcmp(a, "--snapshots")) {
       char *end;
       const long n = strtol(v, &end, 10);
-      if (end == v || *end || n < 0 || (strcmp(a, "--seed") && n < 1)) {
+      if (end == v || *end || n < 0 || (strcmp(a, "--seed") && n < 1) || (!strcmp(a, "--snapshots") && (n < 2 || n > 12))) {
         fprintf(stderr, "hydrofiber-cloud: bad %s '%s'\n", a, v);
         return -1;
       }
       if (!strcmp(a, "--seed")) o->seed = (unsigned long)n;
       else if (!strcmp(a, "--seeds")) o->seeds = (int)n;
+      else if (!strcmp(a, "--snapshots")) o->snapshots = (int)n;
       else o->order = (int)n;
     } else if (parse_double(v, &d) == 0 && d > 0 && !strcmp(a, "--radius")) o->radius = d;
     else if (parse_double(v, &d) == 0 && d > 0 && !strcmp(a, "--spacing")) o->spacing = d;
@@ -116,6 +130,9 @@ static int parse_opts(int argc, char **argv, opts *o) {
     else if (parse_double(v, &d) == 0 && d > 0 && !strcmp(a, "--dt-out")) o->dt_out = d;
     else if (parse_double(v, &d) == 0 && d > 0 && !strcmp(a, "--rtol")) o->rtol = d;
     else if (parse_double(v, &d) == 0 && d >= 0 && !strcmp(a, "--repulsion")) o->repulsion = d;
+    else if (parse_double(v, &d) == 0 && d > 0 && !strcmp(a, "--link")) o->link = d;
+    else if (parse_double(v, &d) == 0 && d >= 0 && !strcmp(a, "--cpu-budget")) o->cpu_budget = d;
+    else if (parse_double(v, &d) == 0 && d > 0 && d <= 1 && !strcmp(a, "--min-cluster")) o->min_cluster = d;
     else {
       fprintf(stderr, "hydrofiber-cloud: unknown option or bad value: %s %s\n", a, v);
       return -1;
@@ -330,6 +347,63 @@ static int check_clouds(const opts *o, hf_mobility *m, size_t nf, int nseeds, do
  *    multipole model at L = 3 with lubrication on 16 fibres (measured 1.9 %;
  *    1.3-1.6 % for the larger clouds of docs/clouds.md: the fibres' finite
  *    size and the induced multipoles, which point forces lack). */
+/* The shape measures on point sets whose answer is known by construction:
+ * two balls far apart are two clusters of their sizes (and one at a linkage
+ * longer than the gap); a ball is not a torus (axis density the largest); a
+ * solid torus of ring radius b has an empty axis and its densest annulus near b. */
+static int check_shape(void) {
+  enum { NB = 400 };
+  double *x = malloc(3 * 2 * NB * sizeof *x);
+  size_t *label = malloc(2 * NB * sizeof *label), *size = malloc(2 * NB * sizeof *size);
+  int fails = 0;
+  if (!x || !label || !size) {
+    free(x), free(label), free(size);
+    return 1;
+  }
+  uint64_t s = 12345;
+  for (size_t i = 0; i < 2 * NB; ++i) { /* balls of radius 5: 3NB/2 points at the origin, NB/2 at z = -30 */
+    double p[3], r2;
+    do {
+      for (int a = 0; a < 3; ++a) p[a] = 10.0 * cloud_rand(&s) - 5.0;
+      r2 = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
+    } while (r2 > 25.0);
+    for (int a = 0; a < 3; ++a) x[3 * i + a] = p[a];
+    if (i >= 3 * NB / 2) x[3 * i + 2] -= 30.0;
+  }
+  size_t nc = cloud_clusters(2 * NB, x, 3.0, label, size);
+  int ok = nc == 2 && size[0] == 3 * NB / 2 && size[1] == NB / 2 && label[0] == 0 && label[2 * NB - 1] == 1;
+  printf("cloud check: shape, two balls 20 d apart: %zu clusters of %zu and %zu beads (want 2: %d, %d): %s\n", nc,
+         size[0], nc > 1 ? size[1] : 0, 3 * NB / 2, NB / 2, ok ? "ok" : "FAILED");
+  fails += !ok;
+  nc = cloud_clusters(2 * NB, x, 30.0, label, size);
+  ok = nc == 1 && size[0] == 2 * NB;
+  printf("cloud check: shape, the same at linkage 30 d: %zu cluster(s): %s\n", nc, ok ? "ok" : "FAILED");
+  fails += !ok;
+  cloud_torus_t t;
+  for (size_t i = 0; i < NB; ++i) label[i] = 0;
+  cloud_torus(NB, x, label, 0, &t);
+  ok = t.ratio > 0.7 && fabs(t.Rh - sqrt(0.4) * 5.0) < 0.1 * sqrt(0.4) * 5.0;
+  printf("cloud check: shape, ball of radius 5: axis ratio %.2f > 0.7, R_h %.2f (exact %.2f): %s\n", t.ratio, t.Rh,
+         sqrt(0.4) * 5.0, ok ? "ok" : "FAILED");
+  fails += !ok;
+  for (size_t i = 0; i < NB; ++i) { /* solid torus: ring radius 10, tube radius 2.5, uniform by rejection */
+    double p[3], q;
+    do {
+      for (int a = 0; a < 2; ++a) p[a] = 25.0 * cloud_rand(&s) - 12.5;
+      p[2] = 5.0 * cloud_rand(&s) - 2.5;
+      q = hypot(p[0], p[1]) - 10.0;
+    } while (q * q + p[2] * p[2] > 6.25);
+    for (int a = 0; a < 3; ++a) x[3 * i + a] = p[a];
+  }
+  cloud_torus(NB, x, label, 0, &t);
+  ok = t.ratio < 0.1 && fabs(t.ring - 10.0) < 1.5;
+  printf("cloud check: shape, torus b = 10, a = 2.5: axis ratio %.2f < 0.1, ring radius %.2f (10 +- 1.5): %s\n",
+         t.ratio, t.ring, ok ? "ok" : "FAILED");
+  fails += !ok;
+  free(x), free(label), free(size);
+  return fails;
+}
+
 static int cmd_check(void) {
   opts o;
   char *argv0[] = {"", "check"};
@@ -359,6 +433,7 @@ static int cmd_check(void) {
          "max |U_c - U_1 - oseen|/oseen = %.2e <= 4e-2: %s\n", r, dev, ok ? "ok" : "FAILED");
   fails += !ok;
   hf_mobility_destroy(&m);
+  fails += check_shape();
   if (!fails) printf("cloud check: all checks passed\n");
   return fails ? 1 : 0;
 }
@@ -367,16 +442,20 @@ static int cmd_check(void) {
 
 typedef struct run_obs {
   FILE *fp;
+  FILE *clu;        /* clusters.csv */
   hf_system *sys;   /* the stepper's system (forces at the observed state) */
   hf_mobility *m;   /* a second evaluator for the observed velocities */
   FILE *snap;       /* bead positions relative to the centroid, every snap_every outputs */
   size_t snap_every;
+  double link, min_cluster;
+  double cpu_budget; /* CPU seconds, 0 = none */
+  clock_t cpu0;
   double *f, *u;
+  size_t *label, *size;
   int rc;
 } run_obs;
 
 static int observe(const hf_system *sys, double t, size_t k, void *ud) {
-  (void)k;
   run_obs *r = ud;
   const size_t n = hf_system_num_beads(sys);
   const double *x = hf_system_positions(sys);
@@ -388,17 +467,35 @@ static int observe(const hf_system *sys, double t, size_t k, void *ud) {
     for (int a = 0; a < 3; ++a) v[a] += r->u[3 * i + a] / (double)n;
   fprintf(r->fp, "%.10g %.10g %.10g %.10g %.10g %.10g %.10g %.10g %.10g %.10g %.10g %.10g %.10g %.10g\n", t, c[0],
           c[1], c[2], v[0], v[1], v[2], g[0], g[1], g[2], g[3], g[4], g[5], sqrt(g[0] + g[1] + g[2]));
+  fflush(r->fp); /* a long run can be watched */
+  const size_t nc = cloud_clusters(n, x, r->link, r->label, r->size);
+  cloud_torus_t tor;
+  if (!nc || cloud_torus(n, x, r->label, 0, &tor)) {
+    r->rc = HF_ENOMEM;
+    return -1;
+  }
+  size_t big = 0;
+  while (big < nc && (double)r->size[big] >= r->min_cluster * (double)n) ++big;
+  double frac[4] = {0, 0, 0, 0};
+  for (size_t j = 0; j < 4 && j < nc; ++j) frac[j] = (double)r->size[j] / (double)n;
+  fprintf(r->clu, "%.10g %zu %zu %.6g %.6g %.6g %.6g %.10g %.10g %.10g %.6g %.6g %.6g\n", t, nc, big, frac[0],
+          frac[1], frac[2], frac[3], tor.centre[0], tor.centre[1], tor.centre[2], tor.Rh, tor.ring, tor.ratio);
+  fflush(r->clu);
   if (r->snap && k % r->snap_every == 0) {
     fprintf(r->snap, "# t = %g\n", t);
     for (size_t i = 0; i < n; ++i)
-      fprintf(r->snap, "%.8g %.8g %.8g\n", x[3 * i] - c[0], x[3 * i + 1] - c[1], x[3 * i + 2] - c[2]);
+      fprintf(r->snap, "%.8g %.8g %.8g %zu %.8g %.8g %.8g\n", x[3 * i] - c[0], x[3 * i + 1] - c[1], x[3 * i + 2] - c[2],
+              r->label[i] < big ? r->label[i] + 1 : 0, x[3 * i] - tor.centre[0], x[3 * i + 1] - tor.centre[1],
+              x[3 * i + 2] - tor.centre[2]);
     fprintf(r->snap, "\n\n");
+    fflush(r->snap);
   }
-  return ferror(r->fp) || (r->snap && ferror(r->snap)) ? -1 : 0;
+  if (ferror(r->fp) || ferror(r->clu) || (r->snap && ferror(r->snap))) return -1;
+  return r->cpu_budget > 0 && (double)(clock() - r->cpu0) / CLOCKS_PER_SEC >= r->cpu_budget ? 1 : 0;
 }
 
-static int write_plot(const char *dir, double snap_dt, double R) {
-  char gp[4096];
+static int write_plot(const char *dir, double snap_dt, double R, int nsnap) {
+  char gp[8192];
   snprintf(gp, sizeof gp,
            "set terminal pngcairo size 1500,440\nset output 'cloud.png'\nset multiplot layout 1,3\n"
            "set xlabel 't / tau'\nset ylabel 'fall speed of the centroid, d / tau'\nset key bottom right\n"
@@ -408,8 +505,20 @@ static int write_plot(const char *dir, double snap_dt, double R) {
            "set size ratio -1\nset xlabel 'x - x_c, d'\nset ylabel 'z - z_c, d (a tail may leave the frame)'\n"
            "set xrange [%g:%g]\nset yrange [%g:%g]\nset key top left horizontal\n"
            "plot for [i=0:*] 'beads.dat' index i using 1:3 with points pt 7 ps 0.3 "
-           "title sprintf('t = %%g tau', i * %.17g)\nunset multiplot\n",
-           -2 * R, 2 * R, -3 * R, 3 * R, snap_dt);
+           "title sprintf('t = %%g tau', i * %.17g)\nunset multiplot\n"
+           /* side (x, z) and top (x, y) views about the largest cluster's centroid, coloured by cluster */
+           "set terminal pngcairo size %d,760\nset output 'views.png'\nset multiplot layout 2,%d\n"
+           "unset key\nset size ratio -1\nset xrange [%g:%g]\nset yrange [%g:%g]\n"
+           "set palette defined (0 'gray70', 1 'black', 2 'red', 3 'blue', 4 'dark-green', 5 'orange', 6 'purple')\n"
+           "set cbrange [0:6]\nunset colorbox\nset xlabel 'x, d'\nset ylabel 'z, d'\n"
+           "do for [i=0:%d] { set title sprintf('side, t = %%g tau', i * %.17g)\n"
+           "  plot 'beads.dat' index i using 5:7:($4 > 6 ? 6 : $4) with points pt 7 ps 0.25 lc palette }\n"
+           "set ylabel 'y, d'\nset yrange [%g:%g]\n"
+           "do for [i=0:%d] { set title sprintf('top view, t = %%g tau', i * %.17g)\n"
+           "  plot 'beads.dat' index i using 5:6:($4 > 6 ? 6 : $4) with points pt 7 ps 0.25 lc palette }\n"
+           "unset multiplot\n",
+           -2 * R, 2 * R, -3 * R, 3 * R, snap_dt, 300 * nsnap, nsnap, -3 * R, 3 * R, -3 * R, 3 * R, nsnap - 1, snap_dt,
+           -3 * R, 3 * R, nsnap - 1, snap_dt);
   return ex_gnuplot("hydrofiber-cloud", dir, "cloud.gp", gp) < 0 ? -1 : 0;
 }
 
@@ -422,6 +531,7 @@ static int cmd_run(const opts *o) {
     fprintf(stderr, "hydrofiber-cloud: %s: %s\n", o->out, strerror(errno));
     return 1;
   }
+  const clock_t cpu0 = clock();
   char path[4096];
   snprintf(path, sizeof path, "%s/cloud.csv", o->out);
   cloud c;
@@ -432,9 +542,18 @@ static int cmd_run(const opts *o) {
   hf_stepper *st = NULL;
   int rc = 1;
   char err[512];
+  /* the initial mean bead spacing: number density 1/S^3 in the ball of centres */
+  r.link = o->link > 0 ? o->link : 1.5 * c.R / cbrt(3.0 * (double)n / (4.0 * CLOUD_PI));
+  r.min_cluster = o->min_cluster;
+  r.cpu_budget = o->cpu_budget;
+  r.cpu0 = cpu0;
   r.f = malloc(3 * n * sizeof *r.f);
   r.u = malloc(3 * n * sizeof *r.u);
-  if (!r.f || !r.u || cloud_system(&c, &r.sys) || make_mobility(o, &m) || make_mobility(o, &r.m)) goto done;
+  r.label = malloc(n * sizeof *r.label);
+  r.size = malloc(n * sizeof *r.size);
+  if (!r.f || !r.u || !r.label || !r.size || cloud_system(&c, &r.sys) || make_mobility(o, &m) ||
+      make_mobility(o, &r.m))
+    goto done;
   if (o->repulsion > 0 && hf_system_add_contact_repulsion(r.sys, o->repulsion, 0.05)) goto done;
   if (hf_stepper_create_ex(&st, o->stepper, r.sys, m, err, sizeof err)) {
     fprintf(stderr, "hydrofiber-cloud: %s\n", err);
@@ -442,13 +561,19 @@ static int cmd_run(const opts *o) {
   }
   hf_stepper_set_tolerances(st, o->rtol, 1e-2 * o->rtol);
   if (!(r.fp = open_new(path, o->overwrite))) goto done;
+  snprintf(path, sizeof path, "%s/clusters.csv", o->out);
+  if (!(r.clu = open_new(path, o->overwrite))) goto done;
   snprintf(path, sizeof path, "%s/beads.dat", o->out);
   if (!(r.snap = open_new(path, o->overwrite))) goto done;
-  r.snap_every = (size_t)fmax(1.0, floor(o->t_end / o->dt_out / 3.0));
+  r.snap_every = (size_t)fmax(1.0, floor(o->t_end / o->dt_out / (double)(o->snapshots - 1)));
   snprintf(path, sizeof path, "%s/cloud.csv", o->out);
   fprintf(r.fp, "# %zu fibers, %zu beads, R = %.6g d, seed %lu, mobility %s, stepper %s, rtol %g, repulsion %g\n",
           nf, n, c.R, o->seed, hf_mobility_name(m), o->stepper, o->rtol, o->repulsion);
   fprintf(r.fp, "# t xc yc zc uxc uyc uzc Gxx Gyy Gzz Gxy Gxz Gyz Rg\n");
+  fprintf(r.clu, "# %zu beads, R = %.6g d; clusters by distance linkage at h = %.6g d, big = at least %g of the beads\n",
+          n, c.R, r.link, r.min_cluster);
+  fprintf(r.clu, "# t clusters big f1 f2 f3 f4 xc1 yc1 zc1 Rh1 ring1 axis_ratio1 (1 = the largest cluster; "
+                 "axis_ratio1: column density on its axis / the largest annulus density, ring1 that annulus' radius)\n");
   double t = 0.0;
   rc = hf_stepper_integrate(st, &t, o->t_end, o->dt_out, observe, &r);
   if (rc) {
@@ -459,11 +584,16 @@ static int cmd_run(const opts *o) {
   }
   printf("%s: t = %g, %zu steps (%zu rejected), stop reason %d\n", path, t, hf_stepper_num_steps(st),
          hf_stepper_num_rejected(st), hf_stepper_stop_reason(st));
-  if (fclose(r.fp) | fclose(r.snap)) rc = 1;
-  r.fp = r.snap = NULL;
-  if (!rc && o->plot && write_plot(o->out, (double)r.snap_every * o->dt_out, c.R)) rc = 1;
+  printf("cpu time %.1f s%s\n", (double)(clock() - cpu0) / CLOCKS_PER_SEC,
+         hf_stepper_stop_reason(st) == HF_STOP_OBSERVER ? " (stopped at the CPU budget)" : "");
+  if (fclose(r.fp) | fclose(r.clu) | fclose(r.snap)) rc = 1;
+  r.fp = r.clu = r.snap = NULL;
+  /* snapshots written: outputs k = 0, snap_every, ... up to the last time reached (t_end or the CPU budget) */
+  const int nsnap = (int)floor(t / o->dt_out / (double)r.snap_every + 1e-9) + 1;
+  if (!rc && o->plot && write_plot(o->out, (double)r.snap_every * o->dt_out, c.R, nsnap)) rc = 1;
 done:
   if (r.fp) fclose(r.fp);
+  if (r.clu) fclose(r.clu);
   if (r.snap) fclose(r.snap);
   hf_stepper_destroy(&st);
   hf_mobility_destroy(&m);
@@ -471,6 +601,8 @@ done:
   hf_system_destroy(&r.sys);
   free(r.f);
   free(r.u);
+  free(r.label);
+  free(r.size);
   cloud_free(&c);
   return rc ? 1 : 0;
 }
