@@ -109,6 +109,8 @@ if(BUILD_TESTING AND HF_BUILD_TESTS)
            COMMAND hydrofiber_cloud run --fibers 8 --t-end 4 --dt-out 1 --cpu-budget 1e-9 --out cloud-run-budget --overwrite)
   set_tests_properties(example_cloud_run_budget PROPERTIES LABELS "examples" ENVIRONMENT "OPENBLAS_NUM_THREADS=1"
                        PASS_REGULAR_EXPRESSION "cloud.csv: t = 0, 0 steps \\(0 rejected\\), stop reason 3")
+  add_test(NAME example_cloud_bad_snapshots COMMAND hydrofiber_cloud run --snapshots 1 --out cloud-run-bad)
+  set_tests_properties(example_cloud_bad_snapshots PROPERTIES LABELS "examples" PASS_REGULAR_EXPRESSION "bad --snapshots '1'")
 endif()
 
 # Benchmark of the multipole evaluator on clouds (issue 12 §4; not a test):

@@ -26,8 +26,9 @@
  *       DIR/beads.dat, K (default 4) snapshots of the beads about the
  *       centroid (columns 1-3), their cluster rank (4: 1 = the largest big
  *       cluster, 0 = not in a big one) and their position about the largest
- *       cluster's centroid (5-7); --plot adds DIR/cloud.png and DIR/views.png
- *       (side and top views of the snapshots) by gnuplot; --cpu-budget S ends
+ *       cluster's centroid (5-7); --plot adds DIR/cloud.png, DIR/views.png
+ *       (side and top views of the snapshots) and DIR/shape.png (clusters.csv)
+ *       by gnuplot; --cpu-budget S ends
  *       the run at the first output time after S CPU seconds (stop reason 3,
  *       the observer's), for a run "as far as it fits". Rotne-Prager
  *       has no lubrication to keep beads of different fibres apart: --repulsion
@@ -495,8 +496,8 @@ static int observe(const hf_system *sys, double t, size_t k, void *ud) {
 }
 
 static int write_plot(const char *dir, double snap_dt, double R, int nsnap) {
-  char gp[8192];
-  snprintf(gp, sizeof gp,
+  char gp[12288];
+  const int len = snprintf(gp, sizeof gp,
            "set terminal pngcairo size 1500,440\nset output 'cloud.png'\nset multiplot layout 1,3\n"
            "set xlabel 't / tau'\nset ylabel 'fall speed of the centroid, d / tau'\nset key bottom right\n"
            "plot 'cloud.csv' using 1:(-$7) with lines title '-u_z (mean bead velocity)'\n"
@@ -507,18 +508,29 @@ static int write_plot(const char *dir, double snap_dt, double R, int nsnap) {
            "plot for [i=0:*] 'beads.dat' index i using 1:3 with points pt 7 ps 0.3 "
            "title sprintf('t = %%g tau', i * %.17g)\nunset multiplot\n"
            /* side (x, z) and top (x, y) views about the largest cluster's centroid, coloured by cluster */
-           "set terminal pngcairo size %d,760\nset output 'views.png'\nset multiplot layout 2,%d\n"
+           "set terminal pngcairo size %d,800\nset output 'views.png'\nset multiplot layout 2,%d\n"
            "unset key\nset size ratio -1\nset xrange [%g:%g]\nset yrange [%g:%g]\n"
            "set palette defined (0 'gray70', 1 'black', 2 'red', 3 'blue', 4 'dark-green', 5 'orange', 6 'purple')\n"
            "set cbrange [0:6]\nunset colorbox\nset xlabel 'x, d'\nset ylabel 'z, d'\n"
            "do for [i=0:%d] { set title sprintf('side, t = %%g tau', i * %.17g)\n"
-           "  plot 'beads.dat' index i using 5:7:($4 > 6 ? 6 : $4) with points pt 7 ps 0.25 lc palette }\n"
+           "  plot 'beads.dat' index i using 5:7:($4 > 6 ? 6 : $4) with points pt 7 ps 0.3 lc palette }\n"
            "set ylabel 'y, d'\nset yrange [%g:%g]\n"
            "do for [i=0:%d] { set title sprintf('top view, t = %%g tau', i * %.17g)\n"
-           "  plot 'beads.dat' index i using 5:6:($4 > 6 ? 6 : $4) with points pt 7 ps 0.25 lc palette }\n"
-           "unset multiplot\n",
-           -2 * R, 2 * R, -3 * R, 3 * R, snap_dt, 300 * nsnap, nsnap, -3 * R, 3 * R, -3 * R, 3 * R, nsnap - 1, snap_dt,
+           "  plot 'beads.dat' index i using 5:6:($4 > 6 ? 6 : $4) with points pt 7 ps 0.3 lc palette }\n"
+           "unset multiplot\n"
+           /* the shape measures of clusters.csv against time */
+           "reset\nset terminal pngcairo size 1500,440\nset output 'shape.png'\nset multiplot layout 1,3\n"
+           "set xlabel 't / tau'\nset ylabel 'largest cluster: axis / ring column density'\nset yrange [0:1.5]\n"
+           "plot 'clusters.csv' using 1:13 with lines title 'axis ratio (ball: about 1, torus: about 0)'\n"
+           "set ylabel 'clusters'\nset yrange [0:*]\nset key top left\n"
+           "plot 'clusters.csv' using 1:3 with steps title 'big clusters', '' using 1:(10 * $4) with lines "
+           "title '10 x bead fraction of the largest'\n"
+           "set ylabel 'largest cluster, d'\n"
+           "plot 'clusters.csv' using 1:11 with lines title 'R_h (rms distance from its axis)', '' using 1:12 "
+           "with lines title 'ring radius (densest annulus)'\nunset multiplot\n",
+           -2 * R, 2 * R, -3 * R, 3 * R, snap_dt, 340 * nsnap, nsnap, -3 * R, 3 * R, -3 * R, 3 * R, nsnap - 1, snap_dt,
            -3 * R, 3 * R, nsnap - 1, snap_dt);
+  if (len < 0 || (size_t)len >= sizeof gp) return -1; /* the script did not fit */
   return ex_gnuplot("hydrofiber-cloud", dir, "cloud.gp", gp) < 0 ? -1 : 0;
 }
 
