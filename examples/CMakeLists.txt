@@ -100,7 +100,7 @@ if(BUILD_TESTING AND HF_BUILD_TESTS)
                        PASS_REGULAR_EXPRESSION "File exists \\(use --overwrite")
   add_test(NAME example_cloud_no_fit COMMAND hydrofiber_cloud generate --fibers 200 --radius 3 --out cloud-nofit.scene)
   set_tests_properties(example_cloud_no_fit PROPERTIES LABELS "examples" PASS_REGULAR_EXPRESSION "do not fit in R = 3")
-  # A short run writes its observables and ends at t_end; a CPU budget of 0 s ends it at the first output.
+  # A short run writes its observables and ends at t_end; a tiny CPU budget ends it after its first step.
   add_test(NAME example_cloud_run
            COMMAND hydrofiber_cloud run --fibers 8 --t-end 4 --dt-out 1 --snapshots 3 --repulsion 1 --out cloud-run --overwrite)
   set_tests_properties(example_cloud_run PROPERTIES LABELS "examples" ENVIRONMENT "OPENBLAS_NUM_THREADS=1"
@@ -108,7 +108,7 @@ if(BUILD_TESTING AND HF_BUILD_TESTS)
   add_test(NAME example_cloud_run_budget
            COMMAND hydrofiber_cloud run --fibers 8 --t-end 4 --dt-out 1 --cpu-budget 1e-9 --out cloud-run-budget --overwrite)
   set_tests_properties(example_cloud_run_budget PROPERTIES LABELS "examples" ENVIRONMENT "OPENBLAS_NUM_THREADS=1"
-                       PASS_REGULAR_EXPRESSION "cloud.csv: t = 0, 0 steps \\(0 rejected\\), stop reason 3")
+                       PASS_REGULAR_EXPRESSION "cloud.csv: t = [0-9.e-]+, 1 steps \\([0-9]+ rejected\\), stop reason 5")
   add_test(NAME example_cloud_bad_snapshots COMMAND hydrofiber_cloud run --snapshots 1 --out cloud-run-bad)
   set_tests_properties(example_cloud_bad_snapshots PROPERTIES LABELS "examples" PASS_REGULAR_EXPRESSION "bad --snapshots '1'")
 endif()

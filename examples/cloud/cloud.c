@@ -16,7 +16,8 @@
  *                        [--mobility rp|multipole] [--order L] [--lubrication on|off]
  *                        [--solver S] [--stepper dopri5|ros34pw2] [--t-end T] [--dt-out D]
  *                        [--rtol R] [--repulsion F0] [--snapshots K] [--link H]
- *                        [--min-cluster F] [--cpu-budget S] --out DIR [--plot] [--overwrite]
+ *                        [--min-cluster F] [--cpu-budget S] [--progress P] --out DIR
+ *                        [--plot] [--overwrite]
  *       runs the cloud and writes DIR/cloud.csv: t, centroid, centroid velocity
  *       (the mean bead velocity, one mobility apply at that state), gyration
  *       tensor, radius of gyration; DIR/clusters.csv: the secondary clouds
@@ -29,8 +30,10 @@
  *       cluster's centroid (5-7); --plot adds DIR/cloud.png, DIR/views.png
  *       (side and top views of the snapshots) and DIR/shape.png (clusters.csv)
  *       by gnuplot; --cpu-budget S ends
- *       the run at the first output time after S CPU seconds (stop reason 3,
- *       the observer's), for a run "as far as it fits". Rotne-Prager
+ *       the run after the first step past S CPU seconds (stop reason 5, the
+ *       step callback's), for a run "as far as it fits"; --progress P prints
+ *       t, steps, rejected steps, the last step and the CPU time to stderr
+ *       every P CPU seconds. Rotne-Prager
  *       has no lubrication to keep beads of different fibres apart: --repulsion
  *       F0 adds the contact repulsion of docs/model.md §2 (range 0.05 d; not
  *       the paper's model), else such a run ends at the gap floor.
@@ -63,7 +66,7 @@
 typedef struct opts {
   size_t fibers[32];
   int nfibers;
-  double radius, spacing, gap, t_end, dt_out, rtol, repulsion, link, min_cluster, cpu_budget;
+  double radius, spacing, gap, t_end, dt_out, rtol, repulsion, link, min_cluster, cpu_budget, progress;
   unsigned long seed;
   int seeds, order, lubrication, overwrite, plot, snapshots;
   const char *model, *solver, *stepper, *out;
@@ -133,6 +136,7 @@ static int parse_opts(int argc, char **argv, opts *o) {
     else if (parse_double(v, &d) == 0 && d >= 0 && !strcmp(a, "--repulsion")) o->repulsion = d;
     else if (parse_double(v, &d) == 0 && d > 0 && !strcmp(a, "--link")) o->link = d;
     else if (parse_double(v, &d) == 0 && d >= 0 && !strcmp(a, "--cpu-budget")) o->cpu_budget = d;
+    else if (parse_double(v, &d) == 0 && d > 0 && !strcmp(a, "--progress")) o->progress = d;
     else if (parse_double(v, &d) == 0 && d > 0 && d <= 1 && !strcmp(a, "--min-cluster")) o->min_cluster = d;
     else {
       fprintf(stderr, "hydrofiber-cloud: unknown option or bad value: %s %s\n", a, v);
@@ -450,6 +454,7 @@ typedef struct run_obs {
   size_t snap_every;
   double link, min_cluster;
   double cpu_budget; /* CPU seconds, 0 = none */
+  double progress, next_progress; /* CPU seconds between progress lines, 0 = none */
   clock_t cpu0;
   double *f, *u;
   size_t *label, *size;
@@ -491,8 +496,19 @@ static int observe(const hf_system *sys, double t, size_t k, void *ud) {
     fprintf(r->snap, "\n\n");
     fflush(r->snap);
   }
-  if (ferror(r->fp) || ferror(r->clu) || (r->snap && ferror(r->snap))) return -1;
-  return r->cpu_budget > 0 && (double)(clock() - r->cpu0) / CLOCKS_PER_SEC >= r->cpu_budget ? 1 : 0;
+  return ferror(r->fp) || ferror(r->clu) || (r->snap && ferror(r->snap)) ? -1 : 0;
+}
+
+/* After every accepted step: progress lines, and the end at the CPU budget. */
+static int step_done(hf_stepper *st, double t, void *ud) {
+  run_obs *r = ud;
+  const double cpu = (double)(clock() - r->cpu0) / CLOCKS_PER_SEC;
+  if (r->progress > 0 && cpu >= r->next_progress) {
+    fprintf(stderr, "hydrofiber-cloud: t = %.6g, %zu steps (%zu rejected), last step %.3g, cpu %.1f s\n", t,
+            hf_stepper_num_steps(st), hf_stepper_num_rejected(st), hf_stepper_last_dt(st), cpu);
+    r->next_progress = cpu + r->progress;
+  }
+  return r->cpu_budget > 0 && cpu >= r->cpu_budget ? 1 : 0;
 }
 
 static int write_plot(const char *dir, double snap_dt, double R, int nsnap) {
@@ -558,6 +574,7 @@ static int cmd_run(const opts *o) {
   r.link = o->link > 0 ? o->link : 1.5 * c.R / cbrt(3.0 * (double)n / (4.0 * CLOUD_PI));
   r.min_cluster = o->min_cluster;
   r.cpu_budget = o->cpu_budget;
+  r.progress = r.next_progress = o->progress;
   r.cpu0 = cpu0;
   r.f = malloc(3 * n * sizeof *r.f);
   r.u = malloc(3 * n * sizeof *r.u);
@@ -572,6 +589,7 @@ static int cmd_run(const opts *o) {
     goto done;
   }
   hf_stepper_set_tolerances(st, o->rtol, 1e-2 * o->rtol);
+  if ((o->cpu_budget > 0 || o->progress > 0) && hf_stepper_set_step_callback(st, step_done, &r)) goto done;
   if (!(r.fp = open_new(path, o->overwrite))) goto done;
   snprintf(path, sizeof path, "%s/clusters.csv", o->out);
   if (!(r.clu = open_new(path, o->overwrite))) goto done;
@@ -597,10 +615,10 @@ static int cmd_run(const opts *o) {
   printf("%s: t = %g, %zu steps (%zu rejected), stop reason %d\n", path, t, hf_stepper_num_steps(st),
          hf_stepper_num_rejected(st), hf_stepper_stop_reason(st));
   printf("cpu time %.1f s%s\n", (double)(clock() - cpu0) / CLOCKS_PER_SEC,
-         hf_stepper_stop_reason(st) == HF_STOP_OBSERVER ? " (stopped at the CPU budget)" : "");
+         hf_stepper_stop_reason(st) == HF_STOP_CALLBACK ? " (stopped at the CPU budget)" : "");
   if (fclose(r.fp) | fclose(r.clu) | fclose(r.snap)) rc = 1;
   r.fp = r.clu = r.snap = NULL;
-  /* snapshots written: outputs k = 0, snap_every, ... up to the last time reached (t_end or the CPU budget) */
+  /* snapshots written: outputs k = 0, snap_every, ... up to the last output time reached */
   const int nsnap = (int)floor(t / o->dt_out / (double)r.snap_every + 1e-9) + 1;
   if (!rc && o->plot && write_plot(o->out, (double)r.snap_every * o->dt_out, c.R, nsnap)) rc = 1;
 done:
