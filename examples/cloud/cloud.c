@@ -23,7 +23,8 @@
  *       tensor, radius of gyration; DIR/clusters.csv: the secondary clouds
  *       (distance linkage at H, default 1.5 x the initial mean bead spacing;
  *       "big" = at least the fraction F of the beads, default 0.05) and the
- *       torus indicator of the largest (examples/cloud/cloud_shape.h);
+ *       torus indicator of the largest (examples/cloud/cloud_shape.h), and the
+ *       smallest surface gap between beads of different fibers;
  *       DIR/beads.dat, K (default 4) snapshots of the beads about the
  *       centroid (columns 1-3), their cluster rank (4: 1 = the largest big
  *       cluster, 0 = not in a big one) and their position about the largest
@@ -484,8 +485,11 @@ static int observe(const hf_system *sys, double t, size_t k, void *ud) {
   while (big < nc && (double)r->size[big] >= r->min_cluster * (double)n) ++big;
   double frac[4] = {0, 0, 0, 0};
   for (size_t j = 0; j < 4 && j < nc; ++j) frac[j] = (double)r->size[j] / (double)n;
-  fprintf(r->clu, "%.10g %zu %zu %.6g %.6g %.6g %.6g %.10g %.10g %.10g %.6g %.6g %.6g\n", t, nc, big, frac[0],
-          frac[1], frac[2], frac[3], tor.centre[0], tor.centre[1], tor.centre[2], tor.Rh, tor.ring, tor.ratio);
+  size_t gi, gj;
+  const double gap = cloud_min_gap(n, x, CLOUD_BEADS, CLOUD_RADIUS, &gi, &gj);
+  fprintf(r->clu, "%.10g %zu %zu %.6g %.6g %.6g %.6g %.10g %.10g %.10g %.6g %.6g %.6g %.6g %zu %zu\n", t, nc, big,
+          frac[0], frac[1], frac[2], frac[3], tor.centre[0], tor.centre[1], tor.centre[2], tor.Rh, tor.ring, tor.ratio,
+          gap, gi / CLOUD_BEADS + 1, gj / CLOUD_BEADS + 1);
   fflush(r->clu);
   if (r->snap && k % r->snap_every == 0) {
     fprintf(r->snap, "# t = %g\n", t);
@@ -602,8 +606,9 @@ static int cmd_run(const opts *o) {
   fprintf(r.fp, "# t xc yc zc uxc uyc uzc Gxx Gyy Gzz Gxy Gxz Gyz Rg\n");
   fprintf(r.clu, "# %zu beads, R = %.6g d; clusters by distance linkage at h = %.6g d, big = at least %g of the beads\n",
           n, c.R, r.link, r.min_cluster);
-  fprintf(r.clu, "# t clusters big f1 f2 f3 f4 xc1 yc1 zc1 Rh1 ring1 axis_ratio1 (1 = the largest cluster; "
-                 "axis_ratio1: column density on its axis / the largest annulus density, ring1 that annulus' radius)\n");
+  fprintf(r.clu, "# t clusters big f1 f2 f3 f4 xc1 yc1 zc1 Rh1 ring1 axis_ratio1 gap fiber_a fiber_b (1 = the largest "
+                "cluster; axis_ratio1: column density on its axis / the largest annulus density, ring1 that annulus' "
+                "radius; gap: the smallest surface gap between beads of different fibers, d, and those fibers)\n");
   double t = 0.0;
   rc = hf_stepper_integrate(st, &t, o->t_end, o->dt_out, observe, &r);
   if (rc) {

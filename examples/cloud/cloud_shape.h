@@ -119,4 +119,19 @@ static inline int cloud_torus(size_t n, const double *x, const size_t *label, si
   return 0;
 }
 
+/* The smallest surface gap |r_i - r_j| - 2a between beads of different
+ * fibers (nb beads a fiber, consecutive), and that pair; the closest contact
+ * the lubrication or the repulsion has to hold. */
+static inline double cloud_min_gap(size_t n, const double *x, size_t nb, double a, size_t *bi, size_t *bj) {
+  double best = INFINITY;
+  *bi = *bj = 0;
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = (i / nb + 1) * nb; j < n; ++j) {
+      const double dx = x[3 * i] - x[3 * j], dy = x[3 * i + 1] - x[3 * j + 1], dz = x[3 * i + 2] - x[3 * j + 2];
+      const double d2 = dx * dx + dy * dy + dz * dz;
+      if (d2 < best) best = d2, *bi = i, *bj = j;
+    }
+  return isfinite(best) ? sqrt(best) - 2.0 * a : best;
+}
+
 #endif
