@@ -14,11 +14,14 @@ hf_add_unit_test(matfree test_matfree.c LABELS multipole)
 # Its pair loops on 1..4 threads: the same bits (and the setter hf_mobility_set_threads).
 hf_add_unit_test(matfree_threads test_matfree_threads.c LABELS multipole)
 target_compile_definitions(test_matfree_threads PRIVATE HF_TEST_OPENMP=$<BOOL:${HF_WITH_OPENMP}>)
+# Its far field through the FMM against every pair exactly and the dense path.
+hf_add_unit_test(matfree_far test_matfree_far.c LABELS multipole)
 
 # Benchmarks (not tests), built with the tests on the internal API:
 #   matfree_bench L tol dense_max M1 [M2 ...] (tol 0: default): against the dense path
 #   matfree_threads_bench T reps mem_MB M1 [M2 ...]: 1 thread against T (docs/THREADS.md)
-foreach(_b matfree_bench matfree_threads_bench)
+#   matfree_far_bench L exact_max M1 [M2 ...]: FMM far field against every pair exactly
+foreach(_b matfree_bench matfree_threads_bench matfree_far_bench)
   add_executable(${_b} ${CMAKE_CURRENT_SOURCE_DIR}/${_b}.c)
   set_target_properties(${_b} PROPERTIES C_EXTENSIONS OFF)
   target_compile_features(${_b} PRIVATE c_std_11)

@@ -56,6 +56,24 @@ int hf__mf_set_tolerance(hf__mf *mf, double tol);
  * count. Without OpenMP the loops run on the calling thread whatever the count. */
 int hf__mf_set_threads(hf__mf *mf, int threads);
 int hf__mf_threads(const hf__mf *mf);
+/* Far field (docs/matrix-free.md "Far field"). EXACT: every pair through its
+ * rotated coaxial block (O(n^2) a product). FMM: the pairs the FMM's dual tree
+ * traversal leaves near exactly, all others through four Laplace expansions
+ * a sphere (internal/galerkin_far.h, internal/laplace.h), order chosen from
+ * tol (0: the solver tolerance). AUTO (default): FMM from HF__MF_FMM_MIN
+ * spheres. Takes effect at the next prepare. */
+enum { HF__MF_FAR_AUTO = 0, HF__MF_FAR_EXACT = 1, HF__MF_FAR_FMM = 2 };
+#define HF__MF_FMM_MIN 600
+#define HF__MF_FMM_THETA 0.5
+#define HF__MF_FMM_PMAX 30
+#define HF__MF_FMM_LEAF 8
+int hf__mf_set_far(hf__mf *mf, int mode, double tol);
+/* 1 if the last prepare chose the FMM; its order (0 without); the pairs
+ * applied exactly (all of them without the FMM). */
+int hf__mf_far_used(const hf__mf *mf);
+int hf__mf_far_order(const hf__mf *mf);
+size_t hf__mf_near_pairs(const hf__mf *mf);
+size_t hf__mf_far_m2l(const hf__mf *mf); /* the FMM's cell-cell translations (0 without) */
 /* Cap in bytes for stored pair data (0: always recompute). */
 void hf__mf_set_memory(hf__mf *mf, size_t bytes);
 

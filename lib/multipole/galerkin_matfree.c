@@ -17,6 +17,8 @@
 
 #include "galerkin_impl.h"
 #include "internal/cells.h"
+#include "internal/galerkin_far.h"
+#include "internal/laplace.h"
 #include "internal/matfree.h"
 
 /* g scalings of the Galerkin unknowns (galerkin.c): g_F = DF F, g_T = DT T */
@@ -77,9 +79,29 @@ struct hf__mf {
   int x0_mode;
   int iters;
   double resid;
+  /* far field through the FMM (docs/matrix-free.md "Far field") */
+  int far_mode;                      /* HF__MF_FAR_AUTO / EXACT / FMM */
+  double far_tol;                    /* its tolerance (0: the solver tolerance) */
+  int far;                           /* 1: the last prepare chose the FMM */
+  int fmm_p;                         /* its order and acceptance parameter */
+  double fmm_theta;
+  hf__fmm *fmm;
+  hf__gfar *gfar;
+  size_t fns, fnt;                   /* doubles a sphere: 4 source multipoles, 4 local expansions */
+  double *xf;                        /* centres relative to their mean (the FMM's frame) */
+  size_t xf_cap;
+  size_t nnear;                      /* near pairs of the FMM (exact), their data stored as far as they fit */
+  const size_t *ni, *nj;
+  size_t nnstored;
+  double *npd;
+  size_t npd_cap;
+  double *fsrc, *floc;
+  size_t fsrc_cap, floc_cap;
 };
 
 static int grow_d(double **p, size_t *cap, size_t want);
+static int store_pairs(hf__mf *mf);
+static int plan_far(hf__mf *mf);
 
 static int fail(hf__mf *mf, int st, const char *what) {
   snprintf(mf->msg, sizeof mf->msg, "%s", what);
@@ -105,6 +127,20 @@ int hf__mf_set_threads(hf__mf *mf, int threads) {
 }
 int hf__mf_threads(const hf__mf *mf) { return mf->threads; }
 
+int hf__mf_set_far(hf__mf *mf, int mode, double tol) {
+  if (mode != HF__MF_FAR_AUTO && mode != HF__MF_FAR_EXACT && mode != HF__MF_FAR_FMM)
+    return fail(mf, HF_EINVAL, "unknown far-field mode");
+  if (!(tol == 0.0 || (tol > 0.0 && tol < 1.0))) return fail(mf, HF_EINVAL, "far-field tolerance must be 0 or in (0, 1)");
+  mf->far_mode = mode;
+  mf->far_tol = tol;
+  mf->ready = 0; /* the next prepare plans again */
+  return HF_OK;
+}
+int hf__mf_far_used(const hf__mf *mf) { return mf->far; }
+int hf__mf_far_order(const hf__mf *mf) { return mf->far ? mf->fmm_p : 0; }
+size_t hf__mf_far_m2l(const hf__mf *mf) { return mf->far ? hf__fmm_m2l_count(mf->fmm) : 0; }
+size_t hf__mf_near_pairs(const hf__mf *mf) { return mf->far ? mf->nnear : mf->n * (mf->n - (mf->n > 0)) / 2; }
+
 int hf__mf_set_tolerance(hf__mf *mf, double tol) {
   if (!(tol > 0.0 && tol < 1.0)) return fail(mf, HF_EINVAL, "solver tolerance must be in (0, 1)");
   mf->tol = tol;
@@ -114,7 +150,9 @@ int hf__mf_set_tolerance(hf__mf *mf, double tol) {
 /* Approximate: the handle's growing buffers (not the Galerkin core's fixed tables). */
 size_t hf__mf_bytes(const hf__mf *mf) {
   return sizeof *mf + sizeof(double) * (3 * mf->cap_n + mf->pd_cap + mf->tws_cap + mf->tbuf_cap + 144 * mf->lub_cap +
-                                        mf->fac_cap + mf->kv_cap + mf->kv_cap / 8) +
+                                        mf->fac_cap + mf->kv_cap + mf->kv_cap / 8 + mf->xf_cap +
+                                        mf->npd_cap + mf->fsrc_cap + mf->floc_cap) +
+         (mf->fmm ? hf__fmm_bytes(mf->fmm) : 0) +
          sizeof(size_t) * (2 * mf->lub_cap + 5 * mf->cap_n + 3) + mf->near.cap * (2 * sizeof(size_t) + sizeof(double));
 }
 
@@ -140,6 +178,12 @@ void hf__mf_destroy(hf__mf *mf) {
   free(mf->kv);
   free(mf->x0);
   free(mf->piv);
+  hf__fmm_destroy(mf->fmm);
+  hf__gfar_destroy(mf->gfar);
+  free(mf->xf);
+  free(mf->npd);
+  free(mf->fsrc);
+  free(mf->floc);
   free(mf);
 }
 
@@ -382,6 +426,18 @@ static int thread_id(void) {
 #endif
 }
 
+/* t = self blocks of c, spheres i0 .. i1 - 1. */
+static void self_apply(const hf__mf *mf, size_t i0, size_t i1, const double *c, double *t) {
+  for (size_t i = i0; i < i1; ++i)
+    for (int l = 1; l <= mf->L; ++l) {
+      const double *S = mf->mp->self[l];
+      for (int m = -l; m <= l; ++m) {
+        const size_t o = i * mf->NL + hf__mp_idx(l, m, 0);
+        for (int a = 0; a < 3; ++a) t[o + a] = S[3 * a] * c[o] + S[3 * a + 1] * c[o + 1] + S[3 * a + 2] * c[o + 2];
+      }
+    }
+}
+
 /* t = G c (full vectors of n NL unknowns).
  * Deterministic for any thread count: the beads are cut into nb blocks of B
  * (tile_beads: a function of n only). Phase 1, one task a block bi: the self
@@ -391,7 +447,7 @@ static int thread_id(void) {
  * the tiles (0, bj) .. (bj - 1, bj) in that order. Every row thus receives its
  * terms in the same order on 1, 2 or 16 threads: the result is the same bit
  * for bit. Two barriers a product, so a loaded machine costs little. */
-static void galerkin_apply(hf__mf *mf, const double *c, double *t) {
+static void galerkin_apply_exact(hf__mf *mf, const double *c, double *t) {
   const size_t n = mf->n, NL = mf->NL, B = tile_beads(n), nb = (n + B - 1) / B, slot = B * NL;
   const int nth = team(mf, nb);
   (void)nth; /* in the pragma only */
@@ -405,14 +461,7 @@ static void galerkin_apply(hf__mf *mf, const double *c, double *t) {
 #endif
     for (size_t bi = 0; bi < nb; ++bi) { /* the longest tasks (bi small) first */
       const size_t i1 = (bi + 1) * B < n ? (bi + 1) * B : n;
-      for (size_t i = bi * B; i < i1; ++i) /* self blocks: 3x3 per (degree, order) on the families */
-        for (int l = 1; l <= mf->L; ++l) {
-          const double *S = mf->mp->self[l];
-          for (int m = -l; m <= l; ++m) {
-            const size_t o = i * NL + hf__mp_idx(l, m, 0);
-            for (int a = 0; a < 3; ++a) t[o + a] = S[3 * a] * c[o] + S[3 * a + 1] * c[o + 1] + S[3 * a + 2] * c[o + 2];
-          }
-        }
+      self_apply(mf, bi * B, i1, c, t); /* self blocks: 3x3 per (degree, order) on the families */
       tile_act(mf, B, bi, bi, c, t, t + bi * slot, ws);
       for (size_t bj = bi + 1; bj < nb; ++bj) {
         double *buf = mf->tbuf + pair_index(nb, bi, bj) * slot;
@@ -432,6 +481,49 @@ static void galerkin_apply(hf__mf *mf, const double *c, double *t) {
       }
     }
   }
+}
+
+/* t = G c with the far field through the FMM: self blocks, the FMM's near
+ * pairs exactly (pair by pair, in their (i, j) order), every other pair
+ * through four Laplace expansions a sphere (source map, FMM, target map).
+ * The per-sphere maps run on the team (each sphere written by one thread);
+ * the near pairs and the FMM on the calling thread, so the result does not
+ * depend on the thread count. */
+static void galerkin_apply_far(hf__mf *mf, const double *c, double *t) {
+  const size_t n = mf->n, NL = mf->NL;
+  const int nth = team(mf, n);
+  (void)nth;
+#ifdef _OPENMP
+#pragma omp parallel for num_threads(nth) if (nth > 1) schedule(static)
+#endif
+  for (size_t i = 0; i < n; ++i) hf__gfar_source(mf->gfar, c + i * NL, mf->xf + 3 * i, mf->fsrc + i * mf->fns);
+  hf__fmm_eval(mf->fmm, mf->fsrc, mf->floc);
+  self_apply(mf, 0, n, c, t);
+  double *ws = mf->tws, *pbuf = ws + 4 * NL;
+  for (size_t k = 0; k < mf->nnear; ++k) {
+    const size_t i = mf->ni[k], j = mf->nj[k];
+    const double *P;
+    if (k < mf->nnstored) {
+      P = mf->npd + k * mf->psize;
+    } else {
+      double r, e[3];
+      pair_geometry(mf->x, i, j, &r, e);
+      pair_data(mf, r, e, pbuf, ws);
+      P = pbuf;
+    }
+    pair_act(mf, P, c + i * NL, c + j * NL, t + i * NL, t + j * NL, ws);
+  }
+#ifdef _OPENMP
+#pragma omp parallel for num_threads(nth) if (nth > 1) schedule(static)
+#endif
+  for (size_t i = 0; i < n; ++i) hf__gfar_target(mf->gfar, mf->floc + i * mf->fnt, mf->xf + 3 * i, t + i * NL);
+}
+
+static void galerkin_apply(hf__mf *mf, const double *c, double *t) {
+  if (mf->far)
+    galerkin_apply_far(mf, c, t);
+  else
+    galerkin_apply_exact(mf, c, t);
 }
 
 int hf__mf_galerkin_apply(hf__mf *mf, const double *c, double *t) {
@@ -699,8 +791,24 @@ int hf__mf_prepare(hf__mf *mf, size_t n, const double *x, size_t npairs, const s
   }
   if ((mf->nlub > 0) != (npairs > 0)) mf->x0_n = 0; /* other system: no warm start */
   mf->nlub = npairs;
-  /* per-pair data, stored as far as they fit in the memory cap (the rest are
-   * recomputed in every product) */
+  /* far field: the FMM when asked for, or (auto) from HF__MF_FMM_MIN spheres */
+  mf->far = n >= 2 && (mf->far_mode == HF__MF_FAR_FMM || (mf->far_mode == HF__MF_FAR_AUTO && n >= HF__MF_FMM_MIN));
+  if (mf->far) {
+    if ((st = plan_far(mf))) return st;
+  } else if ((st = store_pairs(mf))) {
+    return st;
+  }
+  if ((st = make_clusters(mf))) return fail(mf, st, "out of memory for the clusters");
+  if ((st = factor_clusters(mf))) return st;
+  mf->ready = 1;
+  return HF_OK;
+}
+
+/* Every pair's data, stored as far as they fit in the memory cap (the rest are
+ * recomputed in every product), and the tile buffers of the exact product. */
+static int store_pairs(hf__mf *mf) {
+  const size_t n = mf->n;
+  const double *x = mf->x;
   const size_t npair = n * (n - (n > 0)) / 2, fit = mf->mem_cap / (sizeof(double) * mf->psize);
   mf->nstored = npair < fit ? npair : fit;
   if (mf->nstored && grow_d(&mf->pd, &mf->pd_cap, mf->nstored * mf->psize)) mf->nstored = 0;
@@ -728,9 +836,59 @@ int hf__mf_prepare(hf__mf *mf, size_t n, const double *x, size_t npairs, const s
     if (nb > 1 && grow_d(&mf->tbuf, &mf->tbuf_cap, nb * (nb - 1) / 2 * B * mf->NL))
       return fail(mf, HF_ENOMEM, "out of memory for the pair tiles");
   }
-  if ((st = make_clusters(mf))) return fail(mf, st, "out of memory for the clusters");
-  if ((st = factor_clusters(mf))) return st;
-  mf->ready = 1;
+  return HF_OK;
+}
+
+/* Order and acceptance parameter of the FMM for the far-field tolerance
+ * (docs/matrix-free.md "Far field": measured relative error of the far
+ * field against the exact pair sum). */
+static void far_params(const hf__mf *mf, int pt, int *p, double *theta) {
+  const double tol = mf->far_tol > 0.0 ? mf->far_tol : mf->tol;
+  *theta = HF__MF_FMM_THETA;
+  int q = (int)ceil(log(tol) / log(*theta));
+  if (q < pt) q = pt;
+  if (q > HF__MF_FMM_PMAX) q = HF__MF_FMM_PMAX;
+  *p = q;
+}
+
+/* The FMM's tree and lists for the configuration, its near pairs' data
+ * (stored as far as they fit in the memory cap) and the expansion buffers. */
+static int plan_far(hf__mf *mf) {
+  const size_t n = mf->n;
+  int st;
+  if (!mf->gfar && (st = hf__gfar_create(&mf->gfar, mf->L))) return fail(mf, st, "out of memory for the far-field maps");
+  if (!mf->fmm && (st = hf__fmm_create(&mf->fmm))) return fail(mf, st, "out of memory for the FMM");
+  const int ps = hf__gfar_ps(mf->gfar), pt = hf__gfar_pt(mf->gfar);
+  far_params(mf, pt, &mf->fmm_p, &mf->fmm_theta);
+  mf->fns = 4 * hf__lap_ncoef(ps);
+  mf->fnt = 4 * hf__lap_ncoef(pt);
+  if (grow_d(&mf->xf, &mf->xf_cap, 3 * n) || grow_d(&mf->fsrc, &mf->fsrc_cap, n * mf->fns) ||
+      grow_d(&mf->floc, &mf->floc_cap, n * mf->fnt))
+    return fail(mf, HF_ENOMEM, "out of memory for the far-field expansions");
+  double mean[3] = {0, 0, 0}; /* the FMM's frame: centred, so psi's |C| factors stay small */
+  for (size_t i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a) mean[a] += mf->x[3 * i + a] / (double)n;
+  for (size_t i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a) mf->xf[3 * i + a] = mf->x[3 * i + a] - mean[a];
+  st = hf__fmm_plan(mf->fmm, n, mf->xf, 1.0, ps, pt, mf->fmm_p, mf->fmm_theta, 4, HF__MF_FMM_LEAF);
+  if (st) return fail(mf, st, hf__fmm_message(mf->fmm));
+  mf->nnear = hf__fmm_near(mf->fmm, &mf->ni, &mf->nj);
+  const size_t fit = mf->mem_cap / (sizeof(double) * mf->psize);
+  mf->nnstored = mf->nnear < fit ? mf->nnear : fit;
+  if (mf->nnstored && grow_d(&mf->npd, &mf->npd_cap, mf->nnstored * mf->psize)) mf->nnstored = 0;
+  mf->nstored = 0;
+  mf->stored = mf->nnstored == mf->nnear;
+  const size_t ns = mf->nnstored;
+  const int nth = team(mf, ns);
+  (void)nth;
+#ifdef _OPENMP
+#pragma omp parallel for num_threads(nth) if (nth > 1) schedule(static)
+#endif
+  for (size_t k = 0; k < ns; ++k) { /* every pair's data written by one thread */
+    double *ws = mf->tws + (size_t)thread_id() * mf->wssize, r, e[3];
+    pair_geometry(mf->x, mf->ni[k], mf->nj[k], &r, e);
+    pair_data(mf, r, e, mf->npd + k * mf->psize, ws);
+  }
   return HF_OK;
 }
 
