@@ -15,6 +15,10 @@ hf_add_unit_test(matfree test_matfree.c LABELS multipole)
 hf_add_unit_test(matfree_threads test_matfree_threads.c LABELS multipole)
 target_compile_definitions(test_matfree_threads PRIVATE HF_TEST_OPENMP=$<BOOL:${HF_WITH_OPENMP}>)
 
+# Exact maps Galerkin unknowns <-> Laplace expansions (lib/multipole/galerkin_far.c)
+# against the exact pair blocks.
+hf_add_unit_test(galerkin_far test_galerkin_far.c LABELS multipole)
+
 # Benchmarks (not tests), built with the tests on the internal API:
 #   matfree_bench L tol dense_max M1 [M2 ...] (tol 0: default): against the dense path
 #   matfree_threads_bench T reps mem_MB M1 [M2 ...]: 1 thread against T (docs/THREADS.md)

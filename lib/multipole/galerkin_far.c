@@ -1,0 +1,242 @@
+/* Exact maps between the Galerkin unknowns of a sphere and the four Laplace
+ * expansions of its velocity potentials (docs/galerkin-far.md):
+ *   source  c -> multipoles of (phi_1, phi_2, phi_3, psi) about the centre,
+ *   target  locals of (phi_1, phi_2, phi_3, psi) -> test integrals.
+ * Both are fixed matrices on the unit sphere, computed once by a quadrature
+ * (Gauss-Legendre in cos(theta) x uniform azimuth) that integrates the
+ * polynomial integrands exactly, and stored without their structural zeros.
+ * The centre enters only through psi, which is absolute:
+ * psi_abs = psi_rel + C . phi (so that sums over spheres need no common
+ * reference point). */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "hydrofiber/common.h"
+#include "internal/galerkin.h"
+#include "internal/galerkin_far.h"
+#include "internal/laplace.h"
+
+#define PI_ 3.14159265358979323846
+
+/* Sparse rows (compressed): row r holds the entries val[ptr[r] .. ptr[r+1]). */
+typedef struct {
+  size_t rows, *ptr;
+  unsigned *col;
+  double *val;
+} csr;
+
+struct hf__gfar {
+  int L, ps, pt;
+  size_t nl, ncs, nct; /* unknowns, coefficients per source / target expansion */
+  csr S;               /* 4 ncs x nl: c -> (phi_1..3, psi_rel) multipoles */
+  csr T;               /* nl x 4 nct: (phi_1..3, psi') locals -> t, psi' = psi - C . phi */
+};
+
+static void csr_free(csr *a) {
+  free(a->ptr);
+  free(a->col);
+  free(a->val);
+}
+
+/* Compress a dense row-major matrix, dropping entries below tol (the
+ * quadrature's rounding in place of exact zeros). */
+static int csr_from_dense(csr *a, const double *A, size_t rows, size_t cols, double tol) {
+  size_t nnz = 0;
+  for (size_t i = 0; i < rows * cols; ++i) nnz += fabs(A[i]) > tol;
+  a->rows = rows;
+  a->ptr = malloc(sizeof(size_t) * (rows + 1));
+  a->col = malloc(sizeof(unsigned) * (nnz ? nnz : 1));
+  a->val = malloc(sizeof(double) * (nnz ? nnz : 1));
+  if (!a->ptr || !a->col || !a->val) return HF_ENOMEM;
+  size_t k = 0;
+  for (size_t r = 0; r < rows; ++r) {
+    a->ptr[r] = k;
+    for (size_t c = 0; c < cols; ++c)
+      if (fabs(A[r * cols + c]) > tol) {
+        a->col[k] = (unsigned)c;
+        a->val[k++] = A[r * cols + c];
+      }
+  }
+  a->ptr[rows] = k;
+  return HF_OK;
+}
+
+static double maxabs(const double *a, size_t n) {
+  double m = 0.0;
+  for (size_t i = 0; i < n; ++i) m = fmax(m, fabs(a[i]));
+  return m;
+}
+
+static void cross(const double a[3], const double b[3], double c[3]) {
+  c[0] = a[1] * b[2] - a[2] * b[1];
+  c[1] = a[2] * b[0] - a[0] * b[2];
+  c[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+/* The basis vectors b_k (k in hf__mp_idx order) at the point of the unit sphere
+ * with polar angle theta (ct = cos, st = sin > 0) and azimuth ph, as B[3k + c]:
+ * Yhat = Y e_r, Psihat = grad_s Y / sqrt(n(n+1)), Phihat = e_r x Psihat, and at
+ * n = 1 the pair (g, h) = ((Yhat + sqrt2 Psihat), (sqrt2 Yhat - Psihat)) / sqrt3. */
+static void basis_at(const hf__mp_legtab *lt, int L, double ct, double st, double ph, double *B) {
+  enum { NP = (HF__MP_LMAX + 1) * (HF__MP_LMAX + 1) };
+  double P[NP], dP[NP], mPs[NP];
+  hf__mp_legendre(lt, ct, st, P, dP, mPs);
+  const int s = lt->L + 1;
+  const double cp = cos(ph), sp = sin(ph);
+  const double er[3] = {st * cp, st * sp, ct}, et[3] = {ct * cp, ct * sp, -st}, ep[3] = {-sp, cp, 0.0};
+  const double r3 = 1.0 / sqrt(3.0), r2 = sqrt(2.0);
+  for (int n = 1; n <= L; ++n) {
+    const double sN = 1.0 / sqrt(n * (n + 1.0));
+    for (int m = -n; m <= n; ++m) {
+      const int mu = abs(m);
+      /* Y = P T(ph); grad_s Y = dP T e_theta + (P / sin) T'(ph) e_phi */
+      const double T = m > 0 ? cos(m * ph) : m < 0 ? sin(mu * ph) : 1.0;
+      const double Tp = m > 0 ? -sin(m * ph) : m < 0 ? cos(mu * ph) : 0.0; /* T' / mu */
+      const double Y = P[n * s + mu], dth = dP[n * s + mu] * T, dph = mPs[n * s + mu] * Tp;
+      double y[3], ps[3], pp[3];
+      for (int c = 0; c < 3; ++c) {
+        y[c] = Y * T * er[c];
+        ps[c] = sN * (dth * et[c] + dph * ep[c]);
+      }
+      cross(er, ps, pp);
+      double *b0 = B + 3 * hf__mp_idx(n, m, 0), *b1 = B + 3 * hf__mp_idx(n, m, 1), *b2 = B + 3 * hf__mp_idx(n, m, 2);
+      for (int c = 0; c < 3; ++c) {
+        b0[c] = n == 1 ? r3 * (y[c] + r2 * ps[c]) : y[c];
+        b1[c] = n == 1 ? r3 * (r2 * y[c] - ps[c]) : ps[c];
+        b2[c] = pp[c];
+      }
+    }
+  }
+}
+
+/* Dense S (4 ncs x nl) and T (nl x 4 nct) by the quadrature of nth x nph nodes. */
+static int build(hf__gfar *g, double *S, double *T) {
+  const int L = g->L, deg = L + 1 + (g->ps > g->pt ? g->ps : g->pt); /* integrand degree */
+  const int nth = deg / 2 + 2, nph = deg + 2;
+  const size_t nl = g->nl, ncs = g->ncs, nct = g->nct;
+  double *x = malloc(sizeof(double) * (size_t)nth * 2), *w = x ? x + nth : NULL;
+  double *B = malloc(sizeof(double) * 3 * nl);
+  double *ms = malloc(sizeof(double) * ncs);      /* multipole of a unit charge */
+  double *unit = calloc(nct, sizeof(double));     /* unit local expansion */
+  double *lv = malloc(sizeof(double) * 4 * nct);  /* value and gradient of each local basis function */
+  double *bu = malloc(sizeof(double) * 4 * nct);  /* b . (u of each coefficient) for one b */
+  hf__mp_legtab *lt = malloc(sizeof *lt);
+  int st = (x && B && ms && unit && lv && bu && lt) ? HF_OK : HF_ENOMEM;
+  if (st == HF_OK) {
+    hf__mp_legtab_init(lt, L);
+    hf__mp_gauss_legendre(nth, x, w);
+    memset(S, 0, sizeof(double) * 4 * ncs * nl);
+    memset(T, 0, sizeof(double) * 4 * nct * nl);
+    const double k8 = 1.0 / (8.0 * PI_);
+    for (int a = 0; a < nth; ++a)
+      for (int b = 0; b < nph; ++b) {
+        const double ct = x[a], sn = sqrt(1.0 - ct * ct), ph = 2.0 * PI_ * (b + 0.5) / nph;
+        const double wq = w[a] * 2.0 * PI_ / nph, y[3] = {sn * cos(ph), sn * sin(ph), ct};
+        basis_at(lt, L, ct, sn, ph, B);
+        /* source: phi_k multipoles += w f_k(y) m(y), psi_rel += w (y . f) m(y) */
+        memset(ms, 0, sizeof(double) * ncs);
+        hf__lap_p2m(g->ps, 1.0, y, ms);
+        for (size_t j = 0; j < nl; ++j) {
+          const double *f = B + 3 * j, q[4] = {wq * f[0], wq * f[1], wq * f[2], wq * (y[0] * f[0] + y[1] * f[1] + y[2] * f[2])};
+          for (int v = 0; v < 4; ++v)
+            for (size_t e = 0; e < ncs; ++e) S[(v * ncs + e) * nl + j] += q[v] * ms[e];
+        }
+        /* target: every local basis function R_e at y (value, gradient) */
+        for (size_t e = 0; e < nct; ++e) {
+          unit[e] = 1.0;
+          double val = 0.0, gr[3] = {0.0, 0.0, 0.0};
+          hf__lap_l2p(g->pt, unit, y, &val, gr);
+          unit[e] = 0.0;
+          lv[4 * e] = val;
+          memcpy(lv + 4 * e + 1, gr, sizeof gr);
+        }
+        /* u of phi_k = R_e: (R_e e_k - y_k grad R_e) / 8pi; of psi' = R_e: grad R_e / 8pi */
+        for (size_t i = 0; i < nl; ++i) {
+          const double *t = B + 3 * i;
+          for (size_t e = 0; e < nct; ++e) {
+            const double *r = lv + 4 * e, tg = t[0] * r[1] + t[1] * r[2] + t[2] * r[3];
+            for (int k = 0; k < 3; ++k) bu[k * nct + e] = t[k] * r[0] - y[k] * tg;
+            bu[3 * nct + e] = tg;
+          }
+          double *Ti = T + i * 4 * nct;
+          for (size_t e = 0; e < 4 * nct; ++e) Ti[e] += wq * k8 * bu[e];
+        }
+      }
+  }
+  free(x);
+  free(B);
+  free(ms);
+  free(unit);
+  free(lv);
+  free(bu);
+  free(lt);
+  return st;
+}
+
+int hf__gfar_create_orders(hf__gfar **out, int L, int ps, int pt) {
+  if (!out) return HF_EINVAL;
+  *out = NULL;
+  if (L < 1 || L > HF__MP_LMAX || ps < 0 || ps > HF__LAP_PMAX || pt < 0 || pt > HF__LAP_PMAX) return HF_EINVAL;
+  hf__gfar *g = calloc(1, sizeof *g);
+  if (!g) return HF_ENOMEM;
+  g->L = L;
+  g->ps = ps;
+  g->pt = pt;
+  g->nl = hf__mp_nunk(L);
+  g->ncs = hf__lap_ncoef(ps);
+  g->nct = hf__lap_ncoef(pt);
+  double *S = malloc(sizeof(double) * 4 * g->ncs * g->nl), *T = malloc(sizeof(double) * 4 * g->nct * g->nl);
+  int st = (S && T) ? build(g, S, T) : HF_ENOMEM;
+  /* entries below 1e-14 of the largest are the rounding of exact zeros */
+  if (st == HF_OK) st = csr_from_dense(&g->S, S, 4 * g->ncs, g->nl, 1e-14 * maxabs(S, 4 * g->ncs * g->nl));
+  if (st == HF_OK) st = csr_from_dense(&g->T, T, g->nl, 4 * g->nct, 1e-14 * maxabs(T, 4 * g->nct * g->nl));
+  free(S);
+  free(T);
+  if (st != HF_OK) {
+    hf__gfar_destroy(g);
+    return st;
+  }
+  *out = g;
+  return HF_OK;
+}
+
+int hf__gfar_create(hf__gfar **out, int L) { return hf__gfar_create_orders(out, L, L + 1, L + 3); }
+
+void hf__gfar_destroy(hf__gfar *g) {
+  if (!g) return;
+  csr_free(&g->S);
+  csr_free(&g->T);
+  free(g);
+}
+
+int hf__gfar_order(const hf__gfar *g) { return g->L; }
+int hf__gfar_ps(const hf__gfar *g) { return g->ps; }
+int hf__gfar_pt(const hf__gfar *g) { return g->pt; }
+
+void hf__gfar_source(const hf__gfar *g, const double *c, const double C[3], double *M) {
+  const csr *S = &g->S;
+  for (size_t r = 0; r < S->rows; ++r) {
+    double s = 0.0;
+    for (size_t k = S->ptr[r]; k < S->ptr[r + 1]; ++k) s += S->val[k] * c[S->col[k]];
+    M[r] = s;
+  }
+  const size_t n = g->ncs;
+  double *psi = M + 3 * n;
+  for (size_t e = 0; e < n; ++e) psi[e] += C[0] * M[e] + C[1] * M[n + e] + C[2] * M[2 * n + e];
+}
+
+void hf__gfar_target(const hf__gfar *g, const double *Lc, const double C[3], double *t) {
+  const size_t n = g->nct;
+  double psi[(HF__LAP_PMAX + 1) * (HF__LAP_PMAX + 1)]; /* psi' = psi - C . phi, relative to C */
+  for (size_t e = 0; e < n; ++e) psi[e] = Lc[3 * n + e] - (C[0] * Lc[e] + C[1] * Lc[n + e] + C[2] * Lc[2 * n + e]);
+  const csr *T = &g->T;
+  for (size_t r = 0; r < T->rows; ++r) {
+    double s = 0.0;
+    for (size_t k = T->ptr[r]; k < T->ptr[r + 1]; ++k) {
+      const size_t j = T->col[k];
+      s += T->val[k] * (j < 3 * n ? Lc[j] : psi[j - 3 * n]);
+    }
+    t[r] += s;
+  }
+}
