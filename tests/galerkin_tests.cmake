@@ -22,7 +22,8 @@ hf_add_unit_test(galerkin_far test_galerkin_far.c LABELS multipole)
 # Benchmarks (not tests), built with the tests on the internal API:
 #   matfree_bench L tol dense_max M1 [M2 ...] (tol 0: default): against the dense path
 #   matfree_threads_bench T reps mem_MB M1 [M2 ...]: 1 thread against T (docs/THREADS.md)
-foreach(_b matfree_bench matfree_threads_bench)
+#   galerkin_far_bench [Lmin [Lmax [spheres]]]: the far-field maps per sphere (docs/galerkin-far.md)
+foreach(_b matfree_bench matfree_threads_bench galerkin_far_bench)
   add_executable(${_b} ${CMAKE_CURRENT_SOURCE_DIR}/${_b}.c)
   set_target_properties(${_b} PROPERTIES C_EXTENSIONS OFF)
   target_compile_features(${_b} PRIVATE c_std_11)

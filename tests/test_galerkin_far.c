@@ -102,7 +102,7 @@ static void test_pair_exact(void **state) {
     hf__gfar *g = NULL;
     assert_int_equal(hf__gfar_create(&g, L), HF_OK);
     assert_int_equal(hf__gfar_ps(g), L + 1);
-    assert_int_equal(hf__gfar_pt(g), L + 3);
+    assert_int_equal(hf__gfar_pt(g), L + 1);
     hf__mp *mp = NULL;
     assert_int_equal(hf__mp_create(&mp, L), HF_OK);
     double e0[4], e1[4];
@@ -112,7 +112,7 @@ static void test_pair_exact(void **state) {
                   e1[1], e1[2], e1[3]);
     for (int k = 0; k < 4; ++k) {
       if (!(e0[k] < 1e-12)) fail_msg("L=%d dist=%g: error %.3e", L, dists[k], e0[k]);
-      if (!(e1[k] < 1e-10)) fail_msg("L=%d dist=%g, centres at |C|~99: error %.3e", L, dists[k], e1[k]);
+      if (!(e1[k] < 1e-11)) fail_msg("L=%d dist=%g, centres at |C|~99: error %.3e", L, dists[k], e1[k]);
     }
     hf__mp_destroy(mp);
     hf__gfar_destroy(g);
@@ -123,20 +123,21 @@ static void test_pair_exact(void **state) {
 static void test_orders_minimal(void **state) {
   (void)state;
   const double C0[3] = {0.3, -0.2, 0.1};
-  print_message("dist = 2.5 4 10 50: ps = L / pt = L+2\n");
+  print_message("dist = 2.5 4 10 50: ps = L / pt = L\n");
   for (int L = 1; L <= 5; ++L) {
     hf__mp *mp = NULL;
     assert_int_equal(hf__mp_create(&mp, L), HF_OK);
-    hf__gfar *gs = make(L, L, L + 3), *gt = make(L, L + 1, L + 2), *gm = make(L, L + 2, L + 5);
+    hf__gfar *gs = make(L, L, L + 1), *gt = make(L, L + 1, L), *gm = make(L, L + 2, L + 3);
     double es[4], et[4], em[4];
     worst(gs, mp, C0, es);
     worst(gt, mp, C0, et);
     worst(gm, mp, C0, em);
-    print_message("L=%d ps=L: %.1e %.1e %.1e %.1e   pt=L+2: %.1e %.1e %.1e %.1e\n", L, es[0], es[1], es[2], es[3], et[0], et[1],
+    print_message("L=%d ps=L: %.1e %.1e %.1e %.1e   pt=L: %.1e %.1e %.1e %.1e\n", L, es[0], es[1], es[2], es[3], et[0], et[1],
                   et[2], et[3]);
     for (int k = 0; k < 4; ++k) {
-      if (!(es[k] > 1e-8 * pow(2.5 / dists[k], L + 1))) fail_msg("L=%d ps=L exact at dist %g (%.3e)", L, dists[k], es[k]);
-      if (!(et[k] > 1e-8 * pow(2.5 / dists[k], L + 1))) fail_msg("L=%d pt=L+2 exact at dist %g (%.3e)", L, dists[k], et[k]);
+      const double lack = k == 0 ? 1e-3 : 1e-12; /* the exact orders' bound, below */
+      if (!(es[k] > lack)) fail_msg("L=%d ps=L exact at dist %g (%.3e)", L, dists[k], es[k]);
+      if (!(et[k] > lack)) fail_msg("L=%d pt=L exact at dist %g (%.3e)", L, dists[k], et[k]);
       if (!(em[k] < 1e-12)) fail_msg("L=%d higher orders: error %.3e", L, em[k]);
     }
     hf__gfar_destroy(gs);
@@ -264,9 +265,9 @@ static void test_target_direct(void **state) {
   const double Cs[2][3] = {{0.3, -0.2, 0.1}, {-50.0, 35.0, 60.0}};
   const double zs[2][3] = {{2.2, 0.4, -0.3}, {-1.1, 1.7, 2.4}}; /* charge, relative to the centre */
   const double a[4] = {0.7, -1.3, 0.4, 0.9};
-  for (int L = 1; L <= 4; L += 3) {
-    hf__gfar *g = NULL;
-    assert_int_equal(hf__gfar_create(&g, L), HF_OK);
+  for (int run = 0; run < 4; ++run) {
+    const int L = run < 2 ? 1 : 4, lower = run % 2; /* lower: pt = L, not exact */
+    hf__gfar *g = make(L, L + 1, lower ? L : L + 1);
     const int pt = hf__gfar_pt(g);
     const size_t nl = hf__mp_nunk(L), nt = hf__lap_ncoef(pt);
     double *Lc = malloc(sizeof(double) * 4 * nt), *t = malloc(sizeof(double) * nl), *ref = malloc(sizeof(double) * nl),
@@ -305,7 +306,8 @@ static void test_target_direct(void **state) {
             for (size_t k = 0; k < nl; ++k) ref[k] += w * (B[3 * k] * u[0] + B[3 * k + 1] * u[1] + B[3 * k + 2] * u[2]);
           }
         const double e = maxdiff(t, ref, nl) / maxabs(ref, nl);
-        if (!(e < 1e-8)) fail_msg("L=%d centre %d charge %d: target error %.3e", L, ic, iz, e);
+        if (!lower && !(e < 1e-8)) fail_msg("L=%d centre %d charge %d: target error %.3e", L, ic, iz, e);
+        if (lower && !(e > 1e-4)) fail_msg("L=%d pt=L exact for centre %d charge %d (%.3e)", L, ic, iz, e);
       }
     free(Lc);
     free(t);

@@ -10,10 +10,13 @@
  * an expansion of hf__lap_ncoef(order) coefficients (lib/internal/laplace.h).
  *  - source: the NL = 3L(L+2) coefficients c (hf__mp_idx order, the basis of
  *    hf__mp_pair_block) of a sphere centred at C -> the four multipole
- *    expansions about C, order ps = L + 1 (exact);
+ *    expansions about C, order ps = L + 1 (exact: the Cartesian components
+ *    of the density have harmonic degrees <= L + 1);
  *  - target: the four local expansions about a sphere's centre C, order
- *    pt = L + 3 -> the NL test integrals t_k = int b_k . u dS over that sphere
- *    (exact: higher orders do not reach the test space).
+ *    pt = L + 1 -> the NL test integrals t_k = int b_k . u dS over that sphere
+ *    (exact for any harmonic potentials: the velocity of a local term of
+ *    order l has vector-harmonic degrees >= l - 1 only, orthogonal to the
+ *    test space of degrees <= L once l > L + 1).
  * Hence t = target(m2l(source(c))) is the pair block G_ij c exactly (up to
  * rounding). A handle is immutable after creation: any number of threads may
  * use one at once. No global state. */
@@ -33,6 +36,8 @@ void hf__gfar_destroy(hf__gfar *g);
 int hf__gfar_order(const hf__gfar *g); /* L */
 int hf__gfar_ps(const hf__gfar *g);
 int hf__gfar_pt(const hf__gfar *g);
+/* Floating-point operations of one source plus one target call. */
+size_t hf__gfar_flops(const hf__gfar *g);
 
 /* M (4 x hf__lap_ncoef(ps), overwritten) = multipole expansions about C of
  * phi_1..3 and psi of the density with coefficients c[NL] on the sphere at C. */

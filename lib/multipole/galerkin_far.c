@@ -30,7 +30,7 @@ struct hf__gfar {
   int L, ps, pt;
   size_t nl, ncs, nct; /* unknowns, coefficients per source / target expansion */
   csr S;               /* 4 ncs x nl: c -> (phi_1..3, psi_rel) multipoles */
-  csr T;               /* nl x 4 nct: (phi_1..3, psi') locals -> t, psi' = psi - C . phi */
+  csr Tphi, Tpsi;      /* nl x 3 nct, nl x nct: the phi_1..3 and psi' locals -> t, psi' = psi - C . phi */
 };
 
 static void csr_free(csr *a) {
@@ -39,11 +39,13 @@ static void csr_free(csr *a) {
   free(a->val);
 }
 
-/* Compress a dense row-major matrix, dropping entries below tol (the
- * quadrature's rounding in place of exact zeros). */
-static int csr_from_dense(csr *a, const double *A, size_t rows, size_t cols, double tol) {
+/* Compress the columns c0 .. c0 + cols of a dense row-major matrix (leading
+ * dimension ld), dropping entries below tol (the quadrature's rounding in
+ * place of exact zeros). */
+static int csr_from_dense(csr *a, const double *A, size_t rows, size_t ld, size_t c0, size_t cols, double tol) {
   size_t nnz = 0;
-  for (size_t i = 0; i < rows * cols; ++i) nnz += fabs(A[i]) > tol;
+  for (size_t r = 0; r < rows; ++r)
+    for (size_t c = c0; c < c0 + cols; ++c) nnz += fabs(A[r * ld + c]) > tol;
   a->rows = rows;
   a->ptr = malloc(sizeof(size_t) * (rows + 1));
   a->col = malloc(sizeof(unsigned) * (nnz ? nnz : 1));
@@ -52,14 +54,23 @@ static int csr_from_dense(csr *a, const double *A, size_t rows, size_t cols, dou
   size_t k = 0;
   for (size_t r = 0; r < rows; ++r) {
     a->ptr[r] = k;
-    for (size_t c = 0; c < cols; ++c)
-      if (fabs(A[r * cols + c]) > tol) {
-        a->col[k] = (unsigned)c;
-        a->val[k++] = A[r * cols + c];
+    for (size_t c = c0; c < c0 + cols; ++c)
+      if (fabs(A[r * ld + c]) > tol) {
+        a->col[k] = (unsigned)(c - c0);
+        a->val[k++] = A[r * ld + c];
       }
   }
   a->ptr[rows] = k;
   return HF_OK;
+}
+
+/* y[r] (+)= row r of a . x */
+static void csr_apply(const csr *a, const double *x, double *y, int add) {
+  for (size_t r = 0; r < a->rows; ++r) {
+    double s = add ? y[r] : 0.0;
+    for (size_t k = a->ptr[r]; k < a->ptr[r + 1]; ++k) s += a->val[k] * x[a->col[k]];
+    y[r] = s;
+  }
 }
 
 static double maxabs(const double *a, size_t n) {
@@ -189,8 +200,11 @@ int hf__gfar_create_orders(hf__gfar **out, int L, int ps, int pt) {
   double *S = malloc(sizeof(double) * 4 * g->ncs * g->nl), *T = malloc(sizeof(double) * 4 * g->nct * g->nl);
   int st = (S && T) ? build(g, S, T) : HF_ENOMEM;
   /* entries below 1e-14 of the largest are the rounding of exact zeros */
-  if (st == HF_OK) st = csr_from_dense(&g->S, S, 4 * g->ncs, g->nl, 1e-14 * maxabs(S, 4 * g->ncs * g->nl));
-  if (st == HF_OK) st = csr_from_dense(&g->T, T, g->nl, 4 * g->nct, 1e-14 * maxabs(T, 4 * g->nct * g->nl));
+  const size_t nct = g->nct;
+  if (st == HF_OK) st = csr_from_dense(&g->S, S, 4 * g->ncs, g->nl, 0, g->nl, 1e-14 * maxabs(S, 4 * g->ncs * g->nl));
+  const double tolT = st == HF_OK ? 1e-14 * maxabs(T, 4 * nct * g->nl) : 0.0;
+  if (st == HF_OK) st = csr_from_dense(&g->Tphi, T, g->nl, 4 * nct, 0, 3 * nct, tolT);
+  if (st == HF_OK) st = csr_from_dense(&g->Tpsi, T, g->nl, 4 * nct, 3 * nct, nct, tolT);
   free(S);
   free(T);
   if (st != HF_OK) {
@@ -201,12 +215,13 @@ int hf__gfar_create_orders(hf__gfar **out, int L, int ps, int pt) {
   return HF_OK;
 }
 
-int hf__gfar_create(hf__gfar **out, int L) { return hf__gfar_create_orders(out, L, L + 1, L + 3); }
+int hf__gfar_create(hf__gfar **out, int L) { return hf__gfar_create_orders(out, L, L + 1, L + 1); }
 
 void hf__gfar_destroy(hf__gfar *g) {
   if (!g) return;
   csr_free(&g->S);
-  csr_free(&g->T);
+  csr_free(&g->Tphi);
+  csr_free(&g->Tpsi);
   free(g);
 }
 
@@ -214,29 +229,22 @@ int hf__gfar_order(const hf__gfar *g) { return g->L; }
 int hf__gfar_ps(const hf__gfar *g) { return g->ps; }
 int hf__gfar_pt(const hf__gfar *g) { return g->pt; }
 
+size_t hf__gfar_flops(const hf__gfar *g) {
+  const size_t nnz = g->S.ptr[g->S.rows] + g->Tphi.ptr[g->Tphi.rows] + g->Tpsi.ptr[g->Tpsi.rows];
+  return 2 * nnz + 6 * (g->ncs + g->nct);
+}
+
 void hf__gfar_source(const hf__gfar *g, const double *c, const double C[3], double *M) {
-  const csr *S = &g->S;
-  for (size_t r = 0; r < S->rows; ++r) {
-    double s = 0.0;
-    for (size_t k = S->ptr[r]; k < S->ptr[r + 1]; ++k) s += S->val[k] * c[S->col[k]];
-    M[r] = s;
-  }
+  csr_apply(&g->S, c, M, 0);
   const size_t n = g->ncs;
-  double *psi = M + 3 * n;
+  double *psi = M + 3 * n; /* psi_abs = psi_rel + C . phi */
   for (size_t e = 0; e < n; ++e) psi[e] += C[0] * M[e] + C[1] * M[n + e] + C[2] * M[2 * n + e];
 }
 
 void hf__gfar_target(const hf__gfar *g, const double *Lc, const double C[3], double *t) {
   const size_t n = g->nct;
-  double psi[(HF__LAP_PMAX + 1) * (HF__LAP_PMAX + 1)]; /* psi' = psi - C . phi, relative to C */
+  double psi[(HF__LAP_PMAX + 1) * (HF__LAP_PMAX + 1)]; /* psi' = psi - C . phi: psi relative to C */
   for (size_t e = 0; e < n; ++e) psi[e] = Lc[3 * n + e] - (C[0] * Lc[e] + C[1] * Lc[n + e] + C[2] * Lc[2 * n + e]);
-  const csr *T = &g->T;
-  for (size_t r = 0; r < T->rows; ++r) {
-    double s = 0.0;
-    for (size_t k = T->ptr[r]; k < T->ptr[r + 1]; ++k) {
-      const size_t j = T->col[k];
-      s += T->val[k] * (j < 3 * n ? Lc[j] : psi[j - 3 * n]);
-    }
-    t[r] += s;
-  }
+  csr_apply(&g->Tphi, Lc, t, 1);
+  csr_apply(&g->Tpsi, psi, t, 1);
 }
