@@ -14,6 +14,8 @@ hf_add_unit_test(matfree test_matfree.c LABELS multipole)
 # Its pair loops on 1..4 threads: the same bits (and the setter hf_mobility_set_threads).
 hf_add_unit_test(matfree_threads test_matfree_threads.c LABELS multipole)
 target_compile_definitions(test_matfree_threads PRIVATE HF_TEST_OPENMP=$<BOOL:${HF_WITH_OPENMP}>)
+# Laplace expansions and the fast multipole method of the far field (lib/multipole/laplace.c).
+hf_add_unit_test(laplace test_laplace.c LABELS multipole)
 
 # Benchmarks (not tests), built with the tests on the internal API:
 #   matfree_bench L tol dense_max M1 [M2 ...] (tol 0: default): against the dense path

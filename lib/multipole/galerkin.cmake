@@ -4,4 +4,5 @@ list(APPEND HF_SOURCES
   multipole/galerkin.c
   multipole/galerkin_coax.c
   multipole/galerkin_matfree.c
-  multipole/galerkin_sph.c)
+  multipole/galerkin_sph.c
+  multipole/laplace.c)

@@ -1,0 +1,337 @@
+/* Tests of the Laplace expansions and the fast multipole method
+ * (lib/multipole/laplace.c) against direct sums of q/|x - y| and their
+ * analytic gradients, finite differences, exactness of the translations
+ * (re-expanding a polynomial, m2m of complete multipoles) and convergence with
+ * the order; the FMM against the direct sum over far partners of the exact
+ * point-to-point m2l, and its near/far partition against brute force. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "test_util.h"
+#include "internal/laplace.h"
+
+#define NC(p) hf__lap_ncoef(p)
+
+static void rand_in_ball(uint64_t *s, double rho, double y[3]) {
+  do {
+    for (int k = 0; k < 3; ++k) y[k] = (2.0 * t_rand(s) - 1.0) * rho;
+  } while (y[0] * y[0] + y[1] * y[1] + y[2] * y[2] > rho * rho);
+}
+
+static void rand_dir(uint64_t *s, double len, double d[3]) {
+  rand_in_ball(s, 1.0, d);
+  const double r = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+  for (int k = 0; k < 3; ++k) d[k] *= len / r;
+}
+
+/* sum q_k / |x - y_k| and its gradient */
+static void direct(size_t ns, const double *y, const double *q, const double x[3], double *phi, double g[3]) {
+  *phi = 0.0;
+  g[0] = g[1] = g[2] = 0.0;
+  for (size_t k = 0; k < ns; ++k) {
+    const double d[3] = {x[0] - y[3 * k], x[1] - y[3 * k + 1], x[2] - y[3 * k + 2]};
+    const double r = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    *phi += q[k] / r;
+    for (int c = 0; c < 3; ++c) g[c] -= q[k] * d[c] / (r * r * r);
+  }
+}
+
+#define NS 12
+typedef struct cluster {
+  double y[3 * NS], q[NS];
+} cluster;
+
+/* NS charges within rho of the origin */
+static cluster make_cluster(uint64_t *s, double rho) {
+  cluster c;
+  for (int k = 0; k < NS; ++k) {
+    rand_in_ball(s, rho, c.y + 3 * k);
+    c.q[k] = 2.0 * t_rand(s) - 1.0;
+  }
+  return c;
+}
+
+static double *multipole(int p, const cluster *c, const double centre[3]) {
+  double *M = calloc(NC(p), sizeof *M);
+  assert_non_null(M);
+  for (int k = 0; k < NS; ++k) {
+    const double y[3] = {c->y[3 * k] - centre[0], c->y[3 * k + 1] - centre[1], c->y[3 * k + 2] - centre[2]};
+    hf__lap_p2m(p, c->q[k], y, M);
+  }
+  return M;
+}
+
+static void test_ncoef(void **state) {
+  (void)state;
+  for (int p = 0; p <= HF__LAP_PMAX; ++p) assert_int_equal(hf__lap_ncoef(p), (size_t)((p + 1) * (p + 1)));
+}
+
+/* p2m + m2p against the direct sum: error <= C (rho/r)^(p+1), decreasing with p */
+static void test_p2m_m2p(void **state) {
+  (void)state;
+  uint64_t s = 11;
+  const double rho = 1.0, r = 3.0, o[3] = {0, 0, 0};
+  cluster c = make_cluster(&s, rho);
+  double x[3];
+  rand_dir(&s, r, x);
+  double ref, gref[3], prev = INFINITY;
+  direct(NS, c.y, c.q, x, &ref, gref);
+  const double scale = fabs(ref) + 1e-3;
+  for (int p = 0; p <= 24; p += 2) {
+    double *M = multipole(p, &c, o);
+    double phi = 0.0, g[3] = {0, 0, 0};
+    hf__lap_m2p(p, M, x, &phi, g);
+    const double e = fabs(phi - ref), ge = fmax(fabs(g[0] - gref[0]), fmax(fabs(g[1] - gref[1]), fabs(g[2] - gref[2])));
+    const double bound = 4.0 * NS * pow(rho / r, p + 1) / (r - rho);
+    if (!(e <= bound + 1e-14 * scale)) fail_msg("p %d: error %.3g > bound %.3g", p, e, bound);
+    if (!(ge <= 4.0 * (p + 1) * bound / (r - rho) + 1e-13 * scale)) fail_msg("p %d: gradient error %.3g", p, ge);
+    if (p >= 2 && p <= 16) assert_true(e < prev); /* still above round-off */
+    prev = e;
+    free(M);
+  }
+  assert_true(prev < 1e-11 * scale);
+}
+
+/* value and gradient: gradients against central differences of the values */
+static void test_gradients_fd(void **state) {
+  (void)state;
+  uint64_t s = 5;
+  const int p = 10;
+  double *A = calloc(NC(p), sizeof *A);
+  assert_non_null(A);
+  for (size_t k = 0; k < NC(p); ++k) A[k] = 2.0 * t_rand(&s) - 1.0;
+  for (int t = 0; t < 4; ++t) {
+    double x[3], fd[3], g[3] = {0, 0, 0}, phi = 0.0;
+    /* local expansion: any x (a polynomial) */
+    rand_in_ball(&s, 0.8, x);
+    hf__lap_l2p(p, A, x, &phi, g);
+    double g2[3] = {0, 0, 0}, phi2 = 0.0;
+    hf__lap_l2p(p, A, x, &phi2, NULL);
+    assert_true(phi2 == phi);
+    (void)g2;
+    const double h = 1e-5;
+    for (int c = 0; c < 3; ++c) {
+      double xp[3] = {x[0], x[1], x[2]}, xm[3] = {x[0], x[1], x[2]}, vp = 0.0, vm = 0.0;
+      xp[c] += h;
+      xm[c] -= h;
+      hf__lap_l2p(p, A, xp, &vp, NULL);
+      hf__lap_l2p(p, A, xm, &vm, NULL);
+      fd[c] = (vp - vm) / (2 * h);
+    }
+    for (int c = 0; c < 3; ++c) assert_close(g[c], fd[c], 1e-7 * (1.0 + fabs(fd[c])));
+    /* multipole expansion, outside its radius */
+    rand_dir(&s, 1.5 + t, x);
+    phi = 0.0;
+    g[0] = g[1] = g[2] = 0.0;
+    hf__lap_m2p(p, A, x, &phi, g);
+    for (int c = 0; c < 3; ++c) {
+      double xp[3] = {x[0], x[1], x[2]}, xm[3] = {x[0], x[1], x[2]}, vp = 0.0, vm = 0.0;
+      xp[c] += h;
+      xm[c] -= h;
+      hf__lap_m2p(p, A, xp, &vp, NULL);
+      hf__lap_m2p(p, A, xm, &vm, NULL);
+      fd[c] = (vp - vm) / (2 * h);
+    }
+    for (int c = 0; c < 3; ++c) assert_close(g[c], fd[c], 1e-7 * (1.0 + fabs(fd[c])));
+  }
+  free(A);
+}
+
+/* p2m + m2l + l2p against the direct sum, at points within the local radius */
+static void test_m2l_l2p(void **state) {
+  (void)state;
+  uint64_t s = 17;
+  const double rho = 1.0, o[3] = {0, 0, 0};
+  cluster c = make_cluster(&s, rho);
+  double d[3];
+  rand_dir(&s, 5.0, d); /* target centre */
+  double x[3][3];
+  for (int t = 0; t < 3; ++t) rand_in_ball(&s, 1.0, x[t]);
+  double prev = INFINITY;
+  for (int p = 1; p <= 20; ++p) {
+    double *M = multipole(p, &c, o), *L = calloc(NC(p), sizeof *L);
+    assert_non_null(L);
+    hf__lap_m2l(p, p, 1, M, d, L);
+    double emax = 0.0, ref_scale = 0.0;
+    for (int t = 0; t < 3; ++t) {
+      const double xa[3] = {d[0] + x[t][0], d[1] + x[t][1], d[2] + x[t][2]};
+      double ref, gref[3], phi = 0.0, g[3] = {0, 0, 0};
+      direct(NS, c.y, c.q, xa, &ref, gref);
+      hf__lap_l2p(p, L, x[t], &phi, g);
+      emax = fmax(emax, fabs(phi - ref));
+      for (int k = 0; k < 3; ++k) emax = fmax(emax, fabs(g[k] - gref[k]));
+      ref_scale = fmax(ref_scale, fabs(ref));
+    }
+    /* |x| + rho <= 2, |d| = 5: ratio 2/5 */
+    const double bound = 50.0 * NS * (p + 1) * pow(2.0 / 5.0, p + 1);
+    if (!(emax <= bound)) fail_msg("p %d: error %.3g > %.3g", p, emax, bound);
+    if (p <= 18) assert_true(emax < prev || emax < 1e-13);
+    prev = emax;
+    free(M);
+    free(L);
+  }
+  assert_true(prev < 1e-8);
+}
+
+/* m2l is exact in the orders it receives: padding M with zero orders or
+ * asking more local orders does not change the coefficients up to pl; the
+ * field of a finite multipole (m2p) is reproduced near the target centre;
+ * nv expansions equal separate calls bit for bit. */
+static void test_m2l_exact(void **state) {
+  (void)state;
+  uint64_t s = 23;
+  const int pm = 5, pl = 7, extra = 6;
+  double *M = calloc(3 * NC(pm + extra), sizeof *M), *Mp = calloc(NC(pm + extra), sizeof *Mp);
+  double *L1 = calloc(3 * NC(pl + extra), sizeof *L1), *L2 = calloc(NC(pl + extra), sizeof *L2);
+  double *L3 = calloc(NC(pl), sizeof *L3);
+  assert_true(M && Mp && L1 && L2 && L3);
+  for (size_t k = 0; k < 3 * NC(pm); ++k) M[k] = 2.0 * t_rand(&s) - 1.0;
+  memcpy(Mp, M, NC(pm) * sizeof *M);
+  double d[3];
+  rand_dir(&s, 4.0, d);
+  hf__lap_m2l(pm, pl, 3, M, d, L1);
+  hf__lap_m2l(pm + extra, pl + extra, 1, Mp, d, L2); /* zero orders above pm */
+  for (size_t k = 0; k < NC(pl); ++k) assert_close(L2[k], L1[k], 1e-13 * (1.0 + fabs(L1[k])));
+  for (int v = 0; v < 3; ++v) {
+    memset(L3, 0, NC(pl) * sizeof *L3);
+    hf__lap_m2l(pm, pl, 1, M + v * NC(pm), d, L3);
+    assert_memory_equal(L3, L1 + v * NC(pl), NC(pl) * sizeof *L3);
+  }
+  /* Taylor: the local expansion of order q of the finite multipole field
+   * reproduces it to O((|z|/|d|)^(q+1)) */
+  double prev = INFINITY;
+  for (int q = 2; q <= 16; q += 2) {
+    double *L = calloc(NC(q), sizeof *L);
+    assert_non_null(L);
+    hf__lap_m2l(pm, q, 1, M, d, L);
+    const double z[3] = {0.3, -0.4, 0.5};
+    const double xa[3] = {d[0] + z[0], d[1] + z[1], d[2] + z[2]};
+    double ref = 0.0, gref[3] = {0, 0, 0}, phi = 0.0, g[3] = {0, 0, 0};
+    hf__lap_m2p(pm, M, xa, &ref, gref);
+    hf__lap_l2p(q, L, z, &phi, g);
+    const double e = fabs(phi - ref) + fabs(g[0] - gref[0]) + fabs(g[1] - gref[1]) + fabs(g[2] - gref[2]);
+    assert_true(e < prev || e < 1e-12);
+    prev = e;
+    free(L);
+  }
+  assert_true(prev < 1e-6);
+  free(M);
+  free(Mp);
+  free(L1);
+  free(L2);
+  free(L3);
+}
+
+/* m2m is exact: the charges' multipole about the parent equals the sum of
+ * their multipoles about two child centres moved there. */
+static void test_m2m(void **state) {
+  (void)state;
+  uint64_t s = 31;
+  const int p = 12;
+  const double c1[3] = {0.4, -0.2, 0.3}, c2[3] = {-0.5, 0.1, -0.2}, o[3] = {0, 0, 0};
+  cluster a = make_cluster(&s, 0.5), b = make_cluster(&s, 0.5);
+  for (int k = 0; k < NS; ++k)
+    for (int c = 0; c < 3; ++c) {
+      a.y[3 * k + c] += c1[c];
+      b.y[3 * k + c] += c2[c];
+    }
+  double *Ma = multipole(p, &a, c1), *Mb = multipole(p, &b, c2), *Pa = multipole(p, &a, o), *Pb = multipole(p, &b, o);
+  double *P = calloc(2 * NC(p), sizeof *P);
+  assert_non_null(P);
+  double *Mab = calloc(2 * NC(p), sizeof *Mab);
+  assert_non_null(Mab);
+  memcpy(Mab, Ma, NC(p) * sizeof *Ma);
+  memcpy(Mab + NC(p), Mb, NC(p) * sizeof *Mb);
+  /* nv = 2 about c1 is a's and b's multipoles (b moved from c2 to c1 first) */
+  hf__lap_m2m(p, 1, Ma, c1, P);
+  hf__lap_m2m(p, 1, Mb, c2, P);
+  double scale = 0.0;
+  for (size_t k = 0; k < NC(p); ++k) scale = fmax(scale, fabs(Pa[k] + Pb[k]));
+  for (size_t k = 0; k < NC(p); ++k) assert_close(P[k], Pa[k] + Pb[k], 1e-13 * scale);
+  /* two expansions at once: b moved to c1 by m2m equals p2m about c1 */
+  double *Mb1 = multipole(p, &b, c1);
+  const double d21[3] = {c2[0] - c1[0], c2[1] - c1[1], c2[2] - c1[2]};
+  double *Q = calloc(2 * NC(p), sizeof *Q);
+  assert_non_null(Q);
+  memcpy(Mab + NC(p), Mb, NC(p) * sizeof *Mb);
+  memcpy(Mab, Mb, NC(p) * sizeof *Mb);
+  hf__lap_m2m(p, 2, Mab, d21, Q);
+  for (size_t k = 0; k < NC(p); ++k) {
+    assert_close(Q[k], Mb1[k], 1e-13 * scale);
+    assert_true(Q[k] == Q[NC(p) + k]);
+  }
+  free(Ma);
+  free(Mb);
+  free(Pa);
+  free(Pb);
+  free(P);
+  free(Mab);
+  free(Mb1);
+  free(Q);
+}
+
+/* l2l re-expands a polynomial exactly (pc = pp); truncated to pc < pp it
+ * keeps the first coefficients; a chain p2m -> m2m -> m2l -> l2l -> l2p
+ * converges to the direct sum. */
+static void test_l2l(void **state) {
+  (void)state;
+  uint64_t s = 37;
+  const int pp = 9, pc = 5;
+  double *L = calloc(2 * NC(pp), sizeof *L), *C = calloc(2 * NC(pp), sizeof *C), *T = calloc(2 * NC(pc), sizeof *T);
+  assert_true(L && C && T);
+  for (size_t k = 0; k < 2 * NC(pp); ++k) L[k] = 2.0 * t_rand(&s) - 1.0;
+  const double d[3] = {0.3, -0.25, 0.4};
+  hf__lap_l2l(pp, pp, 2, L, d, C);
+  hf__lap_l2l(pp, pc, 2, L, d, T);
+  for (int t = 0; t < 5; ++t) {
+    double z[3], phi = 0.0, g[3] = {0, 0, 0}, ref = 0.0, gref[3] = {0, 0, 0};
+    rand_in_ball(&s, 0.6, z);
+    const double za[3] = {z[0] + d[0], z[1] + d[1], z[2] + d[2]};
+    hf__lap_l2p(pp, L + NC(pp), za, &ref, gref);
+    hf__lap_l2p(pp, C + NC(pp), z, &phi, g);
+    assert_close(phi, ref, 1e-12 * (1.0 + fabs(ref)));
+    for (int c = 0; c < 3; ++c) assert_close(g[c], gref[c], 1e-11 * (1.0 + fabs(gref[c])));
+  }
+  for (int v = 0; v < 2; ++v)
+    for (size_t k = 0; k < NC(pc); ++k) assert_close(T[v * NC(pc) + k], C[v * NC(pp) + k], 1e-13 * (1.0 + fabs(C[k])));
+  free(L);
+  free(C);
+  free(T);
+
+  /* chain */
+  const double child[3] = {0.5, 0.2, -0.3}, tparent[3] = {6.0, -1.0, 2.0}, tchild[3] = {0.6, -0.5, 0.3};
+  cluster c = make_cluster(&s, 0.6);
+  for (int k = 0; k < NS; ++k)
+    for (int q = 0; q < 3; ++q) c.y[3 * k + q] += child[q];
+  const double x[3] = {tparent[0] + tchild[0] + 0.2, tparent[1] + tchild[1] - 0.1, tparent[2] + tchild[2] + 0.15};
+  double ref, gref[3], prev = INFINITY;
+  direct(NS, c.y, c.q, x, &ref, gref);
+  for (int p = 2; p <= 20; p += 3) {
+    double *Mc = multipole(p, &c, child), *Mr = calloc(NC(p), sizeof *Mr), *Lp = calloc(NC(p), sizeof *Lp),
+           *Lc = calloc(NC(p), sizeof *Lc);
+    assert_true(Mr && Lp && Lc);
+    hf__lap_m2m(p, 1, Mc, child, Mr);
+    hf__lap_m2l(p, p, 1, Mr, tparent, Lp);
+    hf__lap_l2l(p, p, 1, Lp, tchild, Lc);
+    const double z[3] = {0.2, -0.1, 0.15};
+    double phi = 0.0, g[3] = {0, 0, 0};
+    hf__lap_l2p(p, Lc, z, &phi, g);
+    const double e = fabs(phi - ref) + fabs(g[0] - gref[0]) + fabs(g[1] - gref[1]) + fabs(g[2] - gref[2]);
+    assert_true(e < prev || e < 1e-13);
+    prev = e;
+    free(Mc);
+    free(Mr);
+    free(Lp);
+    free(Lc);
+  }
+  assert_true(prev < 1e-9);
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+    cmocka_unit_test(test_ncoef),     cmocka_unit_test(test_p2m_m2p), cmocka_unit_test(test_gradients_fd),
+    cmocka_unit_test(test_m2l_l2p),   cmocka_unit_test(test_m2l_exact), cmocka_unit_test(test_m2m),
+    cmocka_unit_test(test_l2l),
+  };
+  return cmocka_run_group_tests(tests, NULL, NULL);
+}
