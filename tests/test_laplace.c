@@ -327,11 +327,274 @@ static void test_l2l(void **state) {
   assert_true(prev < 1e-9);
 }
 
+/* ---- fast multipole method ---- */
+
+static hf__fmm *fmm_new(void) {
+  hf__fmm *f = NULL;
+  assert_int_equal(hf__fmm_create(&f), HF_OK);
+  assert_non_null(f);
+  return f;
+}
+
+/* n points: uniform in a ball of radius R */
+static double *ball(size_t n, double R, uint64_t *s) {
+  double *x = malloc(3 * n * sizeof *x);
+  assert_non_null(x);
+  for (size_t i = 0; i < n; ++i) rand_in_ball(s, R, x + 3 * i);
+  return x;
+}
+
+static double *random_src(size_t len, uint64_t *s) {
+  double *v = malloc(len * sizeof *v);
+  assert_non_null(v);
+  for (size_t k = 0; k < len; ++k) v[k] = 2.0 * t_rand(s) - 1.0;
+  return v;
+}
+
+static double dist(const double *a, const double *b) {
+  const double d[3] = {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+  return sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+}
+
+/* The near pairs are exactly {2 rad > theta |x_i - x_j| or coincident},
+ * sorted, i < j. */
+static void check_near(const hf__fmm *f, size_t n, const double *x, double rad, double theta) {
+  const size_t *pi, *pj;
+  const size_t nn = hf__fmm_near(f, &pi, &pj);
+  size_t k = 0;
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = i + 1; j < n; ++j) {
+      const double D = dist(x + 3 * i, x + 3 * j);
+      if (!(D == 0.0 || 2 * rad > theta * D)) continue;
+      if (k >= nn) fail_msg("pair (%zu, %zu) at %g missing from the %zu near pairs", i, j, D, nn);
+      if (pi[k] != i || pj[k] != j) fail_msg("near pair %zu is (%zu, %zu), expected (%zu, %zu)", k, pi[k], pj[k], i, j);
+      ++k;
+    }
+  assert_int_equal(k, nn);
+}
+
+/* The exact reference: target i gets sum over its far partners j of
+ * m2l(ps -> pt) of j's multipoles (the plan's near pairs excluded). */
+static double *far_reference(const hf__fmm *f, size_t n, const double *x, int ps, int pt, int nv, const double *src) {
+  const size_t ns = nv * NC(ps), nt = nv * NC(pt);
+  const size_t *pi, *pj;
+  const size_t nn = hf__fmm_near(f, &pi, &pj);
+  unsigned char *isnear = calloc(n * n + 1, 1);
+  double *ref = calloc(n * nt + 1, sizeof *ref);
+  assert_true(isnear && ref);
+  for (size_t k = 0; k < nn; ++k) isnear[pi[k] * n + pj[k]] = isnear[pj[k] * n + pi[k]] = 1;
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = 0; j < n; ++j) {
+      if (i == j || isnear[i * n + j]) continue;
+      const double d[3] = {x[3 * i] - x[3 * j], x[3 * i + 1] - x[3 * j + 1], x[3 * i + 2] - x[3 * j + 2]};
+      hf__lap_m2l(ps, pt, nv, src + j * ns, d, ref + i * nt);
+    }
+  free(isnear);
+  return ref;
+}
+
+/* max |a - ref| / max |ref| */
+static double max_rel(size_t len, const double *a, const double *ref) {
+  double e = 0.0, r = 0.0;
+  for (size_t k = 0; k < len; ++k) {
+    e = fmax(e, fabs(a[k] - ref[k]));
+    r = fmax(r, fabs(ref[k]));
+  }
+  return r > 0.0 ? e / r : e;
+}
+
+/* Every ordered pair exactly once: with a unit charge at one source only,
+ * target i receives 1/|x_i - x_j| when (i, j) is far and exactly 0 when it is
+ * near or i = j (a double count would give 2, a missing pair 0). */
+static void test_fmm_partition(void **state) {
+  (void)state;
+  uint64_t s = 41;
+  const size_t n = 80;
+  double *x = ball(n, 14.0, &s);
+  memcpy(x + 3, x, 3 * sizeof *x); /* a coincident pair */
+  hf__fmm *f = fmm_new();
+  const double theta = 0.4, rad = 1.0;
+  assert_int_equal(hf__fmm_plan(f, n, x, rad, 0, 0, 12, theta, 1, 3), HF_OK);
+  check_near(f, n, x, rad, theta);
+  const size_t *pi, *pj;
+  const size_t nn = hf__fmm_near(f, &pi, &pj);
+  assert_true(nn > 0 && nn < n * (n - 1) / 2);
+  double *src = calloc(n, sizeof *src), *tgt = malloc(n * sizeof *tgt);
+  assert_true(src && tgt);
+  for (size_t j = 0; j < n; ++j) {
+    src[j] = 1.0;
+    assert_int_equal(hf__fmm_eval(f, src, tgt), HF_OK);
+    for (size_t i = 0; i < n; ++i) {
+      int near = i == j;
+      for (size_t k = 0; k < nn; ++k) near |= (pi[k] == i && pj[k] == j) || (pi[k] == j && pj[k] == i);
+      if (near) {
+        if (tgt[i] != 0.0) fail_msg("near pair (%zu, %zu) got far field %g", i, j, tgt[i]);
+      } else {
+        const double v = tgt[i] * dist(x + 3 * i, x + 3 * j);
+        if (!(fabs(v - 1.0) < 1e-3)) fail_msg("far pair (%zu, %zu): r * field = %.17g", i, j, v);
+      }
+    }
+    src[j] = 0.0;
+  }
+  free(src);
+  free(tgt);
+  free(x);
+  hf__fmm_destroy(f);
+}
+
+/* Far field against the exact reference, error below C theta^(p+1) and
+ * decreasing with p; the same near pairs for every leaf size; bit-identical
+ * repeated evaluations and re-plans. */
+static void test_fmm_accuracy(void **state) {
+  (void)state;
+  uint64_t s = 43;
+  const size_t n = 400;
+  const int ps = 4, pt = 6, nv = 2;
+  double *x = ball(n, 6.0 * cbrt((double)n) * 0.62, &s); /* mean spacing ~6 */
+  double *src = random_src(n * nv * NC(ps), &s);
+  double *tgt = malloc(n * nv * NC(pt) * sizeof *tgt), *tgt2 = malloc(n * nv * NC(pt) * sizeof *tgt2);
+  assert_true(tgt && tgt2);
+  hf__fmm *f = fmm_new();
+  const double theta = 0.5;
+  size_t leaves[3] = {1, 4, 16};
+  double *ref = NULL;
+  for (int l = 0; l < 3; ++l) {
+    double prev = INFINITY;
+    for (int p = 6; p <= 18; p += 4) {
+      assert_int_equal(hf__fmm_plan(f, n, x, 1.0, ps, pt, p, theta, nv, leaves[l]), HF_OK);
+      if (p == 6) check_near(f, n, x, 1.0, theta); /* so the reference is the same for all plans */
+      if (!ref) ref = far_reference(f, n, x, ps, pt, nv, src);
+      assert_true(hf__fmm_m2l_count(f) > 0);
+      assert_int_equal(hf__fmm_eval(f, src, tgt), HF_OK);
+      const double e = max_rel(n * nv * NC(pt), tgt, ref);
+      const double bound = 20.0 * pow(theta, p + 1);
+      if (!(e <= bound)) fail_msg("leaf %zu p %d: error %.3g > %.3g", leaves[l], p, e, bound);
+      if (!(e < prev || e < 1e-13)) fail_msg("leaf %zu p %d: error %.3g not below %.3g", leaves[l], p, e, prev);
+      prev = e;
+      assert_int_equal(hf__fmm_eval(f, src, tgt2), HF_OK);
+      assert_memory_equal(tgt, tgt2, n * nv * NC(pt) * sizeof *tgt);
+    }
+  }
+  free(ref);
+  /* re-plan from another handle: the same bits */
+  hf__fmm *g = fmm_new();
+  assert_int_equal(hf__fmm_plan(g, n, x, 1.0, ps, pt, 18, theta, nv, 16), HF_OK);
+  assert_int_equal(hf__fmm_eval(g, src, tgt2), HF_OK);
+  assert_memory_equal(tgt, tgt2, n * nv * NC(pt) * sizeof *tgt);
+  hf__fmm_destroy(g);
+  free(x);
+  free(src);
+  free(tgt);
+  free(tgt2);
+  hf__fmm_destroy(f);
+}
+
+/* One configuration: the near pairs, the far field against the reference. */
+static void check_config(hf__fmm *f, size_t n, const double *x, double rad, int ps, int pt, double theta, int p,
+                         size_t leaf, double tol, uint64_t *s) {
+  const int nv = 2;
+  double *src = random_src(n * nv * NC(ps) + 1, s), *tgt = malloc((n * nv * NC(pt) + 1) * sizeof *tgt);
+  assert_non_null(tgt);
+  assert_int_equal(hf__fmm_plan(f, n, x, rad, ps, pt, p, theta, nv, leaf), HF_OK);
+  check_near(f, n, x, rad, theta);
+  assert_int_equal(hf__fmm_eval(f, src, tgt), HF_OK);
+  double *ref = far_reference(f, n, x, ps, pt, nv, src);
+  const double e = max_rel(n * nv * NC(pt), tgt, ref);
+  if (!(e <= tol)) fail_msg("n %zu: error %.3g > %.3g", n, e, tol);
+  free(ref);
+  free(src);
+  free(tgt);
+}
+
+static void test_fmm_degenerate(void **state) {
+  (void)state;
+  uint64_t s = 47;
+  hf__fmm *f = fmm_new();
+  const double tol = 20.0 * pow(0.5, 13);
+  double x[3 * 300];
+  /* n = 0, 1, 2 (near and far) */
+  assert_int_equal(hf__fmm_plan(f, 0, NULL, 1.0, 2, 2, 4, 0.5, 1, 4), HF_OK);
+  assert_int_equal(hf__fmm_near(f, NULL, NULL), 0);
+  assert_int_equal(hf__fmm_eval(f, NULL, NULL), HF_OK);
+  x[0] = 1.0, x[1] = 2.0, x[2] = 3.0;
+  check_config(f, 1, x, 1.0, 3, 4, 0.5, 12, 4, 0.0, &s);
+  assert_int_equal(hf__fmm_m2l_count(f), 0);
+  x[3] = 1.0, x[4] = 2.0, x[5] = 6.0; /* 2 rad = 2 < 0.5 * 3: near */
+  check_config(f, 2, x, 1.0, 3, 4, 0.5, 12, 4, 0.0, &s);
+  assert_int_equal(hf__fmm_near(f, NULL, NULL), 1);
+  x[5] = 8.0; /* 0.5 * 5 >= 2: far, exact point to point */
+  check_config(f, 2, x, 1.0, 3, 4, 0.5, 12, 4, 1e-15, &s);
+  assert_int_equal(hf__fmm_m2l_count(f), 2);
+  /* coincident points (rad 0: near only when coincident; only the value at
+   * the point, order 0, is meaningful) and a tight clump */
+  for (size_t i = 0; i < 40; ++i) {
+    for (int k = 0; k < 3; ++k) x[3 * i + k] = (i < 20) ? 5.0 : 30.0 + 1e-9 * (double)(i % 3) * (k + 1);
+  }
+  for (size_t i = 40; i < 120; ++i) rand_in_ball(&s, 40.0, x + 3 * i);
+  check_config(f, 120, x, 0.0, 0, 0, 0.5, 12, 4, tol, &s);
+  check_config(f, 120, x, 1.0, 3, 4, 0.5, 12, 1, tol, &s);
+  /* a line, a plane, two distant clusters */
+  for (size_t i = 0; i < 300; ++i) {
+    x[3 * i] = 6.0 * (double)i + 0.5 * t_rand(&s);
+    x[3 * i + 1] = x[3 * i + 2] = 0.0;
+  }
+  check_config(f, 300, x, 1.0, 3, 4, 0.5, 12, 4, tol, &s);
+  for (size_t i = 0; i < 300; ++i) {
+    x[3 * i] = 100.0 * t_rand(&s);
+    x[3 * i + 1] = 100.0 * t_rand(&s);
+    x[3 * i + 2] = 7.0;
+  }
+  check_config(f, 300, x, 1.0, 3, 4, 0.6, 12, 8, 20.0 * pow(0.6, 13), &s);
+  for (size_t i = 0; i < 300; ++i) {
+    rand_in_ball(&s, 20.0, x + 3 * i);
+    if (i % 2) x[3 * i] += 1e4;
+  }
+  check_config(f, 300, x, 1.0, 3, 4, 0.4, 10, 8, 20.0 * pow(0.4, 11), &s);
+  hf__fmm_destroy(f);
+}
+
+static void expect_einval(int st, const hf__fmm *f, const char *word) {
+  assert_int_equal(st, HF_EINVAL);
+  if (!strstr(hf__fmm_message(f), word)) fail_msg("message '%s' does not mention '%s'", hf__fmm_message(f), word);
+}
+
+static void test_fmm_errors(void **state) {
+  (void)state;
+  hf__fmm *f = fmm_new();
+  double x[6] = {0, 0, 0, 5, 0, 0}, src[64] = {0}, tgt[64];
+  expect_einval(hf__fmm_eval(f, src, tgt), f, "no plan");
+  expect_einval(hf__fmm_plan(f, 2, NULL, 1, 2, 2, 4, 0.5, 1, 4), f, "NULL");
+  expect_einval(hf__fmm_plan(f, 2, x, 1, 2, 2, 4, 0.0, 1, 4), f, "theta");
+  expect_einval(hf__fmm_plan(f, 2, x, 1, 2, 2, 4, 1.0, 1, 4), f, "theta");
+  expect_einval(hf__fmm_plan(f, 2, x, 1, 2, 2, 4, NAN, 1, 4), f, "theta");
+  expect_einval(hf__fmm_plan(f, 2, x, 1, -1, 2, 4, 0.5, 1, 4), f, "negative");
+  expect_einval(hf__fmm_plan(f, 2, x, 1, 2, 5, 4, 0.5, 1, 4), f, "order p");
+  expect_einval(hf__fmm_plan(f, 2, x, 1, 2, 2, HF__LAP_PMAX + 1, 0.5, 1, 4), f, "order p");
+  expect_einval(hf__fmm_plan(f, 2, x, 1, 2, 2, 4, 0.5, 0, 4), f, "nv");
+  expect_einval(hf__fmm_plan(f, 2, x, 1, 2, 2, 4, 0.5, 1, 0), f, "leaf");
+  expect_einval(hf__fmm_plan(f, 2, x, -1, 2, 2, 4, 0.5, 1, 4), f, "rad");
+  expect_einval(hf__fmm_plan(f, 2, x, INFINITY, 2, 2, 4, 0.5, 1, 4), f, "rad");
+  x[4] = NAN;
+  expect_einval(hf__fmm_plan(f, 2, x, 1, 2, 2, 4, 0.5, 1, 4), f, "point 1");
+  x[4] = 0.0;
+  assert_int_equal(hf__fmm_plan(f, 2, x, 1, 2, 2, 4, 0.5, 1, 4), HF_OK);
+  expect_einval(hf__fmm_eval(f, NULL, tgt), f, "NULL");
+  assert_int_equal(hf__fmm_eval(f, src, tgt), HF_OK);
+  /* a failed plan drops the previous one */
+  expect_einval(hf__fmm_plan(f, 2, x, 1, 2, 2, 4, 0.5, 1, 0), f, "leaf");
+  expect_einval(hf__fmm_eval(f, src, tgt), f, "no plan");
+  assert_true(hf__fmm_bytes(f) > 0);
+  assert_int_equal(hf__fmm_create(NULL), HF_EINVAL);
+  hf__fmm_destroy(NULL);
+  hf__fmm_destroy(f);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_ncoef),     cmocka_unit_test(test_p2m_m2p), cmocka_unit_test(test_gradients_fd),
     cmocka_unit_test(test_m2l_l2p),   cmocka_unit_test(test_m2l_exact), cmocka_unit_test(test_m2m),
-    cmocka_unit_test(test_l2l),
+    cmocka_unit_test(test_l2l),       cmocka_unit_test(test_fmm_partition), cmocka_unit_test(test_fmm_accuracy),
+    cmocka_unit_test(test_fmm_degenerate), cmocka_unit_test(test_fmm_errors),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -62,7 +62,13 @@ void hf__lap_m2p(int p, const double *M, const double x[3], double *phi, double 
  * through their expansions (order p) when (r_A + r_B) <= theta |c_A - c_B|,
  * with r the cell's radius about its expansion centre including rad; leaf
  * pairs that never satisfy it are near. Error: decreases like theta^(p+1).
- * Deterministic: the result does not depend on anything but the inputs. */
+ * Deterministic: the result does not depend on anything but the inputs.
+ * (Implementation: a point is a node of its own, of radius rad about itself,
+ * so a leaf pair that fails the criterion is split into its points; a point
+ * pair that fails it is near. The near pairs are therefore exactly the pairs
+ * with 2 rad > theta |x_i - x_j| (and coincident points), whatever leaf is.
+ * Far pairs with a point on one side translate directly between the point's
+ * own expansions (orders ps, pt) and the cell's (order p).) */
 typedef struct hf__fmm hf__fmm;
 
 int hf__fmm_create(hf__fmm **out);
@@ -80,9 +86,14 @@ size_t hf__fmm_near(const hf__fmm *f, const size_t **pi, const size_t **pj);
  * tgt receives (is overwritten with) n x nv x ncoef(pt) local expansions.
  * HF_OK or HF_EINVAL (no plan). No allocation after the first call of a plan. */
 int hf__fmm_eval(hf__fmm *f, const double *src, double *tgt);
-/* Work counts of the last plan (for benchmarks): cell-cell translations
- * (M2L) and near pairs. */
+/* Work counts of the last plan (for benchmarks): translations between
+ * accepted pairs (M2L, two per far pair: cell-cell, cell-point, point-point
+ * together) and near pairs (hf__fmm_near). */
 size_t hf__fmm_m2l_count(const hf__fmm *f);
+/* The far pairs of the last plan by kind (each gives two translations). */
+void hf__fmm_far_counts(const hf__fmm *f, size_t *cell_cell, size_t *cell_point, size_t *point_point);
+/* Cells of the last plan's tree (nodes holding >= 2 points). */
+size_t hf__fmm_cells(const hf__fmm *f);
 /* Heap bytes held by the handle. */
 size_t hf__fmm_bytes(const hf__fmm *f);
 

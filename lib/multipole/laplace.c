@@ -292,3 +292,414 @@ void hf__lap_m2p(int p, const double *M, const double x[3], double *phi, double 
     grad[2] += gz;
   }
 }
+
+/* ---- fast multipole method ----
+ *
+ * Nodes: a cell (id >= 0) holds >= 2 points; a point is the node -(i + 1)
+ * (i its index), a "cell" of radius rad about itself that carries its own
+ * expansions (the caller's source multipole of order ps, its target local of
+ * order pt), so single points never need a translation by zero. A cell's
+ * children (kids) are cells and points; a leaf cell's kids are its points. */
+typedef ptrdiff_t node;
+
+struct hf__fmm {
+  char msg[256];
+  int planned;
+  size_t n;
+  double rad, theta;
+  int ps, pt, p, nv;
+  size_t leaf;
+  double *x;            /* 3n copy of the points */
+  size_t *perm, *tmp;   /* build order of the points, partition buffer */
+  size_t ncell;         /* cells (<= n - 1) */
+  double *cc, *cr;      /* cell centres (3 per cell) and radii */
+  size_t *kid0, *nkid;  /* kids of a cell: kids[kid0 .. kid0 + nkid) */
+  unsigned char *lin;   /* cell has a local expansion (far field into it or an ancestor) */
+  node *kids;
+  size_t nkids, cap_n;  /* kids used; arrays sized for cap_n points */
+  node root;
+  size_t nfar, cap_far; /* far pairs (a, b), both directions */
+  node *fa, *fb;
+  size_t nnear, cap_near;
+  size_t *ni, *nj;
+  size_t ncc, ncp, npp; /* far pairs cell-cell, cell-point, point-point */
+  double *cm, *cl;      /* cell multipoles and locals, ncell x nv x ncoef(p) */
+  size_t cap_work;
+  double *ir, *ii;      /* irregular table of one pair */
+};
+
+static int fmm_fail(hf__fmm *f, int st, const char *what) {
+  snprintf(f->msg, sizeof f->msg, "%s", what);
+  return st;
+}
+
+int hf__fmm_create(hf__fmm **out) {
+  if (!out) return HF_EINVAL;
+  *out = calloc(1, sizeof **out);
+  if (!*out) return HF_ENOMEM;
+  (*out)->ir = malloc(2 * FULL(2 * HF__LAP_PMAX) * sizeof(double));
+  if (!(*out)->ir) {
+    free(*out);
+    *out = NULL;
+    return HF_ENOMEM;
+  }
+  (*out)->ii = (*out)->ir + FULL(2 * HF__LAP_PMAX);
+  snprintf((*out)->msg, sizeof (*out)->msg, "no error");
+  return HF_OK;
+}
+
+static void free_points(hf__fmm *f) {
+  free(f->x);
+  free(f->perm);
+  free(f->tmp);
+  free(f->cc);
+  free(f->cr);
+  free(f->kid0);
+  free(f->nkid);
+  free(f->lin);
+  free(f->kids);
+  f->x = f->cc = f->cr = NULL;
+  f->perm = f->tmp = f->kid0 = f->nkid = NULL;
+  f->lin = NULL;
+  f->kids = NULL;
+  f->cap_n = 0;
+}
+
+void hf__fmm_destroy(hf__fmm *f) {
+  if (!f) return;
+  free_points(f);
+  free(f->fa);
+  free(f->fb);
+  free(f->ni);
+  free(f->nj);
+  free(f->cm);
+  free(f->ir);
+  free(f);
+}
+
+const char *hf__fmm_message(const hf__fmm *f) { return f ? f->msg : "no FMM handle"; }
+size_t hf__fmm_near(const hf__fmm *f, const size_t **pi, const size_t **pj) {
+  if (pi) *pi = f->ni;
+  if (pj) *pj = f->nj;
+  return f->planned ? f->nnear : 0;
+}
+size_t hf__fmm_m2l_count(const hf__fmm *f) { return f->planned ? 2 * f->nfar : 0; }
+void hf__fmm_far_counts(const hf__fmm *f, size_t *cell_cell, size_t *cell_point, size_t *point_point) {
+  *cell_cell = f->planned ? f->ncc : 0;
+  *cell_point = f->planned ? f->ncp : 0;
+  *point_point = f->planned ? f->npp : 0;
+}
+size_t hf__fmm_cells(const hf__fmm *f) { return f->planned ? f->ncell : 0; }
+
+size_t hf__fmm_bytes(const hf__fmm *f) {
+  if (!f) return 0;
+  return sizeof *f + 2 * FULL(2 * HF__LAP_PMAX) * sizeof(double) +
+         f->cap_n * (3 * sizeof(double) + 2 * sizeof(size_t) + 4 * sizeof(double) + 2 * sizeof(size_t) + 1 +
+                     2 * sizeof(node)) +
+         f->cap_far * 2 * sizeof(node) + f->cap_near * 2 * sizeof(size_t) + f->cap_work * 2 * sizeof(double);
+}
+
+static inline int is_cell(node a) { return a >= 0; }
+static inline size_t pidx(node a) { return (size_t)(-a - 1); }
+static inline const double *centre(const hf__fmm *f, node a) {
+  return is_cell(a) ? f->cc + 3 * (size_t)a : f->x + 3 * pidx(a);
+}
+static inline double radius(const hf__fmm *f, node a) { return is_cell(a) ? f->cr[a] : f->rad; }
+
+#define MAX_DEPTH 128
+
+/* The node of the points perm[first .. first + count). Cells take their
+ * ids and kid slots before their children, so a child's id is larger than
+ * its parent's. Splits halve the tight bounding box along the directions
+ * longer than half its longest side (an octree for round clusters, a
+ * quadtree for planar ones, a binary tree along a line). */
+static node build(hf__fmm *f, size_t first, size_t count, int depth) {
+  if (count == 1) return -(node)f->perm[first] - 1;
+  const size_t *pp = f->perm + first;
+  double lo[3], hi[3];
+  for (int k = 0; k < 3; ++k) lo[k] = hi[k] = f->x[3 * pp[0] + k];
+  for (size_t q = 1; q < count; ++q)
+    for (int k = 0; k < 3; ++k) {
+      const double v = f->x[3 * pp[q] + k];
+      lo[k] = v < lo[k] ? v : lo[k];
+      hi[k] = v > hi[k] ? v : hi[k];
+    }
+  const size_t c = f->ncell++;
+  double *cen = f->cc + 3 * c, emax = 0.0, r2 = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    cen[k] = 0.5 * (lo[k] + hi[k]);
+    emax = fmax(emax, hi[k] - lo[k]);
+  }
+  for (size_t q = 0; q < count; ++q) {
+    const double *y = f->x + 3 * pp[q];
+    const double a = y[0] - cen[0], b = y[1] - cen[1], e = y[2] - cen[2];
+    r2 = fmax(r2, a * a + b * b + e * e);
+  }
+  f->cr[c] = sqrt(r2) + f->rad;
+  size_t cnt[8] = {0};
+  int nonempty = 0;
+  if (count > f->leaf && emax > 0.0 && depth < MAX_DEPTH) {
+    for (size_t q = 0; q < count; ++q) {
+      const double *y = f->x + 3 * pp[q];
+      int code = 0;
+      for (int k = 0; k < 3; ++k)
+        if (hi[k] - lo[k] > 0.5 * emax && y[k] >= cen[k]) code |= 1 << k;
+      f->tmp[first + q] = (size_t)code;
+      cnt[code]++;
+    }
+    for (int o = 0; o < 8; ++o) nonempty += cnt[o] > 0;
+  }
+  if (nonempty < 2) { /* leaf: its points */
+    f->kid0[c] = f->nkids;
+    f->nkid[c] = count;
+    for (size_t q = 0; q < count; ++q) f->kids[f->nkids++] = -(node)pp[q] - 1;
+    return (node)c;
+  }
+  /* stable partition of the range by octant */
+  size_t start[8], s = 0;
+  for (int o = 0; o < 8; ++o) {
+    start[o] = s;
+    s += cnt[o];
+  }
+  size_t *buf = f->tmp + f->n; /* second half: the reordered indices */
+  for (size_t q = 0; q < count; ++q) buf[start[f->tmp[first + q]]++] = pp[q];
+  memcpy(f->perm + first, buf, count * sizeof *buf);
+  f->kid0[c] = f->nkids;
+  f->nkid[c] = (size_t)nonempty;
+  f->nkids += (size_t)nonempty;
+  size_t at = first, slot = f->kid0[c];
+  for (int o = 0; o < 8; ++o) {
+    if (!cnt[o]) continue;
+    const node kid = build(f, at, cnt[o], depth + 1);
+    f->kids[slot++] = kid;
+    at += cnt[o];
+  }
+  return (node)c;
+}
+
+static int push_far(hf__fmm *f, node a, node b) {
+  if (f->nfar == f->cap_far) {
+    const size_t cap = f->cap_far ? 2 * f->cap_far : 1024;
+    node *na = realloc(f->fa, cap * sizeof *na);
+    if (!na) return HF_ENOMEM;
+    f->fa = na;
+    node *nb = realloc(f->fb, cap * sizeof *nb);
+    if (!nb) return HF_ENOMEM;
+    f->fb = nb;
+    f->cap_far = cap;
+  }
+  /* a cell-point pair keeps the cell first */
+  if (!is_cell(a) && is_cell(b)) {
+    const node t = a;
+    a = b;
+    b = t;
+  }
+  f->fa[f->nfar] = a;
+  f->fb[f->nfar++] = b;
+  if (is_cell(b)) f->ncc++;
+  else if (is_cell(a)) f->ncp++;
+  else f->npp++;
+  return HF_OK;
+}
+
+static int push_near(hf__fmm *f, size_t i, size_t j) {
+  if (f->nnear == f->cap_near) {
+    const size_t cap = f->cap_near ? 2 * f->cap_near : 1024;
+    size_t *na = realloc(f->ni, cap * sizeof *na);
+    if (!na) return HF_ENOMEM;
+    f->ni = na;
+    size_t *nb = realloc(f->nj, cap * sizeof *nb);
+    if (!nb) return HF_ENOMEM;
+    f->nj = nb;
+    f->cap_near = cap;
+  }
+  f->ni[f->nnear] = i < j ? i : j;
+  f->nj[f->nnear++] = i < j ? j : i;
+  return HF_OK;
+}
+
+/* Dual tree traversal of two disjoint nodes: accept them by the MAC, or
+ * record a near point pair, or split the larger cell. */
+static int interact(hf__fmm *f, node a, node b) {
+  const double *ca = centre(f, a), *cb = centre(f, b), ra = radius(f, a), rb = radius(f, b);
+  const double dx = ca[0] - cb[0], dy = ca[1] - cb[1], dz = ca[2] - cb[2], D = sqrt(dx * dx + dy * dy + dz * dz);
+  if (D > 0.0 && ra + rb <= f->theta * D) return push_far(f, a, b);
+  if (!is_cell(a) && !is_cell(b)) return push_near(f, pidx(a), pidx(b));
+  if (is_cell(a) && (!is_cell(b) || ra >= rb)) {
+    for (size_t k = 0; k < f->nkid[a]; ++k) {
+      const int st = interact(f, f->kids[f->kid0[a] + k], b);
+      if (st) return st;
+    }
+  } else {
+    for (size_t k = 0; k < f->nkid[b]; ++k) {
+      const int st = interact(f, a, f->kids[f->kid0[b] + k]);
+      if (st) return st;
+    }
+  }
+  return HF_OK;
+}
+
+/* All pairs within one node. */
+static int self(hf__fmm *f, node a) {
+  if (!is_cell(a)) return HF_OK;
+  const size_t k0 = f->kid0[a], nk = f->nkid[a];
+  for (size_t k = 0; k < nk; ++k) {
+    int st = self(f, f->kids[k0 + k]);
+    if (st) return st;
+    for (size_t l = k + 1; l < nk; ++l)
+      if ((st = interact(f, f->kids[k0 + k], f->kids[k0 + l]))) return st;
+  }
+  return HF_OK;
+}
+
+static int cmp_pair(const void *a, const void *b) {
+  const size_t *x = a, *y = b;
+  if (x[0] != y[0]) return x[0] < y[0] ? -1 : 1;
+  return (x[1] > y[1]) - (x[1] < y[1]);
+}
+
+/* Sort the near pairs by (i, j) (through an interleaved copy in tmp's room
+ * when it fits, else a temporary). */
+static int sort_near(hf__fmm *f) {
+  if (f->nnear < 2) return HF_OK;
+  size_t *iv = malloc(2 * f->nnear * sizeof *iv);
+  if (!iv) return HF_ENOMEM;
+  for (size_t k = 0; k < f->nnear; ++k) {
+    iv[2 * k] = f->ni[k];
+    iv[2 * k + 1] = f->nj[k];
+  }
+  qsort(iv, f->nnear, 2 * sizeof *iv, cmp_pair);
+  for (size_t k = 0; k < f->nnear; ++k) {
+    f->ni[k] = iv[2 * k];
+    f->nj[k] = iv[2 * k + 1];
+  }
+  free(iv);
+  return HF_OK;
+}
+
+static int grow_points(hf__fmm *f, size_t n) {
+  if (n <= f->cap_n) return HF_OK;
+  free_points(f);
+  f->x = malloc(3 * n * sizeof *f->x);
+  f->perm = malloc(n * sizeof *f->perm);
+  f->tmp = malloc(2 * n * sizeof *f->tmp);
+  f->cc = malloc(3 * n * sizeof *f->cc);
+  f->cr = malloc(n * sizeof *f->cr);
+  f->kid0 = malloc(n * sizeof *f->kid0);
+  f->nkid = malloc(n * sizeof *f->nkid);
+  f->lin = malloc(n);
+  f->kids = malloc(2 * n * sizeof *f->kids);
+  if (!f->x || !f->perm || !f->tmp || !f->cc || !f->cr || !f->kid0 || !f->nkid || !f->lin || !f->kids) {
+    free_points(f);
+    return HF_ENOMEM;
+  }
+  f->cap_n = n;
+  return HF_OK;
+}
+
+int hf__fmm_plan(hf__fmm *f, size_t n, const double *x, double rad, int ps, int pt, int p, double theta, int nv,
+                 size_t leaf) {
+  if (!f) return HF_EINVAL;
+  f->planned = 0;
+  if (n > 0 && !x) return fmm_fail(f, HF_EINVAL, "fmm plan: points are NULL");
+  if (!(theta > 0.0 && theta < 1.0)) return fmm_fail(f, HF_EINVAL, "fmm plan: theta must be in (0, 1)");
+  if (ps < 0 || pt < 0) return fmm_fail(f, HF_EINVAL, "fmm plan: negative source or target order");
+  if (p < ps || p < pt || p > HF__LAP_PMAX) return fmm_fail(f, HF_EINVAL, "fmm plan: order p must be in [max(ps, pt), HF__LAP_PMAX]");
+  if (nv < 1) return fmm_fail(f, HF_EINVAL, "fmm plan: nv must be >= 1");
+  if (leaf < 1) return fmm_fail(f, HF_EINVAL, "fmm plan: leaf must be >= 1");
+  if (!(rad >= 0.0 && rad < INFINITY)) return fmm_fail(f, HF_EINVAL, "fmm plan: rad must be finite and >= 0");
+  for (size_t i = 0; i < 3 * n; ++i)
+    if (!isfinite(x[i])) {
+      snprintf(f->msg, sizeof f->msg, "fmm plan: non-finite coordinate of point %zu", i / 3);
+      return HF_EINVAL;
+    }
+  if (grow_points(f, n)) return fmm_fail(f, HF_ENOMEM, "fmm plan: out of memory for the tree");
+  f->n = n;
+  f->rad = rad;
+  f->theta = theta;
+  f->ps = ps;
+  f->pt = pt;
+  f->p = p;
+  f->nv = nv;
+  f->leaf = leaf;
+  f->ncell = f->nkids = f->nfar = f->nnear = f->ncc = f->ncp = f->npp = 0;
+  if (n) memcpy(f->x, x, 3 * n * sizeof *x);
+  for (size_t i = 0; i < n; ++i) f->perm[i] = i;
+  f->root = n ? build(f, 0, n, 0) : -1;
+  if (n && (self(f, f->root) || sort_near(f))) return fmm_fail(f, HF_ENOMEM, "fmm plan: out of memory for the lists");
+  /* cells with a local expansion: a far pair into them or an ancestor with one */
+  if (f->ncell) memset(f->lin, 0, f->ncell);
+  for (size_t k = 0; k < f->nfar; ++k) {
+    if (is_cell(f->fa[k])) f->lin[f->fa[k]] = 1;
+    if (is_cell(f->fb[k])) f->lin[f->fb[k]] = 1;
+  }
+  for (size_t c = 0; c < f->ncell; ++c)
+    if (f->lin[c])
+      for (size_t k = 0; k < f->nkid[c]; ++k)
+        if (is_cell(f->kids[f->kid0[c] + k])) f->lin[f->kids[f->kid0[c] + k]] = 1;
+  const size_t work = f->ncell * (size_t)nv * FULL(p);
+  if (work > f->cap_work) {
+    free(f->cm);
+    f->cm = malloc(2 * work * sizeof *f->cm);
+    f->cap_work = f->cm ? work : 0;
+    if (!f->cm) return fmm_fail(f, HF_ENOMEM, "fmm plan: out of memory for the cell expansions");
+  }
+  f->cl = f->cm + work;
+  f->planned = 1;
+  snprintf(f->msg, sizeof f->msg, "no error");
+  return HF_OK;
+}
+
+int hf__fmm_eval(hf__fmm *f, const double *src, double *tgt) {
+  if (!f) return HF_EINVAL;
+  if (!f->planned) return fmm_fail(f, HF_EINVAL, "fmm eval: no plan");
+  if (f->n && (!src || !tgt)) return fmm_fail(f, HF_EINVAL, "fmm eval: src or tgt is NULL");
+  const int p = f->p, ps = f->ps, pt = f->pt, nv = f->nv;
+  const size_t ns = (size_t)nv * FULL(ps), nt = (size_t)nv * FULL(pt), nc = (size_t)nv * FULL(p);
+  memset(tgt, 0, f->n * nt * sizeof *tgt);
+  if (f->ncell) {
+    memset(f->cm, 0, 2 * f->ncell * nc * sizeof *f->cm);
+  }
+  /* upward: children have larger ids than their parents */
+  for (size_t c = f->ncell; c-- > 0;) {
+    const double *cen = f->cc + 3 * c;
+    for (size_t k = 0; k < f->nkid[c]; ++k) {
+      const node kid = f->kids[f->kid0[c] + k];
+      const double *kc = centre(f, kid), d[3] = {kc[0] - cen[0], kc[1] - cen[1], kc[2] - cen[2]};
+      if (is_cell(kid)) m2m_orders(p, p, nv, f->cm + (size_t)kid * nc, d, f->cm + c * nc);
+      else m2m_orders(ps, p, nv, src + pidx(kid) * ns, d, f->cm + c * nc);
+    }
+  }
+  /* far pairs, both directions on one irregular table of d = c_b - c_a */
+  for (size_t k = 0; k < f->nfar; ++k) {
+    const node a = f->fa[k], b = f->fb[k];
+    const double *ca = centre(f, a), *cb = centre(f, b), d[3] = {cb[0] - ca[0], cb[1] - ca[1], cb[2] - ca[2]};
+    if (is_cell(b)) {
+      irregular(2 * p, d, f->ir, f->ii);
+      m2l_table(p, p, nv, f->cm + (size_t)a * nc, f->ir, f->ii, 0, f->cl + (size_t)b * nc);
+      m2l_table(p, p, nv, f->cm + (size_t)b * nc, f->ir, f->ii, 1, f->cl + (size_t)a * nc);
+    } else if (is_cell(a)) {
+      const size_t j = pidx(b);
+      irregular(p + (pt > ps ? pt : ps), d, f->ir, f->ii);
+      m2l_table(p, pt, nv, f->cm + (size_t)a * nc, f->ir, f->ii, 0, tgt + j * nt);
+      m2l_table(ps, p, nv, src + j * ns, f->ir, f->ii, 1, f->cl + (size_t)a * nc);
+    } else {
+      const size_t i = pidx(a), j = pidx(b);
+      irregular(ps + pt, d, f->ir, f->ii);
+      m2l_table(ps, pt, nv, src + i * ns, f->ir, f->ii, 0, tgt + j * nt);
+      m2l_table(ps, pt, nv, src + j * ns, f->ir, f->ii, 1, tgt + i * nt);
+    }
+  }
+  /* downward */
+  for (size_t c = 0; c < f->ncell; ++c) {
+    if (!f->lin[c]) continue;
+    const double *cen = f->cc + 3 * c;
+    for (size_t k = 0; k < f->nkid[c]; ++k) {
+      const node kid = f->kids[f->kid0[c] + k];
+      const double *kc = centre(f, kid), d[3] = {kc[0] - cen[0], kc[1] - cen[1], kc[2] - cen[2]};
+      if (is_cell(kid)) hf__lap_l2l(p, p, nv, f->cl + c * nc, d, f->cl + (size_t)kid * nc);
+      else hf__lap_l2l(p, pt, nv, f->cl + c * nc, d, tgt + pidx(kid) * nt);
+    }
+  }
+  return HF_OK;
+}
