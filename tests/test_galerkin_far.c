@@ -96,7 +96,8 @@ static void worst(const hf__gfar *g, hf__mp *mp, const double Cj[3], double err[
 /* the key property: the far chain is the exact pair block */
 static void test_pair_exact(void **state) {
   (void)state;
-  const double near0[3] = {0.3, -0.2, 0.1}, far0[3] = {61.0, -52.0, 58.0}; /* |far0| = 99.3 */
+  /* centres near the origin, at |C| = 99 and 9.9e3: the absolute psi costs ~|C| eps */
+  const double near0[3] = {0.3, -0.2, 0.1}, far0[3] = {61.0, -52.0, 58.0}, far1[3] = {6100.0, -5200.0, 5800.0};
   print_message("relative error of target(m2l(source c)) vs pair block c, dist = 2.5 4 10 50\n");
   for (int L = 1; L <= 5; ++L) {
     hf__gfar *g = NULL;
@@ -105,15 +106,38 @@ static void test_pair_exact(void **state) {
     assert_int_equal(hf__gfar_pt(g), L + 1);
     hf__mp *mp = NULL;
     assert_int_equal(hf__mp_create(&mp, L), HF_OK);
-    double e0[4], e1[4];
+    double e0[4], e1[4], e2[4];
     worst(g, mp, near0, e0);
     worst(g, mp, far0, e1);
-    print_message("L=%d |C|~0.4: %.1e %.1e %.1e %.1e   |C|~99: %.1e %.1e %.1e %.1e\n", L, e0[0], e0[1], e0[2], e0[3], e1[0],
-                  e1[1], e1[2], e1[3]);
+    worst(g, mp, far1, e2);
+    print_message("L=%d |C|~0.4: %.1e %.1e %.1e %.1e  |C|~99: %.1e %.1e %.1e %.1e  |C|~1e4: %.1e %.1e %.1e %.1e\n", L, e0[0],
+                  e0[1], e0[2], e0[3], e1[0], e1[1], e1[2], e1[3], e2[0], e2[1], e2[2], e2[3]);
     for (int k = 0; k < 4; ++k) {
-      if (!(e0[k] < 1e-12)) fail_msg("L=%d dist=%g: error %.3e", L, dists[k], e0[k]);
-      if (!(e1[k] < 1e-11)) fail_msg("L=%d dist=%g, centres at |C|~99: error %.3e", L, dists[k], e1[k]);
+      if (!(e0[k] < 1e-13)) fail_msg("L=%d dist=%g: error %.3e", L, dists[k], e0[k]);
+      if (!(e1[k] < 1e-12)) fail_msg("L=%d dist=%g, centres at |C|~99: error %.3e", L, dists[k], e1[k]);
+      if (!(e2[k] < 1e-11)) fail_msg("L=%d dist=%g, centres at |C|~1e4: error %.3e", L, dists[k], e2[k]);
     }
+    hf__mp_destroy(mp);
+    hf__gfar_destroy(g);
+  }
+}
+
+/* high orders: the stored maps keep every entry the normalisation of the
+ * expansions makes small (factors like 1/(n+m)!) */
+static void test_pair_exact_high(void **state) {
+  (void)state;
+  const double C0[3] = {0.3, -0.2, 0.1};
+  for (int L = 8; L <= 12; L += 4) {
+    hf__gfar *g = NULL;
+    assert_int_equal(hf__gfar_create(&g, L), HF_OK);
+    hf__mp *mp = NULL;
+    assert_int_equal(hf__mp_create(&mp, L), HF_OK);
+    uint64_t seed = 3;
+    for (int d = 0; d < 3; ++d)
+      for (int k = 0; k < 2; ++k) {
+        const double dist = k ? 10.0 : 2.5, e = pair_error(g, mp, dist, dirs[d], C0, &seed);
+        if (!(e < 1e-13)) fail_msg("L=%d dist=%g: error %.3e", L, dist, e);
+      }
     hf__mp_destroy(mp);
     hf__gfar_destroy(g);
   }
@@ -138,7 +162,7 @@ static void test_orders_minimal(void **state) {
       const double lack = k == 0 ? 1e-3 : 1e-12; /* the exact orders' bound, below */
       if (!(es[k] > lack)) fail_msg("L=%d ps=L exact at dist %g (%.3e)", L, dists[k], es[k]);
       if (!(et[k] > lack)) fail_msg("L=%d pt=L exact at dist %g (%.3e)", L, dists[k], et[k]);
-      if (!(em[k] < 1e-12)) fail_msg("L=%d higher orders: error %.3e", L, em[k]);
+      if (!(em[k] < 1e-13)) fail_msg("L=%d higher orders: error %.3e", L, em[k]);
     }
     hf__gfar_destroy(gs);
     hf__gfar_destroy(gt);
@@ -369,7 +393,7 @@ static void test_errors(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_pair_exact),   cmocka_unit_test(test_orders_minimal), cmocka_unit_test(test_source_direct),
+      cmocka_unit_test(test_pair_exact),   cmocka_unit_test(test_pair_exact_high), cmocka_unit_test(test_orders_minimal), cmocka_unit_test(test_source_direct),
       cmocka_unit_test(test_target_direct), cmocka_unit_test(test_symmetry),     cmocka_unit_test(test_errors),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

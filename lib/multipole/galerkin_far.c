@@ -39,13 +39,23 @@ static void csr_free(csr *a) {
   free(a->val);
 }
 
-/* Compress the columns c0 .. c0 + cols of a dense row-major matrix (leading
- * dimension ld), dropping entries below tol (the quadrature's rounding in
- * place of exact zeros). */
-static int csr_from_dense(csr *a, const double *A, size_t rows, size_t ld, size_t c0, size_t cols, double tol) {
+/* Zero the entries |a| <= tol[k] of row k (by_row) or column k: the
+ * quadrature's rounding in place of exact zeros. The tolerances come from the
+ * size of each expansion's basis function on the sphere (build), because the
+ * expansions' normalisation scales every coefficient by its own factor (e.g.
+ * 1/(n+m)!), and whole rows may be structurally zero. */
+static void drop_rounding(double *A, size_t rows, size_t cols, int by_row, const double *tol) {
+  for (size_t r = 0; r < rows; ++r)
+    for (size_t c = 0; c < cols; ++c)
+      if (fabs(A[r * cols + c]) <= tol[by_row ? r : c]) A[r * cols + c] = 0.0;
+}
+
+/* Compress the nonzero entries of the columns c0 .. c0 + cols of a dense
+ * row-major matrix (leading dimension ld). */
+static int csr_from_dense(csr *a, const double *A, size_t rows, size_t ld, size_t c0, size_t cols) {
   size_t nnz = 0;
   for (size_t r = 0; r < rows; ++r)
-    for (size_t c = c0; c < c0 + cols; ++c) nnz += fabs(A[r * ld + c]) > tol;
+    for (size_t c = c0; c < c0 + cols; ++c) nnz += A[r * ld + c] != 0.0;
   a->rows = rows;
   a->ptr = malloc(sizeof(size_t) * (rows + 1));
   a->col = malloc(sizeof(unsigned) * (nnz ? nnz : 1));
@@ -55,7 +65,7 @@ static int csr_from_dense(csr *a, const double *A, size_t rows, size_t ld, size_
   for (size_t r = 0; r < rows; ++r) {
     a->ptr[r] = k;
     for (size_t c = c0; c < c0 + cols; ++c)
-      if (fabs(A[r * ld + c]) > tol) {
+      if (A[r * ld + c] != 0.0) {
         a->col[k] = (unsigned)(c - c0);
         a->val[k++] = A[r * ld + c];
       }
@@ -71,12 +81,6 @@ static void csr_apply(const csr *a, const double *x, double *y, int add) {
     for (size_t k = a->ptr[r]; k < a->ptr[r + 1]; ++k) s += a->val[k] * x[a->col[k]];
     y[r] = s;
   }
-}
-
-static double maxabs(const double *a, size_t n) {
-  double m = 0.0;
-  for (size_t i = 0; i < n; ++i) m = fmax(m, fabs(a[i]));
-  return m;
 }
 
 static void cross(const double a[3], const double b[3], double c[3]) {
@@ -121,8 +125,9 @@ static void basis_at(const hf__mp_legtab *lt, int L, double ct, double st, doubl
   }
 }
 
-/* Dense S (4 ncs x nl) and T (nl x 4 nct) by the quadrature of nth x nph nodes. */
-static int build(hf__gfar *g, double *S, double *T) {
+/* Dense S (4 ncs x nl) and T (nl x 4 nct) by the quadrature of nth x nph nodes,
+ * and the rounding level of each row of S and each column of T. */
+static int build(hf__gfar *g, double *S, double *T, double *tolS, double *tolT) {
   const int L = g->L, deg = L + 1 + (g->ps > g->pt ? g->ps : g->pt); /* integrand degree */
   const int nth = deg / 2 + 2, nph = deg + 2;
   const size_t nl = g->nl, ncs = g->ncs, nct = g->nct;
@@ -139,6 +144,8 @@ static int build(hf__gfar *g, double *S, double *T) {
     hf__mp_gauss_legendre(nth, x, w);
     memset(S, 0, sizeof(double) * 4 * ncs * nl);
     memset(T, 0, sizeof(double) * 4 * nct * nl);
+    memset(tolS, 0, sizeof(double) * 4 * ncs);
+    memset(tolT, 0, sizeof(double) * 4 * nct);
     const double k8 = 1.0 / (8.0 * PI_);
     for (int a = 0; a < nth; ++a)
       for (int b = 0; b < nph; ++b) {
@@ -148,6 +155,8 @@ static int build(hf__gfar *g, double *S, double *T) {
         /* source: phi_k multipoles += w f_k(y) m(y), psi_rel += w (y . f) m(y) */
         memset(ms, 0, sizeof(double) * ncs);
         hf__lap_p2m(g->ps, 1.0, y, ms);
+        for (int v = 0; v < 4; ++v) /* an entry's rounding ~ eps 4 pi max|f| max|m_e|, max|f| < 1.2 */
+          for (size_t e = 0; e < ncs; ++e) tolS[v * ncs + e] = fmax(tolS[v * ncs + e], 1e-13 * fabs(ms[e]));
         for (size_t j = 0; j < nl; ++j) {
           const double *f = B + 3 * j, q[4] = {wq * f[0], wq * f[1], wq * f[2], wq * (y[0] * f[0] + y[1] * f[1] + y[2] * f[2])};
           for (int v = 0; v < 4; ++v)
@@ -161,6 +170,8 @@ static int build(hf__gfar *g, double *S, double *T) {
           unit[e] = 0.0;
           lv[4 * e] = val;
           memcpy(lv + 4 * e + 1, gr, sizeof gr);
+          const double big = fmax(fabs(val), fmax(fabs(gr[0]), fmax(fabs(gr[1]), fabs(gr[2])))) * 1e-13 / (8.0 * PI_);
+          for (int v = 0; v < 4; ++v) tolT[v * nct + e] = fmax(tolT[v * nct + e], big);
         }
         /* u of phi_k = R_e: (R_e e_k - y_k grad R_e) / 8pi; of psi' = R_e: grad R_e / 8pi */
         for (size_t i = 0; i < nl; ++i) {
@@ -198,15 +209,20 @@ int hf__gfar_create_orders(hf__gfar **out, int L, int ps, int pt) {
   g->ncs = hf__lap_ncoef(ps);
   g->nct = hf__lap_ncoef(pt);
   double *S = malloc(sizeof(double) * 4 * g->ncs * g->nl), *T = malloc(sizeof(double) * 4 * g->nct * g->nl);
-  int st = (S && T) ? build(g, S, T) : HF_ENOMEM;
-  /* entries below 1e-14 of the largest are the rounding of exact zeros */
+  double *tolS = malloc(sizeof(double) * 4 * g->ncs), *tolT = malloc(sizeof(double) * 4 * g->nct);
+  int st = (S && T && tolS && tolT) ? build(g, S, T, tolS, tolT) : HF_ENOMEM;
   const size_t nct = g->nct;
-  if (st == HF_OK) st = csr_from_dense(&g->S, S, 4 * g->ncs, g->nl, 0, g->nl, 1e-14 * maxabs(S, 4 * g->ncs * g->nl));
-  const double tolT = st == HF_OK ? 1e-14 * maxabs(T, 4 * nct * g->nl) : 0.0;
-  if (st == HF_OK) st = csr_from_dense(&g->Tphi, T, g->nl, 4 * nct, 0, 3 * nct, tolT);
-  if (st == HF_OK) st = csr_from_dense(&g->Tpsi, T, g->nl, 4 * nct, 3 * nct, nct, tolT);
+  if (st == HF_OK) { /* rows of S are the output coefficients, columns of T the input ones */
+    drop_rounding(S, 4 * g->ncs, g->nl, 1, tolS);
+    drop_rounding(T, g->nl, 4 * nct, 0, tolT);
+    st = csr_from_dense(&g->S, S, 4 * g->ncs, g->nl, 0, g->nl);
+  }
+  if (st == HF_OK) st = csr_from_dense(&g->Tphi, T, g->nl, 4 * nct, 0, 3 * nct);
+  if (st == HF_OK) st = csr_from_dense(&g->Tpsi, T, g->nl, 4 * nct, 3 * nct, nct);
   free(S);
   free(T);
+  free(tolS);
+  free(tolT);
   if (st != HF_OK) {
     hf__gfar_destroy(g);
     return st;
