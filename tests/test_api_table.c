@@ -224,6 +224,9 @@ static void test_null_handles(void **state) {
   EXPECT_NULL_EINVAL(hf_mobility_set_solver(NULL, "auto"));
   assert_string_equal(hf_mobility_solver(NULL, 1), "");
   assert_int_equal(hf_mobility_solver_iterations(NULL), 0);
+  EXPECT_NULL_EINVAL(hf_mobility_set_solver_tolerance(NULL, 1e-6));
+  assert_true(hf_mobility_solver_tolerance(NULL) == 0.0);
+  assert_int_equal(hf_mobility_far_field_order(NULL), 0);
   EXPECT_NULL_EINVAL(hf_mobility_set_threads(NULL, 2));
   assert_int_equal(hf_mobility_threads(NULL), 0);
   assert_true(hf_mobility_threads_available() == 0 || hf_mobility_threads_available() == 1);
@@ -460,6 +463,17 @@ static void test_sizes(void **state) {
   assert_int_equal(hf_mobility_set_solver(F->rp, "iterative"), HF_OK); /* accepted and ignored */
   assert_string_equal(hf_mobility_solver(F->rp, 10), "");
   assert_int_equal(hf_mobility_solver_iterations(F->rp), 0);
+  assert_true(hf_mobility_solver_tolerance(F->mp) == HF_MOBILITY_SOLVER_TOLERANCE);
+  EXPECT_ERR(mobility, F->mp, HF_EINVAL, hf_mobility_set_solver_tolerance(F->mp, 0.0));
+  EXPECT_ERR(mobility, F->mp, HF_EINVAL, hf_mobility_set_solver_tolerance(F->mp, -1e-6));
+  EXPECT_ERR(mobility, F->mp, HF_EINVAL, hf_mobility_set_solver_tolerance(F->mp, 0.5));
+  EXPECT_ERR(mobility, F->mp, HF_EINVAL, hf_mobility_set_solver_tolerance(F->mp, NAN));
+  EXPECT_ERR(mobility, F->mp, HF_EINVAL, hf_mobility_set_solver_tolerance(F->mp, INFINITY));
+  assert_true(hf_mobility_solver_tolerance(F->mp) == HF_MOBILITY_SOLVER_TOLERANCE); /* unchanged */
+  assert_int_equal(hf_mobility_set_solver_tolerance(F->rp, 1e-6), HF_OK); /* accepted and ignored */
+  assert_true(hf_mobility_solver_tolerance(F->rp) == 0.0);
+  assert_int_equal(hf_mobility_far_field_order(F->rp), 0);
+  assert_int_equal(hf_mobility_far_field_order(F->mp), 0); /* no iterative call yet */
   EXPECT_ERR(mobility, F->mp, HF_EINVAL, hf_mobility_set_threads(F->mp, 0));
   EXPECT_ERR(mobility, F->mp, HF_EINVAL, hf_mobility_set_threads(F->mp, INT32_MIN));
   EXPECT_ERR(mobility, F->mp, HF_EINVAL, hf_mobility_set_threads(F->mp, HF_MOBILITY_MAX_THREADS + 1));

@@ -46,6 +46,9 @@ void hf__multipole_set_solver(hf_mobility *m, int solver);
 int hf__multipole_solver(const hf_mobility *m);
 int hf__multipole_uses_iterative(const hf_mobility *m, size_t n);
 int hf__multipole_iterations(const hf_mobility *m);
+void hf__multipole_set_solver_tolerance(hf_mobility *m, double tol);
+double hf__multipole_solver_tolerance(const hf_mobility *m);
+int hf__multipole_far_order(const hf_mobility *m); /* FMM order of the last iterative prepare, 0 if none */
 double hf__multipole_achieved_tolerance(const hf_mobility *m);
 
 /* 3x3 RPY pair block for centre difference r (length units), written with

@@ -322,6 +322,25 @@ int hf_mobility_set_solver(hf_mobility *m, const char *solver) {
   return settings_set(m, HF_OK); /* other round-off: caches drop their matrices */
 }
 
+int hf_mobility_set_solver_tolerance(hf_mobility *m, double tol) {
+  if (m == NULL) return HF_EINVAL;
+  hf__clear(&m->err);
+  if (!(isfinite(tol) && tol >= 1e-14 && tol <= 1e-2))
+    return hf__fail(&m->err, HF_EINVAL, "solver tolerance must be in [1e-14, 1e-2] (got %g)", tol);
+  if (m->ops != &hf__multipole_ops) return HF_OK; /* accepted and ignored */
+  if (tol == hf__multipole_solver_tolerance(m)) return HF_OK;
+  hf__multipole_set_solver_tolerance(m, tol);
+  return settings_set(m, HF_OK);
+}
+
+double hf_mobility_solver_tolerance(const hf_mobility *m) {
+  return (m && m->ops == &hf__multipole_ops) ? hf__multipole_solver_tolerance(m) : 0.0;
+}
+
+int hf_mobility_far_field_order(const hf_mobility *m) {
+  return (m && m->ops == &hf__multipole_ops) ? hf__multipole_far_order(m) : 0;
+}
+
 const char *hf_mobility_solver(const hf_mobility *m, size_t n) {
   if (m == NULL || m->ops != &hf__multipole_ops) return "";
   return hf__multipole_uses_iterative(m, n) ? "iterative" : "dense";

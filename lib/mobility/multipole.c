@@ -60,6 +60,7 @@ typedef struct mp_impl {
   double *pdelta; /* 144 per close pair */
   hf__pairs near; /* cell-list search result */
   int solver;     /* HF__SOLVER_* */
+  double solver_tol; /* the iterative path's tolerance (hf_mobility_set_solver_tolerance) */
   hf__mf *mf;     /* matrix-free engine, made on first use */
 } mp_impl;
 
@@ -379,6 +380,10 @@ static int engine(hf_mobility *m, mp_impl *p) {
     return hf__fail(&m->err, rc, "multipole: cannot create the matrix-free solver");
   if (hf__mf_threads(p->mf) != m->threads && (rc = hf__mf_set_threads(p->mf, m->threads)) != HF_OK)
     return hf__fail(&m->err, rc, "multipole: %s", hf__mf_message(p->mf));
+  /* one tolerance: the Krylov residual a tenth of it, the far field's error below it (docs/matrix-free.md) */
+  if ((rc = hf__mf_set_tolerance(p->mf, 0.1 * p->solver_tol)) != HF_OK ||
+      (rc = hf__mf_set_far(p->mf, HF__MF_FAR_AUTO, p->solver_tol)) != HF_OK)
+    return hf__fail(&m->err, rc, "multipole: %s", hf__mf_message(p->mf));
   return HF_OK;
 }
 
@@ -554,6 +559,7 @@ int hf__multipole_configure_nodes(hf_mobility *m, int L, int lubrication, double
   p->lubrication = lubrication;
   p->tol = tol;
   p->solver = m->impl ? ((const mp_impl *)m->impl)->solver : HF__SOLVER_AUTO;
+  p->solver_tol = m->impl ? ((const mp_impl *)m->impl)->solver_tol : HF_MOBILITY_SOLVER_TOLERANCE;
   if (lubrication && (rc = prepare_lubrication(p, cheb_max, &m->err)) != HF_OK) {
     multipole_destroy(p);
     return rc;
@@ -565,6 +571,12 @@ int hf__multipole_configure_nodes(hf_mobility *m, int L, int lubrication, double
 
 void hf__multipole_set_solver(hf_mobility *m, int solver) { ((mp_impl *)m->impl)->solver = solver; }
 int hf__multipole_solver(const hf_mobility *m) { return ((const mp_impl *)m->impl)->solver; }
+void hf__multipole_set_solver_tolerance(hf_mobility *m, double tol) { ((mp_impl *)m->impl)->solver_tol = tol; }
+double hf__multipole_solver_tolerance(const hf_mobility *m) { return ((const mp_impl *)m->impl)->solver_tol; }
+int hf__multipole_far_order(const hf_mobility *m) {
+  const mp_impl *p = m->impl;
+  return p->mf ? hf__mf_far_order(p->mf) : 0;
+}
 int hf__multipole_uses_iterative(const hf_mobility *m, size_t n) { return iterative_for(m->impl, n, 0); }
 int hf__multipole_iterations(const hf_mobility *m) {
   const mp_impl *p = m->impl;

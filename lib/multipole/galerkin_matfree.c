@@ -97,11 +97,17 @@ struct hf__mf {
   size_t npd_cap;
   double *fsrc, *floc;
   size_t fsrc_cap, floc_cap;
+  size_t *istart;                    /* near pairs k with ni[k] = i: istart[i] .. istart[i + 1] */
+  size_t *jstart, *jpair;            /* near pairs with nj[k] = j: jpair[jstart[j] .. jstart[j + 1]] */
+  size_t istart_cap, jstart_cap, jpair_cap;
+  double *jbuf;                      /* per near pair: its terms for the second sphere's row */
+  size_t jbuf_cap;
 };
 
 static int grow_d(double **p, size_t *cap, size_t want);
 static int store_pairs(hf__mf *mf);
 static int plan_far(hf__mf *mf);
+static int near_rows(hf__mf *mf);
 
 static int fail(hf__mf *mf, int st, const char *what) {
   snprintf(mf->msg, sizeof mf->msg, "%s", what);
@@ -151,7 +157,7 @@ int hf__mf_set_tolerance(hf__mf *mf, double tol) {
 size_t hf__mf_bytes(const hf__mf *mf) {
   return sizeof *mf + sizeof(double) * (3 * mf->cap_n + mf->pd_cap + mf->tws_cap + mf->tbuf_cap + 144 * mf->lub_cap +
                                         mf->fac_cap + mf->kv_cap + mf->kv_cap / 8 + mf->xf_cap +
-                                        mf->npd_cap + mf->fsrc_cap + mf->floc_cap) +
+                                        mf->npd_cap + mf->fsrc_cap + mf->floc_cap + mf->jbuf_cap) +
          (mf->fmm ? hf__fmm_bytes(mf->fmm) : 0) +
          sizeof(size_t) * (2 * mf->lub_cap + 5 * mf->cap_n + 3) + mf->near.cap * (2 * sizeof(size_t) + sizeof(double));
 }
@@ -184,6 +190,10 @@ void hf__mf_destroy(hf__mf *mf) {
   free(mf->npd);
   free(mf->fsrc);
   free(mf->floc);
+  free(mf->istart);
+  free(mf->jstart);
+  free(mf->jpair);
+  free(mf->jbuf);
   free(mf);
 }
 
@@ -498,25 +508,44 @@ static void galerkin_apply_far(hf__mf *mf, const double *c, double *t) {
 #endif
   for (size_t i = 0; i < n; ++i) hf__gfar_source(mf->gfar, c + i * NL, mf->xf + 3 * i, mf->fsrc + i * mf->fns);
   hf__fmm_eval(mf->fmm, mf->fsrc, mf->floc);
-  self_apply(mf, 0, n, c, t);
-  double *ws = mf->tws, *pbuf = ws + 4 * NL;
-  for (size_t k = 0; k < mf->nnear; ++k) {
-    const size_t i = mf->ni[k], j = mf->nj[k];
-    const double *P;
-    if (k < mf->nnstored) {
-      P = mf->npd + k * mf->psize;
-    } else {
-      double r, e[3];
-      pair_geometry(mf->x, i, j, &r, e);
-      pair_data(mf, r, e, pbuf, ws);
-      P = pbuf;
+  /* phase 1, one task a row i: its self block, then its pairs (i, j > i) in
+   * order, both directions at once (one pass over the pair data); the terms
+   * for row j go to the pair's own slot of jbuf */
+#ifdef _OPENMP
+#pragma omp parallel for num_threads(nth) if (nth > 1) schedule(dynamic, 16)
+#endif
+  for (size_t i = 0; i < n; ++i) {
+    double *ws = mf->tws + (size_t)thread_id() * mf->wssize, *pbuf = ws + 4 * NL;
+    self_apply(mf, i, i + 1, c, t);
+    for (size_t k = mf->istart[i]; k < mf->istart[i + 1]; ++k) {
+      const size_t j = mf->nj[k];
+      const double *P;
+      if (k < mf->nnstored) {
+        P = mf->npd + k * mf->psize;
+      } else {
+        double r, e[3];
+        pair_geometry(mf->x, i, j, &r, e);
+        pair_data(mf, r, e, pbuf, ws);
+        P = pbuf;
+      }
+      double *tj = mf->jbuf + k * NL;
+      memset(tj, 0, NL * sizeof *tj);
+      pair_act(mf, P, c + i * NL, c + j * NL, t + i * NL, tj, ws);
     }
-    pair_act(mf, P, c + i * NL, c + j * NL, t + i * NL, t + j * NL, ws);
   }
+  /* phase 2, one task a row j: the terms of its pairs (i < j, in order), then
+   * its far field */
 #ifdef _OPENMP
 #pragma omp parallel for num_threads(nth) if (nth > 1) schedule(static)
 #endif
-  for (size_t i = 0; i < n; ++i) hf__gfar_target(mf->gfar, mf->floc + i * mf->fnt, mf->xf + 3 * i, t + i * NL);
+  for (size_t j = 0; j < n; ++j) {
+    double *tj = t + j * NL;
+    for (size_t q = mf->jstart[j]; q < mf->jstart[j + 1]; ++q) {
+      const double *s = mf->jbuf + mf->jpair[q] * NL;
+      for (size_t l = 0; l < NL; ++l) tj[l] += s[l];
+    }
+    hf__gfar_target(mf->gfar, mf->floc + j * mf->fnt, mf->xf + 3 * j, tj);
+  }
 }
 
 static void galerkin_apply(hf__mf *mf, const double *c, double *t) {
@@ -849,6 +878,44 @@ static void far_params(const hf__mf *mf, int pt, int *p, double *theta) {
   if (q < pt) q = pt;
   if (q > HF__MF_FMM_PMAX) q = HF__MF_FMM_PMAX;
   *p = q;
+  { /* EXPERIMENT: overrides */
+    const char *e;
+    if ((e = getenv("HF_FMM_P"))) *p = atoi(e);
+    if ((e = getenv("HF_FMM_THETA"))) *theta = atof(e);
+  }
+}
+
+static int grow_z(size_t **p, size_t *cap, size_t want) {
+  if (want <= *cap) return HF_OK;
+  size_t *q = realloc(*p, want * sizeof *q);
+  if (!q) return HF_ENOMEM;
+  *p = q;
+  *cap = want;
+  return HF_OK;
+}
+
+/* The near pairs by first sphere (ranges: they are sorted by (i, j)) and by
+ * second sphere (counting sort, in pair order), and the pairs' row buffer. */
+static int near_rows(hf__mf *mf) {
+  const size_t n = mf->n, np = mf->nnear;
+  if (grow_z(&mf->istart, &mf->istart_cap, n + 1) || grow_z(&mf->jstart, &mf->jstart_cap, n + 1) ||
+      grow_z(&mf->jpair, &mf->jpair_cap, np + 1) || grow_d(&mf->jbuf, &mf->jbuf_cap, np * mf->NL + 1))
+    return fail(mf, HF_ENOMEM, "out of memory for the near pairs");
+  size_t *is = mf->istart, *js = mf->jstart;
+  memset(is, 0, (n + 1) * sizeof *is);
+  memset(js, 0, (n + 1) * sizeof *js);
+  for (size_t k = 0; k < np; ++k) {
+    is[mf->ni[k] + 1]++;
+    js[mf->nj[k] + 1]++;
+  }
+  for (size_t i = 0; i < n; ++i) {
+    is[i + 1] += is[i];
+    js[i + 1] += js[i];
+  }
+  for (size_t k = 0; k < np; ++k) mf->jpair[js[mf->nj[k]]++] = k;
+  for (size_t i = n; i > 0; --i) js[i] = js[i - 1];
+  js[0] = 0;
+  return HF_OK;
 }
 
 /* The FMM's tree and lists for the configuration, its near pairs' data
@@ -870,9 +937,10 @@ static int plan_far(hf__mf *mf) {
     for (int a = 0; a < 3; ++a) mean[a] += mf->x[3 * i + a] / (double)n;
   for (size_t i = 0; i < n; ++i)
     for (int a = 0; a < 3; ++a) mf->xf[3 * i + a] = mf->x[3 * i + a] - mean[a];
-  st = hf__fmm_plan(mf->fmm, n, mf->xf, 1.0, ps, pt, mf->fmm_p, mf->fmm_theta, 4, HF__MF_FMM_LEAF);
+  st = hf__fmm_plan(mf->fmm, n, mf->xf, 1.0, ps, pt, mf->fmm_p, mf->fmm_theta, 4, getenv("HF_FMM_LEAF") ? (size_t)atoi(getenv("HF_FMM_LEAF")) : HF__MF_FMM_LEAF);
   if (st) return fail(mf, st, hf__fmm_message(mf->fmm));
   mf->nnear = hf__fmm_near(mf->fmm, &mf->ni, &mf->nj);
+  if ((st = near_rows(mf))) return st;
   const size_t fit = mf->mem_cap / (sizeof(double) * mf->psize);
   mf->nnstored = mf->nnear < fit ? mf->nnear : fit;
   if (mf->nnstored && grow_d(&mf->npd, &mf->npd_cap, mf->nnstored * mf->psize)) mf->nnstored = 0;

@@ -518,12 +518,44 @@ static int push_near(hf__fmm *f, size_t i, size_t j) {
   return HF_OK;
 }
 
+/* A point or a cell whose children are all points (a leaf). */
+static int small_node(const hf__fmm *f, node a) {
+  if (!is_cell(a)) return 1;
+  for (size_t k = 0; k < f->nkid[a]; ++k)
+    if (is_cell(f->kids[f->kid0[a] + k])) return 0;
+  return 1;
+}
+static size_t node_points(const hf__fmm *f, node a, const node **pts, node *one) {
+  if (!is_cell(a)) {
+    *one = a;
+    *pts = one;
+    return 1;
+  }
+  *pts = f->kids + f->kid0[a];
+  return f->nkid[a];
+}
+/* Every point pair of two small nodes is near. */
+static int push_all(hf__fmm *f, node a, node b) {
+  const node *pa, *pb;
+  node oa, ob;
+  const size_t na = node_points(f, a, &pa, &oa), nb = node_points(f, b, &pb, &ob);
+  for (size_t k = 0; k < na; ++k)
+    for (size_t l = 0; l < nb; ++l) {
+      const int st = push_near(f, pidx(pa[k]), pidx(pb[l]));
+      if (st) return st;
+    }
+  return HF_OK;
+}
+
 /* Dual tree traversal of two disjoint nodes: accept them by the MAC, or
- * record a near point pair, or split the larger cell. */
+ * record their point pairs as near (two leaves or points: the exact pair
+ * action is cheaper than translations), or split the larger cell. */
 static int interact(hf__fmm *f, node a, node b) {
   const double *ca = centre(f, a), *cb = centre(f, b), ra = radius(f, a), rb = radius(f, b);
   const double dx = ca[0] - cb[0], dy = ca[1] - cb[1], dz = ca[2] - cb[2], D = sqrt(dx * dx + dy * dy + dz * dz);
-  if (D > 0.0 && ra + rb <= f->theta * D) return push_far(f, a, b);
+  if (D > 0.0 && ra + rb <= f->theta * D && !(getenv("HF_FMM_NOPP") && !is_cell(a) && !is_cell(b)))
+    return push_far(f, a, b);
+  if (getenv("HF_FMM_LEAFNEAR") && small_node(f, a) && small_node(f, b)) return push_all(f, a, b);
   if (!is_cell(a) && !is_cell(b)) return push_near(f, pidx(a), pidx(b));
   if (is_cell(a) && (!is_cell(b) || ra >= rb)) {
     for (size_t k = 0; k < f->nkid[a]; ++k) {
@@ -542,6 +574,15 @@ static int interact(hf__fmm *f, node a, node b) {
 /* All pairs within one node. */
 static int self(hf__fmm *f, node a) {
   if (!is_cell(a)) return HF_OK;
+  if (getenv("HF_FMM_LEAFNEAR") && small_node(f, a)) {
+    const size_t k0 = f->kid0[a], nk = f->nkid[a];
+    for (size_t k = 0; k < nk; ++k)
+      for (size_t l = k + 1; l < nk; ++l) {
+        const int st = push_near(f, pidx(f->kids[k0 + k]), pidx(f->kids[k0 + l]));
+        if (st) return st;
+      }
+    return HF_OK;
+  }
   const size_t k0 = f->kid0[a], nk = f->nkid[a];
   for (size_t k = 0; k < nk; ++k) {
     int st = self(f, f->kids[k0 + k]);
