@@ -13,7 +13,8 @@ static void help(FILE *f) {
   fprintf(f,
           "usage: hydrofiber mobility [--model rp|free|multipole] [--order L] [--lubrication on|off]\n"
           "                           [--grand] [--radius A] [--viscosity ETA]\n"
-          "                           [--solver dense|iterative|auto] [--threads N] [--apply FORCES]\n"
+          "                           [--solver dense|iterative|auto] [--solver-tolerance T]\n"
+          "                           [--threads N] [--apply FORCES]\n"
           "                           [FILE]\n"
           "\n"
           "Reads bead centres, one 'x y z' a line ('#' starts a comment), from FILE or\n"
@@ -31,6 +32,8 @@ static void help(FILE *f) {
           "  --grand         print the grand mobility (translation and rotation)\n"
           "  --solver S      dense, iterative (matrix-free) or auto (default: dense up to 256\n"
           "                  beads); multipole model only, accepted and ignored by rp and free\n"
+          "  --solver-tolerance T  accuracy of the iterative path against the dense one\n"
+          "                  (relative, 1e-14..1e-2, default 1e-7; docs/matrix-free.md)\n"
           "  --threads N     threads of the matrix-free pair loops (default 1; same numbers\n"
           "                  for any N; ignored by the dense path, rp and free)\n"
           "  --apply FORCES  print the velocities under these forces instead of the matrix\n"
@@ -81,7 +84,7 @@ static int apply_forces(hf_mobility *m, const char *file, size_t n, const double
 
 int cmd_mobility(int argc, char **argv) {
   const char *model = "rp", *file = NULL, *solver = "auto", *forces = NULL;
-  double radius = 0.5, viscosity = 0.3183098861837907, order = 3, threads = 1;
+  double radius = 0.5, viscosity = 0.3183098861837907, order = 3, threads = 1, solver_tol = HF_MOBILITY_SOLVER_TOLERANCE;
   int lubrication = 1, grand = 0, order_set = 0, lub_set = 0;
   for (int i = 1; i < argc; i++) {
     const char *a = argv[i];
@@ -117,6 +120,8 @@ int cmd_mobility(int argc, char **argv) {
           return 2;
         }
         solver = val;
+      } else if (strcmp(name, "--solver-tolerance") == 0) {
+        if (!cli_real(name, val, &solver_tol)) return 2;
       } else if (strcmp(name, "--threads") == 0) {
         if (!cli_real(name, val, &threads)) return 2;
         if (threads != floor(threads) || threads < 1 || threads > HF_MOBILITY_MAX_THREADS) {
@@ -176,6 +181,7 @@ int cmd_mobility(int argc, char **argv) {
   if (strcmp(hf_mobility_name(m), "multipole") == 0) {
     if ((rc = hf_mobility_set_order(m, (int)order)) == HF_OK) rc = hf_mobility_set_lubrication(m, lubrication);
     if (rc == HF_OK) rc = hf_mobility_set_solver(m, solver);
+    if (rc == HF_OK) rc = hf_mobility_set_solver_tolerance(m, solver_tol);
     if (rc != HF_OK) {
       const char *msg;
       hf_mobility_last_error(m, &msg);

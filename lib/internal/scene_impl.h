@@ -18,6 +18,7 @@ typedef struct hf__scene_params {
   char mobility[HF__NAME_LEN], stepper[HF__NAME_LEN], solver[HF__NAME_LEN];
   int order, lubrication;
   int threads; /* hf_mobility_set_threads() of the built mobility */
+  double solver_tolerance; /* hf_mobility_set_solver_tolerance() of the built mobility */
   double rtol, atol, dt;
   int trajectory;
   double repulsion_force, repulsion_range;

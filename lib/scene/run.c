@@ -611,6 +611,8 @@ static void write_run_txt(run_ctx *ctx, hf_scene *sc, const char *outdir, hf_sys
     fprintf(info, "lubrication_achieved_tolerance = %.3g\n", hf_mobility_lubrication_achieved_tolerance(mob));
   if (hf_mobility_order(mob) > 0) /* the path the solver setting takes for this size */
     fprintf(info, "solver_used = %s\n", hf_mobility_solver(mob, hf_system_num_beads(sys)));
+  if (hf_mobility_far_field_order(mob) > 0) /* the last iterative prepare summed the far field by the FMM */
+    fprintf(info, "far_field_order = %d\n", hf_mobility_far_field_order(mob));
   fprintf(info, "fibers = %zu\nbeads = %zu\n", hf_system_num_fibers(sys), hf_system_num_beads(sys));
   for (size_t k = 0; k < sc->nfib; k++) /* fibers of their own material (from 1) */
     if (sc->fib[k].mat_set) {

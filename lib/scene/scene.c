@@ -39,6 +39,7 @@ static const key_info keys[] = {
     {"order", K_ORDER, OFF(order), "multipole order L (1..16)"},
     {"lubrication", K_BOOL, OFF(lubrication), "lubrication correction of the multipole model (on/off)"},
     {"solver", K_NAME, OFF(solver), "multipole solver: dense, iterative (matrix-free) or auto (dense up to 256 beads)"},
+    {"solver_tolerance", K_POSREAL, OFF(solver_tolerance), "accuracy of the iterative multipole path against the dense one (1e-14..1e-2)"},
     {"threads", K_THREADS, OFF(threads), "threads of the matrix-free pair loops (1..256; the same numbers for any count)"},
     {"stepper", K_NAME, OFF(stepper), "stepper: euler, rk4, dopri5 or ros34pw2"},
     {"rtol", K_NONNEG, OFF(rtol), "relative tolerance (adaptive steppers)"},
@@ -92,6 +93,7 @@ static void set_defaults(hf__scene_params *p) {
   p->order = 3;
   p->lubrication = 1;
   snprintf(p->solver, sizeof p->solver, "auto");
+  p->solver_tolerance = HF_MOBILITY_SOLVER_TOLERANCE;
   p->threads = 1;
   /* chosen from docs/accuracy-steppers.md: over the paper's long runs dopri5
    * is held at ~3 tau steps by the bond modes, ros34pw2 is not */
@@ -900,6 +902,7 @@ int hf_scene_build_mobility(hf_scene *sc, hf_mobility **out) {
     if ((rc = hf_mobility_set_order(*out, sc->p.order)) == HF_OK)
       rc = hf_mobility_set_lubrication(*out, sc->p.lubrication);
     if (rc == HF_OK) rc = hf_mobility_set_solver(*out, sc->p.solver);
+    if (rc == HF_OK) rc = hf_mobility_set_solver_tolerance(*out, sc->p.solver_tolerance);
     if (rc != HF_OK) {
       const char *msg;
       hf_mobility_last_error(*out, &msg);
