@@ -147,6 +147,17 @@ static void test_mobility_apply(void **state) {
     assert_int_equal(lines, 4);
     for (int i = 0; i < 12; i++) assert_close(strtod(e, &e), ref[i], 1e-8 * 0.4);
   }
+  snprintf(cmd, sizeof cmd, HF_CLI " mobility --model multipole --solver iterative --solver-tolerance 1e-12 --apply %s %s",
+           frc, pos);
+  assert_int_equal(run(cmd, out, sizeof out), 0);
+  e = out;
+  for (int i = 0; i < 12; i++) assert_close(strtod(e, &e), ref[i], 1e-11 * 0.4);
+  const char *badtol[] = {"0.5", "0", "-1e-6", "abc"};
+  for (int k = 0; k < 4; k++) {
+    snprintf(cmd, sizeof cmd, HF_CLI " mobility --model multipole --solver-tolerance %s %s 2>&1", badtol[k], pos);
+    assert_int_equal(run(cmd, out, sizeof out), 2);
+    assert_true(strstr(out, "solver tolerance") != NULL || strstr(out, "--solver-tolerance") != NULL);
+  }
   snprintf(cmd, sizeof cmd, HF_CLI " mobility --model rp --solver iterative --apply %s %s", frc, pos);
   assert_int_equal(run(cmd, out, sizeof out), 0); /* accepted and ignored by rp */
   snprintf(cmd, sizeof cmd, HF_CLI " mobility --model multipole --apply %s --grand %s 2>&1", frc, pos);

@@ -427,6 +427,19 @@ static void test_public_solver(void **state) {
     assert_int_equal(hf_mobility_apply(m, n, x, f, ui), HF_OK);
     assert_true(hf_mobility_solver_iterations(m) > 0);
     assert_true(rel_err(3 * n, ui, ud) < 1e-7);
+    /* the one tolerance: looser and tighter than the default, the error follows */
+    double e_loose, e_tight;
+    assert_int_equal(hf_mobility_set_solver_tolerance(m, 1e-3), HF_OK);
+    assert_int_equal(hf_mobility_apply(m, n, x, f, ui), HF_OK);
+    e_loose = rel_err(3 * n, ui, ud);
+    assert_int_equal(hf_mobility_set_solver_tolerance(m, 1e-11), HF_OK);
+    assert_int_equal(hf_mobility_apply(m, n, x, f, ui), HF_OK);
+    e_tight = rel_err(3 * n, ui, ud);
+    if (!(e_tight < 1e-10 && e_loose < 1e-3 && e_tight < e_loose))
+      print_error("solver tolerance 1e-3: %.3g, 1e-11: %.3g\n", e_loose, e_tight);
+    assert_true(e_tight < 1e-10 && e_loose < 1e-3 && e_tight < e_loose);
+    assert_int_equal(hf_mobility_set_solver_tolerance(m, HF_MOBILITY_SOLVER_TOLERANCE), HF_OK);
+    assert_int_equal(hf_mobility_far_field_order(m), 0); /* 48 beads: every pair exactly */
     /* the setting survives a change of order, and the 3n x 3n matrix from unit forces */
     assert_int_equal(hf_mobility_set_order(m, 2), HF_OK);
     assert_string_equal(hf_mobility_solver(m, 8), "iterative");
@@ -493,6 +506,21 @@ static void test_scene_solver_key(void **state) {
   assert_int_equal(hf_scene_build_mobility(sc, &m), HF_OK);
   assert_string_equal(hf_mobility_solver(m, 4), "iterative");
   hf_mobility_destroy(&m);
+  /* solver_tolerance reaches the evaluator; out of range: refused by the key (<= 0) or the build */
+  assert_int_equal(hf_scene_get(sc, "solver_tolerance", buf, sizeof buf), HF_OK);
+  assert_true(strtod(buf, NULL) == HF_MOBILITY_SOLVER_TOLERANCE);
+  assert_int_equal(hf_scene_set(sc, "solver_tolerance", "-1e-6"), HF_EINVAL);
+  assert_int_equal(hf_scene_set(sc, "solver_tolerance", "1e-9"), HF_OK);
+  assert_int_equal(hf_scene_build_mobility(sc, &m), HF_OK);
+  assert_true(hf_mobility_solver_tolerance(m) == 1e-9);
+  hf_mobility_destroy(&m);
+  assert_int_equal(hf_scene_set(sc, "solver_tolerance", "0.5"), HF_OK);
+  assert_int_equal(hf_scene_build_mobility(sc, &m), HF_EINVAL);
+  assert_null(m);
+  const char *msg = NULL;
+  hf_scene_last_error(sc, &msg);
+  assert_non_null(strstr(msg, "solver tolerance"));
+  assert_int_equal(hf_scene_set(sc, "solver_tolerance", "1e-7"), HF_OK);
   assert_int_equal(hf_scene_set(sc, "mobility", "rp"), HF_OK); /* accepted and ignored by rp */
   assert_int_equal(hf_scene_build_mobility(sc, &m), HF_OK);
   assert_string_equal(hf_mobility_solver(m, 4), "");
