@@ -20,7 +20,8 @@ hf_add_unit_test(laplace test_laplace.c LABELS multipole)
 # Benchmarks (not tests), built with the tests on the internal API:
 #   matfree_bench L tol dense_max M1 [M2 ...] (tol 0: default): against the dense path
 #   matfree_threads_bench T reps mem_MB M1 [M2 ...]: 1 thread against T (docs/THREADS.md)
-foreach(_b matfree_bench matfree_threads_bench)
+#   laplace_bench [leaf [sample [n ...]]]: the Laplace FMM (docs/laplace-fmm.md)
+foreach(_b matfree_bench matfree_threads_bench laplace_bench)
   add_executable(${_b} ${CMAKE_CURRENT_SOURCE_DIR}/${_b}.c)
   set_target_properties(${_b} PROPERTIES C_EXTENSIONS OFF)
   target_compile_features(${_b} PRIVATE c_std_11)

@@ -222,6 +222,51 @@ static void test_m2l_exact(void **state) {
   free(L3);
 }
 
+/* The rotation M2L equals the direct one (to round-off), for all order
+ * pairs and directions, including both poles and the axes; nv = 5 expansions
+ * (a full block of four and a partial one). */
+static void test_m2l_rotation(void **state) {
+  (void)state;
+  uint64_t s = 29;
+  const int pairs[][2] = {{0, 0}, {0, 5}, {4, 6}, {6, 4}, {8, 8}, {12, 12}, {20, 15}, {HF__LAP_PMAX, HF__LAP_PMAX}};
+  const double dirs[][3] = {{0, 0, 1}, {0, 0, -1}, {1, 0, 0}, {0, -1, 0}, {1e-9, 0, 1}, {-1e-9, 1e-9, -1}, {0.3, -0.5, 0.8}};
+  for (size_t c = 0; c < sizeof pairs / sizeof pairs[0]; ++c) {
+    const int pm = pairs[c][0], pl = pairs[c][1], q = pm > pl ? pm : pl;
+    double *M = malloc(5 * NC(pm) * sizeof *M), *L1 = malloc(5 * NC(pl) * sizeof *L1),
+           *L2 = malloc(5 * NC(pl) * sizeof *L2), *w = malloc(hf__lap_rot_work(q) * sizeof *w);
+    assert_true(M && L1 && L2 && w);
+    memset(M, 0, 5 * NC(pm) * sizeof *M);
+    for (int v = 0; v < 5; ++v) { /* charges */
+      const cluster cl = make_cluster(&s, 0.5); /* well-conditioned sums up to degree 80 */
+      for (int k = 0; k < NS; ++k) hf__lap_p2m(pm, cl.q[k], cl.y + 3 * k, M + v * NC(pm));
+    }
+    for (size_t t = 0; t < sizeof dirs / sizeof dirs[0] + 3; ++t) {
+      double d[3];
+      if (t < sizeof dirs / sizeof dirs[0]) {
+        const double *u = dirs[t], nu = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+        for (int k = 0; k < 3; ++k) d[k] = 3.0 * u[k] / nu;
+      } else
+        rand_dir(&s, 2.0 + t, d);
+      for (size_t k = 0; k < 5 * NC(pl); ++k) L1[k] = L2[k] = 0.5; /* both add */
+      hf__lap_m2l(pm, pl, 5, M, d, L1);
+      hf__lap_m2l_rot(pm, pl, 5, M, d, L2, w);
+      for (int v = 0; v < 5; ++v)
+        for (int n = 0; n <= pl; ++n) { /* degree by degree: their scales differ by orders of magnitude */
+          const double *a = L1 + v * NC(pl) + n * n, *b = L2 + v * NC(pl) + n * n;
+          double scale = 0.0;
+          for (int k = 0; k < 2 * n + 1; ++k) scale = fmax(scale, fabs(a[k] - 0.5));
+          for (int k = 0; k < 2 * n + 1; ++k)
+            if (!(fabs(a[k] - b[k]) <= 2e-15 * (pm + pl + 2) * (pm + pl + 2) * scale))
+              fail_msg("pm %d pl %d d (%g %g %g): degree %d: %.17g vs %.17g", pm, pl, d[0], d[1], d[2], n, b[k], a[k]);
+        }
+    }
+    free(M);
+    free(L1);
+    free(L2);
+    free(w);
+  }
+}
+
 /* m2m is exact: the charges' multipole about the parent equals the sum of
  * their multipoles about two child centres moved there. */
 static void test_m2m(void **state) {
@@ -592,7 +637,7 @@ static void test_fmm_errors(void **state) {
 int main(void) {
   const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_ncoef),     cmocka_unit_test(test_p2m_m2p), cmocka_unit_test(test_gradients_fd),
-    cmocka_unit_test(test_m2l_l2p),   cmocka_unit_test(test_m2l_exact), cmocka_unit_test(test_m2m),
+    cmocka_unit_test(test_m2l_l2p),   cmocka_unit_test(test_m2l_exact), cmocka_unit_test(test_m2l_rotation), cmocka_unit_test(test_m2m),
     cmocka_unit_test(test_l2l),       cmocka_unit_test(test_fmm_partition), cmocka_unit_test(test_fmm_accuracy),
     cmocka_unit_test(test_fmm_degenerate), cmocka_unit_test(test_fmm_errors),
   };

@@ -37,6 +37,11 @@ void hf__lap_m2m(int p, int nv, const double *Mc, const double d[3], double *Mp)
  * Exact up to order pl when M has only orders <= pm (no truncation of the
  * sum over M's orders). nv expansions. */
 void hf__lap_m2l(int pm, int pl, int nv, const double *M, const double d[3], double *Lt);
+/* The same as hf__lap_m2l by rotation of d onto the z axis (O(p^3) instead
+ * of O(p^4)); work holds hf__lap_rot_work(max(pm, pl)) doubles. (The FMM
+ * keeps the rotation tables; this entry point rebuilds them, for tests.) */
+size_t hf__lap_rot_work(int p);
+void hf__lap_m2l_rot(int pm, int pl, int nv, const double *M, const double d[3], double *Lt, double *work);
 /* Lc += the local expansion Lp (order pp, about the parent centre) about the
  * child centre, truncated to order pc; d = child centre - parent centre. */
 void hf__lap_l2l(int pp, int pc, int nv, const double *Lp, const double d[3], double *Lc);
@@ -94,6 +99,9 @@ size_t hf__fmm_m2l_count(const hf__fmm *f);
 void hf__fmm_far_counts(const hf__fmm *f, size_t *cell_cell, size_t *cell_point, size_t *point_point);
 /* Cells of the last plan's tree (nodes holding >= 2 points). */
 size_t hf__fmm_cells(const hf__fmm *f);
+/* M2L of the far pairs by rotation (on != 0, the default, O(p^3)) or by the
+ * direct O(p^4) sum (for comparisons); takes effect at the next eval. */
+void hf__fmm_set_rotation(hf__fmm *f, int on);
 /* Heap bytes held by the handle. */
 size_t hf__fmm_bytes(const hf__fmm *f);
 

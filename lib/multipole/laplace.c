@@ -159,14 +159,14 @@ void hf__lap_m2m(int p, int nv, const double *Mc, const double d[3], double *Mp)
 /* Lt (order pl) += M2L of M (order pm) with the irregular table of d (order
  * >= pm + pl): L_n^m = (-1)^n sum_{j,k} M_j^k I_{j+n}^{k+m}(d). flip: the
  * table is of -d (I_N(-d) = (-1)^N I_N(d)), i.e. the term of j gets (-1)^j
- * and the sign (-1)^n cancels. */
-static void m2l_table(int pm, int pl, int nv, const double *M, const double *ir, const double *ii, int flip,
-                      double *Lt) {
+ * and the sign (-1)^n cancels. The nv expansions of M and Lt are ms and ls
+ * reals apart (the first orders of a longer expansion are a prefix of it). */
+static void m2l_table(int pm, int pl, int nv, const double *M, size_t ms, const double *ir, const double *ii,
+                      int flip, double *Lt, size_t ls) {
   double mr[FULL(HF__LAP_PMAX)], mi[FULL(HF__LAP_PMAX)];
-  const size_t nm = FULL(pm), nl = FULL(pl);
   for (int v = 0; v < nv; ++v) {
-    unpack(pm, M + (size_t)v * nm, mr, mi);
-    double *out = Lt + (size_t)v * nl;
+    unpack(pm, M + (size_t)v * ms, mr, mi);
+    double *out = Lt + (size_t)v * ls;
     for (int n = 0; n <= pl; ++n) {
       const double sn = (!flip && (n & 1)) ? -1.0 : 1.0;
       for (int m = 0; m <= n; ++m) {
@@ -196,7 +196,262 @@ static void m2l_table(int pm, int pl, int nv, const double *M, const double *ir,
 void hf__lap_m2l(int pm, int pl, int nv, const double *M, const double d[3], double *Lt) {
   double ir[FULL(2 * HF__LAP_PMAX)], ii[FULL(2 * HF__LAP_PMAX)];
   irregular(pm + pl, d, ir, ii);
-  m2l_table(pm, pl, nv, M, ir, ii, 0, Lt);
+  m2l_table(pm, pl, nv, M, FULL(pm), ir, ii, 0, Lt, FULL(pl));
+}
+
+/* ---- M2L by rotation (O(p^3)) ----
+ * With the balanced harmonics X^_n^m = X_n^m / c_nm for I, X_n^m c_nm for
+ * R (c_nm = sqrt((n-m)! (n+m)!)), a rotation about y mixes each degree by
+ * the Wigner matrix: I^_n^m(R_y(b) x) = sum_m' d^n_{m m'}(b) I^_n^m'(x). In the
+ * frame x' = R_y(-t) R_z(-f) x (t, f the polar angles of d), d is r z^, where
+ * the translation is diagonal in m: I_N^K(r z^) = N!/r^{N+1} delta_K0. So
+ *   M^'_n^m' = sum_m d^n_{m m'}(t) e^{imf} M^_n^m,
+ *   L'_n^m = (-1)^(n+m) conj(sum_j M'_j^m (j+n)!/r^{j+n+1}),
+ *   L^_n^m' = e^{im'f} sum_m d^n_{m' m}(t) L^'_n^m,
+ * and d^n_{m m'} (m' >= 0, all m) comes from the degree recurrence
+ *   d^j = j(2j-1)/sqrt((j^2-m^2)(j^2-m'^2)) [(cos t - m m'/(j(j-1))) d^{j-1}
+ *         - sqrt(((j-1)^2-m^2)((j-1)^2-m'^2))/((j-1)(2j-1)) d^{j-2}]
+ * started at j0 = max(|m|, m') by the one-term closed forms; the coefficients
+ * depend on (j, m, m') only and are tabulated once. */
+
+/* entries of the tables of degrees < n: sum_{k<n} (2k+1)(k+1) */
+static inline size_t roff(int n) { return (size_t)n * (size_t)(n + 1) * (size_t)(4 * n - 1) / 6; }
+static inline size_t ridx(int n, int m, int mp) { return roff(n) + (size_t)(m + n) * (size_t)(n + 1) + (size_t)mp; }
+
+typedef struct rotab {
+  int q;
+  double *ra, *rb, *rc, *st; /* recurrence coefficients at (j, m, m'); start values at (j0, m, m') */
+  double *cf;                /* c_nm at n^2 + n + m, m >= 0 */
+  signed char *ec, *es;      /* powers of cos(t/2), sin(t/2) of the start values, at (j0, m, m') */
+} rotab;
+
+static size_t rotab_doubles(int q) { return 4 * roff(q + 1) + FULL(q) + roff(q + 1) / 4 + 1; }
+
+/* Tables for orders <= q in mem (rotab_doubles(q) doubles). */
+static void rotab_init(rotab *t, int q, double *mem) {
+  const size_t ne = roff(q + 1);
+  t->q = q;
+  t->ra = mem;
+  t->rb = mem + ne;
+  t->rc = mem + 2 * ne;
+  t->st = mem + 3 * ne;
+  t->cf = mem + 4 * ne;
+  t->ec = (signed char *)(t->cf + FULL(q));
+  t->es = t->ec + ne;
+  double fact[2 * HF__LAP_PMAX + 1];
+  fact[0] = 1.0;
+  for (int k = 1; k <= 2 * q; ++k) fact[k] = fact[k - 1] * k;
+  for (int n = 0; n <= q; ++n)
+    for (int m = 0; m <= n; ++m) t->cf[fo(n) + (size_t)m] = sqrt(fact[n - m] * fact[n + m]);
+  for (int mp = 0; mp <= q; ++mp)
+    for (int m = -q; m <= q; ++m) {
+      const int am = m < 0 ? -m : m, j0 = am > mp ? am : mp;
+      double sg = 1.0, b;
+      int ec, es;
+      if (m >= mp) { /* j0 = m */
+        sg = ((j0 - mp) & 1) ? -1.0 : 1.0;
+        b = fact[2 * j0] / (fact[j0 + mp] * fact[j0 - mp]);
+        ec = j0 + mp;
+        es = j0 - mp;
+      } else if (mp > am) { /* j0 = m' */
+        b = fact[2 * j0] / (fact[j0 + m] * fact[j0 - m]);
+        ec = j0 + m;
+        es = j0 - m;
+      } else { /* j0 = -m */
+        b = fact[2 * j0] / (fact[j0 - mp] * fact[j0 + mp]);
+        ec = j0 - mp;
+        es = j0 + mp;
+      }
+      const size_t i0 = ridx(j0, m, mp);
+      t->st[i0] = sg * sqrt(b);
+      t->ec[i0] = (signed char)ec;
+      t->es[i0] = (signed char)es;
+      for (int j = j0 + 1; j <= q; ++j) {
+        const size_t i = ridx(j, m, mp);
+        const double jj = j, m2 = (double)m * m, mp2 = (double)mp * mp;
+        t->ra[i] = jj * (2 * jj - 1) / sqrt((jj * jj - m2) * (jj * jj - mp2));
+        t->rc[i] = (m && mp) ? (double)m * mp / (jj * (jj - 1)) : 0.0;
+        t->rb[i] = j >= j0 + 2 ? sqrt(((jj - 1) * (jj - 1) - m2) * ((jj - 1) * (jj - 1) - mp2)) / ((jj - 1) * (2 * jj - 1)) : 0.0;
+      }
+    }
+}
+
+/* The geometry of d for orders <= q: Wigner table D (roff(q + 1)), e^{imf}
+ * (m <= q) and g_N = N!/r^{N+1} (N <= ng). */
+static void rot_geometry(const rotab *t, int q, const double d[3], double *D, double *er, double *ei, double *g,
+                         int ng) {
+  const double rho = sqrt(d[0] * d[0] + d[1] * d[1]), r = sqrt(rho * rho + d[2] * d[2]);
+  double c, s; /* cos(t/2), sin(t/2), accurately at both poles */
+  if (d[2] >= 0.0) {
+    c = sqrt(0.5 * (1.0 + d[2] / r));
+    s = rho / (2.0 * r * c);
+  } else {
+    s = sqrt(0.5 * (1.0 - d[2] / r));
+    c = rho / (2.0 * r * s);
+  }
+  const double ct = d[2] / r, ux = rho > 0.0 ? d[0] / rho : 1.0, uy = rho > 0.0 ? d[1] / rho : 0.0;
+  er[0] = 1.0;
+  ei[0] = 0.0;
+  for (int m = 1; m <= q; ++m) {
+    er[m] = er[m - 1] * ux - ei[m - 1] * uy;
+    ei[m] = er[m - 1] * uy + ei[m - 1] * ux;
+  }
+  g[0] = 1.0 / r;
+  for (int N = 1; N <= ng; ++N) g[N] = g[N - 1] * N / r;
+  double pc[2 * HF__LAP_PMAX + 1], psn[2 * HF__LAP_PMAX + 1];
+  pc[0] = psn[0] = 1.0;
+  for (int k = 1; k <= 2 * q; ++k) {
+    pc[k] = pc[k - 1] * c;
+    psn[k] = psn[k - 1] * s;
+  }
+  for (int mp = 0; mp <= q; ++mp)
+    for (int m = -q; m <= q; ++m) {
+      const int am = m < 0 ? -m : m, j0 = am > mp ? am : mp;
+      const size_t i0 = ridx(j0, m, mp);
+      double d2 = 0.0, d1 = t->st[i0] * pc[t->ec[i0]] * psn[t->es[i0]];
+      D[i0] = d1;
+      for (int j = j0 + 1; j <= q; ++j) {
+        const size_t i = ridx(j, m, mp);
+        const double dj = t->ra[i] * ((ct - t->rc[i]) * d1 - t->rb[i] * d2);
+        D[i] = dj;
+        d2 = d1;
+        d1 = dj;
+      }
+    }
+}
+
+/* Lt (order pl) += M2L of M (order pm; pm, pl <= the geometry's order) along
+ * d, or along -d (flip: the reverse direction of the same pair), for nb <= VB
+ * expansions of M (ms reals apart) into Lt (ls apart) at once, v innermost
+ * (each Wigner and translation factor is loaded once for all of them);
+ * w holds rot_block_doubles(t->q) doubles. */
+#define VB 4
+static size_t rot_block_doubles(int q) { return (size_t)VB * (6 * FULL(q) + 4 * (size_t)(2 * q + 2)); }
+
+static void rot_m2l_block(const rotab *t, int pm, int pl, int nb, const double *M, size_t ms, const double *D,
+                          const double *er, const double *ei, const double *g, int flip, double *Lt, size_t ls,
+                          double *w) {
+  const int q = t->q;
+  double *xr = w, *xi = xr + VB * FULL(q), *yr = xi + VB * FULL(q), *yi = yr + VB * FULL(q);
+  double *lr = yi + VB * FULL(q), *li = lr + VB * FULL(q), *ar = li + VB * FULL(q), *ai = ar + VB * (2 * q + 2);
+  double *qr = ai + VB * (2 * q + 2), *qi = qr + VB * (2 * q + 2);
+  const double *cf = t->cf;
+  /* M^ e^{imf} for all m, v innermost (zero for v >= nb) */
+  for (int n = 0; n <= pm; ++n) {
+    const size_t o = fo(n);
+    for (int v = 0; v < VB; ++v) {
+      const double *a = M + (size_t)v * ms + (size_t)n * (size_t)n;
+      for (int m = 0; m <= n; ++m) {
+        double x = 0.0, y = 0.0;
+        if (v < nb) {
+          x = a[m ? 2 * m - 1 : 0] * cf[o + (size_t)m];
+          y = m ? a[2 * m] * cf[o + (size_t)m] : 0.0;
+        }
+        const double u = x * er[m] - y * ei[m], z = x * ei[m] + y * er[m]; /* times e^{imf} */
+        xr[(o + (size_t)m) * VB + (size_t)v] = u;
+        xi[(o + (size_t)m) * VB + (size_t)v] = z;
+        /* m < 0: (-1)^m conj(M^_m) e^{-imf} = (-1)^m conj(M^_m e^{imf}) */
+        const double sg = (m & 1) ? -1.0 : 1.0;
+        xr[(o - (size_t)m) * VB + (size_t)v] = sg * u;
+        xi[(o - (size_t)m) * VB + (size_t)v] = -sg * z;
+      }
+    }
+  }
+  /* forward rotation into y (m' >= 0, divided by c) */
+  for (int n = 0; n <= pm; ++n) {
+    const size_t o = fo(n);
+    for (int k = 0; k < VB * (n + 1); ++k) qr[k] = qi[k] = 0.0;
+    for (int m = -n; m <= n; ++m) {
+      const double *wd = D + ridx(n, m, 0), *x = xr + (o + m) * VB, *y = xi + (o + m) * VB;
+      for (int mp = 0; mp <= n; ++mp) {
+        const double c = wd[mp];
+        for (int v = 0; v < VB; ++v) {
+          qr[mp * VB + v] += c * x[v];
+          qi[mp * VB + v] += c * y[v];
+        }
+      }
+    }
+    for (int mp = 0; mp <= n; ++mp) {
+      const double c = 1.0 / cf[o + (size_t)mp];
+      for (int v = 0; v < VB; ++v) {
+        yr[(o + (size_t)mp) * VB + (size_t)v] = c * qr[mp * VB + v];
+        yi[(o + (size_t)mp) * VB + (size_t)v] = c * qi[mp * VB + v];
+      }
+    }
+  }
+  /* translation along the axis, balanced: l (m >= 0) */
+  for (int n = 0; n <= pl; ++n)
+    for (int m = 0; m <= n; ++m) {
+      double sr[VB] = {0}, si[VB] = {0};
+      for (int j = m; j <= pm; ++j) {
+        const double c = (flip && (j & 1)) ? -g[j + n] : g[j + n];
+        const double *x = yr + (fo(j) + (size_t)m) * VB, *y = yi + (fo(j) + (size_t)m) * VB;
+        for (int v = 0; v < VB; ++v) {
+          sr[v] += c * x[v];
+          si[v] += c * y[v];
+        }
+      }
+      const double sg = (((flip ? m : n + m) & 1) ? -1.0 : 1.0) / cf[fo(n) + (size_t)m];
+      for (int v = 0; v < VB; ++v) {
+        lr[(fo(n) + (size_t)m) * VB + (size_t)v] = sg * sr[v];
+        li[(fo(n) + (size_t)m) * VB + (size_t)v] = -sg * si[v];
+      }
+    }
+  /* back rotation */
+  for (int n = 0; n <= pl; ++n) {
+    const size_t o = fo(n);
+    const int mt = n < pm ? n : pm;
+    for (int k = 0; k < VB * (n + 1); ++k) qr[k] = qi[k] = 0.0;
+    for (int m = -mt; m <= mt; ++m) {
+      const int am = m < 0 ? -m : m;
+      /* (-1)^m L^'_m = conj(L^'_|m|) for m < 0 */
+      const double sx = (m >= 0 && (m & 1)) ? -1.0 : 1.0, sy = m < 0 ? -1.0 : sx;
+      const double *x = lr + (o + (size_t)am) * VB, *y = li + (o + (size_t)am) * VB, *wd = D + ridx(n, m, 0);
+      double xs[VB], ys[VB];
+      for (int v = 0; v < VB; ++v) {
+        xs[v] = sx * x[v];
+        ys[v] = sy * y[v];
+      }
+      for (int mp = 0; mp <= n; ++mp) {
+        const double c = wd[mp];
+        for (int v = 0; v < VB; ++v) {
+          qr[mp * VB + v] += c * xs[v];
+          qi[mp * VB + v] += c * ys[v];
+        }
+      }
+    }
+    for (int v = 0; v < nb; ++v) {
+      double *out = Lt + (size_t)v * ls;
+      for (int mp = 0; mp <= n; ++mp) {
+        const double sg = (mp & 1) ? -cf[o + (size_t)mp] : cf[o + (size_t)mp];
+        const double x = sg * qr[mp * VB + v], y = sg * qi[mp * VB + v];
+        out[sre(n, mp)] += x * er[mp] - y * ei[mp];
+        if (mp) out[sre(n, mp) + 1] += x * ei[mp] + y * er[mp];
+      }
+    }
+  }
+}
+
+/* nv expansions in blocks of VB */
+static void rot_m2l_many(const rotab *t, int pm, int pl, int nv, const double *M, size_t ms, const double *D,
+                         const double *er, const double *ei, const double *g, int flip, double *Lt, size_t ls,
+                         double *w) {
+  for (int v = 0; v < nv; v += VB)
+    rot_m2l_block(t, pm, pl, nv - v < VB ? nv - v : VB, M + (size_t)v * ms, ms, D, er, ei, g, flip,
+                  Lt + (size_t)v * ls, ls, w);
+}
+
+size_t hf__lap_rot_work(int p) {
+  return rotab_doubles(p) + roff(p + 1) + 4 * (size_t)(p + 1) + 2 + rot_block_doubles(p);
+}
+
+void hf__lap_m2l_rot(int pm, int pl, int nv, const double *M, const double d[3], double *Lt, double *work) {
+  const int q = pm > pl ? pm : pl;
+  rotab t;
+  rotab_init(&t, q, work);
+  double *D = work + rotab_doubles(q), *er = D + roff(q + 1), *ei = er + q + 1, *g = ei + q + 1, *w = g + 2 * q + 2;
+  rot_geometry(&t, q, d, D, er, ei, g, pm + pl);
+  rot_m2l_many(&t, pm, pl, nv, M, FULL(pm), D, er, ei, g, 0, Lt, FULL(pl), w);
 }
 
 /* Lc_a^b += sum_{n,m} Lp_n^m conj(R_{n-a}^{m-b}(d)). */
@@ -320,12 +575,17 @@ struct hf__fmm {
   node root;
   size_t nfar, cap_far; /* far pairs (a, b), both directions */
   node *fa, *fb;
+  unsigned char *ford;  /* order of the cell side(s) of a far pair */
   size_t nnear, cap_near;
   size_t *ni, *nj;
   size_t ncc, ncp, npp; /* far pairs cell-cell, cell-point, point-point */
   double *cm, *cl;      /* cell multipoles and locals, ncell x nv x ncoef(p) */
   size_t cap_work;
   double *ir, *ii;      /* irregular table of one pair */
+  int rotate;           /* M2L by rotation (default) or direct */
+  int rot_q;            /* order of the rotation tables (-1: none) */
+  rotab tab;
+  double *rmem, *rD, *rer, *rei, *rg, *rw; /* tables; one pair's Wigner matrices, e^{imf}, N!/r^{N+1}; work */
 };
 
 static int fmm_fail(hf__fmm *f, int st, const char *what) {
@@ -344,6 +604,8 @@ int hf__fmm_create(hf__fmm **out) {
     return HF_ENOMEM;
   }
   (*out)->ii = (*out)->ir + FULL(2 * HF__LAP_PMAX);
+  (*out)->rotate = 1;
+  (*out)->rot_q = -1;
   snprintf((*out)->msg, sizeof (*out)->msg, "no error");
   return HF_OK;
 }
@@ -370,10 +632,12 @@ void hf__fmm_destroy(hf__fmm *f) {
   free_points(f);
   free(f->fa);
   free(f->fb);
+  free(f->ford);
   free(f->ni);
   free(f->nj);
   free(f->cm);
   free(f->ir);
+  free(f->rmem);
   free(f);
 }
 
@@ -390,13 +654,16 @@ void hf__fmm_far_counts(const hf__fmm *f, size_t *cell_cell, size_t *cell_point,
   *point_point = f->planned ? f->npp : 0;
 }
 size_t hf__fmm_cells(const hf__fmm *f) { return f->planned ? f->ncell : 0; }
+void hf__fmm_set_rotation(hf__fmm *f, int on) { f->rotate = on != 0; }
+
+static size_t rot_doubles(int q) { return hf__lap_rot_work(q); }
 
 size_t hf__fmm_bytes(const hf__fmm *f) {
   if (!f) return 0;
   return sizeof *f + 2 * FULL(2 * HF__LAP_PMAX) * sizeof(double) +
          f->cap_n * (3 * sizeof(double) + 2 * sizeof(size_t) + 4 * sizeof(double) + 2 * sizeof(size_t) + 1 +
                      2 * sizeof(node)) +
-         f->cap_far * 2 * sizeof(node) + f->cap_near * 2 * sizeof(size_t) + f->cap_work * 2 * sizeof(double);
+         f->cap_far * (2 * sizeof(node) + 1) + (f->rot_q >= 0 ? rot_doubles(f->rot_q) * sizeof(double) : 0) + f->cap_near * 2 * sizeof(size_t) + f->cap_work * 2 * sizeof(double);
 }
 
 static inline int is_cell(node a) { return a >= 0; }
@@ -477,7 +744,16 @@ static node build(hf__fmm *f, size_t first, size_t count, int depth) {
   return (node)c;
 }
 
-static int push_far(hf__fmm *f, node a, node b) {
+/* The order q <= p of a far pair of criterion ratio t = (r_a + r_b)/|c_a - c_b|
+ * whose error t^(q+1) is within the plan's theta^(p+1). */
+static int pair_order(const hf__fmm *f, double t) {
+  if (!(t > 0.0)) return 0;
+  if (t >= f->theta) return f->p;
+  const double q = ceil((f->p + 1) * log(f->theta) / log(t) - 1e-9) - 1.0;
+  return q < 0.0 ? 0 : (int)q;
+}
+
+static int push_far(hf__fmm *f, node a, node b, double t) {
   if (f->nfar == f->cap_far) {
     const size_t cap = f->cap_far ? 2 * f->cap_far : 1024;
     node *na = realloc(f->fa, cap * sizeof *na);
@@ -486,15 +762,19 @@ static int push_far(hf__fmm *f, node a, node b) {
     node *nb = realloc(f->fb, cap * sizeof *nb);
     if (!nb) return HF_ENOMEM;
     f->fb = nb;
+    unsigned char *no = realloc(f->ford, cap);
+    if (!no) return HF_ENOMEM;
+    f->ford = no;
     f->cap_far = cap;
   }
   /* a cell-point pair keeps the cell first */
   if (!is_cell(a) && is_cell(b)) {
-    const node t = a;
+    const node w = a;
     a = b;
-    b = t;
+    b = w;
   }
   f->fa[f->nfar] = a;
+  f->ford[f->nfar] = (unsigned char)pair_order(f, t);
   f->fb[f->nfar++] = b;
   if (is_cell(b)) f->ncc++;
   else if (is_cell(a)) f->ncp++;
@@ -523,7 +803,7 @@ static int push_near(hf__fmm *f, size_t i, size_t j) {
 static int interact(hf__fmm *f, node a, node b) {
   const double *ca = centre(f, a), *cb = centre(f, b), ra = radius(f, a), rb = radius(f, b);
   const double dx = ca[0] - cb[0], dy = ca[1] - cb[1], dz = ca[2] - cb[2], D = sqrt(dx * dx + dy * dy + dz * dz);
-  if (D > 0.0 && ra + rb <= f->theta * D) return push_far(f, a, b);
+  if (D > 0.0 && ra + rb <= f->theta * D) return push_far(f, a, b, (ra + rb) / D);
   if (!is_cell(a) && !is_cell(b)) return push_near(f, pidx(a), pidx(b));
   if (is_cell(a) && (!is_cell(b) || ra >= rb)) {
     for (size_t k = 0; k < f->nkid[a]; ++k) {
@@ -645,6 +925,19 @@ int hf__fmm_plan(hf__fmm *f, size_t n, const double *x, double rad, int ps, int 
     if (!f->cm) return fmm_fail(f, HF_ENOMEM, "fmm plan: out of memory for the cell expansions");
   }
   f->cl = f->cm + work;
+  if (p > f->rot_q) { /* rotation tables for every order up to p */
+    free(f->rmem);
+    f->rot_q = -1;
+    f->rmem = malloc(rot_doubles(p) * sizeof *f->rmem);
+    if (!f->rmem) return fmm_fail(f, HF_ENOMEM, "fmm plan: out of memory for the rotation tables");
+    f->rot_q = p;
+    rotab_init(&f->tab, p, f->rmem);
+    f->rD = f->rmem + rotab_doubles(p);
+    f->rer = f->rD + roff(p + 1);
+    f->rei = f->rer + p + 1;
+    f->rg = f->rei + p + 1;
+    f->rw = f->rg + 2 * p + 2;
+  }
   f->planned = 1;
   snprintf(f->msg, sizeof f->msg, "no error");
   return HF_OK;
@@ -655,7 +948,7 @@ int hf__fmm_eval(hf__fmm *f, const double *src, double *tgt) {
   if (!f->planned) return fmm_fail(f, HF_EINVAL, "fmm eval: no plan");
   if (f->n && (!src || !tgt)) return fmm_fail(f, HF_EINVAL, "fmm eval: src or tgt is NULL");
   const int p = f->p, ps = f->ps, pt = f->pt, nv = f->nv;
-  const size_t ns = (size_t)nv * FULL(ps), nt = (size_t)nv * FULL(pt), nc = (size_t)nv * FULL(p);
+  const size_t ns1 = FULL(ps), nt1 = FULL(pt), nc1 = FULL(p), ns = nv * ns1, nt = nv * nt1, nc = nv * nc1;
   memset(tgt, 0, f->n * nt * sizeof *tgt);
   if (f->ncell) {
     memset(f->cm, 0, 2 * f->ncell * nc * sizeof *f->cm);
@@ -670,24 +963,44 @@ int hf__fmm_eval(hf__fmm *f, const double *src, double *tgt) {
       else m2m_orders(ps, p, nv, src + pidx(kid) * ns, d, f->cm + c * nc);
     }
   }
-  /* far pairs, both directions on one irregular table of d = c_b - c_a */
+  /* far pairs, both directions on one geometry (rotation or irregular table
+   * of d = c_b - c_a), at the pair's own order on the cell sides */
   for (size_t k = 0; k < f->nfar; ++k) {
     const node a = f->fa[k], b = f->fb[k];
+    const int q = f->ford[k];
     const double *ca = centre(f, a), *cb = centre(f, b), d[3] = {cb[0] - ca[0], cb[1] - ca[1], cb[2] - ca[2]};
+    /* orders: a's multipole into b's local (ma -> lb), b's into a's (mb -> la) */
+    const double *Ma, *Mb;
+    double *La, *Lb;
+    int ma, mb, la, lb;
+    size_t sma, smb, sla, slb;
     if (is_cell(b)) {
-      irregular(2 * p, d, f->ir, f->ii);
-      m2l_table(p, p, nv, f->cm + (size_t)a * nc, f->ir, f->ii, 0, f->cl + (size_t)b * nc);
-      m2l_table(p, p, nv, f->cm + (size_t)b * nc, f->ir, f->ii, 1, f->cl + (size_t)a * nc);
+      Ma = f->cm + (size_t)a * nc, Mb = f->cm + (size_t)b * nc, La = f->cl + (size_t)a * nc, Lb = f->cl + (size_t)b * nc;
+      ma = mb = la = lb = q;
+      sma = smb = sla = slb = nc1;
     } else if (is_cell(a)) {
       const size_t j = pidx(b);
-      irregular(p + (pt > ps ? pt : ps), d, f->ir, f->ii);
-      m2l_table(p, pt, nv, f->cm + (size_t)a * nc, f->ir, f->ii, 0, tgt + j * nt);
-      m2l_table(ps, p, nv, src + j * ns, f->ir, f->ii, 1, f->cl + (size_t)a * nc);
+      Ma = f->cm + (size_t)a * nc, La = f->cl + (size_t)a * nc, Mb = src + j * ns, Lb = tgt + j * nt;
+      ma = la = q, mb = ps, lb = pt;
+      sma = sla = nc1, smb = ns1, slb = nt1;
     } else {
       const size_t i = pidx(a), j = pidx(b);
-      irregular(ps + pt, d, f->ir, f->ii);
-      m2l_table(ps, pt, nv, src + i * ns, f->ir, f->ii, 0, tgt + j * nt);
-      m2l_table(ps, pt, nv, src + j * ns, f->ir, f->ii, 1, tgt + i * nt);
+      Ma = src + i * ns, Mb = src + j * ns, La = tgt + i * nt, Lb = tgt + j * nt;
+      ma = mb = ps, la = lb = pt;
+      sma = smb = ns1, sla = slb = nt1;
+    }
+    const int ng = (ma + lb > mb + la) ? ma + lb : mb + la;
+    if (f->rotate) {
+      int qq = ma > mb ? ma : mb;
+      qq = qq > la ? qq : la;
+      qq = qq > lb ? qq : lb;
+      rot_geometry(&f->tab, qq, d, f->rD, f->rer, f->rei, f->rg, ng);
+      rot_m2l_many(&f->tab, ma, lb, nv, Ma, sma, f->rD, f->rer, f->rei, f->rg, 0, Lb, slb, f->rw);
+      rot_m2l_many(&f->tab, mb, la, nv, Mb, smb, f->rD, f->rer, f->rei, f->rg, 1, La, sla, f->rw);
+    } else {
+      irregular(ng, d, f->ir, f->ii);
+      m2l_table(ma, lb, nv, Ma, sma, f->ir, f->ii, 0, Lb, slb);
+      m2l_table(mb, la, nv, Mb, smb, f->ir, f->ii, 1, La, sla);
     }
   }
   /* downward */
