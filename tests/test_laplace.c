@@ -521,6 +521,11 @@ static void test_fmm_accuracy(void **state) {
     }
   }
   free(ref);
+  /* the direct O(p^4) M2L gives the same far field to round-off */
+  hf__fmm_set_rotation(f, 0);
+  assert_int_equal(hf__fmm_eval(f, src, tgt2), HF_OK);
+  assert_true(max_rel(n * nv * NC(pt), tgt2, tgt) < 1e-13);
+  hf__fmm_set_rotation(f, 1);
   /* re-plan from another handle: the same bits */
   hf__fmm *g = fmm_new();
   assert_int_equal(hf__fmm_plan(g, n, x, 1.0, ps, pt, 18, theta, nv, 16), HF_OK);

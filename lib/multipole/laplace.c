@@ -745,12 +745,15 @@ static node build(hf__fmm *f, size_t first, size_t count, int depth) {
 }
 
 /* The order q <= p of a far pair of criterion ratio t = (r_a + r_b)/|c_a - c_b|
- * whose error t^(q+1) is within the plan's theta^(p+1). */
+ * whose error t^(q+1) is within the plan's theta^(p+1); at least the points'
+ * orders max(ps, pt) (the local coefficients of degree n carry the truncation
+ * error of the multipole at q amplified ~ binomial(q + n, n)). */
 static int pair_order(const hf__fmm *f, double t) {
-  if (!(t > 0.0)) return 0;
+  const int qmin = f->ps > f->pt ? f->ps : f->pt;
+  if (!(t > 0.0)) return qmin;
   if (t >= f->theta) return f->p;
   const double q = ceil((f->p + 1) * log(f->theta) / log(t) - 1e-9) - 1.0;
-  return q < 0.0 ? 0 : (int)q;
+  return q < qmin ? qmin : (q > f->p ? f->p : (int)q);
 }
 
 static int push_far(hf__fmm *f, node a, node b, double t) {
