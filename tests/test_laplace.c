@@ -401,21 +401,27 @@ static double dist(const double *a, const double *b) {
   return sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
 }
 
-/* The near pairs are exactly {2 rad > theta |x_i - x_j| or coincident},
- * sorted, i < j. */
+/* The near pairs: sorted, i < j, no repeats, and every pair that fails the
+ * criterion even as two single points (2 rad > theta |x_i - x_j|, or
+ * coincident) among them; leaves that fail it are near as a whole, so there
+ * may be more. */
 static void check_near(const hf__fmm *f, size_t n, const double *x, double rad, double theta) {
   const size_t *pi, *pj;
   const size_t nn = hf__fmm_near(f, &pi, &pj);
-  size_t k = 0;
+  unsigned char *isnear = calloc(n * n + 1, 1);
+  assert_non_null(isnear);
+  for (size_t k = 0; k < nn; ++k) {
+    assert_true(pi[k] < pj[k] && pj[k] < n);
+    if (k > 0) assert_true(pi[k - 1] < pi[k] || (pi[k - 1] == pi[k] && pj[k - 1] < pj[k]));
+    isnear[pi[k] * n + pj[k]] = 1;
+  }
   for (size_t i = 0; i < n; ++i)
     for (size_t j = i + 1; j < n; ++j) {
       const double D = dist(x + 3 * i, x + 3 * j);
-      if (!(D == 0.0 || 2 * rad > theta * D)) continue;
-      if (k >= nn) fail_msg("pair (%zu, %zu) at %g missing from the %zu near pairs", i, j, D, nn);
-      if (pi[k] != i || pj[k] != j) fail_msg("near pair %zu is (%zu, %zu), expected (%zu, %zu)", k, pi[k], pj[k], i, j);
-      ++k;
+      if ((D == 0.0 || 2 * rad > theta * D) && !isnear[i * n + j])
+        fail_msg("pair (%zu, %zu) at %g missing from the %zu near pairs", i, j, D, nn);
     }
-  assert_int_equal(k, nn);
+  free(isnear);
 }
 
 /* The exact reference: target i gets sum over its far partners j of
@@ -487,9 +493,10 @@ static void test_fmm_partition(void **state) {
   hf__fmm_destroy(f);
 }
 
-/* Far field against the exact reference, error below C theta^(p+1) and
- * decreasing with p; the same near pairs for every leaf size; bit-identical
- * repeated evaluations and re-plans. */
+/* Far field against the exact reference (of each leaf size's near pairs:
+ * leaves that fail the criterion are near as a whole), error below
+ * C theta^(p+1) and decreasing with p; bit-identical repeated evaluations
+ * and re-plans. */
 static void test_fmm_accuracy(void **state) {
   (void)state;
   uint64_t s = 43;
@@ -505,14 +512,18 @@ static void test_fmm_accuracy(void **state) {
   double *ref = NULL;
   for (int l = 0; l < 3; ++l) {
     double prev = INFINITY;
+    free(ref);
+    ref = NULL;
     for (int p = 6; p <= 18; p += 4) {
       assert_int_equal(hf__fmm_plan(f, n, x, 1.0, ps, pt, p, theta, nv, leaves[l]), HF_OK);
-      if (p == 6) check_near(f, n, x, 1.0, theta); /* so the reference is the same for all plans */
+      if (p == 6) check_near(f, n, x, 1.0, theta); /* the near pairs depend on the leaf size only */
       if (!ref) ref = far_reference(f, n, x, ps, pt, nv, src);
       assert_true(hf__fmm_m2l_count(f) > 0);
       assert_int_equal(hf__fmm_eval(f, src, tgt), HF_OK);
       const double e = max_rel(n * nv * NC(pt), tgt, ref);
-      const double bound = 20.0 * pow(theta, p + 1);
+      /* the constant grows with the points an expansion gathers (leaf 16:
+       * cell-cell translations of 16 points' multipoles each) */
+      const double bound = 20.0 * (double)leaves[l] * pow(theta, p + 1);
       if (!(e <= bound)) fail_msg("leaf %zu p %d: error %.3g > %.3g", leaves[l], p, e, bound);
       if (!(e < prev || e < 1e-13)) fail_msg("leaf %zu p %d: error %.3g not below %.3g", leaves[l], p, e, prev);
       prev = e;
@@ -572,9 +583,11 @@ static void test_fmm_degenerate(void **state) {
   x[3] = 1.0, x[4] = 2.0, x[5] = 6.0; /* 2 rad = 2 < 0.5 * 3: near */
   check_config(f, 2, x, 1.0, 3, 4, 0.5, 12, 4, 0.0, &s);
   assert_int_equal(hf__fmm_near(f, NULL, NULL), 1);
-  x[5] = 8.0; /* 0.5 * 5 >= 2: far, exact point to point */
-  check_config(f, 2, x, 1.0, 3, 4, 0.5, 12, 4, 1e-15, &s);
+  x[5] = 8.0; /* 0.5 * 5 >= 2: far, exact point to point (leaf 1: two nodes) */
+  check_config(f, 2, x, 1.0, 3, 4, 0.5, 12, 1, 1e-15, &s);
   assert_int_equal(hf__fmm_m2l_count(f), 2);
+  check_config(f, 2, x, 1.0, 3, 4, 0.5, 12, 4, 0.0, &s); /* one leaf of two points: near */
+  assert_int_equal(hf__fmm_near(f, NULL, NULL), 1);
   /* coincident points (rad 0: near only when coincident; only the value at
    * the point, order 0, is meaningful) and a tight clump */
   for (size_t i = 0; i < 40; ++i) {

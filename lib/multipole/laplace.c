@@ -801,9 +801,10 @@ static int push_near(hf__fmm *f, size_t i, size_t j) {
   return HF_OK;
 }
 
-/* A point, or a leaf (a cell whose children are all points). */
+/* A point, or a leaf (a cell of at most leaf points, all its children). */
 static int small_node(const hf__fmm *f, node a) {
   if (!is_cell(a)) return 1;
+  if (f->nkid[a] > f->leaf) return 0;
   for (size_t k = 0; k < f->nkid[a]; ++k)
     if (is_cell(f->kids[f->kid0[a] + k])) return 0;
   return 1;
