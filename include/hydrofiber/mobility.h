@@ -172,7 +172,7 @@ HF_API double hf_mobility_lubrication_cutoff(const hf_mobility *m);
  * docs/matrix-free.md) or "auto" (the default: an apply is dense up to 256
  * beads and iterative above; the matrices stay dense while the dense system
  * fits, about 1 000 beads at L = 3). Both give the same mobility to the solver tolerance
- * (hf_mobility_set_solver_tolerance(), velocities within ~1e-7 relative by
+ * (hf_mobility_set_solver_tolerance(), velocities within ~1e-6 relative by
  * default). On the iterative path
  * hf_mobility_matrix() and hf_mobility_grand_matrix() are built column by
  * column from unit forces (and torques). Accepted and ignored by the other
@@ -182,17 +182,17 @@ HF_API double hf_mobility_lubrication_cutoff(const hf_mobility *m);
 HF_API int hf_mobility_set_solver(hf_mobility *m, const char *solver);
 
 /** Default of hf_mobility_set_solver_tolerance(). */
-#define HF_MOBILITY_SOLVER_TOLERANCE 1e-7
+#define HF_MOBILITY_SOLVER_TOLERANCE 1e-6
 
 /**
  * @brief The one accuracy setting of the iterative (matrix-free) path of a
  * "multipole" evaluator: its velocities agree with the dense path's to
- * about tol relative (measured: docs/matrix-free.md "Far field"). The Krylov
- * solve stops at relative residual tol/10, and the far field, summed by a
- * fast multipole method from 600 beads on, takes an expansion order whose
- * measured error on the Galerkin product stays below tol. Default
- * ::HF_MOBILITY_SOLVER_TOLERANCE. The dense path does not depend on it.
- * Accepted and ignored by the other models.
+ * within about tol relative (measured: docs/matrix-free.md "Far field"). The
+ * Krylov solve stops at relative residual tol/10; from 600 beads on the far
+ * field is summed by a fast multipole method whose expansion order is chosen
+ * for an error of 5 tol on the Galerkin product (the velocities' share of it
+ * is about a tenth). Default ::HF_MOBILITY_SOLVER_TOLERANCE. The dense path
+ * does not depend on it. Accepted and ignored by the other models.
  * @return ::HF_OK, ::HF_EINVAL (NULL, or tol outside [1e-14, 1e-2])
  */
 HF_API int hf_mobility_set_solver_tolerance(hf_mobility *m, double tol);

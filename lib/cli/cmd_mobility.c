@@ -33,7 +33,7 @@ static void help(FILE *f) {
           "  --solver S      dense, iterative (matrix-free) or auto (default: dense up to 256\n"
           "                  beads); multipole model only, accepted and ignored by rp and free\n"
           "  --solver-tolerance T  accuracy of the iterative path against the dense one\n"
-          "                  (relative, 1e-14..1e-2, default 1e-7; docs/matrix-free.md)\n"
+          "                  (relative, 1e-14..1e-2, default 1e-6; docs/matrix-free.md)\n"
           "  --threads N     threads of the matrix-free pair loops (default 1; same numbers\n"
           "                  for any N; ignored by the dense path, rp and free)\n"
           "  --apply FORCES  print the velocities under these forces instead of the matrix\n"

@@ -380,9 +380,10 @@ static int engine(hf_mobility *m, mp_impl *p) {
     return hf__fail(&m->err, rc, "multipole: cannot create the matrix-free solver");
   if (hf__mf_threads(p->mf) != m->threads && (rc = hf__mf_set_threads(p->mf, m->threads)) != HF_OK)
     return hf__fail(&m->err, rc, "multipole: %s", hf__mf_message(p->mf));
-  /* one tolerance: the Krylov residual a tenth of it, the far field's error below it (docs/matrix-free.md) */
+  /* one tolerance (docs/matrix-free.md): the Krylov residual a tenth of it,
+   * the far field's product error five times it (HF__MF_FAR_PER_SOLVER) */
   if ((rc = hf__mf_set_tolerance(p->mf, 0.1 * p->solver_tol)) != HF_OK ||
-      (rc = hf__mf_set_far(p->mf, HF__MF_FAR_AUTO, p->solver_tol)) != HF_OK)
+      (rc = hf__mf_set_far(p->mf, HF__MF_FAR_AUTO, 0.0)) != HF_OK)
     return hf__fail(&m->err, rc, "multipole: %s", hf__mf_message(p->mf));
   return HF_OK;
 }

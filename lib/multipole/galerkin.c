@@ -34,7 +34,7 @@ void hf__mp_destroy(hf__mp *mp) {
     free(mp->qx[k]); free(mp->qy[k]); free(mp->qw[k]); free(mp->test[k]);
   }
   free(mp->src); free(mp->leg);
-  free(mp->cache_K); free(mp->kpoly); free(mp->kbuf); free(mp->wu); free(mp->wyi); free(mp->wr); free(mp->D); free(mp->Z);
+  free(mp->cache_K); free(mp->kpoly); free(mp->kpow); free(mp->kbuf); free(mp->wu); free(mp->wyi); free(mp->wr); free(mp->D); free(mp->Z);
   free(mp->P); free(mp->kind); free(mp->sub); free(mp->A); free(mp->vec); free(mp->S);
   free(mp);
 }
@@ -77,6 +77,7 @@ int hf__mp_create_nq(hf__mp **out, int L, int nqo) {
   mp->cache_K = malloc(sizeof(double) * HF__MP_NCACHE * mp->koff[L + 1]);
   mp->kpoly = malloc(sizeof(double) * 4 * mp->koff[L + 1]);
   mp->kbuf = malloc(sizeof(double) * mp->koff[L + 1]);
+  mp->kpow = malloc(mp->koff[L + 1]);
   mp->wu = malloc(sizeof(double) * 3 * L * (L + 2));
   mp->wyi = malloc(sizeof(double) * hf__mp_wigner_size(L));
   mp->wr = malloc(sizeof(double) * (2 * L + 1) * (2 * L + 1 + s2));
@@ -85,7 +86,7 @@ int hf__mp_create_nq(hf__mp **out, int L, int nqo) {
   mp->P = malloc(sizeof(double) * NL * NL);
   mp->kind = malloc(sizeof(int) * NL);
   mp->sub = malloc(sizeof(int) * NL);
-  if (bad || !mp->src || !mp->kpoly || !mp->kbuf || !mp->leg || !mp->cache_K || !mp->wu ||
+  if (bad || !mp->src || !mp->kpoly || !mp->kpow || !mp->kbuf || !mp->leg || !mp->cache_K || !mp->wu ||
       !mp->wyi || !mp->wr || !mp->D || !mp->Z || !mp->P || !mp->kind || !mp->sub) {
     hf__mp_destroy(mp);
     return HF_ENOMEM;

@@ -229,6 +229,12 @@ int hf__mp_fit_coax(hf__mp *mp) {
   size_t *idx = malloc(sizeof(size_t) * KS);
   int st = HF_OK;
   if (!B || !W || !idx) st = HF_ENOMEM;
+  for (int m = 0; m <= L && !st; ++m) { /* entry (m; r, c) is u^(n + n' - 1) times its cubic */
+    const int dm = mp->kdim[m], nmin = m > 1 ? m : 1;
+    for (int r = 0; r < dm; ++r)
+      for (int c = 0; c < dm; ++c)
+        mp->kpow[mp->koff[m] + (size_t)r * dm + c] = (unsigned char)(2 * nmin + r / 3 + c / 3 - 1);
+  }
   for (int j = 0; j < NS && !st; ++j) {
     /* Chebyshev points in u on [1/4, 1] (D from 2 to 8), most accurate nodes */
     u[j] = 0.625 + 0.375 * cos(PI_ * (j + 0.5) / NS);
@@ -264,21 +270,15 @@ int hf__mp_fit_coax(hf__mp *mp) {
 
 static void coax_poly(const hf__mp *mp, double D, int mmax, double *K) {
   const int L = mp->L;
-  const size_t KS = mp->koff[L + 1];
+  const size_t KS = mp->koff[L + 1], end = mp->koff[mmax + 1];
   const double u = 2.0 / D;
   double up[2 * HF__MP_LMAX + 1];
   up[0] = 1.0;
   for (int k = 1; k <= 2 * L; ++k) up[k] = up[k - 1] * u;
-  const double *c0 = mp->kpoly, *c1 = c0 + KS, *c2 = c1 + KS, *c3 = c2 + KS;
-  for (int m = 0; m <= mmax; ++m) {
-    const int dm = mp->kdim[m], nmin = m > 1 ? m : 1;
-    const size_t o = mp->koff[m];
-    for (int r = 0; r < dm; ++r)
-      for (int c = 0; c < dm; ++c) {
-        const size_t e = o + (size_t)r * dm + c;
-        K[e] = up[nmin + r / 3 + nmin + c / 3 - 1] * (c0[e] + u * (c1[e] + u * (c2[e] + u * c3[e])));
-      }
-  }
+  const double *restrict c0 = mp->kpoly, *restrict c1 = c0 + KS, *restrict c2 = c1 + KS, *restrict c3 = c2 + KS;
+  const unsigned char *restrict pw = mp->kpow;
+  for (size_t e = 0; e < end; ++e) /* one flat loop: the entries of all sectors in order */
+    K[e] = up[pw[e]] * (c0[e] + u * (c1[e] + u * (c2[e] + u * c3[e])));
 }
 
 void hf__mp_coax_into(const hf__mp *mp, double D, int mmax, double *K) { coax_poly(mp, D, mmax, K); }

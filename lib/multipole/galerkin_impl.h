@@ -29,6 +29,7 @@ struct hf__mp {
    * finite Laurent polynomials in D), fitted once from the quadrature */
   int poly;                      /* 1: evaluate K from kpoly, 0: quadrature (tests) */
   double *kpoly;                 /* 4 x koff[L+1] */
+  unsigned char *kpow;           /* koff[L+1]: the power n + n' - 1 of u of each entry */
   double *kbuf;                  /* koff[L+1] evaluation buffer */
   /* cache of coaxial blocks (quadrature mode) */
   double cache_d[HF__MP_NCACHE];

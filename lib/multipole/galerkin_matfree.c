@@ -137,9 +137,9 @@ int hf__mf_set_far(hf__mf *mf, int mode, double tol) {
   if (mode != HF__MF_FAR_AUTO && mode != HF__MF_FAR_EXACT && mode != HF__MF_FAR_FMM)
     return fail(mf, HF_EINVAL, "unknown far-field mode");
   if (!(tol == 0.0 || (tol > 0.0 && tol < 1.0))) return fail(mf, HF_EINVAL, "far-field tolerance must be 0 or in (0, 1)");
+  if (mode != mf->far_mode || tol != mf->far_tol) mf->ready = 0; /* the next prepare plans again */
   mf->far_mode = mode;
   mf->far_tol = tol;
-  mf->ready = 0; /* the next prepare plans again */
   return HF_OK;
 }
 int hf__mf_far_used(const hf__mf *mf) { return mf->far; }
@@ -149,6 +149,7 @@ size_t hf__mf_near_pairs(const hf__mf *mf) { return mf->far ? mf->nnear : mf->n 
 
 int hf__mf_set_tolerance(hf__mf *mf, double tol) {
   if (!(tol > 0.0 && tol < 1.0)) return fail(mf, HF_EINVAL, "solver tolerance must be in (0, 1)");
+  if (tol != mf->tol && mf->far_tol == 0.0) mf->ready = 0; /* the FMM's order follows it: plan again */
   mf->tol = tol;
   return HF_OK;
 }
@@ -366,14 +367,19 @@ static void coax_act(const hf__mf *mf, const double *K, const double *ci, const 
 }
 
 /* ti += G_ij cj, tj += G_ji ci = G_ij^T ci; ws: a thread's scratch */
+static void pair_act_dk(const hf__mf *mf, const double *D, const double *K, const double *ci, const double *cj,
+                        double *ti, double *tj, double *ws) {
+  double *a = ws, *b = a + mf->NL, *c = b + mf->NL, *d = c + mf->NL;
+  rot_fwd(mf, D, ci, a);
+  rot_fwd(mf, D, cj, b);
+  coax_act(mf, K, a, b, c, d);
+  rot_back(mf, D, c, ti);
+  rot_back(mf, D, d, tj);
+}
+/* the same with the pair data P = (D, K) */
 static void pair_act(const hf__mf *mf, const double *P, const double *ci, const double *cj, double *ti, double *tj,
                      double *ws) {
-  double *a = ws, *b = a + mf->NL, *c = b + mf->NL, *d = c + mf->NL;
-  rot_fwd(mf, P, ci, a);
-  rot_fwd(mf, P, cj, b);
-  coax_act(mf, P + mf->wsize, a, b, c, d);
-  rot_back(mf, P, c, ti);
-  rot_back(mf, P, d, tj);
+  pair_act_dk(mf, P, P + mf->wsize, ci, cj, ti, tj, ws);
 }
 
 static void pair_geometry(const double *x, size_t i, size_t j, double *r, double e[3]) {
@@ -519,18 +525,19 @@ static void galerkin_apply_far(hf__mf *mf, const double *c, double *t) {
     self_apply(mf, i, i + 1, c, t);
     for (size_t k = mf->istart[i]; k < mf->istart[i + 1]; ++k) {
       const size_t j = mf->nj[k];
-      const double *P;
-      if (k < mf->nnstored) {
-        P = mf->npd + k * mf->psize;
+      const double *D;
+      if (k < mf->nnstored) { /* stored: the Wigner matrices and the distance; K from its polynomials */
+        D = mf->npd + k * (mf->wsize + 1);
+        hf__mp_coax_into(mf->mp, D[mf->wsize], mf->L, pbuf + mf->wsize);
       } else {
         double r, e[3];
         pair_geometry(mf->x, i, j, &r, e);
         pair_data(mf, r, e, pbuf, ws);
-        P = pbuf;
+        D = pbuf;
       }
       double *tj = mf->jbuf + k * NL;
       memset(tj, 0, NL * sizeof *tj);
-      pair_act(mf, P, c + i * NL, c + j * NL, t + i * NL, tj, ws);
+      pair_act_dk(mf, D, pbuf + mf->wsize, c + i * NL, c + j * NL, t + i * NL, tj, ws);
     }
   }
   /* phase 2, one task a row j: the terms of its pairs (i < j, in order), then
@@ -868,21 +875,14 @@ static int store_pairs(hf__mf *mf) {
   return HF_OK;
 }
 
-/* Order and acceptance parameter of the FMM for the far-field tolerance
- * (docs/matrix-free.md "Far field": measured relative error of the far
- * field against the exact pair sum). */
-static void far_params(const hf__mf *mf, int pt, int *p, double *theta) {
-  const double tol = mf->far_tol > 0.0 ? mf->far_tol : mf->tol;
-  *theta = HF__MF_FMM_THETA;
-  int q = (int)ceil(log(tol) / log(*theta));
-  if (q < pt) q = pt;
-  if (q > HF__MF_FMM_PMAX) q = HF__MF_FMM_PMAX;
-  *p = q;
-  { /* EXPERIMENT: overrides */
-    const char *e;
-    if ((e = getenv("HF_FMM_P"))) *p = atoi(e);
-    if ((e = getenv("HF_FMM_THETA"))) *theta = atof(e);
-  }
+/* Order of the FMM for the far-field tolerance: the smallest p with
+ * HF__MF_FMM_C theta^(p + 1) <= tol. The Galerkin product's measured
+ * relative error on clouds of fibers follows C theta^(p + 1) with C between
+ * 2e-3 and 8e-3 at theta = 0.7 (docs/matrix-free.md "Far field"), so the
+ * bound holds with a margin of about 2 to 5. */
+static int far_order(double tol, double theta) {
+  const int p = (int)ceil(log(tol / HF__MF_FMM_C) / log(theta)) - 1;
+  return p < 0 ? 0 : (p > HF__MF_FMM_PMAX ? HF__MF_FMM_PMAX : p);
 }
 
 static int grow_z(size_t **p, size_t *cap, size_t want) {
@@ -926,7 +926,9 @@ static int plan_far(hf__mf *mf) {
   if (!mf->gfar && (st = hf__gfar_create(&mf->gfar, mf->L))) return fail(mf, st, "out of memory for the far-field maps");
   if (!mf->fmm && (st = hf__fmm_create(&mf->fmm))) return fail(mf, st, "out of memory for the FMM");
   const int ps = hf__gfar_ps(mf->gfar), pt = hf__gfar_pt(mf->gfar);
-  far_params(mf, pt, &mf->fmm_p, &mf->fmm_theta);
+  mf->fmm_theta = HF__MF_FMM_THETA;
+  mf->fmm_p = far_order(mf->far_tol > 0.0 ? mf->far_tol : HF__MF_FAR_PER_SOLVER * mf->tol, mf->fmm_theta);
+  if (mf->fmm_p < (ps > pt ? ps : pt)) mf->fmm_p = ps > pt ? ps : pt;
   mf->fns = 4 * hf__lap_ncoef(ps);
   mf->fnt = 4 * hf__lap_ncoef(pt);
   if (grow_d(&mf->xf, &mf->xf_cap, 3 * n) || grow_d(&mf->fsrc, &mf->fsrc_cap, n * mf->fns) ||
@@ -937,13 +939,13 @@ static int plan_far(hf__mf *mf) {
     for (int a = 0; a < 3; ++a) mean[a] += mf->x[3 * i + a] / (double)n;
   for (size_t i = 0; i < n; ++i)
     for (int a = 0; a < 3; ++a) mf->xf[3 * i + a] = mf->x[3 * i + a] - mean[a];
-  st = hf__fmm_plan(mf->fmm, n, mf->xf, 1.0, ps, pt, mf->fmm_p, mf->fmm_theta, 4, getenv("HF_FMM_LEAF") ? (size_t)atoi(getenv("HF_FMM_LEAF")) : HF__MF_FMM_LEAF);
+  st = hf__fmm_plan(mf->fmm, n, mf->xf, 1.0, ps, pt, mf->fmm_p, mf->fmm_theta, 4, HF__MF_FMM_LEAF);
   if (st) return fail(mf, st, hf__fmm_message(mf->fmm));
   mf->nnear = hf__fmm_near(mf->fmm, &mf->ni, &mf->nj);
   if ((st = near_rows(mf))) return st;
-  const size_t fit = mf->mem_cap / (sizeof(double) * mf->psize);
+  const size_t per = mf->wsize + 1, fit = mf->mem_cap / (sizeof(double) * per);
   mf->nnstored = mf->nnear < fit ? mf->nnear : fit;
-  if (mf->nnstored && grow_d(&mf->npd, &mf->npd_cap, mf->nnstored * mf->psize)) mf->nnstored = 0;
+  if (mf->nnstored && grow_d(&mf->npd, &mf->npd_cap, mf->nnstored * per)) mf->nnstored = 0;
   mf->nstored = 0;
   mf->stored = mf->nnstored == mf->nnear;
   const size_t ns = mf->nnstored;
@@ -953,9 +955,11 @@ static int plan_far(hf__mf *mf) {
 #pragma omp parallel for num_threads(nth) if (nth > 1) schedule(static)
 #endif
   for (size_t k = 0; k < ns; ++k) { /* every pair's data written by one thread */
-    double *ws = mf->tws + (size_t)thread_id() * mf->wssize, r, e[3];
+    double *ws = mf->tws + (size_t)thread_id() * mf->wssize, r, e[3], Q[9], *D = mf->npd + k * per;
     pair_geometry(mf->x, mf->ni[k], mf->nj[k], &r, e);
-    pair_data(mf, r, e, mf->npd + k * mf->psize, ws);
+    hf__mp_frame(e, Q);
+    hf__mp_wigner_ws(mf->mp, Q, D, ws + 4 * mf->NL + mf->psize);
+    D[mf->wsize] = r;
   }
   return HF_OK;
 }
