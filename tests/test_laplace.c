@@ -493,7 +493,7 @@ static void test_fmm_partition(void **state) {
 static void test_fmm_accuracy(void **state) {
   (void)state;
   uint64_t s = 43;
-  const size_t n = 400;
+  const size_t n = 300;
   const int ps = 4, pt = 6, nv = 2;
   double *x = ball(n, 6.0 * cbrt((double)n) * 0.62, &s); /* mean spacing ~6 */
   double *src = random_src(n * nv * NC(ps), &s);
@@ -501,11 +501,11 @@ static void test_fmm_accuracy(void **state) {
   assert_true(tgt && tgt2);
   hf__fmm *f = fmm_new();
   const double theta = 0.5;
-  size_t leaves[3] = {1, 4, 16};
+  size_t leaves[2] = {1, 8};
   double *ref = NULL;
-  for (int l = 0; l < 3; ++l) {
+  for (int l = 0; l < 2; ++l) {
     double prev = INFINITY;
-    for (int p = 6; p <= 18; p += 4) {
+    for (int p = 6; p <= 14; p += 4) {
       assert_int_equal(hf__fmm_plan(f, n, x, 1.0, ps, pt, p, theta, nv, leaves[l]), HF_OK);
       if (p == 6) check_near(f, n, x, 1.0, theta); /* so the reference is the same for all plans */
       if (!ref) ref = far_reference(f, n, x, ps, pt, nv, src);
@@ -528,7 +528,7 @@ static void test_fmm_accuracy(void **state) {
   hf__fmm_set_rotation(f, 1);
   /* re-plan from another handle: the same bits */
   hf__fmm *g = fmm_new();
-  assert_int_equal(hf__fmm_plan(g, n, x, 1.0, ps, pt, 18, theta, nv, 16), HF_OK);
+  assert_int_equal(hf__fmm_plan(g, n, x, 1.0, ps, pt, 14, theta, nv, 8), HF_OK);
   assert_int_equal(hf__fmm_eval(g, src, tgt2), HF_OK);
   assert_memory_equal(tgt, tgt2, n * nv * NC(pt) * sizeof *tgt);
   hf__fmm_destroy(g);

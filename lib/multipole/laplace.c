@@ -952,10 +952,8 @@ int hf__fmm_eval(hf__fmm *f, const double *src, double *tgt) {
   if (f->n && (!src || !tgt)) return fmm_fail(f, HF_EINVAL, "fmm eval: src or tgt is NULL");
   const int p = f->p, ps = f->ps, pt = f->pt, nv = f->nv;
   const size_t ns1 = FULL(ps), nt1 = FULL(pt), nc1 = FULL(p), ns = nv * ns1, nt = nv * nt1, nc = nv * nc1;
-  memset(tgt, 0, f->n * nt * sizeof *tgt);
-  if (f->ncell) {
-    memset(f->cm, 0, 2 * f->ncell * nc * sizeof *f->cm);
-  }
+  if (f->n) memset(tgt, 0, f->n * nt * sizeof *tgt);
+  if (f->ncell) memset(f->cm, 0, 2 * f->ncell * nc * sizeof *f->cm);
   /* upward: children have larger ids than their parents */
   for (size_t c = f->ncell; c-- > 0;) {
     const double *cen = f->cc + 3 * c;
