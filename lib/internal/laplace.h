@@ -68,12 +68,15 @@ void hf__lap_m2p(int p, const double *M, const double x[3], double *phi, double 
  * with r the cell's radius about its expansion centre including rad; leaf
  * pairs that never satisfy it are near. Error: decreases like theta^(p+1).
  * Deterministic: the result does not depend on anything but the inputs.
- * (Implementation: a point is a node of its own, of radius rad about itself,
- * so a leaf pair that fails the criterion is split into its points; a point
- * pair that fails it is near. The near pairs are therefore exactly the pairs
- * with 2 rad > theta |x_i - x_j| (and coincident points), whatever leaf is.
- * Far pairs with a point on one side translate directly between the point's
- * own expansions (orders ps, pt) and the cell's (order p).) */
+ * (Implementation: a point is a node of its own, of radius rad about itself;
+ * two small nodes (points, or leaves of at most leaf points) that fail the
+ * criterion are near as a whole: every pair of their points is near, since
+ * the caller's exact pair action costs less than translations between a few
+ * points. The near pairs thus include every pair with 2 rad > theta
+ * |x_i - x_j| (and coincident points), and more the larger leaf is. An
+ * internal cell that fails is split. Far pairs with a point on one side
+ * translate directly between the point's own expansions (orders ps, pt) and
+ * the cell's (order p).) */
 typedef struct hf__fmm hf__fmm;
 
 int hf__fmm_create(hf__fmm **out);
