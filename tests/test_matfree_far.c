@@ -59,7 +59,7 @@ static void test_product_vs_exact(void **state) {
       assert_true(hf__mf_near_pairs(mf) < n * (n - 1) / 2); /* something is far */
       assert_int_equal(hf__mf_galerkin_apply(mf, c, t), HF_OK);
       const double err = rel2(len, t, ref);
-      if (!(err <= tols[q])) print_error("L = %d, far tolerance %.0e: product error %.3g\n", L, tols[q], err);
+      print_message("L = %d, far tolerance %.0e (p %d): product error %.3g\n", L, tols[q], hf__mf_far_order(mf), err);
       assert_true(err <= tols[q]);
       assert_true(err < prev || err < 1e-13);
       prev = err;
@@ -173,6 +173,40 @@ static void test_grand_vs_dense(void **state) {
   free(ref);
 }
 
+/* The far-field product and the velocities on 1, 2 and 3 threads: the same
+ * bits (rows written by one thread each, near pairs in a fixed order). */
+static void test_threads_same_bits(void **state) {
+  (void)state;
+  const int L = 2;
+  const size_t nf = 50, n = 4 * nf, len = n * hf__mp_nunk(L);
+  double *x = malloc(3 * n * sizeof *x), *c = malloc(len * sizeof *c), *t1 = malloc(len * sizeof *t1),
+         *t = malloc(len * sizeof *t), *f = malloc(3 * n * sizeof *f), *u1 = malloc(3 * n * sizeof *u1),
+         *u = malloc(3 * n * sizeof *u);
+  assert_int_equal(fiber_cloud(nf, 0.2, 17, x), 0);
+  uint64_t s = 19;
+  for (size_t i = 0; i < len; ++i) c[i] = 2.0 * t_rand(&s) - 1.0;
+  for (size_t i = 0; i < 3 * n; ++i) f[i] = 2.0 * t_rand(&s) - 1.0;
+  for (int th = 1; th <= 3; ++th) {
+    hf__mf *mf = make(L, HF__MF_FAR_FMM, 1e-6);
+    assert_int_equal(hf__mf_set_threads(mf, th), HF_OK);
+    assert_int_equal(hf__mf_prepare(mf, n, x, 0, NULL, NULL, NULL), HF_OK);
+    assert_int_equal(hf__mf_galerkin_apply(mf, c, th == 1 ? t1 : t), HF_OK);
+    assert_int_equal(hf__mf_apply(mf, f, th == 1 ? u1 : u), HF_OK);
+    if (th > 1) {
+      assert_memory_equal(t, t1, len * sizeof *t);
+      assert_memory_equal(u, u1, 3 * n * sizeof *u);
+    }
+    hf__mf_destroy(mf);
+  }
+  free(x);
+  free(c);
+  free(t1);
+  free(t);
+  free(f);
+  free(u1);
+  free(u);
+}
+
 /* auto: exact below HF__MF_FMM_MIN spheres, the FMM from there; setter errors. */
 static void test_auto_and_errors(void **state) {
   (void)state;
@@ -192,6 +226,10 @@ static void test_auto_and_errors(void **state) {
   assert_int_equal(hf__mf_set_far(mf, HF__MF_FAR_FMM, -1e-6), HF_EINVAL);
   assert_int_equal(hf__mf_set_far(mf, HF__MF_FAR_FMM, NAN), HF_EINVAL);
   assert_non_null(strstr(hf__mf_message(mf), "tolerance"));
+  /* a tolerance beyond the FMM's largest order: every pair exactly, not a weaker far field */
+  assert_int_equal(hf__mf_set_far(mf, HF__MF_FAR_FMM, 1e-13), HF_OK);
+  assert_int_equal(hf__mf_prepare(mf, n, x, 0, NULL, NULL, NULL), HF_OK);
+  assert_int_equal(hf__mf_far_used(mf), 0);
   assert_int_equal(hf__mf_set_far(mf, HF__MF_FAR_EXACT, 0.0), HF_OK);
   assert_int_equal(hf__mf_prepare(mf, n, x, 0, NULL, NULL, NULL), HF_OK);
   assert_int_equal(hf__mf_far_used(mf), 0);
@@ -203,7 +241,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_product_vs_exact), cmocka_unit_test(test_shift_invariance),
       cmocka_unit_test(test_velocities_vs_dense), cmocka_unit_test(test_grand_vs_dense),
-      cmocka_unit_test(test_auto_and_errors),
+      cmocka_unit_test(test_threads_same_bits), cmocka_unit_test(test_auto_and_errors),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -61,7 +61,8 @@ int hf__mf_threads(const hf__mf *mf);
  * traversal leaves near exactly, all others through four Laplace expansions
  * a sphere (internal/galerkin_far.h, internal/laplace.h), order chosen from
  * tol (0: the solver tolerance). AUTO (default): FMM from HF__MF_FMM_MIN
- * spheres. Takes effect at the next prepare. */
+ * spheres. Takes effect at the next prepare (which then plans again even
+ * for the same configuration), as does a new solver tolerance when tol is 0. */
 enum { HF__MF_FAR_AUTO = 0, HF__MF_FAR_EXACT = 1, HF__MF_FAR_FMM = 2 };
 #define HF__MF_FMM_MIN 600
 /* Acceptance parameter and leaf size of the FMM's tree (measured optimum of
@@ -71,7 +72,7 @@ enum { HF__MF_FAR_AUTO = 0, HF__MF_FAR_EXACT = 1, HF__MF_FAR_FMM = 2 };
  * (the velocities' error is about a tenth of the product's). */
 #define HF__MF_FMM_THETA 0.5
 #define HF__MF_FMM_LEAF 32
-#define HF__MF_FMM_C 2e-2
+#define HF__MF_FMM_C 5e-2 /* measured up to 2.7e-2 */
 #define HF__MF_FMM_PMAX 30
 #define HF__MF_FAR_PER_SOLVER 50.0
 int hf__mf_set_far(hf__mf *mf, int mode, double tol);

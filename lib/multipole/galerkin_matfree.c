@@ -83,6 +83,7 @@ struct hf__mf {
   int far_mode;                      /* HF__MF_FAR_AUTO / EXACT / FMM */
   double far_tol;                    /* its tolerance (0: the solver tolerance) */
   int far;                           /* 1: the last prepare chose the FMM */
+  int replan;                        /* far-field settings changed: the next prepare plans again */
   int fmm_p;                         /* its order and acceptance parameter */
   double fmm_theta;
   hf__fmm *fmm;
@@ -108,6 +109,8 @@ static int grow_d(double **p, size_t *cap, size_t want);
 static int store_pairs(hf__mf *mf);
 static int plan_far(hf__mf *mf);
 static int near_rows(hf__mf *mf);
+static double far_tolerance(const hf__mf *mf);
+static int far_order(double tol, double theta);
 
 static int fail(hf__mf *mf, int st, const char *what) {
   snprintf(mf->msg, sizeof mf->msg, "%s", what);
@@ -137,7 +140,7 @@ int hf__mf_set_far(hf__mf *mf, int mode, double tol) {
   if (mode != HF__MF_FAR_AUTO && mode != HF__MF_FAR_EXACT && mode != HF__MF_FAR_FMM)
     return fail(mf, HF_EINVAL, "unknown far-field mode");
   if (!(tol == 0.0 || (tol > 0.0 && tol < 1.0))) return fail(mf, HF_EINVAL, "far-field tolerance must be 0 or in (0, 1)");
-  if (mode != mf->far_mode || tol != mf->far_tol) mf->ready = 0; /* the next prepare plans again */
+  if (mode != mf->far_mode || tol != mf->far_tol) mf->replan = 1;
   mf->far_mode = mode;
   mf->far_tol = tol;
   return HF_OK;
@@ -149,7 +152,7 @@ size_t hf__mf_near_pairs(const hf__mf *mf) { return mf->far ? mf->nnear : mf->n 
 
 int hf__mf_set_tolerance(hf__mf *mf, double tol) {
   if (!(tol > 0.0 && tol < 1.0)) return fail(mf, HF_EINVAL, "solver tolerance must be in (0, 1)");
-  if (tol != mf->tol && mf->far_tol == 0.0) mf->ready = 0; /* the FMM's order follows it: plan again */
+  if (tol != mf->tol && mf->far_tol == 0.0) mf->replan = 1; /* the FMM's order follows it */
   mf->tol = tol;
   return HF_OK;
 }
@@ -789,11 +792,12 @@ int hf__mf_prepare(hf__mf *mf, size_t n, const double *x, size_t npairs, const s
     }
   /* the same configuration again (a matrix built column by column, a stepper
    * repeating a stage): keep everything */
-  if (mf->ready && n > 0 && n == mf->n && npairs == mf->nlub && memcmp(x, mf->x, 3 * n * sizeof *x) == 0 &&
+  if (mf->ready && !mf->replan && n > 0 && n == mf->n && npairs == mf->nlub && memcmp(x, mf->x, 3 * n * sizeof *x) == 0 &&
       (npairs == 0 || (memcmp(pi, mf->li, npairs * sizeof *pi) == 0 && memcmp(pj, mf->lj, npairs * sizeof *pj) == 0 &&
                        memcmp(delta, mf->ld, 144 * npairs * sizeof *delta) == 0)))
     return HF_OK;
   mf->ready = 0;
+  mf->replan = 0;
   if (reserve(mf, n)) return fail(mf, HF_ENOMEM, "out of memory for the configuration");
   if (n != mf->n) mf->x0_n = 0;
   mf->n = n;
@@ -827,8 +831,10 @@ int hf__mf_prepare(hf__mf *mf, size_t n, const double *x, size_t npairs, const s
   }
   if ((mf->nlub > 0) != (npairs > 0)) mf->x0_n = 0; /* other system: no warm start */
   mf->nlub = npairs;
-  /* far field: the FMM when asked for, or (auto) from HF__MF_FMM_MIN spheres */
-  mf->far = n >= 2 && (mf->far_mode == HF__MF_FAR_FMM || (mf->far_mode == HF__MF_FAR_AUTO && n >= HF__MF_FMM_MIN));
+  /* far field: the FMM when asked for, or (auto) from HF__MF_FMM_MIN spheres;
+   * every pair exactly when the tolerance needs more than HF__MF_FMM_PMAX */
+  mf->far = n >= 2 && (mf->far_mode == HF__MF_FAR_FMM || (mf->far_mode == HF__MF_FAR_AUTO && n >= HF__MF_FMM_MIN)) &&
+            far_order(far_tolerance(mf), HF__MF_FMM_THETA) >= 0;
   if (mf->far) {
     if ((st = plan_far(mf))) return st;
   } else if ((st = store_pairs(mf))) {
@@ -875,14 +881,19 @@ static int store_pairs(hf__mf *mf) {
   return HF_OK;
 }
 
+/* The far field's error bound on the Galerkin product (relative). */
+static double far_tolerance(const hf__mf *mf) { return mf->far_tol > 0.0 ? mf->far_tol : HF__MF_FAR_PER_SOLVER * mf->tol; }
+
 /* Order of the FMM for the far-field tolerance: the smallest p with
  * HF__MF_FMM_C theta^(p + 1) <= tol. The Galerkin product's measured
- * relative error on clouds of fibers follows C theta^(p + 1) with C between
- * 2e-3 and 8e-3 at theta = 0.7 (docs/matrix-free.md "Far field"), so the
- * bound holds with a margin of about 2 to 5. */
+ * relative error on clouds of fibers follows C theta^(p + 1) with C from
+ * 1e-3 to 2.7e-2 at theta = 0.5, L = 1..4, 200 to 1 024 spheres
+ * (docs/matrix-free.md "Far field"), so the
+ * bound holds with a margin of 2 or more; -1 if it needs more than
+ * HF__MF_FMM_PMAX (then every pair is applied exactly). */
 static int far_order(double tol, double theta) {
-  const int p = (int)ceil(log(tol / HF__MF_FMM_C) / log(theta)) - 1;
-  return p < 0 ? 0 : (p > HF__MF_FMM_PMAX ? HF__MF_FMM_PMAX : p);
+  const double p = ceil(log(tol / HF__MF_FMM_C) / log(theta)) - 1.0;
+  return p < 0.0 ? 0 : (p > HF__MF_FMM_PMAX ? -1 : (int)p);
 }
 
 static int grow_z(size_t **p, size_t *cap, size_t want) {
@@ -927,7 +938,7 @@ static int plan_far(hf__mf *mf) {
   if (!mf->fmm && (st = hf__fmm_create(&mf->fmm))) return fail(mf, st, "out of memory for the FMM");
   const int ps = hf__gfar_ps(mf->gfar), pt = hf__gfar_pt(mf->gfar);
   mf->fmm_theta = HF__MF_FMM_THETA;
-  mf->fmm_p = far_order(mf->far_tol > 0.0 ? mf->far_tol : HF__MF_FAR_PER_SOLVER * mf->tol, mf->fmm_theta);
+  mf->fmm_p = far_order(far_tolerance(mf), mf->fmm_theta);
   if (mf->fmm_p < (ps > pt ? ps : pt)) mf->fmm_p = ps > pt ? ps : pt;
   mf->fns = 4 * hf__lap_ncoef(ps);
   mf->fnt = 4 * hf__lap_ncoef(pt);
