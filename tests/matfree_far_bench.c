@@ -3,8 +3,9 @@
  * four-bead fibers (mean spacing 3 d), L as given, lubrication on (the
  * corrections Delta of lib/mobility/multipole.c's cut-off at L = 3).
  * For each M: one Galerkin product (random densities) and one torque-free
- * apply, exact far field against the FMM at each far-field tolerance; the
- * solver tolerance is the far-field tolerance (tied, as in the library).
+ * apply, exact far field against the FMM, for each one tolerance tau as the
+ * library ties it (lib/mobility/multipole.c): Krylov residual tau/10, far
+ * field HF__MF_FAR_PER_SOLVER times that.
  * Usage: matfree_far_bench L exact_max M1 [M2 ...]
  *   exact_max: largest M run with the exact far field too (reference). */
 #include <math.h>
@@ -54,7 +55,7 @@ int main(int argc, char **argv) {
   if (hf__mp_create(&mp, L)) return 1;
   const double smax = L == 3 ? 8.05 : 6.0;
   printf("L = %d, lubrication cut-off %.2f radii; CPU seconds, one thread\n", L, smax);
-  printf("%6s %8s %4s %10s %9s %10s %10s %5s %10s %10s %8s\n", "M", "far_tol", "p", "near", "M2L", "prod_s",
+  printf("%6s %8s %4s %10s %9s %10s %10s %5s %10s %10s %8s\n", "M", "tau", "p", "near", "M2L", "prod_s",
          "prod_err", "iter", "apply_s", "u_err", "MB");
   for (int k = 3; k < argc; ++k) {
     const size_t n = (size_t)atol(argv[k]) / 4 * 4, len = n * hf__mp_nunk(L);
@@ -77,8 +78,7 @@ int main(int argc, char **argv) {
       double t1 = now();
       if (hf__mf_galerkin_apply(mf, c, tref)) return 1;
       double t2 = now();
-      if (getenv("HF_BENCH_PRODUCT_ONLY")) memset(uref, 0, 3 * n * sizeof *uref);
-      else if (hf__mf_apply(mf, f, uref)) {
+      if (hf__mf_apply(mf, f, uref)) {
         printf("exact apply: %s\n", hf__mf_message(mf));
         return 1;
       }
@@ -90,7 +90,7 @@ int main(int argc, char **argv) {
     }
     for (int q = 0; q < ntol; ++q) {
       hf__mf *mf = NULL;
-      if (hf__mf_create(&mf, L) || hf__mf_set_far(mf, HF__MF_FAR_FMM, tols[q]) || hf__mf_set_tolerance(mf, tols[q]))
+      if (hf__mf_create(&mf, L) || hf__mf_set_far(mf, HF__MF_FAR_FMM, 0.0) || hf__mf_set_tolerance(mf, 0.1 * tols[q]))
         return 1;
       double t0 = now();
       if (hf__mf_prepare(mf, n, x, l.n, l.i, l.j, l.d)) {
@@ -101,8 +101,7 @@ int main(int argc, char **argv) {
       double t1 = now();
       if (hf__mf_galerkin_apply(mf, c, t)) return 1;
       double t2 = now();
-      if (getenv("HF_BENCH_PRODUCT_ONLY")) memset(u, 0, 3 * n * sizeof *u);
-      else if (hf__mf_apply(mf, f, u)) {
+      if (hf__mf_apply(mf, f, u)) {
         printf("apply: %s\n", hf__mf_message(mf));
         return 1;
       }

@@ -2,7 +2,7 @@
 # package: cmake -S examples/consumer -B b -DCMAKE_PREFIX_PATH=<prefix>
 cmake_minimum_required(VERSION 3.18)
 project(hydrofiber_consumer C)
-find_package(hydrofiber 0.2 REQUIRED)
+find_package(hydrofiber 0.3 REQUIRED)
 add_executable(consumer main.c)
 target_link_libraries(consumer PRIVATE hydrofiber::hydrofiber)
 if(TARGET hydrofiber::hydrofiber_static)

@@ -3,7 +3,7 @@
 The library is looked up, in this order:
 
 1. the environment variable ``HYDROFIBER_LIBRARY`` (a path to the shared
-   library, e.g. ``/opt/hf/lib/libhydrofiber.so.0.2``);
+   library, e.g. ``/opt/hf/lib/libhydrofiber.so.0.3``);
 2. ``_libpath.py`` beside this file, written by CMake: the library the package
    was installed (or built) with;
 3. ``pkg-config --variable=libdir hydrofiber`` (honours ``PKG_CONFIG_PATH``);

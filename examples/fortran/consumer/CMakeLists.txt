@@ -3,7 +3,7 @@
 #   cmake -S examples/fortran/consumer -B b -DCMAKE_PREFIX_PATH=<prefix>
 cmake_minimum_required(VERSION 3.18)
 project(hydrofiber_fortran_consumer C Fortran)
-find_package(hydrofiber 0.2 REQUIRED)
+find_package(hydrofiber 0.3 REQUIRED)
 if(NOT TARGET hydrofiber::hydrofiber_fortran)
   message(FATAL_ERROR "this libhydrofiber was installed without its Fortran module")
 endif()
