@@ -37,6 +37,11 @@ void hf__lap_m2m(int p, int nv, const double *Mc, const double d[3], double *Mp)
  * Exact up to order pl when M has only orders <= pm (no truncation of the
  * sum over M's orders). nv expansions. */
 void hf__lap_m2l(int pm, int pl, int nv, const double *M, const double d[3], double *Lt);
+/* The same as hf__lap_m2l by rotation of d onto the z axis (O(p^3) instead
+ * of O(p^4)); work holds hf__lap_rot_work(max(pm, pl)) doubles. (The FMM
+ * keeps the rotation tables; this entry point rebuilds them, for tests.) */
+size_t hf__lap_rot_work(int p);
+void hf__lap_m2l_rot(int pm, int pl, int nv, const double *M, const double d[3], double *Lt, double *work);
 /* Lc += the local expansion Lp (order pp, about the parent centre) about the
  * child centre, truncated to order pc; d = child centre - parent centre. */
 void hf__lap_l2l(int pp, int pc, int nv, const double *Lp, const double d[3], double *Lc);
@@ -62,7 +67,16 @@ void hf__lap_m2p(int p, const double *M, const double x[3], double *phi, double 
  * through their expansions (order p) when (r_A + r_B) <= theta |c_A - c_B|,
  * with r the cell's radius about its expansion centre including rad; leaf
  * pairs that never satisfy it are near. Error: decreases like theta^(p+1).
- * Deterministic: the result does not depend on anything but the inputs. */
+ * Deterministic: the result does not depend on anything but the inputs.
+ * (Implementation: a point is a node of its own, of radius rad about itself;
+ * two small nodes (points, or leaves of at most leaf points) that fail the
+ * criterion are near as a whole: every pair of their points is near, since
+ * the caller's exact pair action costs less than translations between a few
+ * points. The near pairs thus include every pair with 2 rad > theta
+ * |x_i - x_j| (and coincident points), and more the larger leaf is. An
+ * internal cell that fails is split. Far pairs with a point on one side
+ * translate directly between the point's own expansions (orders ps, pt) and
+ * the cell's (order p).) */
 typedef struct hf__fmm hf__fmm;
 
 int hf__fmm_create(hf__fmm **out);
@@ -80,9 +94,17 @@ size_t hf__fmm_near(const hf__fmm *f, const size_t **pi, const size_t **pj);
  * tgt receives (is overwritten with) n x nv x ncoef(pt) local expansions.
  * HF_OK or HF_EINVAL (no plan). No allocation after the first call of a plan. */
 int hf__fmm_eval(hf__fmm *f, const double *src, double *tgt);
-/* Work counts of the last plan (for benchmarks): cell-cell translations
- * (M2L) and near pairs. */
+/* Work counts of the last plan (for benchmarks): translations between
+ * accepted pairs (M2L, two per far pair: cell-cell, cell-point, point-point
+ * together) and near pairs (hf__fmm_near). */
 size_t hf__fmm_m2l_count(const hf__fmm *f);
+/* The far pairs of the last plan by kind (each gives two translations). */
+void hf__fmm_far_counts(const hf__fmm *f, size_t *cell_cell, size_t *cell_point, size_t *point_point);
+/* Cells of the last plan's tree (nodes holding >= 2 points). */
+size_t hf__fmm_cells(const hf__fmm *f);
+/* M2L of the far pairs by rotation (on != 0, the default, O(p^3)) or by the
+ * direct O(p^4) sum (for comparisons); takes effect at the next eval. */
+void hf__fmm_set_rotation(hf__fmm *f, int on);
 /* Heap bytes held by the handle. */
 size_t hf__fmm_bytes(const hf__fmm *f);
 
