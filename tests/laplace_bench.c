@@ -20,12 +20,7 @@
 
 #include "hydrofiber/common.h"
 #include "internal/laplace.h"
-
-static double now(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t); /* CPU time: the machine may be shared */
-  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
+#include "bench_clock.h"
 
 static double urand(uint64_t *s) {
   *s ^= *s >> 12;

@@ -20,18 +20,7 @@
 #include "internal/galerkin.h"
 #include "internal/jeffrey_onishi.h"
 #include "internal/matfree.h"
-
-static double now(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t); /* CPU time: the machine is shared */
-  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
-static double rss_mb(void) {
-  struct rusage r;
-  getrusage(RUSAGE_SELF, &r);
-  return (double)r.ru_maxrss / 1024.0;
-}
+#include "bench_clock.h"
 
 static double rel_err(size_t len, const double *a, const double *ref) {
   double e = 0.0, s = 0.0;
