@@ -126,6 +126,51 @@ class Mobility(Handle):
         """Tolerance of the lubrication cut-off, 0 < tol < 1 (multipole only)."""
         self._check(_lib.lib.hf_mobility_set_lubrication_tolerance(self._h, as_real(tol, "tol")))
 
+    def set_solver(self, solver: str) -> None:
+        """How a "multipole" evaluator solves its system: "dense", "iterative"
+        (matrix-free, for clouds; docs/matrix-free.md) or "auto" (the default:
+        dense up to 256 beads). Accepted and ignored by the other models."""
+        if not isinstance(solver, str):
+            raise ValueError(f"solver must be a string, one of auto, dense, iterative, got {solver!r}")
+        self._check(_lib.lib.hf_mobility_set_solver(self._h, solver.encode()), "solver")
+
+    def solver(self, n: int) -> str:
+        """The path ("dense" or "iterative") an apply of n beads takes; "" for other models."""
+        return _lib.lib.hf_mobility_solver(self._h, int(n)).decode()
+
+    @property
+    def solver_iterations(self) -> int:
+        """Krylov iterations of the last iterative solve (0 if none)."""
+        return int(_lib.lib.hf_mobility_solver_iterations(self._h))
+
+    @property
+    def solver_tolerance(self) -> float:
+        """The iterative path's accuracy against the dense one (relative); 0 for other models."""
+        return float(_lib.lib.hf_mobility_solver_tolerance(self._h))
+
+    def set_solver_tolerance(self, tol: float) -> None:
+        """Set that accuracy, 1e-14 <= tol <= 1e-2 (default 1e-6): the Krylov
+        residual and the fast multipole far field follow it."""
+        self._check(_lib.lib.hf_mobility_set_solver_tolerance(self._h, as_real(tol, "tol")), "solver tolerance")
+
+    @property
+    def far_field_order(self) -> int:
+        """Expansion order of the fast multipole far field of the last iterative
+        apply (0: every pair exactly, or no iterative apply yet)."""
+        return int(_lib.lib.hf_mobility_far_field_order(self._h))
+
+    @property
+    def threads(self) -> int:
+        """Threads of the matrix-free pair loops (1 by default)."""
+        return int(_lib.lib.hf_mobility_threads(self._h))
+
+    def set_threads(self, threads: int) -> None:
+        """Threads of the matrix-free pair loops, 1..256; the results are the
+        same bits for any count."""
+        if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)):
+            raise ValueError(f"threads must be an integer, got {threads!r}")
+        self._check(_lib.lib.hf_mobility_set_threads(self._h, int(threads)), "threads")
+
     def apply(self, x: Any, f: Any) -> np.ndarray:
         """Velocities of torque-free beads, u = M(x) f.
 

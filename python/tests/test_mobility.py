@@ -76,3 +76,36 @@ def test_properties_and_settings():
         assert m.num_evaluations == n0 + 1
     with hf.Mobility("rpy") as m:  # alias; order and lubrication ignored
         assert (m.name, m.order, m.lubrication_achieved_tolerance) == ("rp", 0, 0.0)
+
+
+def test_solver_settings_iterative_against_dense():
+    """The matrix-free path through Python: within its tolerance of the dense
+    path, tighter when asked; the same bits on two threads; bad settings raise."""
+    rng = np.random.default_rng(5)
+    x = np.array([[2.2 * i, 0.3 * (i % 3), 0.1 * (i % 2)] for i in range(12)]) * A_RADIUS
+    f = rng.uniform(-1, 1, (12, 3))
+    with hf.Mobility("multipole", A_RADIUS, ETA) as m:
+        assert m.solver(12) == "dense" and m.solver_tolerance == 1e-6 and m.threads == 1
+        ud = m.apply(x, f)
+        m.set_solver("iterative")
+        assert m.solver(12) == "iterative"
+        ui = m.apply(x, f)
+        assert m.solver_iterations > 0 and m.far_field_order == 0  # 12 beads: every pair exactly
+        assert np.max(np.abs(ui - ud)) <= 1e-6 * np.max(np.abs(ud))
+        m.set_solver_tolerance(1e-12)
+        ut = m.apply(x, f)
+        assert np.max(np.abs(ut - ud)) <= 1e-11 * np.max(np.abs(ud))
+        m.set_threads(2)
+        assert m.threads == 2
+        assert np.array_equal(m.apply(x, f), ut)
+        with pytest.raises(hf.InvalidArgumentError):
+            m.set_solver("fast")
+        with pytest.raises(hf.InvalidArgumentError):
+            m.set_solver_tolerance(0.5)
+        with pytest.raises(hf.InvalidArgumentError):
+            m.set_threads(0)
+        with pytest.raises(ValueError):
+            m.set_threads(1.5)
+    with hf.Mobility("rp", A_RADIUS, ETA) as r:  # accepted and ignored
+        r.set_solver("iterative")
+        assert r.solver(4) == "" and r.solver_tolerance == 0.0
