@@ -78,6 +78,49 @@ static void test_product_vs_exact(void **state) {
   }
 }
 
+/* Other shapes than a cloud: a straight chain of 320 beads (a long fiber:
+ * binary tree along a line), a plane of beads and two clusters 500 radii
+ * apart; the product within the tolerance. */
+static void test_product_other_shapes(void **state) {
+  (void)state;
+  const int L = 3;
+  const size_t n = 320, len = n * hf__mp_nunk(L);
+  double *x = malloc(3 * n * sizeof *x), *c = malloc(len * sizeof *c), *t = malloc(len * sizeof *t),
+         *ref = malloc(len * sizeof *ref);
+  uint64_t s = 23;
+  for (size_t i = 0; i < len; ++i) c[i] = 2.0 * t_rand(&s) - 1.0;
+  for (int shape = 0; shape < 3; ++shape) {
+    for (size_t i = 0; i < n; ++i) {
+      double *p = x + 3 * i;
+      if (shape == 0) { /* chain, bond 2.02 */
+        p[0] = 2.02 * (double)i, p[1] = 0.05 * sin((double)i), p[2] = 0.0;
+      } else if (shape == 1) { /* 16 x 20 plane, spacing 2.5 */
+        p[0] = 2.5 * (double)(i % 16), p[1] = 2.5 * (double)(i / 16), p[2] = 0.0;
+      } else { /* two 4 x 4 x 10 blocks, spacing 3, 500 apart */
+        const size_t k = i % 160;
+        p[0] = 3.0 * (double)(k % 4) + (i < 160 ? 0.0 : 500.0), p[1] = 3.0 * (double)((k / 4) % 4),
+        p[2] = 3.0 * (double)(k / 16);
+      }
+    }
+    hf__mf *ex = make(L, HF__MF_FAR_EXACT, 0.0), *mf = make(L, HF__MF_FAR_FMM, 1e-6);
+    assert_int_equal(hf__mf_prepare(ex, n, x, 0, NULL, NULL, NULL), HF_OK);
+    assert_int_equal(hf__mf_galerkin_apply(ex, c, ref), HF_OK);
+    assert_int_equal(hf__mf_prepare(mf, n, x, 0, NULL, NULL, NULL), HF_OK);
+    assert_true(hf__mf_near_pairs(mf) < n * (n - 1) / 2);
+    assert_int_equal(hf__mf_galerkin_apply(mf, c, t), HF_OK);
+    const double err = rel2(len, t, ref);
+    print_message("shape %d (p %d, %zu near pairs): product error %.3g\n", shape, hf__mf_far_order(mf),
+                  hf__mf_near_pairs(mf), err);
+    assert_true(err <= 1e-6);
+    hf__mf_destroy(ex);
+    hf__mf_destroy(mf);
+  }
+  free(x);
+  free(c);
+  free(t);
+  free(ref);
+}
+
 /* A cloud shifted by 1e3 radii: the same product (the FMM works in a centred
  * frame; the psi potential's |C| factors would otherwise cost digits). */
 static void test_shift_invariance(void **state) {
@@ -239,7 +282,8 @@ static void test_auto_and_errors(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_product_vs_exact), cmocka_unit_test(test_shift_invariance),
+      cmocka_unit_test(test_product_vs_exact), cmocka_unit_test(test_product_other_shapes),
+      cmocka_unit_test(test_shift_invariance),
       cmocka_unit_test(test_velocities_vs_dense), cmocka_unit_test(test_grand_vs_dense),
       cmocka_unit_test(test_threads_same_bits), cmocka_unit_test(test_auto_and_errors),
   };
