@@ -834,8 +834,8 @@ static run_stats run_pair(double k, double sep, int mode, double T) {
 
 static void test_block_mode_stiffness(void **state) {
   (void)state;
-  const double T = 20.0, seps[3] = {8.0, 4.0, 2.2};
-  for (int c = 0; c < 3; c++) {
+  const double T = 20.0, seps[4] = {8.0, 4.0, 2.2, 1.4};
+  for (int c = 0; c < 4; c++) {
     const run_stats soft = run_pair(14.544, seps[c], HF_JACOBIAN_FIBER_BLOCKS, T);
     const run_stats hard = run_pair(1e4, seps[c], HF_JACOBIAN_FIBER_BLOCKS, T);
     const run_stats dense = run_pair(14.544, seps[c], HF_JACOBIAN_DENSE, T);
@@ -848,9 +848,15 @@ static void test_block_mode_stiffness(void **state) {
     assert_true(max_diff(soft.x, dense.x) < 1e-4);
     assert_int_equal(soft.nmat, 0);
     /* far: independent of k; close (2.2 d): the stiff coupling between the
-     * fibers left out of W costs steps (measured 2.7x), bounded here */
-    const double lim = seps[c] >= 8.0 ? 2.0 : seps[c] >= 4.0 ? 2.0 : 4.0;
+     * fibers left out of W costs steps (measured 2.7x), bounded here; closer
+     * (1.4 d, surface gap 0.8 radii) the two fibers share one block of W,
+     * which is then the dense W: its steps, independent of k again */
+    const double lim = seps[c] >= 8.0 ? 2.0 : seps[c] >= 4.0 ? 2.0 : seps[c] >= 2.0 ? 4.0 : 1.5;
     assert_true(hard.mean_dt > soft.mean_dt / lim && hard.mean_dt < 2.0 * soft.mean_dt);
+    if (seps[c] < 2.0) {
+      assert_true(hard.steps <= dhard.steps + 2 && hard.steps + 2 >= dhard.steps);
+      assert_true(max_diff(hard.x, dhard.x) < 1e-4);
+    }
   }
 }
 

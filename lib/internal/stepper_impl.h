@@ -108,10 +108,20 @@ struct hf_stepper {
    * mobility, W and the LU of I - h gamma W at offset boff[f] */
   int jac_mode;
   size_t *boff;                   /* [nfibers + 1] */
-  double *bjac, *bmob, *bw, *blu; /* boff[nfibers] doubles each */
+  double *bjac;                   /* boff[nfibers] doubles: the fibers' blocks of dF/dx */
   void *bipiv;                    /* lapack_int[n3] */
   double *bw_y;                   /* y of the block W */
   int have_bw;
+  /* the blocks of W are groups of fibers: fibers with beads closer than
+   * HF__BLOCK_JOIN radii share one (built with W, docs/steppers.md) */
+  size_t ngroup;
+  size_t *gfib, *gfstart;         /* fibers of group g: gfib[gfstart[g] .. gfstart[g + 1]) */
+  size_t *gbead, *gbstart;        /* their beads in that order: gbead[gbstart[g] .. gbstart[g + 1]) */
+  size_t *goff;                   /* [ngroup + 1] offsets of the groups' (3 m_g)^2 blocks */
+  double *gmob, *gw, *glu;        /* goff[ngroup] doubles each: mobility, W, LU of I - h gamma W */
+  double *gx, *gv, *gwv;          /* n3 each: gathered positions and vectors */
+  size_t gcap;                    /* doubles allocated for each of gmob, gw, glu */
+  hf__pairs gpairs;               /* close bead pairs of the last grouping */
   /* Jacobian test hook: when set, W is computed from this instead of the
    * analytic Jacobian (tests of the W-method property); never set by the API. */
   int (*jac_override)(hf_stepper *st, const double *y, double *W, void *ctx);
@@ -246,6 +256,10 @@ int hf__stepper_uses_blocks(const hf_stepper *st);
 
 /* Allocate the fiber-block arrays (O(M) for fibers of bounded length). */
 int hf__stepper_alloc_blocks(hf_stepper *st);
+/* Fibers with beads closer than this many radii (a surface gap below one
+ * radius) share a block of W, up to this many beads a block. */
+#define HF__BLOCK_JOIN 3.0
+#define HF__BLOCK_MAX_BEADS 64
 
 /* ---- checkpoints (lib/stepper/checkpoint.c) ---- */
 

@@ -237,22 +237,32 @@ int hf__stepper_alloc_blocks(hf_stepper *st) {
     }
     boff[f + 1] = boff[f] + m3 * m3;
   }
-  const size_t nb = boff[sys->nfibers];
-  double *buf = malloc((4 * nb + st->n3) * sizeof *buf);
+  const size_t nb = boff[sys->nfibers], nf = sys->nfibers, n = st->n3 / 3;
+  double *buf = malloc((nb + 4 * st->n3) * sizeof *buf);
   lapack_int *ipiv = malloc(st->n3 * sizeof *ipiv);
-  if (buf == NULL || ipiv == NULL) {
+  size_t *idx = malloc((4 * nf + n + 3) * sizeof *idx); /* gfib, gfstart, gbstart, goff (nf + 1 each), gbead */
+  if (buf == NULL || ipiv == NULL || idx == NULL) {
     free(boff);
     free(buf);
     free(ipiv);
-    return hf__fail(&st->err, HF_ENOMEM, "cannot allocate the fiber blocks (%zu doubles)", 4 * nb);
+    free(idx);
+    return hf__fail(&st->err, HF_ENOMEM, "cannot allocate the fiber blocks (%zu doubles)", nb);
   }
   st->boff = boff;
   st->bjac = buf;
-  st->bmob = buf + nb;
-  st->bw = buf + 2 * nb;
-  st->blu = buf + 3 * nb;
-  st->bw_y = buf + 4 * nb;
+  st->bw_y = buf + nb;
+  st->gx = buf + nb + st->n3;
+  st->gv = buf + nb + 2 * st->n3;
+  st->gwv = buf + nb + 3 * st->n3;
   st->bipiv = ipiv;
+  st->gfib = idx;
+  st->gfstart = idx + nf;
+  st->gbstart = idx + 2 * nf + 1;
+  st->goff = idx + 3 * nf + 2;
+  st->gbead = idx + 4 * nf + 3;
+  st->gmob = NULL;
+  st->gcap = 0;
+  st->ngroup = 0;
   st->have_bw = 0;
   return HF_OK;
 }

@@ -11,12 +11,14 @@
  * (hf_stepper_set_jacobian_mode) W keeps only each fiber's own mobility times
  * its own force Jacobian, factorised fiber by fiber. */
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <cblas.h>
 #include <lapacke.h>
 
 #include "internal/mobility_impl.h"
+#include "internal/cells.h"
 #include "internal/stepper_impl.h"
 #include "internal/system_impl.h"
 
@@ -81,10 +83,75 @@ static int build_w(hf_stepper *st, const double *y) {
   return HF_OK;
 }
 
-/* The fiber-block W at y (unless still valid): fiber f's block is M_f J_ff,
- * M_f the evaluator's mobility of the fiber's beads alone (at the positions
- * the evaluator takes: absolute for evaluators that are not translation
- * invariant), J_ff the fiber's block of dF/dx. No 3M x 3M array. */
+static size_t uf_find(size_t *par, size_t a) {
+  while (par[a] != a) a = par[a] = par[par[a]];
+  return a;
+}
+
+/* The groups of fibers that share a block of W at the absolute positions x:
+ * fibers with two beads closer than HF__BLOCK_JOIN radii (a surface gap
+ * below one radius: their mutual mobility then carries one fiber's stiff
+ * forces to the other, which a per-fiber W would leave explicit) are joined,
+ * pair by pair in (i, j) order, as long as a group stays within
+ * HF__BLOCK_MAX_BEADS beads. A group's root is its lowest fiber, groups are
+ * numbered in the order of their roots, fibers in increasing order within. */
+static int make_groups(hf_stepper *st, const double *x) {
+  const hf_system *sys = st->sys;
+  const size_t nf = sys->nfibers, n = st->n3 / 3;
+  size_t *par = malloc((3 * nf + n) * sizeof *par);
+  if (par == NULL) return hf__fail(&st->err, HF_ENOMEM, "out of memory for the block groups");
+  size_t *size = par + nf, *gid = par + 2 * nf, *fib_of = par + 3 * nf;
+  for (size_t f = 0; f < nf; f++) {
+    par[f] = f;
+    size[f] = sys->fiber_off[f + 1] - sys->fiber_off[f];
+    for (size_t b = sys->fiber_off[f]; b < sys->fiber_off[f + 1]; b++) fib_of[b] = f;
+  }
+  if (nf > 1 && hf__cell_pairs(n, x, HF__BLOCK_JOIN * sys->radius, &st->gpairs) != HF_OK) {
+    free(par);
+    return hf__fail(&st->err, HF_ENOMEM, "out of memory for the block groups");
+  }
+  for (size_t k = 0; nf > 1 && k < st->gpairs.n; k++) {
+    const size_t a = uf_find(par, fib_of[st->gpairs.i[k]]), b = uf_find(par, fib_of[st->gpairs.j[k]]);
+    if (a == b || size[a] + size[b] > HF__BLOCK_MAX_BEADS) continue;
+    const size_t lo = a < b ? a : b, hi = a < b ? b : a; /* the root stays the set's lowest fiber */
+    par[hi] = lo;
+    size[lo] += size[hi];
+  }
+  size_t ng = 0;
+  for (size_t f = 0; f < nf; f++) { /* a root comes before its members */
+    const size_t r = uf_find(par, f);
+    gid[f] = r == f ? ng++ : gid[r];
+  }
+  memset(st->gfstart, 0, (ng + 1) * sizeof *st->gfstart);
+  memset(st->gbstart, 0, (ng + 1) * sizeof *st->gbstart);
+  for (size_t f = 0; f < nf; f++) {
+    st->gfstart[gid[f] + 1]++;
+    st->gbstart[gid[f] + 1] += sys->fiber_off[f + 1] - sys->fiber_off[f];
+  }
+  for (size_t g = 0; g < ng; g++) {
+    st->gfstart[g + 1] += st->gfstart[g];
+    st->gbstart[g + 1] += st->gbstart[g];
+  }
+  size_t *fslot = size, *bslot = par; /* the union-find is done: reuse as fill pointers */
+  for (size_t g = 0; g < ng; g++) {
+    fslot[g] = st->gfstart[g];
+    bslot[g] = st->gbstart[g];
+  }
+  for (size_t f = 0; f < nf; f++) {
+    const size_t g = gid[f];
+    st->gfib[fslot[g]++] = f;
+    for (size_t b = sys->fiber_off[f]; b < sys->fiber_off[f + 1]; b++) st->gbead[bslot[g]++] = b;
+  }
+  st->ngroup = ng;
+  free(par);
+  return HF_OK;
+}
+
+/* The block W at y (unless still valid): per group G of fibers (make_groups),
+ * W_G = M_G J_GG, M_G the evaluator's mobility of the group's beads alone
+ * (at the positions the evaluator takes: absolute for evaluators that are
+ * not translation invariant), J_GG block-diagonal with the fibers' blocks of
+ * dF/dx. No 3M x 3M array. */
 static int build_w_blocks(hf_stepper *st, const double *y) {
   int rc = hf__stepper_alloc_blocks(st);
   if (rc != HF_OK) return rc;
@@ -96,16 +163,40 @@ static int build_w_blocks(hf_stepper *st, const double *y) {
   rc = hf__system_jacobian_blocks(st->sys, y, st->origin, st->xscratch, st->boff, st->bjac);
   if (rc != HF_OK) return hf__propagate(&st->err, &st->sys->err);
   const double *x = hf__mobility_positions(st, y, st->xscratch);
-  for (size_t f = 0; f < sys->nfibers; f++) {
-    const size_t first = sys->fiber_off[f], nf = sys->fiber_off[f + 1] - first, o = st->boff[f];
-    rc = hf_mobility_matrix(st->mob, nf, x + 3 * first, st->bmob + o);
+  if ((rc = make_groups(st, x)) != HF_OK) return rc;
+  /* block offsets and storage */
+  size_t need = 0;
+  for (size_t g = 0; g < st->ngroup; g++) {
+    const size_t m3 = 3 * (st->gbstart[g + 1] - st->gbstart[g]);
+    st->goff[g] = need;
+    need += m3 * m3;
+  }
+  st->goff[st->ngroup] = need;
+  if (need > st->gcap) {
+    double *p = realloc(st->gmob, 3 * need * sizeof *p);
+    if (p == NULL) return hf__fail(&st->err, HF_ENOMEM, "cannot allocate the W blocks (%zu doubles)", 3 * need);
+    st->gmob = p;
+    st->gcap = need;
+  }
+  st->gw = st->gmob + st->gcap;
+  st->glu = st->gmob + 2 * st->gcap;
+  for (size_t g = 0; g < st->ngroup; g++) {
+    const size_t b0 = st->gbstart[g], nb = st->gbstart[g + 1] - b0, o = st->goff[g];
+    const int m3 = (int)(3 * nb);
+    for (size_t q = 0; q < nb; q++) memcpy(st->gx + 3 * q, x + 3 * st->gbead[b0 + q], 3 * sizeof *x);
+    rc = hf_mobility_matrix(st->mob, nb, st->gx, st->gmob + o);
     if (rc != HF_OK) {
       hf__propagate(&st->err, &st->mob->err);
       return rc == HF_EINVAL ? hf__fail(&st->err, HF_EDOMAIN, "%s", st->mob->err.msg) : rc;
     }
-    const int m3 = (int)(3 * nf);
-    cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, m3, m3, m3, 1.0, st->bmob + o, m3, st->bjac + o, m3,
-                0.0, st->bw + o, m3);
+    size_t col = 0; /* W_G[:, fiber f's columns] = M_G[:, those columns] J_ff */
+    for (size_t k = st->gfstart[g]; k < st->gfstart[g + 1]; k++) {
+      const size_t f = st->gfib[k];
+      const int mf = (int)(3 * (sys->fiber_off[f + 1] - sys->fiber_off[f]));
+      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, m3, mf, mf, 1.0, st->gmob + o + col, m3,
+                  st->bjac + st->boff[f], mf, 0.0, st->gw + o + col, m3);
+      col += (size_t)mf;
+    }
   }
   memcpy(st->bw_y, y, n3 * sizeof *y);
   st->have_bw = 1;
@@ -119,12 +210,12 @@ static int factorize(hf_stepper *st, const double *y, double h, int blocks) {
   const double hg = h * hf__ros34pw2_tableau.gamma;
   int rc = blocks ? build_w_blocks(st, y) : build_w(st, y);
   if (rc != HF_OK) return rc;
-  const size_t nblk = blocks ? st->sys->nfibers : 1;
-  for (size_t f = 0; f < nblk; f++) {
-    const size_t m3 = blocks ? 3 * (st->sys->fiber_off[f + 1] - st->sys->fiber_off[f]) : st->n3;
-    const double *w = blocks ? st->bw + st->boff[f] : st->wmat;
-    double *lu = blocks ? st->blu + st->boff[f] : st->lu;
-    lapack_int *ipiv = blocks ? (lapack_int *)st->bipiv + 3 * st->sys->fiber_off[f] : st->ipiv;
+  const size_t nblk = blocks ? st->ngroup : 1;
+  for (size_t g = 0; g < nblk; g++) {
+    const size_t m3 = blocks ? 3 * (st->gbstart[g + 1] - st->gbstart[g]) : st->n3;
+    const double *w = blocks ? st->gw + st->goff[g] : st->wmat;
+    double *lu = blocks ? st->glu + st->goff[g] : st->lu;
+    lapack_int *ipiv = blocks ? (lapack_int *)st->bipiv + 3 * st->gbstart[g] : st->ipiv;
     for (size_t i = 0; i < m3 * m3; i++) lu[i] = -hg * w[i];
     for (size_t i = 0; i < m3; i++) lu[i * m3 + i] += 1.0;
     const lapack_int info = LAPACKE_dgetrf_work(LAPACK_COL_MAJOR, (lapack_int)m3, (lapack_int)m3, lu,
@@ -137,31 +228,44 @@ static int factorize(hf_stepper *st, const double *y, double h, int blocks) {
   return HF_OK;
 }
 
+/* v (n3) gathered into / scattered from the bead order of group g. */
+static void gather(const hf_stepper *st, size_t g, const double *v, double *out) {
+  for (size_t q = st->gbstart[g]; q < st->gbstart[g + 1]; q++)
+    memcpy(out + 3 * (q - st->gbstart[g]), v + 3 * st->gbead[q], 3 * sizeof *v);
+}
+static void scatter(const hf_stepper *st, size_t g, const double *in, double *v) {
+  for (size_t q = st->gbstart[g]; q < st->gbstart[g + 1]; q++)
+    memcpy(v + 3 * st->gbead[q], in + 3 * (q - st->gbstart[g]), 3 * sizeof *v);
+}
+
 /* wg = W g (dense, or block by block). */
 static void w_times(const hf_stepper *st, int blocks, const double *g, double *wg) {
   if (!blocks) {
     cblas_dgemv(CblasRowMajor, CblasNoTrans, (int)st->n3, (int)st->n3, 1.0, st->wmat, (int)st->n3, g, 1, 0.0, wg, 1);
     return;
   }
-  for (size_t f = 0; f < st->sys->nfibers; f++) {
-    const size_t first = st->sys->fiber_off[f];
-    const int m3 = (int)(3 * (st->sys->fiber_off[f + 1] - first));
-    cblas_dgemv(CblasRowMajor, CblasNoTrans, m3, m3, 1.0, st->bw + st->boff[f], m3, g + 3 * first, 1, 0.0,
-                wg + 3 * first, 1);
+  for (size_t q = 0; q < st->ngroup; q++) {
+    const int m3 = (int)(3 * (st->gbstart[q + 1] - st->gbstart[q]));
+    gather(st, q, g, st->gv);
+    cblas_dgemv(CblasRowMajor, CblasNoTrans, m3, m3, 1.0, st->gw + st->goff[q], m3, st->gv, 1, 0.0, st->gwv, 1);
+    scatter(st, q, st->gwv, wg);
   }
 }
 
 /* K <- (I - h gamma W)^{-1} K with the factorisation of factorize(). */
 static int solve(hf_stepper *st, int blocks, double *K) {
-  const size_t nblk = blocks ? st->sys->nfibers : 1;
-  for (size_t f = 0; f < nblk; f++) {
-    const size_t first = blocks ? st->sys->fiber_off[f] : 0;
-    const size_t m3 = blocks ? 3 * (st->sys->fiber_off[f + 1] - first) : st->n3;
-    const double *lu = blocks ? st->blu + st->boff[f] : st->lu;
+  const size_t nblk = blocks ? st->ngroup : 1;
+  for (size_t g = 0; g < nblk; g++) {
+    const size_t first = blocks ? st->gbstart[g] : 0;
+    const size_t m3 = blocks ? 3 * (st->gbstart[g + 1] - first) : st->n3;
+    const double *lu = blocks ? st->glu + st->goff[g] : st->lu;
     const lapack_int *ipiv = blocks ? (const lapack_int *)st->bipiv + 3 * first : st->ipiv;
+    double *v = blocks ? st->gv : K;
+    if (blocks) gather(st, g, K, v);
     const lapack_int info = LAPACKE_dgetrs_work(LAPACK_COL_MAJOR, 'T', (lapack_int)m3, 1, lu, (lapack_int)m3,
-                                                ipiv, K + 3 * first, (lapack_int)m3);
+                                                ipiv, v, (lapack_int)m3);
     if (info != 0) return hf__fail(&st->err, HF_ELAPACK, "dgetrs failed (info %d)", (int)info);
+    if (blocks) scatter(st, g, v, K);
   }
   return HF_OK;
 }

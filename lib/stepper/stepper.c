@@ -93,6 +93,9 @@ void hf_stepper_destroy(hf_stepper **st) {
   free((*st)->boff);
   free((*st)->bjac);
   free((*st)->bipiv);
+  free((*st)->gfib);
+  free((*st)->gmob);
+  hf__pairs_free(&(*st)->gpairs);
   free(*st);
   *st = NULL;
 }
