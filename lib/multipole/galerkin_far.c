@@ -11,6 +11,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <cblas.h>
 
 #include "hydrofiber/common.h"
 #include "internal/galerkin.h"
@@ -125,20 +126,22 @@ static void basis_at(const hf__mp_legtab *lt, int L, double ct, double st, doubl
   }
 }
 
-/* Dense S (4 ncs x nl) and T (nl x 4 nct) by the quadrature of nth x nph nodes,
- * and the rounding level of each row of S and each column of T. */
+/* Dense S (4 ncs x nl) and T (nl x 4 nct) by the quadrature of nth x nph
+ * nodes, one ring of constant theta at a time (two products per ring), and
+ * the rounding level of each row of S and each column of T. */
 static int build(hf__gfar *g, double *S, double *T, double *tolS, double *tolT) {
   const int L = g->L, deg = L + 1 + (g->ps > g->pt ? g->ps : g->pt); /* integrand degree */
   const int nth = deg / 2 + 2, nph = deg + 2;
-  const size_t nl = g->nl, ncs = g->ncs, nct = g->nct;
+  const size_t nl = g->nl, ncs = g->ncs, nct = g->nct, np = (size_t)nph;
   double *x = malloc(sizeof(double) * (size_t)nth * 2), *w = x ? x + nth : NULL;
   double *B = malloc(sizeof(double) * 3 * nl);
-  double *ms = malloc(sizeof(double) * ncs);      /* multipole of a unit charge */
-  double *unit = calloc(nct, sizeof(double));     /* unit local expansion */
-  double *lv = malloc(sizeof(double) * 4 * nct);  /* value and gradient of each local basis function */
-  double *bu = malloc(sizeof(double) * 4 * nct);  /* b . (u of each coefficient) for one b */
+  double *ms = malloc(sizeof(double) * np * ncs);     /* ring: w x multipole of a unit charge at each node */
+  double *F = malloc(sizeof(double) * 4 * np * nl);   /* ring: f_1..3 and y . f of every unknown */
+  double *Bw = malloc(sizeof(double) * 3 * np * nl);  /* ring: w x the test functions, (node, component) rows */
+  double *U = malloc(sizeof(double) * 3 * np * 4 * nct); /* ring: velocity of every unit local coefficient */
+  double *unit = calloc(nct, sizeof(double));
   hf__mp_legtab *lt = malloc(sizeof *lt);
-  int st = (x && B && ms && unit && lv && bu && lt) ? HF_OK : HF_ENOMEM;
+  int st = (x && B && ms && F && Bw && U && unit && lt) ? HF_OK : HF_ENOMEM;
   if (st == HF_OK) {
     hf__mp_legtab_init(lt, L);
     hf__mp_gauss_legendre(nth, x, w);
@@ -147,51 +150,52 @@ static int build(hf__gfar *g, double *S, double *T, double *tolS, double *tolT) 
     memset(tolS, 0, sizeof(double) * 4 * ncs);
     memset(tolT, 0, sizeof(double) * 4 * nct);
     const double k8 = 1.0 / (8.0 * PI_);
-    for (int a = 0; a < nth; ++a)
-      for (int b = 0; b < nph; ++b) {
-        const double ct = x[a], sn = sqrt(1.0 - ct * ct), ph = 2.0 * PI_ * (b + 0.5) / nph;
-        const double wq = w[a] * 2.0 * PI_ / nph, y[3] = {sn * cos(ph), sn * sin(ph), ct};
+    for (int a = 0; a < nth; ++a) {
+      const double ct = x[a], sn = sqrt(1.0 - ct * ct), wq = w[a] * 2.0 * PI_ / nph;
+      for (size_t b = 0; b < np; ++b) {
+        const double ph = 2.0 * PI_ * ((double)b + 0.5) / nph, y[3] = {sn * cos(ph), sn * sin(ph), ct};
         basis_at(lt, L, ct, sn, ph, B);
         /* source: phi_k multipoles += w f_k(y) m(y), psi_rel += w (y . f) m(y) */
-        memset(ms, 0, sizeof(double) * ncs);
-        hf__lap_p2m(g->ps, 1.0, y, ms);
-        for (int v = 0; v < 4; ++v) /* an entry's rounding ~ eps 4 pi max|f| max|m_e|, max|f| < 1.2 */
-          for (size_t e = 0; e < ncs; ++e) tolS[v * ncs + e] = fmax(tolS[v * ncs + e], 1e-13 * fabs(ms[e]));
+        double *m = ms + b * ncs;
+        memset(m, 0, sizeof(double) * ncs);
+        hf__lap_p2m(g->ps, wq, y, m);
+        for (size_t e = 0; e < ncs; ++e) /* rounding of an entry ~ eps 4 pi max|f| max|m_e|, max|f| < 1.2 */
+          for (int v = 0; v < 4; ++v) tolS[v * ncs + e] = fmax(tolS[v * ncs + e], 1e-13 * fabs(m[e]) / wq);
         for (size_t j = 0; j < nl; ++j) {
-          const double *f = B + 3 * j, q[4] = {wq * f[0], wq * f[1], wq * f[2], wq * (y[0] * f[0] + y[1] * f[1] + y[2] * f[2])};
-          for (int v = 0; v < 4; ++v)
-            for (size_t e = 0; e < ncs; ++e) S[(v * ncs + e) * nl + j] += q[v] * ms[e];
+          const double *f = B + 3 * j;
+          for (int v = 0; v < 3; ++v) F[(v * np + b) * nl + j] = f[v];
+          F[(3 * np + b) * nl + j] = y[0] * f[0] + y[1] * f[1] + y[2] * f[2];
+          for (int c = 0; c < 3; ++c) Bw[(3 * b + c) * nl + j] = wq * f[c];
         }
-        /* target: every local basis function R_e at y (value, gradient) */
+        /* target: u of phi_k = R_e is (R_e e_k - y_k grad R_e) / 8pi, of psi' = R_e grad R_e / 8pi */
         for (size_t e = 0; e < nct; ++e) {
           unit[e] = 1.0;
-          double val = 0.0, gr[3] = {0.0, 0.0, 0.0};
-          hf__lap_l2p(g->pt, unit, y, &val, gr);
+          double r = 0.0, gr[3] = {0.0, 0.0, 0.0};
+          hf__lap_l2p(g->pt, unit, y, &r, gr);
           unit[e] = 0.0;
-          lv[4 * e] = val;
-          memcpy(lv + 4 * e + 1, gr, sizeof gr);
-          const double big = fmax(fabs(val), fmax(fabs(gr[0]), fmax(fabs(gr[1]), fabs(gr[2])))) * 1e-13 / (8.0 * PI_);
+          const double big = fmax(fabs(r), fmax(fabs(gr[0]), fmax(fabs(gr[1]), fabs(gr[2])))) * 1e-13 * k8;
           for (int v = 0; v < 4; ++v) tolT[v * nct + e] = fmax(tolT[v * nct + e], big);
-        }
-        /* u of phi_k = R_e: (R_e e_k - y_k grad R_e) / 8pi; of psi' = R_e: grad R_e / 8pi */
-        for (size_t i = 0; i < nl; ++i) {
-          const double *t = B + 3 * i;
-          for (size_t e = 0; e < nct; ++e) {
-            const double *r = lv + 4 * e, tg = t[0] * r[1] + t[1] * r[2] + t[2] * r[3];
-            for (int k = 0; k < 3; ++k) bu[k * nct + e] = t[k] * r[0] - y[k] * tg;
-            bu[3 * nct + e] = tg;
+          for (int c = 0; c < 3; ++c) {
+            double *u = U + (3 * b + (size_t)c) * 4 * nct;
+            for (int k = 0; k < 3; ++k) u[k * nct + e] = k8 * ((c == k ? r : 0.0) - y[k] * gr[c]);
+            u[3 * nct + e] = k8 * gr[c];
           }
-          double *Ti = T + i * 4 * nct;
-          for (size_t e = 0; e < 4 * nct; ++e) Ti[e] += wq * k8 * bu[e];
         }
       }
+      for (int v = 0; v < 4; ++v)
+        cblas_dgemm(CblasRowMajor, CblasTrans, CblasNoTrans, (int)ncs, (int)nl, nph, 1.0, ms, (int)ncs, F + v * np * nl, (int)nl,
+                    1.0, S + v * ncs * nl, (int)nl);
+      cblas_dgemm(CblasRowMajor, CblasTrans, CblasNoTrans, (int)nl, (int)(4 * nct), 3 * nph, 1.0, Bw, (int)nl, U, (int)(4 * nct),
+                  1.0, T, (int)(4 * nct));
+    }
   }
   free(x);
   free(B);
   free(ms);
+  free(F);
+  free(Bw);
+  free(U);
   free(unit);
-  free(lv);
-  free(bu);
   free(lt);
   return st;
 }
