@@ -27,7 +27,8 @@
 
 typedef struct hf__gfar hf__gfar;
 
-/* 1 <= L <= HF__MP_LMAX; HF_OK, HF_EINVAL, HF_ENOMEM (then *out = NULL). */
+/* 1 <= L <= HF__MP_LMAX; HF_OK, HF_EINVAL, HF_ENOMEM (then *out = NULL).
+ * Builds the maps by a quadrature: 0.4 ms at L = 3, 0.5 s at L = 16. */
 int hf__gfar_create(hf__gfar **out, int L);
 /* As hf__gfar_create with other expansion orders 0 <= ps, pt <= HF__LAP_PMAX
  * (tests: lower orders are not exact). */
