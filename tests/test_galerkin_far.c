@@ -5,7 +5,8 @@
  * quadrature of the potentials, the target map against a direct quadrature of
  * the test integrals for arbitrary harmonic potentials, the minimality of the
  * orders (one order less fails), the symmetry of the far-field pair matrix,
- * error paths. */
+ * the whole far field through the fast multipole method of laplace.c against
+ * the dense sum, error paths. */
 #include <stdlib.h>
 #include <string.h>
 
@@ -182,7 +183,8 @@ static void cross(const double a[3], const double b[3], double c[3]) {
  * gradient of Y from centred differences of the harmonic along two tangents
  * (error ~1e-10, enough for the 1e-8 checks below) */
 static void basis_fd(const hf__mp_legtab *lt, int L, const double er[3], double *B) {
-  double Y[(HF__MP_LMAX + 1) * (HF__MP_LMAX + 1)], Yp[(HF__MP_LMAX + 1) * (HF__MP_LMAX + 1)], Ym[(HF__MP_LMAX + 1) * (HF__MP_LMAX + 1)];
+  enum { NH = (HF__MP_LMAX + 1) * (HF__MP_LMAX + 1) };
+  double Y[NH], Yp[NH], Ym[NH];
   double t1[3], t2[3], a[3] = {0.3, 0.5, 0.8};
   cross(er, a, t1);
   double n1 = sqrt(t1[0] * t1[0] + t1[1] * t1[1] + t1[2] * t1[2]);
@@ -190,7 +192,7 @@ static void basis_fd(const hf__mp_legtab *lt, int L, const double er[3], double 
   cross(er, t1, t2);
   hf__mp_ylm_real(lt, er, Y);
   const int nh = (L + 1) * (L + 1);
-  double gs[3 * (HF__MP_LMAX + 1) * (HF__MP_LMAX + 1)];
+  double gs[3 * NH];
   memset(gs, 0, sizeof gs);
   const double h = 1e-5;
   for (int dir = 0; dir < 2; ++dir) {
@@ -374,6 +376,100 @@ static void test_symmetry(void **state) {
   hf__gfar_destroy(g);
 }
 
+/* The whole far field: source maps, the fast multipole method of laplace.c,
+ * target maps, plus the near pairs by exact pair blocks, against the dense sum
+ * of all pair blocks; spheres at |C| ~ 200 (absolute psi through the tree).
+ * Returns the relative error. */
+static double chain_error(int L, size_t n, const double *x, const double *c, const double *ref, int p, double theta) {
+  hf__gfar *g = NULL;
+  hf__mp *mp = NULL;
+  hf__fmm *f = NULL;
+  assert_int_equal(hf__gfar_create(&g, L), HF_OK);
+  assert_int_equal(hf__mp_create(&mp, L), HF_OK);
+  assert_int_equal(hf__fmm_create(&f), HF_OK);
+  const int ps = hf__gfar_ps(g), pt = hf__gfar_pt(g);
+  const size_t nl = hf__mp_nunk(L), ns = 4 * hf__lap_ncoef(ps), nt = 4 * hf__lap_ncoef(pt);
+  assert_int_equal(hf__fmm_plan(f, n, x, 1.0, ps, pt, p, theta, 4, 4), HF_OK);
+  double *src = malloc(sizeof(double) * n * ns), *tgt = malloc(sizeof(double) * n * nt), *t = calloc(n * nl, sizeof(double)),
+         *G = malloc(sizeof(double) * nl * nl);
+  assert_non_null(src);
+  assert_non_null(tgt);
+  assert_non_null(t);
+  assert_non_null(G);
+  for (size_t i = 0; i < n; ++i) hf__gfar_source(g, c + i * nl, x + 3 * i, src + i * ns);
+  assert_int_equal(hf__fmm_eval(f, src, tgt), HF_OK);
+  for (size_t i = 0; i < n; ++i) hf__gfar_target(g, tgt + i * nt, x + 3 * i, t + i * nl);
+  const size_t *pi, *pj;
+  const size_t nn = hf__fmm_near(f, &pi, &pj);
+  for (size_t k = 0; k < nn; ++k) { /* G_ji = G_ij^T */
+    const size_t i = pi[k], j = pj[k];
+    double e[3], r = 0;
+    for (int q = 0; q < 3; ++q) r += (x[3 * i + q] - x[3 * j + q]) * (x[3 * i + q] - x[3 * j + q]);
+    r = sqrt(r);
+    for (int q = 0; q < 3; ++q) e[q] = (x[3 * i + q] - x[3 * j + q]) / r;
+    assert_int_equal(hf__mp_pair_block(mp, r, e, G), HF_OK);
+    for (size_t a = 0; a < nl; ++a)
+      for (size_t b = 0; b < nl; ++b) {
+        t[i * nl + a] += G[a * nl + b] * c[j * nl + b];
+        t[j * nl + b] += G[a * nl + b] * c[i * nl + a];
+      }
+  }
+  const double err = maxdiff(t, ref, n * nl) / maxabs(ref, n * nl);
+  free(src);
+  free(tgt);
+  free(t);
+  free(G);
+  hf__fmm_destroy(f);
+  hf__mp_destroy(mp);
+  hf__gfar_destroy(g);
+  return err;
+}
+
+static void test_fmm_chain(void **state) {
+  (void)state;
+  const int L = 3;
+  enum { N = 40 };
+  const size_t nl = hf__mp_nunk(L);
+  double x[3 * N];
+  uint64_t s = 9;
+  for (size_t i = 0; i < N;) { /* non-overlapping spheres (gaps >= 0.2) in a box of side 26 */
+    const double p[3] = {26 * t_rand(&s) + 200, 26 * t_rand(&s) - 100, 26 * t_rand(&s)};
+    int ok = 1;
+    for (size_t j = 0; j < i; ++j) {
+      const double d[3] = {p[0] - x[3 * j], p[1] - x[3 * j + 1], p[2] - x[3 * j + 2]};
+      if (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < 2.2 * 2.2) ok = 0;
+    }
+    if (ok) memcpy(x + 3 * i++, p, sizeof p);
+  }
+  double *c = malloc(sizeof(double) * N * nl), *ref = calloc(N * nl, sizeof(double)), *G = malloc(sizeof(double) * nl * nl);
+  assert_non_null(c);
+  assert_non_null(ref);
+  assert_non_null(G);
+  for (size_t i = 0; i < N * nl; ++i) c[i] = 2 * t_rand(&s) - 1;
+  hf__mp *mp = NULL;
+  assert_int_equal(hf__mp_create(&mp, L), HF_OK);
+  for (size_t i = 0; i < N; ++i) /* the dense product, every ordered pair */
+    for (size_t j = 0; j < N; ++j) {
+      if (i == j) continue;
+      double e[3], r = 0;
+      for (int q = 0; q < 3; ++q) r += (x[3 * i + q] - x[3 * j + q]) * (x[3 * i + q] - x[3 * j + q]);
+      r = sqrt(r);
+      for (int q = 0; q < 3; ++q) e[q] = (x[3 * i + q] - x[3 * j + q]) / r;
+      assert_int_equal(hf__mp_pair_block(mp, r, e, G), HF_OK);
+      for (size_t a = 0; a < nl; ++a)
+        for (size_t b = 0; b < nl; ++b) ref[i * nl + a] += G[a * nl + b] * c[j * nl + b];
+    }
+  const double e8 = chain_error(L, N, x, c, ref, 8, 0.5), e16 = chain_error(L, N, x, c, ref, 16, 0.5),
+               e16t = chain_error(L, N, x, c, ref, 16, 0.3);
+  print_message("fmm chain, theta 0.5: p = 8 %.1e, p = 16 %.1e; theta 0.3, p = 16: %.1e\n", e8, e16, e16t);
+  if (!(e16 < 1e-2 * e8 && e8 < 1e-3)) fail_msg("no convergence in p: %.3e, %.3e", e8, e16);
+  if (!(e16t < 1e-10)) fail_msg("theta 0.3, p 16: %.3e", e16t);
+  free(c);
+  free(ref);
+  free(G);
+  hf__mp_destroy(mp);
+}
+
 static void test_errors(void **state) {
   (void)state;
   hf__gfar *g = (hf__gfar *)&g;
@@ -393,8 +489,9 @@ static void test_errors(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_pair_exact),   cmocka_unit_test(test_pair_exact_high), cmocka_unit_test(test_orders_minimal), cmocka_unit_test(test_source_direct),
-      cmocka_unit_test(test_target_direct), cmocka_unit_test(test_symmetry),     cmocka_unit_test(test_errors),
+      cmocka_unit_test(test_pair_exact),    cmocka_unit_test(test_pair_exact_high), cmocka_unit_test(test_orders_minimal),
+      cmocka_unit_test(test_source_direct), cmocka_unit_test(test_target_direct),   cmocka_unit_test(test_symmetry),
+      cmocka_unit_test(test_fmm_chain),     cmocka_unit_test(test_errors),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
