@@ -84,8 +84,7 @@ struct hf__mf {
   double far_tol;                    /* its tolerance (0: the solver tolerance) */
   int far;                           /* 1: the last prepare chose the FMM */
   int replan;                        /* far-field settings changed: the next prepare plans again */
-  int fmm_p;                         /* its order and acceptance parameter */
-  double fmm_theta;
+  int fmm_p;                         /* its order (acceptance parameter HF__MF_FMM_THETA) */
   hf__fmm *fmm;
   hf__gfar *gfar;
   size_t fns, fnt;                   /* doubles a sphere: 4 source multipoles, 4 local expansions */
@@ -263,10 +262,13 @@ int hf__mf_create(hf__mf **out, int L) {
 
 /* Wigner matrices (wsize) then coaxial blocks (ksize) of the pair with
  * R_i - R_j = r e; ws: a thread's scratch (wssize). */
-static void pair_data(const hf__mf *mf, double r, const double e[3], double *P, double *ws) {
+static void pair_wigner(const hf__mf *mf, const double e[3], double *D, double *ws) {
   double Q[9];
   hf__mp_frame(e, Q);
-  hf__mp_wigner_ws(mf->mp, Q, P, ws + 4 * mf->NL + mf->psize);
+  hf__mp_wigner_ws(mf->mp, Q, D, ws + 4 * mf->NL + mf->psize);
+}
+static void pair_data(const hf__mf *mf, double r, const double e[3], double *P, double *ws) {
+  pair_wigner(mf, e, P, ws);
   hf__mp_coax_into(mf->mp, r, mf->L, P + mf->wsize);
 }
 
@@ -503,11 +505,11 @@ static void galerkin_apply_exact(hf__mf *mf, const double *c, double *t) {
 }
 
 /* t = G c with the far field through the FMM: self blocks, the FMM's near
- * pairs exactly (pair by pair, in their (i, j) order), every other pair
- * through four Laplace expansions a sphere (source map, FMM, target map).
- * The per-sphere maps run on the team (each sphere written by one thread);
- * the near pairs and the FMM on the calling thread, so the result does not
- * depend on the thread count. */
+ * pairs exactly, every other pair through four Laplace expansions a sphere
+ * (source map, FMM, target map). The maps and the near pairs run on the team
+ * row by row (each row written by one thread, its terms added in a fixed
+ * order), the FMM on the calling thread: the result does not depend on the
+ * thread count. */
 static void galerkin_apply_far(hf__mf *mf, const double *c, double *t) {
   const size_t n = mf->n, NL = mf->NL;
   const int nth = team(mf, n);
@@ -937,8 +939,7 @@ static int plan_far(hf__mf *mf) {
   if (!mf->gfar && (st = hf__gfar_create(&mf->gfar, mf->L))) return fail(mf, st, "out of memory for the far-field maps");
   if (!mf->fmm && (st = hf__fmm_create(&mf->fmm))) return fail(mf, st, "out of memory for the FMM");
   const int ps = hf__gfar_ps(mf->gfar), pt = hf__gfar_pt(mf->gfar);
-  mf->fmm_theta = HF__MF_FMM_THETA;
-  mf->fmm_p = far_order(far_tolerance(mf), mf->fmm_theta);
+  mf->fmm_p = far_order(far_tolerance(mf), HF__MF_FMM_THETA);
   if (mf->fmm_p < (ps > pt ? ps : pt)) mf->fmm_p = ps > pt ? ps : pt;
   mf->fns = 4 * hf__lap_ncoef(ps);
   mf->fnt = 4 * hf__lap_ncoef(pt);
@@ -950,7 +951,7 @@ static int plan_far(hf__mf *mf) {
     for (int a = 0; a < 3; ++a) mean[a] += mf->x[3 * i + a] / (double)n;
   for (size_t i = 0; i < n; ++i)
     for (int a = 0; a < 3; ++a) mf->xf[3 * i + a] = mf->x[3 * i + a] - mean[a];
-  st = hf__fmm_plan(mf->fmm, n, mf->xf, 1.0, ps, pt, mf->fmm_p, mf->fmm_theta, 4, HF__MF_FMM_LEAF);
+  st = hf__fmm_plan(mf->fmm, n, mf->xf, 1.0, ps, pt, mf->fmm_p, HF__MF_FMM_THETA, 4, HF__MF_FMM_LEAF);
   if (st) return fail(mf, st, hf__fmm_message(mf->fmm));
   mf->nnear = hf__fmm_near(mf->fmm, &mf->ni, &mf->nj);
   if ((st = near_rows(mf))) return st;
@@ -966,10 +967,9 @@ static int plan_far(hf__mf *mf) {
 #pragma omp parallel for num_threads(nth) if (nth > 1) schedule(static)
 #endif
   for (size_t k = 0; k < ns; ++k) { /* every pair's data written by one thread */
-    double *ws = mf->tws + (size_t)thread_id() * mf->wssize, r, e[3], Q[9], *D = mf->npd + k * per;
+    double *ws = mf->tws + (size_t)thread_id() * mf->wssize, r, e[3], *D = mf->npd + k * per;
     pair_geometry(mf->x, mf->ni[k], mf->nj[k], &r, e);
-    hf__mp_frame(e, Q);
-    hf__mp_wigner_ws(mf->mp, Q, D, ws + 4 * mf->NL + mf->psize);
+    pair_wigner(mf, e, D, ws);
     D[mf->wsize] = r;
   }
   return HF_OK;
