@@ -103,9 +103,9 @@ struct hf_stepper {
   double *jac, *wmat, *lu, *w_y; /* dF/dx, W = M dF/dx, LU of I - h gamma W; y of W */
   void *ipiv;                    /* lapack_int[n3] */
   int have_w;                    /* W is valid for the configuration w_y */
-  /* the Jacobian mode (HF_JACOBIAN_*) as set, and the fiber-block W
-   * (allocated on first use): fiber f's (3 n_f)^2 blocks of dF/dx, its own
-   * mobility, W and the LU of I - h gamma W at offset boff[f] */
+  /* the Jacobian mode (HF_JACOBIAN_*) as set, and the block W (allocated
+   * on first use): fiber f's (3 n_f)^2 block of dF/dx at offset boff[f]; the
+   * groups' mobility, W and LU below */
   int jac_mode;
   size_t *boff;                   /* [nfibers + 1] */
   double *bjac;                   /* boff[nfibers] doubles: the fibers' blocks of dF/dx */
@@ -120,6 +120,8 @@ struct hf_stepper {
   size_t *goff;                   /* [ngroup + 1] offsets of the groups' (3 m_g)^2 blocks */
   double *gmob, *gw, *glu;        /* goff[ngroup] doubles each: mobility, W, LU of I - h gamma W */
   double *gx, *gv, *gwv;          /* n3 each: gathered positions and vectors */
+  size_t *gfib_of;                /* [n] the fiber of each bead */
+  size_t *gscratch;               /* [3 nfibers] work of the grouping */
   size_t gcap;                    /* doubles allocated for each of gmob, gw, glu */
   hf__pairs gpairs;               /* close bead pairs of the last grouping */
   /* Jacobian test hook: when set, W is computed from this instead of the

@@ -240,7 +240,8 @@ int hf__stepper_alloc_blocks(hf_stepper *st) {
   const size_t nb = boff[sys->nfibers], nf = sys->nfibers, n = st->n3 / 3;
   double *buf = malloc((nb + 4 * st->n3) * sizeof *buf);
   lapack_int *ipiv = malloc(st->n3 * sizeof *ipiv);
-  size_t *idx = malloc((4 * nf + n + 3) * sizeof *idx); /* gfib, gfstart, gbstart, goff (nf + 1 each), gbead */
+  /* gfib, gfstart, gbstart, goff (nf + 1 each), gbead, gfib_of (n each), gscratch (3 nf) */
+  size_t *idx = malloc((7 * nf + 2 * n + 3) * sizeof *idx);
   if (buf == NULL || ipiv == NULL || idx == NULL) {
     free(boff);
     free(buf);
@@ -260,6 +261,10 @@ int hf__stepper_alloc_blocks(hf_stepper *st) {
   st->gbstart = idx + 2 * nf + 1;
   st->goff = idx + 3 * nf + 2;
   st->gbead = idx + 4 * nf + 3;
+  st->gfib_of = st->gbead + n;
+  st->gscratch = st->gfib_of + n;
+  for (size_t f = 0; f < nf; f++)
+    for (size_t b = sys->fiber_off[f]; b < sys->fiber_off[f + 1]; b++) st->gfib_of[b] = f;
   st->gmob = NULL;
   st->gcap = 0;
   st->ngroup = 0;

@@ -8,8 +8,9 @@
  * callback explicit, and no time derivative. Each stage solves
  * (I - h gamma W) K_i = h f_i + h W sum_j g_ij K_j with one LU factorisation
  * of I - h gamma W per trial step (LAPACK dgetrf/dgetrs). In fiber-block mode
- * (hf_stepper_set_jacobian_mode) W keeps only each fiber's own mobility times
- * its own force Jacobian, factorised fiber by fiber. */
+ * (hf_stepper_set_jacobian_mode) W keeps only the blocks of groups of close
+ * fibers (a fiber alone, or fibers nearly touching): each group's own
+ * mobility times its force Jacobian, factorised group by group. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -83,6 +84,16 @@ static int build_w(hf_stepper *st, const double *y) {
   return HF_OK;
 }
 
+/* v (n3) gathered into / scattered from the bead order of group g. */
+static void gather(const hf_stepper *st, size_t g, const double *v, double *out) {
+  for (size_t q = st->gbstart[g]; q < st->gbstart[g + 1]; q++)
+    memcpy(out + 3 * (q - st->gbstart[g]), v + 3 * st->gbead[q], 3 * sizeof *v);
+}
+static void scatter(const hf_stepper *st, size_t g, const double *in, double *v) {
+  for (size_t q = st->gbstart[g]; q < st->gbstart[g + 1]; q++)
+    memcpy(v + 3 * st->gbead[q], in + 3 * (q - st->gbstart[g]), 3 * sizeof *v);
+}
+
 static size_t uf_find(size_t *par, size_t a) {
   while (par[a] != a) a = par[a] = par[par[a]];
   return a;
@@ -98,18 +109,14 @@ static size_t uf_find(size_t *par, size_t a) {
 static int make_groups(hf_stepper *st, const double *x) {
   const hf_system *sys = st->sys;
   const size_t nf = sys->nfibers, n = st->n3 / 3;
-  size_t *par = malloc((3 * nf + n) * sizeof *par);
-  if (par == NULL) return hf__fail(&st->err, HF_ENOMEM, "out of memory for the block groups");
-  size_t *size = par + nf, *gid = par + 2 * nf, *fib_of = par + 3 * nf;
+  size_t *par = st->gscratch, *size = par + nf, *gid = par + 2 * nf;
+  const size_t *fib_of = st->gfib_of;
   for (size_t f = 0; f < nf; f++) {
     par[f] = f;
     size[f] = sys->fiber_off[f + 1] - sys->fiber_off[f];
-    for (size_t b = sys->fiber_off[f]; b < sys->fiber_off[f + 1]; b++) fib_of[b] = f;
   }
-  if (nf > 1 && hf__cell_pairs(n, x, HF__BLOCK_JOIN * sys->radius, &st->gpairs) != HF_OK) {
-    free(par);
+  if (nf > 1 && hf__cell_pairs(n, x, HF__BLOCK_JOIN * sys->radius, &st->gpairs) != HF_OK)
     return hf__fail(&st->err, HF_ENOMEM, "out of memory for the block groups");
-  }
   for (size_t k = 0; nf > 1 && k < st->gpairs.n; k++) {
     const size_t a = uf_find(par, fib_of[st->gpairs.i[k]]), b = uf_find(par, fib_of[st->gpairs.j[k]]);
     if (a == b || size[a] + size[b] > HF__BLOCK_MAX_BEADS) continue;
@@ -143,7 +150,6 @@ static int make_groups(hf_stepper *st, const double *x) {
     for (size_t b = sys->fiber_off[f]; b < sys->fiber_off[f + 1]; b++) st->gbead[bslot[g]++] = b;
   }
   st->ngroup = ng;
-  free(par);
   return HF_OK;
 }
 
@@ -183,7 +189,7 @@ static int build_w_blocks(hf_stepper *st, const double *y) {
   for (size_t g = 0; g < st->ngroup; g++) {
     const size_t b0 = st->gbstart[g], nb = st->gbstart[g + 1] - b0, o = st->goff[g];
     const int m3 = (int)(3 * nb);
-    for (size_t q = 0; q < nb; q++) memcpy(st->gx + 3 * q, x + 3 * st->gbead[b0 + q], 3 * sizeof *x);
+    gather(st, g, x, st->gx);
     rc = hf_mobility_matrix(st->mob, nb, st->gx, st->gmob + o);
     if (rc != HF_OK) {
       hf__propagate(&st->err, &st->mob->err);
@@ -226,16 +232,6 @@ static int factorize(hf_stepper *st, const double *y, double h, int blocks) {
                       blocks ? ", fiber block" : "");
   }
   return HF_OK;
-}
-
-/* v (n3) gathered into / scattered from the bead order of group g. */
-static void gather(const hf_stepper *st, size_t g, const double *v, double *out) {
-  for (size_t q = st->gbstart[g]; q < st->gbstart[g + 1]; q++)
-    memcpy(out + 3 * (q - st->gbstart[g]), v + 3 * st->gbead[q], 3 * sizeof *v);
-}
-static void scatter(const hf_stepper *st, size_t g, const double *in, double *v) {
-  for (size_t q = st->gbstart[g]; q < st->gbstart[g + 1]; q++)
-    memcpy(v + 3 * st->gbead[q], in + 3 * (q - st->gbstart[g]), 3 * sizeof *v);
 }
 
 /* wg = W g (dense, or block by block). */
