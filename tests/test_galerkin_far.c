@@ -376,6 +376,15 @@ static void test_symmetry(void **state) {
   hf__gfar_destroy(g);
 }
 
+/* G = the exact pair block of spheres i and j of x (R_i - R_j along e). */
+static void pair_block_of(hf__mp *mp, const double *x, size_t i, size_t j, double *G) {
+  double e[3], r = 0;
+  for (int q = 0; q < 3; ++q) r += (x[3 * i + q] - x[3 * j + q]) * (x[3 * i + q] - x[3 * j + q]);
+  r = sqrt(r);
+  for (int q = 0; q < 3; ++q) e[q] = (x[3 * i + q] - x[3 * j + q]) / r;
+  assert_int_equal(hf__mp_pair_block(mp, r, e, G), HF_OK);
+}
+
 /* The whole far field: source maps, the fast multipole method of laplace.c,
  * target maps, plus the near pairs by exact pair blocks, against the dense sum
  * of all pair blocks; spheres at |C| ~ 200 (absolute psi through the tree).
@@ -403,11 +412,7 @@ static double chain_error(int L, size_t n, const double *x, const double *c, con
   const size_t nn = hf__fmm_near(f, &pi, &pj);
   for (size_t k = 0; k < nn; ++k) { /* G_ji = G_ij^T */
     const size_t i = pi[k], j = pj[k];
-    double e[3], r = 0;
-    for (int q = 0; q < 3; ++q) r += (x[3 * i + q] - x[3 * j + q]) * (x[3 * i + q] - x[3 * j + q]);
-    r = sqrt(r);
-    for (int q = 0; q < 3; ++q) e[q] = (x[3 * i + q] - x[3 * j + q]) / r;
-    assert_int_equal(hf__mp_pair_block(mp, r, e, G), HF_OK);
+    pair_block_of(mp, x, i, j, G);
     for (size_t a = 0; a < nl; ++a)
       for (size_t b = 0; b < nl; ++b) {
         t[i * nl + a] += G[a * nl + b] * c[j * nl + b];
@@ -451,11 +456,7 @@ static void test_fmm_chain(void **state) {
   for (size_t i = 0; i < N; ++i) /* the dense product, every ordered pair */
     for (size_t j = 0; j < N; ++j) {
       if (i == j) continue;
-      double e[3], r = 0;
-      for (int q = 0; q < 3; ++q) r += (x[3 * i + q] - x[3 * j + q]) * (x[3 * i + q] - x[3 * j + q]);
-      r = sqrt(r);
-      for (int q = 0; q < 3; ++q) e[q] = (x[3 * i + q] - x[3 * j + q]) / r;
-      assert_int_equal(hf__mp_pair_block(mp, r, e, G), HF_OK);
+      pair_block_of(mp, x, i, j, G);
       for (size_t a = 0; a < nl; ++a)
         for (size_t b = 0; b < nl; ++b) ref[i * nl + a] += G[a * nl + b] * c[j * nl + b];
     }
