@@ -94,6 +94,11 @@ size_t hf__fmm_near(const hf__fmm *f, const size_t **pi, const size_t **pj);
  * tgt receives (is overwritten with) n x nv x ncoef(pt) local expansions.
  * HF_OK or HF_EINVAL (no plan). No allocation after the first call of a plan. */
 int hf__fmm_eval(hf__fmm *f, const double *src, double *tgt);
+/* The same at a lower order: the cells' expansions and every far pair's
+ * order as a plan of order `order` would have them (clamped to
+ * [max(ps, pt), the plan's p]), on the plan's tree and lists. For a product
+ * that needs less accuracy (relaxed Krylov iterations). */
+int hf__fmm_eval_order(hf__fmm *f, const double *src, double *tgt, int order);
 /* Work counts of the last plan (for benchmarks): translations between
  * accepted pairs (M2L, two per far pair: cell-cell, cell-point, point-point
  * together) and near pairs (hf__fmm_near). */

@@ -66,15 +66,22 @@ int hf__mf_threads(const hf__mf *mf);
 enum { HF__MF_FAR_AUTO = 0, HF__MF_FAR_EXACT = 1, HF__MF_FAR_FMM = 2 };
 #define HF__MF_FMM_MIN 600
 /* Acceptance parameter and leaf size of the FMM's tree (measured optimum of
- * near pairs against translations at L = 3, docs/matrix-free.md), the
- * constant of its error model (far_order in galerkin_matfree.c), its largest
- * order, and the far-field tolerance per solver tolerance when none is set
- * (the velocities' error is about a tenth of the product's). */
+ * near pairs against translations at L = 3 with relaxed GMRES,
+ * docs/matrix-free.md), the constant of its error model (far_order in
+ * galerkin_matfree.c), its largest order, and the far-field tolerance per
+ * solver tolerance when none is set (the velocities' error is about a tenth
+ * of the product's). */
 #define HF__MF_FMM_THETA 0.5
-#define HF__MF_FMM_LEAF 32
-#define HF__MF_FMM_C 5e-2 /* measured up to 2.7e-2 */
+#define HF__MF_FMM_LEAF 8
+#define HF__MF_FMM_C 0.15 /* measured up to 0.072 (leaf 8) */
 #define HF__MF_FMM_PMAX 30
 #define HF__MF_FAR_PER_SOLVER 50.0
+/* Relaxed GMRES: iteration j's product may carry a far-field error of
+ * HF__MF_RELAX x the Krylov tolerance x ||b|| / ||r_j||, or the far-field
+ * tolerance where that is larger (early iterations); measured: no
+ * extra iteration and no failed true-residual check on the 1 024-bead cloud
+ * at 0.3, one restart at 1 (docs/matrix-free.md "Relaxed products"). */
+#define HF__MF_RELAX 0.3
 int hf__mf_set_far(hf__mf *mf, int mode, double tol);
 /* 1 if the last prepare chose the FMM; its order (0 without); the pairs
  * applied exactly (all of them without the FMM). */

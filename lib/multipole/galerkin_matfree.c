@@ -85,6 +85,7 @@ struct hf__mf {
   int far;                           /* 1: the last prepare chose the FMM */
   int replan;                        /* far-field settings changed: the next prepare plans again */
   int fmm_p;                         /* its order (acceptance parameter HF__MF_FMM_THETA) */
+  int fmm_pe;                        /* the order of the next products (<= fmm_p: relaxed Krylov steps) */
   hf__fmm *fmm;
   hf__gfar *gfar;
   size_t fns, fnt;                   /* doubles a sphere: 4 source multipoles, 4 local expansions */
@@ -518,7 +519,7 @@ static void galerkin_apply_far(hf__mf *mf, const double *c, double *t) {
 #pragma omp parallel for num_threads(nth) if (nth > 1) schedule(static)
 #endif
   for (size_t i = 0; i < n; ++i) hf__gfar_source(mf->gfar, c + i * NL, mf->xf + 3 * i, mf->fsrc + i * mf->fns);
-  hf__fmm_eval(mf->fmm, mf->fsrc, mf->floc);
+  hf__fmm_eval_order(mf->fmm, mf->fsrc, mf->floc, mf->fmm_pe);
   /* phase 1, one task a row i: its self block, then its pairs (i, j > i) in
    * order, both directions at once (one pass over the pair data); the terms
    * for row j go to the pair's own slot of jbuf */
@@ -569,6 +570,7 @@ static void galerkin_apply(hf__mf *mf, const double *c, double *t) {
 
 int hf__mf_galerkin_apply(hf__mf *mf, const double *c, double *t) {
   if (!mf || !c || !t) return HF_EINVAL;
+  mf->fmm_pe = mf->fmm_p;
   galerkin_apply(mf, c, t);
   return HF_OK;
 }
@@ -711,8 +713,8 @@ static void cluster_lub_matrix(const hf__mf *mf, size_t c, const double *G, cons
   for (size_t col = 0; col < ld; ++col) {
     const size_t b = col / NL, lb = col % NL;
     double *out = F + col * ld;
-    if (mf->ish[lb]) {
-      for (size_t r = 0; r < ld; ++r) out[r] = G[r * ld + col];
+    if (mf->ish[lb]) { /* G is symmetric: its column col is its row col (contiguous) */
+      memcpy(out, G + col * ld, ld * sizeof *out);
     } else { /* V slot (b, kappa): c_g(a', kappa') = -d_kappa' Delta[(a', kappa'), (b, kappa)] */
       const size_t kap = 6 * b + (size_t)gcomp(mf, lb);
       for (size_t r = 0; r < ld; ++r) out[r] = 0.0;
@@ -721,7 +723,8 @@ static void cluster_lub_matrix(const hf__mf *mf, size_t c, const double *G, cons
           const size_t gcol = a * NL + (size_t)mf->gidx[q];
           const double w = -(q < 3 ? DF_ : DT_) * Dl[(6 * a + q) * N6 + kap];
           if (w == 0.0) continue;
-          for (size_t r = 0; r < ld; ++r) out[r] += w * G[r * ld + gcol];
+          const double *gc = G + gcol * ld;
+          for (size_t r = 0; r < ld; ++r) out[r] += w * gc[r];
         }
     }
     for (size_t r = 0; r < ld; ++r)
@@ -941,6 +944,7 @@ static int plan_far(hf__mf *mf) {
   const int ps = hf__gfar_ps(mf->gfar), pt = hf__gfar_pt(mf->gfar);
   mf->fmm_p = far_order(far_tolerance(mf), HF__MF_FMM_THETA);
   if (mf->fmm_p < (ps > pt ? ps : pt)) mf->fmm_p = ps > pt ? ps : pt;
+  mf->fmm_pe = mf->fmm_p;
   mf->fns = 4 * hf__lap_ncoef(ps);
   mf->fnt = 4 * hf__lap_ncoef(pt);
   if (grow_d(&mf->xf, &mf->xf_cap, 3 * n) || grow_d(&mf->fsrc, &mf->fsrc_cap, n * mf->fns) ||
@@ -1010,6 +1014,14 @@ static double dot(size_t len, const double *a, const double *b) {
   double s = 0.0;
   for (size_t i = 0; i < len; ++i) s += a[i] * b[i];
   return s;
+}
+
+/* Far-field accuracy of the next products: relative error delta (at most
+ * the far-field tolerance's order, at least the points' own orders). */
+static void far_accuracy(hf__mf *mf, double delta) {
+  if (!mf->far) return;
+  const int p = far_order(delta, HF__MF_FMM_THETA);
+  mf->fmm_pe = p < 0 || p > mf->fmm_p ? mf->fmm_p : p;
 }
 
 /* y = (G v)_h with v_g = 0 (the CG system). */
@@ -1110,9 +1122,16 @@ static int solve_gmres(hf__mf *mf, const double *b, double *x, double *wk, int m
     memset(x, 0, len * sizeof *x);
     return HF_OK;
   }
+  int zero = 1; /* a cold start: A x = 0, no product */
+  for (size_t i = 0; i < len && zero; ++i) zero = x[i] == 0.0;
   for (;;) {
-    system_apply(mf, x, V, tmp);
-    for (size_t i = 0; i < len; ++i) V[i] = b[i] - V[i];
+    mf->fmm_pe = mf->fmm_p;
+    if (zero) memcpy(V, b, len * sizeof *V);
+    else {
+      system_apply(mf, x, V, tmp);
+      for (size_t i = 0; i < len; ++i) V[i] = b[i] - V[i];
+    }
+    zero = 0;
     double beta = sqrt(dot(len, V, V));
     mf->resid = beta / bn;
     if (beta <= mf->tol * bn) return HF_OK;
@@ -1127,6 +1146,14 @@ static int solve_gmres(hf__mf *mf, const double *b, double *x, double *wk, int m
     for (; j < m && mf->iters < maxit; ++j) {
       double *w = V + (size_t)(j + 1) * len;
       precondition(mf, V + (size_t)j * len, Z, buf);
+      /* relaxed far field (Bouras & Fraysse 2005; Simoncini & Szyld 2003):
+       * the product's error may grow as the residual falls, to
+       * HF__MF_RELAX tol ||b|| / ||r_j||, never below the far-field
+       * tolerance; the true residual that ends a cycle is at full accuracy */
+      if (mf->far) {
+        const double d0 = far_tolerance(mf), d = fabs(g[j]) > 0.0 ? HF__MF_RELAX * mf->tol * bn / fabs(g[j]) : d0;
+        far_accuracy(mf, d > d0 ? d : d0);
+      }
       system_apply(mf, Z, w, tmp);
       mf->iters++;
       for (int i = 0; i <= j; ++i) {
@@ -1198,6 +1225,7 @@ static int apply_ft(hf__mf *mf, const double *f, double *u, int t6) {
   if (!warm) memset(sol, 0, nt * sizeof *sol);
   mf->x0_n = 0;
   const int maxit = 20 + (int)(nt < 2000 ? nt : 2000);
+  mf->fmm_pe = mf->fmm_p;
   /* t = G [0; d F] (d T too with torques) */
   double *g = wk, *t = wk + nt;
   memset(g, 0, nt * sizeof *g);

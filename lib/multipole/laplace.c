@@ -127,12 +127,13 @@ void hf__lap_p2m(int p, double q, const double y[3], double *M) {
   }
 }
 
-/* Mp (order pp) += Mc (order pc) moved by d = child - parent:
+/* Mp (order pp; nv expansions np reals apart) += Mc (order pc; nc apart)
+ * moved by d = child - parent:
  * Mp_n^m = sum_{j,k} Mc_j^k conj(R_{n-j}^{m-k}(d)). */
-static void m2m_orders(int pc, int pp, int nv, const double *Mc, const double d[3], double *Mp) {
+static void m2m_orders(int pc, int pp, int nv, const double *Mc, size_t nc, const double d[3], double *Mp,
+                       size_t np) {
   double rr[FULL(HF__LAP_PMAX)], ri[FULL(HF__LAP_PMAX)], mr[FULL(HF__LAP_PMAX)], mi[FULL(HF__LAP_PMAX)];
   regular(pp, d, rr, ri);
-  const size_t nc = FULL(pc), np = FULL(pp);
   for (int v = 0; v < nv; ++v) {
     unpack(pc, Mc + (size_t)v * nc, mr, mi);
     double *out = Mp + (size_t)v * np;
@@ -154,7 +155,9 @@ static void m2m_orders(int pc, int pp, int nv, const double *Mc, const double d[
   }
 }
 
-void hf__lap_m2m(int p, int nv, const double *Mc, const double d[3], double *Mp) { m2m_orders(p, p, nv, Mc, d, Mp); }
+void hf__lap_m2m(int p, int nv, const double *Mc, const double d[3], double *Mp) {
+  m2m_orders(p, p, nv, Mc, FULL(p), d, Mp, FULL(p));
+}
 
 /* Lt (order pl) += M2L of M (order pm) with the irregular table of d (order
  * >= pm + pl): L_n^m = (-1)^n sum_{j,k} M_j^k I_{j+n}^{k+m}(d). flip: the
@@ -320,6 +323,28 @@ static void rot_geometry(const rotab *t, int q, const double d[3], double *D, do
     }
 }
 
+/* The rotations below act on expansions of real fields (X_n^-m =
+ * (-1)^m conj(X_n^m)), so the sums over m in [-n, n] fold onto m in [0, n]:
+ * P(n, m', m) = D(n, m, m') + (-1)^m D(n, -m, m') multiplies the real parts,
+ * Q(n, m', m) = D(n, m, m') - (-1)^m D(n, -m, m') the imaginary ones (both
+ * D(n, 0, m') at m = 0); half the products, and m innermost. */
+static inline size_t pqo(int n) { return (size_t)n * (size_t)(n + 1) * (size_t)(2 * n + 1) / 6; }
+static size_t pq_doubles(int q) { return 2 * pqo(q + 1); }
+
+static void rot_fold(const rotab *t, int q, const double *D, double *P) {
+  double *Q = P + pqo(t->q + 1); /* Q's place is set by the tables' order */
+  for (int n = 0; n <= q; ++n)
+    for (int mp = 0; mp <= n; ++mp) {
+      const size_t o = pqo(n) + (size_t)mp * (size_t)(n + 1);
+      P[o] = Q[o] = D[ridx(n, 0, mp)];
+      for (int m = 1; m <= n; ++m) {
+        const double a = D[ridx(n, m, mp)], b = (m & 1) ? -D[ridx(n, -m, mp)] : D[ridx(n, -m, mp)];
+        P[o + (size_t)m] = a + b;
+        Q[o + (size_t)m] = a - b;
+      }
+    }
+}
+
 /* Lt (order pl) += M2L of M (order pm; pm, pl <= the geometry's order) along
  * d, or along -d (flip: the reverse direction of the same pair), for nb <= VB
  * expansions of M (ms reals apart) into Lt (ls apart) at once, v innermost
@@ -328,13 +353,14 @@ static void rot_geometry(const rotab *t, int q, const double d[3], double *D, do
 #define VB 4
 static size_t rot_block_doubles(int q) { return (size_t)VB * (6 * FULL(q) + 4 * (size_t)(2 * q + 2)); }
 
-static void rot_m2l_block(const rotab *t, int pm, int pl, int nb, const double *M, size_t ms, const double *D,
+static void rot_m2l_block(const rotab *t, int pm, int pl, int nb, const double *M, size_t ms, const double *P,
                           const double *er, const double *ei, const double *g, int flip, double *Lt, size_t ls,
                           double *w) {
   const int q = t->q;
+  const double *Q = P + pqo(q + 1); /* rot_fold */
   double *xr = w, *xi = xr + VB * FULL(q), *yr = xi + VB * FULL(q), *yi = yr + VB * FULL(q);
-  double *lr = yi + VB * FULL(q), *li = lr + VB * FULL(q), *ar = li + VB * FULL(q), *ai = ar + VB * (2 * q + 2);
-  double *qr = ai + VB * (2 * q + 2), *qi = qr + VB * (2 * q + 2);
+  double *lr = yi + VB * FULL(q), *li = lr + VB * FULL(q), *xs = li + VB * FULL(q), *ys = xs + VB * (2 * q + 2);
+  double *qr = ys + VB * (2 * q + 2), *qi = qr + VB * (2 * q + 2);
   const double *cf = t->cf;
   /* M^ e^{imf} for all m, v innermost (zero for v >= nb) */
   for (int n = 0; n <= pm; ++n) {
@@ -347,35 +373,31 @@ static void rot_m2l_block(const rotab *t, int pm, int pl, int nb, const double *
           x = a[m ? 2 * m - 1 : 0] * cf[o + (size_t)m];
           y = m ? a[2 * m] * cf[o + (size_t)m] : 0.0;
         }
-        const double u = x * er[m] - y * ei[m], z = x * ei[m] + y * er[m]; /* times e^{imf} */
-        xr[(o + (size_t)m) * VB + (size_t)v] = u;
-        xi[(o + (size_t)m) * VB + (size_t)v] = z;
-        /* m < 0: (-1)^m conj(M^_m) e^{-imf} = (-1)^m conj(M^_m e^{imf}) */
-        const double sg = (m & 1) ? -1.0 : 1.0;
-        xr[(o - (size_t)m) * VB + (size_t)v] = sg * u;
-        xi[(o - (size_t)m) * VB + (size_t)v] = -sg * z;
+        /* times e^{imf} (m >= 0 only: m < 0 is in the folded P, Q) */
+        xr[(o + (size_t)m) * VB + (size_t)v] = x * er[m] - y * ei[m];
+        xi[(o + (size_t)m) * VB + (size_t)v] = x * ei[m] + y * er[m];
       }
     }
   }
-  /* forward rotation into y (m' >= 0, divided by c) */
+  /* forward rotation into y (m' >= 0, divided by c); the sums over m in
+   * registers */
   for (int n = 0; n <= pm; ++n) {
     const size_t o = fo(n);
-    for (int k = 0; k < VB * (n + 1); ++k) qr[k] = qi[k] = 0.0;
-    for (int m = -n; m <= n; ++m) {
-      const double *wd = D + ridx(n, m, 0), *x = xr + (o + m) * VB, *y = xi + (o + m) * VB;
-      for (int mp = 0; mp <= n; ++mp) {
-        const double c = wd[mp];
+    for (int mp = 0; mp <= n; ++mp) {
+      double sr[VB] = {0}, si[VB] = {0};
+      const double *pr = P + pqo(n) + (size_t)mp * (size_t)(n + 1), *pi = Q + (pr - P);
+      const double *x = xr + o * VB, *y = xi + o * VB;
+      for (int m = 0; m <= n; ++m) {
+        const double a = pr[m], b = pi[m];
         for (int v = 0; v < VB; ++v) {
-          qr[mp * VB + v] += c * x[v];
-          qi[mp * VB + v] += c * y[v];
+          sr[v] += a * x[m * VB + v];
+          si[v] += b * y[m * VB + v];
         }
       }
-    }
-    for (int mp = 0; mp <= n; ++mp) {
       const double c = 1.0 / cf[o + (size_t)mp];
       for (int v = 0; v < VB; ++v) {
-        yr[(o + (size_t)mp) * VB + (size_t)v] = c * qr[mp * VB + v];
-        yi[(o + (size_t)mp) * VB + (size_t)v] = c * qi[mp * VB + v];
+        yr[(o + (size_t)mp) * VB + (size_t)v] = c * sr[v];
+        yi[(o + (size_t)mp) * VB + (size_t)v] = c * si[v];
       }
     }
   }
@@ -397,27 +419,32 @@ static void rot_m2l_block(const rotab *t, int pm, int pl, int nb, const double *
         li[(fo(n) + (size_t)m) * VB + (size_t)v] = -sg * si[v];
       }
     }
-  /* back rotation */
+  /* back rotation: (-1)^m L^'_m (m >= 0; the conjugates of m < 0 are in P,
+   * Q), then the sums over m in registers as above */
   for (int n = 0; n <= pl; ++n) {
     const size_t o = fo(n);
     const int mt = n < pm ? n : pm;
-    for (int k = 0; k < VB * (n + 1); ++k) qr[k] = qi[k] = 0.0;
-    for (int m = -mt; m <= mt; ++m) {
-      const int am = m < 0 ? -m : m;
-      /* (-1)^m L^'_m = conj(L^'_|m|) for m < 0 */
-      const double sx = (m >= 0 && (m & 1)) ? -1.0 : 1.0, sy = m < 0 ? -1.0 : sx;
-      const double *x = lr + (o + (size_t)am) * VB, *y = li + (o + (size_t)am) * VB, *wd = D + ridx(n, m, 0);
-      double xs[VB], ys[VB];
+    for (int m = 0; m <= mt; ++m) {
+      const double sg = (m & 1) ? -1.0 : 1.0;
+      const double *x = lr + (o + (size_t)m) * VB, *y = li + (o + (size_t)m) * VB;
       for (int v = 0; v < VB; ++v) {
-        xs[v] = sx * x[v];
-        ys[v] = sy * y[v];
+        xs[m * VB + v] = sg * x[v];
+        ys[m * VB + v] = sg * y[v];
       }
-      for (int mp = 0; mp <= n; ++mp) {
-        const double c = wd[mp];
+    }
+    for (int mp = 0; mp <= n; ++mp) {
+      double sr[VB] = {0}, si[VB] = {0};
+      const double *pr = P + pqo(n) + (size_t)mp * (size_t)(n + 1), *pi = Q + (pr - P);
+      for (int m = 0; m <= mt; ++m) {
+        const double a = pr[m], b = pi[m];
         for (int v = 0; v < VB; ++v) {
-          qr[mp * VB + v] += c * xs[v];
-          qi[mp * VB + v] += c * ys[v];
+          sr[v] += a * xs[m * VB + v];
+          si[v] += b * ys[m * VB + v];
         }
+      }
+      for (int v = 0; v < VB; ++v) {
+        qr[mp * VB + v] = sr[v];
+        qi[mp * VB + v] = si[v];
       }
     }
     for (int v = 0; v < nb; ++v) {
@@ -433,16 +460,16 @@ static void rot_m2l_block(const rotab *t, int pm, int pl, int nb, const double *
 }
 
 /* nv expansions in blocks of VB */
-static void rot_m2l_many(const rotab *t, int pm, int pl, int nv, const double *M, size_t ms, const double *D,
+static void rot_m2l_many(const rotab *t, int pm, int pl, int nv, const double *M, size_t ms, const double *P,
                          const double *er, const double *ei, const double *g, int flip, double *Lt, size_t ls,
                          double *w) {
   for (int v = 0; v < nv; v += VB)
-    rot_m2l_block(t, pm, pl, nv - v < VB ? nv - v : VB, M + (size_t)v * ms, ms, D, er, ei, g, flip,
+    rot_m2l_block(t, pm, pl, nv - v < VB ? nv - v : VB, M + (size_t)v * ms, ms, P, er, ei, g, flip,
                   Lt + (size_t)v * ls, ls, w);
 }
 
 size_t hf__lap_rot_work(int p) {
-  return rotab_doubles(p) + roff(p + 1) + 4 * (size_t)(p + 1) + 2 + rot_block_doubles(p);
+  return rotab_doubles(p) + roff(p + 1) + 4 * (size_t)(p + 1) + 2 + rot_block_doubles(p) + pq_doubles(p);
 }
 
 void hf__lap_m2l_rot(int pm, int pl, int nv, const double *M, const double d[3], double *Lt, double *work) {
@@ -450,15 +477,18 @@ void hf__lap_m2l_rot(int pm, int pl, int nv, const double *M, const double d[3],
   rotab t;
   rotab_init(&t, q, work);
   double *D = work + rotab_doubles(q), *er = D + roff(q + 1), *ei = er + q + 1, *g = ei + q + 1, *w = g + 2 * q + 2;
+  double *P = w + rot_block_doubles(q);
   rot_geometry(&t, q, d, D, er, ei, g, pm + pl);
-  rot_m2l_many(&t, pm, pl, nv, M, FULL(pm), D, er, ei, g, 0, Lt, FULL(pl), w);
+  rot_fold(&t, q, D, P);
+  rot_m2l_many(&t, pm, pl, nv, M, FULL(pm), P, er, ei, g, 0, Lt, FULL(pl), w);
 }
 
-/* Lc_a^b += sum_{n,m} Lp_n^m conj(R_{n-a}^{m-b}(d)). */
-void hf__lap_l2l(int pp, int pc, int nv, const double *Lp, const double d[3], double *Lc) {
+/* Lc_a^b += sum_{n,m} Lp_n^m conj(R_{n-a}^{m-b}(d)); nv expansions np and nc
+ * reals apart. */
+static void l2l_orders(int pp, int pc, int nv, const double *Lp, size_t np, const double d[3], double *Lc,
+                       size_t nc) {
   double rr[FULL(HF__LAP_PMAX)], ri[FULL(HF__LAP_PMAX)], lr[FULL(HF__LAP_PMAX)], li[FULL(HF__LAP_PMAX)];
   regular(pp, d, rr, ri);
-  const size_t np = FULL(pp), nc = FULL(pc);
   for (int v = 0; v < nv; ++v) {
     unpack(pp, Lp + (size_t)v * np, lr, li);
     double *out = Lc + (size_t)v * nc;
@@ -477,6 +507,10 @@ void hf__lap_l2l(int pp, int pc, int nv, const double *Lp, const double d[3], do
         if (b) out[sre(a, b) + 1] += si;
       }
   }
+}
+
+void hf__lap_l2l(int pp, int pc, int nv, const double *Lp, const double d[3], double *Lc) {
+  l2l_orders(pp, pc, nv, Lp, FULL(pp), d, Lc, FULL(pc));
 }
 
 /* Full row value at (n, m), zero outside |m| <= n. */
@@ -575,7 +609,7 @@ struct hf__fmm {
   node root;
   size_t nfar, cap_far; /* far pairs (a, b), both directions */
   node *fa, *fb;
-  unsigned char *ford;  /* order of the cell side(s) of a far pair */
+  double *ftr;          /* criterion ratio (r_a + r_b)/|c_a - c_b| of a far pair (its order at any p) */
   size_t nnear, cap_near;
   size_t *ni, *nj;
   size_t ncc, ncp, npp; /* far pairs cell-cell, cell-point, point-point */
@@ -585,7 +619,7 @@ struct hf__fmm {
   int rotate;           /* M2L by rotation (default) or direct */
   int rot_q;            /* order of the rotation tables (-1: none) */
   rotab tab;
-  double *rmem, *rD, *rer, *rei, *rg, *rw; /* tables; one pair's Wigner matrices, e^{imf}, N!/r^{N+1}; work */
+  double *rmem, *rD, *rer, *rei, *rg, *rw, *rP; /* tables; one pair's Wigner matrices, e^{imf}, N!/r^{N+1}; work; folded P, Q */
 };
 
 static int fmm_fail(hf__fmm *f, int st, const char *what) {
@@ -632,7 +666,7 @@ void hf__fmm_destroy(hf__fmm *f) {
   free_points(f);
   free(f->fa);
   free(f->fb);
-  free(f->ford);
+  free(f->ftr);
   free(f->ni);
   free(f->nj);
   free(f->cm);
@@ -663,7 +697,7 @@ size_t hf__fmm_bytes(const hf__fmm *f) {
   return sizeof *f + 2 * FULL(2 * HF__LAP_PMAX) * sizeof(double) +
          f->cap_n * (3 * sizeof(double) + 2 * sizeof(size_t) + 4 * sizeof(double) + 2 * sizeof(size_t) + 1 +
                      2 * sizeof(node)) +
-         f->cap_far * (2 * sizeof(node) + 1) + (f->rot_q >= 0 ? rot_doubles(f->rot_q) * sizeof(double) : 0) + f->cap_near * 2 * sizeof(size_t) + f->cap_work * 2 * sizeof(double);
+         f->cap_far * (2 * sizeof(node) + sizeof(double)) + (f->rot_q >= 0 ? rot_doubles(f->rot_q) * sizeof(double) : 0) + f->cap_near * 2 * sizeof(size_t) + f->cap_work * 2 * sizeof(double);
 }
 
 static inline int is_cell(node a) { return a >= 0; }
@@ -745,15 +779,15 @@ static node build(hf__fmm *f, size_t first, size_t count, int depth) {
 }
 
 /* The order q <= p of a far pair of criterion ratio t = (r_a + r_b)/|c_a - c_b|
- * whose error t^(q+1) is within the plan's theta^(p+1); at least the points'
+ * whose error t^(q+1) is within theta^(p+1) (p: the evaluation's order); at least the points'
  * orders max(ps, pt) (the local coefficients of degree n carry the truncation
  * error of the multipole at q amplified ~ binomial(q + n, n)). */
-static int pair_order(const hf__fmm *f, double t) {
+static int pair_order(const hf__fmm *f, double t, int p) {
   const int qmin = f->ps > f->pt ? f->ps : f->pt;
   if (!(t > 0.0)) return qmin;
-  if (t >= f->theta) return f->p;
-  const double q = ceil((f->p + 1) * log(f->theta) / log(t) - 1e-9) - 1.0;
-  return q < qmin ? qmin : (q > f->p ? f->p : (int)q);
+  if (t >= f->theta) return p;
+  const double q = ceil((p + 1) * log(f->theta) / log(t) - 1e-9) - 1.0;
+  return q < qmin ? qmin : (q > p ? p : (int)q);
 }
 
 static int push_far(hf__fmm *f, node a, node b, double t) {
@@ -765,9 +799,9 @@ static int push_far(hf__fmm *f, node a, node b, double t) {
     node *nb = realloc(f->fb, cap * sizeof *nb);
     if (!nb) return HF_ENOMEM;
     f->fb = nb;
-    unsigned char *no = realloc(f->ford, cap);
+    double *no = realloc(f->ftr, cap * sizeof *no);
     if (!no) return HF_ENOMEM;
-    f->ford = no;
+    f->ftr = no;
     f->cap_far = cap;
   }
   /* a cell-point pair keeps the cell first */
@@ -777,7 +811,7 @@ static int push_far(hf__fmm *f, node a, node b, double t) {
     b = w;
   }
   f->fa[f->nfar] = a;
-  f->ford[f->nfar] = (unsigned char)pair_order(f, t);
+  f->ftr[f->nfar] = t;
   f->fb[f->nfar++] = b;
   if (is_cell(b)) f->ncc++;
   else if (is_cell(a)) f->ncp++;
@@ -984,18 +1018,23 @@ int hf__fmm_plan(hf__fmm *f, size_t n, const double *x, double rad, int ps, int 
     f->rei = f->rer + p + 1;
     f->rg = f->rei + p + 1;
     f->rw = f->rg + 2 * p + 2;
+    f->rP = f->rw + rot_block_doubles(p);
   }
   f->planned = 1;
   snprintf(f->msg, sizeof f->msg, "no error");
   return HF_OK;
 }
 
-int hf__fmm_eval(hf__fmm *f, const double *src, double *tgt) {
+int hf__fmm_eval(hf__fmm *f, const double *src, double *tgt) { return hf__fmm_eval_order(f, src, tgt, f->p); }
+
+int hf__fmm_eval_order(hf__fmm *f, const double *src, double *tgt, int order) {
   if (!f) return HF_EINVAL;
   if (!f->planned) return fmm_fail(f, HF_EINVAL, "fmm eval: no plan");
   if (f->n && (!src || !tgt)) return fmm_fail(f, HF_EINVAL, "fmm eval: src or tgt is NULL");
-  const int p = f->p, ps = f->ps, pt = f->pt, nv = f->nv;
-  const size_t ns1 = FULL(ps), nt1 = FULL(pt), nc1 = FULL(p), ns = nv * ns1, nt = nv * nt1, nc = nv * nc1;
+  const int ps = f->ps, pt = f->pt, nv = f->nv, qmin = ps > pt ? ps : pt;
+  const int p = order < qmin ? qmin : (order > f->p ? f->p : order); /* the cells' order this time */
+  /* cell expansions keep the plan's layout (nv x ncoef(plan p)); lower orders are its prefixes */
+  const size_t ns1 = FULL(ps), nt1 = FULL(pt), nc1 = FULL(f->p), ns = nv * ns1, nt = nv * nt1, nc = nv * nc1;
   if (f->n) memset(tgt, 0, f->n * nt * sizeof *tgt);
   if (f->ncell) memset(f->cm, 0, 2 * f->ncell * nc * sizeof *f->cm);
   /* upward: children have larger ids than their parents */
@@ -1004,15 +1043,15 @@ int hf__fmm_eval(hf__fmm *f, const double *src, double *tgt) {
     for (size_t k = 0; k < f->nkid[c]; ++k) {
       const node kid = f->kids[f->kid0[c] + k];
       const double *kc = centre(f, kid), d[3] = {kc[0] - cen[0], kc[1] - cen[1], kc[2] - cen[2]};
-      if (is_cell(kid)) m2m_orders(p, p, nv, f->cm + (size_t)kid * nc, d, f->cm + c * nc);
-      else m2m_orders(ps, p, nv, src + pidx(kid) * ns, d, f->cm + c * nc);
+      if (is_cell(kid)) m2m_orders(p, p, nv, f->cm + (size_t)kid * nc, nc1, d, f->cm + c * nc, nc1);
+      else m2m_orders(ps, p, nv, src + pidx(kid) * ns, ns1, d, f->cm + c * nc, nc1);
     }
   }
   /* far pairs, both directions on one geometry (rotation or irregular table
    * of d = c_b - c_a), at the pair's own order on the cell sides */
   for (size_t k = 0; k < f->nfar; ++k) {
     const node a = f->fa[k], b = f->fb[k];
-    const int q = f->ford[k];
+    const int q = pair_order(f, f->ftr[k], p);
     const double *ca = centre(f, a), *cb = centre(f, b), d[3] = {cb[0] - ca[0], cb[1] - ca[1], cb[2] - ca[2]};
     /* orders: a's multipole into b's local (ma -> lb), b's into a's (mb -> la) */
     const double *Ma, *Mb;
@@ -1040,8 +1079,9 @@ int hf__fmm_eval(hf__fmm *f, const double *src, double *tgt) {
       qq = qq > la ? qq : la;
       qq = qq > lb ? qq : lb;
       rot_geometry(&f->tab, qq, d, f->rD, f->rer, f->rei, f->rg, ng);
-      rot_m2l_many(&f->tab, ma, lb, nv, Ma, sma, f->rD, f->rer, f->rei, f->rg, 0, Lb, slb, f->rw);
-      rot_m2l_many(&f->tab, mb, la, nv, Mb, smb, f->rD, f->rer, f->rei, f->rg, 1, La, sla, f->rw);
+      rot_fold(&f->tab, qq, f->rD, f->rP);
+      rot_m2l_many(&f->tab, ma, lb, nv, Ma, sma, f->rP, f->rer, f->rei, f->rg, 0, Lb, slb, f->rw);
+      rot_m2l_many(&f->tab, mb, la, nv, Mb, smb, f->rP, f->rer, f->rei, f->rg, 1, La, sla, f->rw);
     } else {
       irregular(ng, d, f->ir, f->ii);
       m2l_table(ma, lb, nv, Ma, sma, f->ir, f->ii, 0, Lb, slb);
@@ -1055,8 +1095,8 @@ int hf__fmm_eval(hf__fmm *f, const double *src, double *tgt) {
     for (size_t k = 0; k < f->nkid[c]; ++k) {
       const node kid = f->kids[f->kid0[c] + k];
       const double *kc = centre(f, kid), d[3] = {kc[0] - cen[0], kc[1] - cen[1], kc[2] - cen[2]};
-      if (is_cell(kid)) hf__lap_l2l(p, p, nv, f->cl + c * nc, d, f->cl + (size_t)kid * nc);
-      else hf__lap_l2l(p, pt, nv, f->cl + c * nc, d, tgt + pidx(kid) * nt);
+      if (is_cell(kid)) l2l_orders(p, p, nv, f->cl + c * nc, nc1, d, f->cl + (size_t)kid * nc, nc1);
+      else l2l_orders(p, pt, nv, f->cl + c * nc, nc1, d, tgt + pidx(kid) * nt, nt1);
     }
   }
   return HF_OK;
