@@ -567,6 +567,49 @@ static void check_config(hf__fmm *f, size_t n, const double *x, double rad, int 
   free(tgt);
 }
 
+/* An evaluation at a lower order on a plan of order p is the evaluation of a
+ * plan of that order (the tree and lists do not depend on p): the same bits;
+ * orders outside [max(ps, pt), p] are clamped; the error falls with the
+ * order as theta^(q+1). */
+static void test_fmm_eval_order(void **state) {
+  (void)state;
+  uint64_t s = 47;
+  const size_t n = 240;
+  const int ps = 3, pt = 4, nv = 4, p = 14;
+  double *x = ball(n, 6.0 * cbrt((double)n) * 0.62, &s);
+  double *src = random_src(n * nv * NC(ps), &s);
+  const size_t nt = n * nv * NC(pt);
+  double *lo = malloc(nt * sizeof *lo), *ref = malloc(nt * sizeof *ref), *full = malloc(nt * sizeof *full);
+  assert_true(lo && ref && full);
+  hf__fmm *f = fmm_new(), *g = fmm_new();
+  assert_int_equal(hf__fmm_plan(f, n, x, 1.0, ps, pt, p, 0.5, nv, 8), HF_OK);
+  assert_int_equal(hf__fmm_eval(f, src, full), HF_OK);
+  double *exact = far_reference(f, n, x, ps, pt, nv, src), prev = INFINITY;
+  for (int q = pt; q <= p; q += 2) {
+    assert_int_equal(hf__fmm_plan(g, n, x, 1.0, ps, pt, q, 0.5, nv, 8), HF_OK);
+    assert_int_equal(hf__fmm_eval(g, src, ref), HF_OK);
+    assert_int_equal(hf__fmm_eval_order(f, src, lo, q), HF_OK);
+    assert_memory_equal(lo, ref, nt * sizeof *lo);
+    const double e = max_rel(nt, lo, exact);
+    if (!(e < prev)) fail_msg("order %d: error %.3g not below %.3g", q, e, prev);
+    prev = e;
+  }
+  assert_int_equal(hf__fmm_eval_order(f, src, lo, p + 5), HF_OK); /* above the plan: the plan's order */
+  assert_memory_equal(lo, full, nt * sizeof *lo);
+  assert_int_equal(hf__fmm_plan(g, n, x, 1.0, ps, pt, pt, 0.5, nv, 8), HF_OK);
+  assert_int_equal(hf__fmm_eval(g, src, ref), HF_OK);
+  assert_int_equal(hf__fmm_eval_order(f, src, lo, 0), HF_OK); /* below the points' orders: max(ps, pt) */
+  assert_memory_equal(lo, ref, nt * sizeof *lo);
+  free(exact);
+  free(lo);
+  free(ref);
+  free(full);
+  free(src);
+  free(x);
+  hf__fmm_destroy(f);
+  hf__fmm_destroy(g);
+}
+
 static void test_fmm_degenerate(void **state) {
   (void)state;
   uint64_t s = 47;
@@ -626,6 +669,7 @@ static void test_fmm_errors(void **state) {
   hf__fmm *f = fmm_new();
   double x[6] = {0, 0, 0, 5, 0, 0}, src[64] = {0}, tgt[64];
   expect_einval(hf__fmm_eval(f, src, tgt), f, "no plan");
+  expect_einval(hf__fmm_eval_order(f, src, tgt, 3), f, "no plan");
   expect_einval(hf__fmm_plan(f, 2, NULL, 1, 2, 2, 4, 0.5, 1, 4), f, "NULL");
   expect_einval(hf__fmm_plan(f, 2, x, 1, 2, 2, 4, 0.0, 1, 4), f, "theta");
   expect_einval(hf__fmm_plan(f, 2, x, 1, 2, 2, 4, 1.0, 1, 4), f, "theta");
@@ -642,6 +686,8 @@ static void test_fmm_errors(void **state) {
   x[4] = 0.0;
   assert_int_equal(hf__fmm_plan(f, 2, x, 1, 2, 2, 4, 0.5, 1, 4), HF_OK);
   expect_einval(hf__fmm_eval(f, NULL, tgt), f, "NULL");
+  expect_einval(hf__fmm_eval_order(f, src, NULL, 3), f, "NULL");
+  assert_int_equal(hf__fmm_eval_order(NULL, src, tgt, 3), HF_EINVAL);
   assert_int_equal(hf__fmm_eval(f, src, tgt), HF_OK);
   /* a failed plan drops the previous one */
   expect_einval(hf__fmm_plan(f, 2, x, 1, 2, 2, 4, 0.5, 1, 0), f, "leaf");
@@ -657,7 +703,7 @@ int main(void) {
     cmocka_unit_test(test_ncoef),     cmocka_unit_test(test_p2m_m2p), cmocka_unit_test(test_gradients_fd),
     cmocka_unit_test(test_m2l_l2p),   cmocka_unit_test(test_m2l_exact), cmocka_unit_test(test_m2l_rotation), cmocka_unit_test(test_m2m),
     cmocka_unit_test(test_l2l),       cmocka_unit_test(test_fmm_partition), cmocka_unit_test(test_fmm_accuracy),
-    cmocka_unit_test(test_fmm_degenerate), cmocka_unit_test(test_fmm_errors),
+    cmocka_unit_test(test_fmm_eval_order), cmocka_unit_test(test_fmm_degenerate), cmocka_unit_test(test_fmm_errors),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

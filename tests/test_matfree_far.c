@@ -174,8 +174,16 @@ static void test_velocities_vs_dense(void **state) {
     if (st) print_error("M = %zu: %s\n", n, hf__mf_message(mf));
     assert_int_equal(st, HF_OK);
     const double err = rel2(3 * n, u, ref);
+    int relaxed = 0;
+    const int prods = hf__mf_products(mf, &relaxed);
+    print_message("M = %zu: velocities off by %.3g, %d iterations, %d products (%d relaxed)\n", n, err,
+                  hf__mf_iterations(mf), prods, relaxed);
     if (!(err < 1e-6)) print_error("M = %zu, FMM far field: velocities off by %.3g\n", n, err);
     assert_true(err < 1e-6);
+    /* the later GMRES iterations ran on a relaxed far field; the residual
+     * that ended the solve was at full accuracy and meets the tolerance */
+    assert_true(relaxed > 0 && relaxed < prods);
+    assert_true(hf__mf_residual(mf) <= HF__MF_TOL);
     lub_free(&l);
     free(x);
     free(f);

@@ -111,6 +111,9 @@ void hf__mf_reset(hf__mf *mf);
 /* Statistics of the last apply / prepare. */
 int hf__mf_iterations(const hf__mf *mf);
 double hf__mf_residual(const hf__mf *mf);
+/* G products of the last apply: all of them, and those with a relaxed
+ * (lower-order) far field. */
+int hf__mf_products(const hf__mf *mf, int *relaxed);
 size_t hf__mf_bytes(const hf__mf *mf);     /* heap held by the handle */
 int hf__mf_stored(const hf__mf *mf);       /* 1 if all pair data are stored (else the first ones that fit) */
 size_t hf__mf_clusters(const hf__mf *mf);  /* number of preconditioner clusters */

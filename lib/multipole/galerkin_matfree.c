@@ -6,11 +6,16 @@
  * the coaxial operator acts, per order q >= 1, as K_q on the even set
  * {Y^c, Psi^c, Phi^s} and identically on the odd set {Y^s, Psi^s, -Phi^c}
  * (galerkin_coax.c); the index maps of these sets are tabulated at creation. */
+#define _DEFAULT_SOURCE /* madvise */
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <lapacke.h>
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 #ifdef _OPENMP
 #include <omp.h>
 #endif
@@ -79,6 +84,7 @@ struct hf__mf {
   int x0_mode;
   int iters;
   double resid;
+  int nprod, nrelax;                 /* G products of the last apply, relaxed ones */
   /* far field through the FMM (docs/matrix-free.md "Far field") */
   int far_mode;                      /* HF__MF_FAR_AUTO / EXACT / FMM */
   double far_tol;                    /* its tolerance (0: the solver tolerance) */
@@ -120,6 +126,10 @@ static int fail(hf__mf *mf, int st, const char *what) {
 const char *hf__mf_message(const hf__mf *mf) { return mf ? mf->msg : "no matrix-free handle"; }
 int hf__mf_iterations(const hf__mf *mf) { return mf->iters; }
 double hf__mf_residual(const hf__mf *mf) { return mf->resid; }
+int hf__mf_products(const hf__mf *mf, int *relaxed) {
+  if (relaxed) *relaxed = mf ? mf->nrelax : 0;
+  return mf ? mf->nprod : 0;
+}
 int hf__mf_stored(const hf__mf *mf) { return mf->stored; }
 size_t hf__mf_clusters(const hf__mf *mf) { return mf->ncl; }
 void hf__mf_reset(hf__mf *mf) { mf->x0_n = 0; }
@@ -562,6 +572,8 @@ static void galerkin_apply_far(hf__mf *mf, const double *c, double *t) {
 }
 
 static void galerkin_apply(hf__mf *mf, const double *c, double *t) {
+  mf->nprod++;
+  mf->nrelax += mf->far && mf->fmm_pe < mf->fmm_p;
   if (mf->far)
     galerkin_apply_far(mf, c, t);
   else
@@ -577,10 +589,25 @@ int hf__mf_galerkin_apply(hf__mf *mf, const double *c, double *t) {
 
 /* ---- preparation: pair data, clusters, preconditioner factors ---- */
 
+/* Large buffers ask for transparent huge pages where the kernel offers them
+ * on request: their first touch (a prepare's pair data, factors) otherwise
+ * costs one page fault every 4 KiB. */
+static void huge_pages(void *p, size_t bytes) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  if (bytes < ((size_t)4 << 20)) return;
+  const uintptr_t a = ((uintptr_t)p + 4095) & ~(uintptr_t)4095, e = ((uintptr_t)p + bytes) & ~(uintptr_t)4095;
+  if (e > a) (void)madvise((void *)a, e - a, MADV_HUGEPAGE); /* advice only: failure changes nothing */
+#else
+  (void)p;
+  (void)bytes;
+#endif
+}
+
 static int grow_d(double **p, size_t *cap, size_t want) {
   if (want <= *cap) return HF_OK;
   double *q = realloc(*p, want * sizeof *q);
   if (!q) return HF_ENOMEM;
+  huge_pages(q, want * sizeof *q);
   *p = q;
   *cap = want;
   return HF_OK;
@@ -1226,6 +1253,7 @@ static int apply_ft(hf__mf *mf, const double *f, double *u, int t6) {
   mf->x0_n = 0;
   const int maxit = 20 + (int)(nt < 2000 ? nt : 2000);
   mf->fmm_pe = mf->fmm_p;
+  mf->nprod = mf->nrelax = 0;
   /* t = G [0; d F] (d T too with torques) */
   double *g = wk, *t = wk + nt;
   memset(g, 0, nt * sizeof *g);
