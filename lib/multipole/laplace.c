@@ -351,6 +351,77 @@ static void rot_fold(const rotab *t, int q, const double *D, double *P) {
  * (each Wigner and translation factor is loaded once for all of them);
  * w holds rot_block_doubles(t->q) doubles. */
 #define VB 4
+
+/* Four expansions at once (VB = 4), two by two in the lanes of a 16-byte
+ * vector where the compiler has vector types (SSE2 and NEON registers): as
+ * loops over v with arrays of sums, GCC vectorizes the sums over m instead
+ * and keeps their order by adding one lane at a time. */
+#if defined(__GNUC__)
+typedef double pair2 __attribute__((vector_size(2 * sizeof(double))));
+static inline pair2 pair2_load(const double *x) {
+  pair2 v;
+  memcpy(&v, x, sizeof v);
+  return v;
+}
+static inline void pair2_store(double *x, pair2 v) { memcpy(x, &v, sizeof v); }
+#endif
+
+/* s = sum_{m < k} a[m] x[m VB + (0..3)] */
+static inline void dot4(int k, const double *restrict a, const double *restrict x, double *restrict s) {
+#if defined(__GNUC__)
+  pair2 lo = {0.0, 0.0}, hi = lo;
+  for (int m = 0; m < k; ++m, x += VB) {
+    lo += a[m] * pair2_load(x);
+    hi += a[m] * pair2_load(x + 2);
+  }
+  pair2_store(s, lo);
+  pair2_store(s + 2, hi);
+#else
+  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  for (int m = 0; m < k; ++m, x += VB) {
+    s0 += a[m] * x[0];
+    s1 += a[m] * x[1];
+    s2 += a[m] * x[2];
+    s3 += a[m] * x[3];
+  }
+  s[0] = s0;
+  s[1] = s1;
+  s[2] = s2;
+  s[3] = s3;
+#endif
+}
+
+/* The translation along the axis at (n, m): sr, si = sum_{j = m..pm} g[j + n]
+ * ((-1)^j if flip) y_j^m. */
+static inline void translate4(int m, int pm, int n, const double *g, int flip, const double *restrict yr,
+                              const double *restrict yi, double *restrict sr, double *restrict si) {
+#if defined(__GNUC__)
+  pair2 r0 = {0.0, 0.0}, r1 = r0, i0 = r0, i1 = r0;
+  for (int j = m; j <= pm; ++j) {
+    const double c = (flip && (j & 1)) ? -g[j + n] : g[j + n];
+    const size_t o = (fo(j) + (size_t)m) * VB;
+    r0 += c * pair2_load(yr + o);
+    r1 += c * pair2_load(yr + o + 2);
+    i0 += c * pair2_load(yi + o);
+    i1 += c * pair2_load(yi + o + 2);
+  }
+  pair2_store(sr, r0);
+  pair2_store(sr + 2, r1);
+  pair2_store(si, i0);
+  pair2_store(si + 2, i1);
+#else
+  for (int v = 0; v < VB; ++v) sr[v] = si[v] = 0.0;
+  for (int j = m; j <= pm; ++j) {
+    const double c = (flip && (j & 1)) ? -g[j + n] : g[j + n];
+    const size_t o = (fo(j) + (size_t)m) * VB;
+    for (int v = 0; v < VB; ++v) {
+      sr[v] += c * yr[o + (size_t)v];
+      si[v] += c * yi[o + (size_t)v];
+    }
+  }
+#endif
+}
+
 static size_t rot_block_doubles(int q) { return (size_t)VB * (6 * FULL(q) + 4 * (size_t)(2 * q + 2)); }
 
 static void rot_m2l_block(const rotab *t, int pm, int pl, int nb, const double *M, size_t ms, const double *P,
@@ -384,16 +455,10 @@ static void rot_m2l_block(const rotab *t, int pm, int pl, int nb, const double *
   for (int n = 0; n <= pm; ++n) {
     const size_t o = fo(n);
     for (int mp = 0; mp <= n; ++mp) {
-      double sr[VB] = {0}, si[VB] = {0};
+      double sr[VB], si[VB];
       const double *pr = P + pqo(n) + (size_t)mp * (size_t)(n + 1), *pi = Q + (pr - P);
-      const double *x = xr + o * VB, *y = xi + o * VB;
-      for (int m = 0; m <= n; ++m) {
-        const double a = pr[m], b = pi[m];
-        for (int v = 0; v < VB; ++v) {
-          sr[v] += a * x[m * VB + v];
-          si[v] += b * y[m * VB + v];
-        }
-      }
+      dot4(n + 1, pr, xr + o * VB, sr);
+      dot4(n + 1, pi, xi + o * VB, si);
       const double c = 1.0 / cf[o + (size_t)mp];
       for (int v = 0; v < VB; ++v) {
         yr[(o + (size_t)mp) * VB + (size_t)v] = c * sr[v];
@@ -404,15 +469,8 @@ static void rot_m2l_block(const rotab *t, int pm, int pl, int nb, const double *
   /* translation along the axis, balanced: l (m >= 0) */
   for (int n = 0; n <= pl; ++n)
     for (int m = 0; m <= n; ++m) {
-      double sr[VB] = {0}, si[VB] = {0};
-      for (int j = m; j <= pm; ++j) {
-        const double c = (flip && (j & 1)) ? -g[j + n] : g[j + n];
-        const double *x = yr + (fo(j) + (size_t)m) * VB, *y = yi + (fo(j) + (size_t)m) * VB;
-        for (int v = 0; v < VB; ++v) {
-          sr[v] += c * x[v];
-          si[v] += c * y[v];
-        }
-      }
+      double sr[VB], si[VB];
+      translate4(m, pm, n, g, flip, yr, yi, sr, si);
       const double sg = (((flip ? m : n + m) & 1) ? -1.0 : 1.0) / cf[fo(n) + (size_t)m];
       for (int v = 0; v < VB; ++v) {
         lr[(fo(n) + (size_t)m) * VB + (size_t)v] = sg * sr[v];
@@ -433,15 +491,10 @@ static void rot_m2l_block(const rotab *t, int pm, int pl, int nb, const double *
       }
     }
     for (int mp = 0; mp <= n; ++mp) {
-      double sr[VB] = {0}, si[VB] = {0};
+      double sr[VB], si[VB];
       const double *pr = P + pqo(n) + (size_t)mp * (size_t)(n + 1), *pi = Q + (pr - P);
-      for (int m = 0; m <= mt; ++m) {
-        const double a = pr[m], b = pi[m];
-        for (int v = 0; v < VB; ++v) {
-          sr[v] += a * xs[m * VB + v];
-          si[v] += b * ys[m * VB + v];
-        }
-      }
+      dot4(mt + 1, pr, xs, sr);
+      dot4(mt + 1, pi, ys, si);
       for (int v = 0; v < VB; ++v) {
         qr[mp * VB + v] = sr[v];
         qi[mp * VB + v] = si[v];
