@@ -279,10 +279,23 @@ static void rotab_init(rotab *t, int q, double *mem) {
     }
 }
 
-/* The geometry of d for orders <= q: Wigner table D (roff(q + 1)), e^{imf}
- * (m <= q) and g_N = N!/r^{N+1} (N <= ng). */
-static void rot_geometry(const rotab *t, int q, const double d[3], double *D, double *er, double *ei, double *g,
+/* The rotations below act on expansions of real fields (X_n^-m =
+ * (-1)^m conj(X_n^m)), so their sums over m in [-n, n] fold onto m in
+ * [0, n]: with the Wigner table D(n, m, m') of the direction,
+ * P(n, m', m) = D(n, m, m') + (-1)^m D(n, -m, m') multiplies the real parts,
+ * Q(n, m', m) = D(n, m, m') - (-1)^m D(n, -m, m') the imaginary ones (both
+ * D(n, 0, m') at m = 0); half the products, and m innermost. */
+static inline size_t pqo(int n) { return (size_t)n * (size_t)(n + 1) * (size_t)(2 * n + 1) / 6; }
+static size_t pq_doubles(int q) { return 2 * pqo(q + 1); }
+
+/* The geometry of d for orders <= q: the folded Wigner tables P, Q (Q at
+ * P + pqo(t->q + 1), its place set by the tables' order), e^{imf} (m <= q)
+ * and g_N = N!/r^{N+1} (N <= ng). D(j, m, m') and D(j, -m, m') start at the
+ * same degree and follow recurrences with the same coefficients but for the
+ * sign of rc: they run side by side (two independent chains). */
+static void rot_geometry(const rotab *t, int q, const double d[3], double *P, double *er, double *ei, double *g,
                          int ng) {
+  double *Q = P + pqo(t->q + 1);
   const double rho = sqrt(d[0] * d[0] + d[1] * d[1]), r = sqrt(rho * rho + d[2] * d[2]);
   double c, s; /* cos(t/2), sin(t/2), accurately at both poles */
   if (d[2] >= 0.0) {
@@ -307,42 +320,42 @@ static void rot_geometry(const rotab *t, int q, const double d[3], double *D, do
     pc[k] = pc[k - 1] * c;
     psn[k] = psn[k - 1] * s;
   }
-  for (int mp = 0; mp <= q; ++mp)
-    for (int m = -q; m <= q; ++m) {
-      const int am = m < 0 ? -m : m, j0 = am > mp ? am : mp;
-      const size_t i0 = ridx(j0, m, mp);
+  for (int mp = 0; mp <= q; ++mp) {
+    { /* m = 0 */
+      const size_t i0 = ridx(mp, 0, mp);
       double d2 = 0.0, d1 = t->st[i0] * pc[t->ec[i0]] * psn[t->es[i0]];
-      D[i0] = d1;
-      for (int j = j0 + 1; j <= q; ++j) {
-        const size_t i = ridx(j, m, mp);
+      P[pqo(mp) + (size_t)mp * (size_t)(mp + 1)] = Q[pqo(mp) + (size_t)mp * (size_t)(mp + 1)] = d1;
+      for (int j = mp + 1; j <= q; ++j) {
+        const size_t i = ridx(j, 0, mp), o = pqo(j) + (size_t)mp * (size_t)(j + 1);
         const double dj = t->ra[i] * ((ct - t->rc[i]) * d1 - t->rb[i] * d2);
-        D[i] = dj;
+        P[o] = Q[o] = dj;
         d2 = d1;
         d1 = dj;
       }
     }
-}
-
-/* The rotations below act on expansions of real fields (X_n^-m =
- * (-1)^m conj(X_n^m)), so the sums over m in [-n, n] fold onto m in [0, n]:
- * P(n, m', m) = D(n, m, m') + (-1)^m D(n, -m, m') multiplies the real parts,
- * Q(n, m', m) = D(n, m, m') - (-1)^m D(n, -m, m') the imaginary ones (both
- * D(n, 0, m') at m = 0); half the products, and m innermost. */
-static inline size_t pqo(int n) { return (size_t)n * (size_t)(n + 1) * (size_t)(2 * n + 1) / 6; }
-static size_t pq_doubles(int q) { return 2 * pqo(q + 1); }
-
-static void rot_fold(const rotab *t, int q, const double *D, double *P) {
-  double *Q = P + pqo(t->q + 1); /* Q's place is set by the tables' order */
-  for (int n = 0; n <= q; ++n)
-    for (int mp = 0; mp <= n; ++mp) {
-      const size_t o = pqo(n) + (size_t)mp * (size_t)(n + 1);
-      P[o] = Q[o] = D[ridx(n, 0, mp)];
-      for (int m = 1; m <= n; ++m) {
-        const double a = D[ridx(n, m, mp)], b = (m & 1) ? -D[ridx(n, -m, mp)] : D[ridx(n, -m, mp)];
-        P[o + (size_t)m] = a + b;
-        Q[o + (size_t)m] = a - b;
+    for (int m = 1; m <= q; ++m) {
+      const int j0 = m > mp ? m : mp;
+      const double sg = (m & 1) ? -1.0 : 1.0;
+      const size_t ip = ridx(j0, m, mp), im = ridx(j0, -m, mp);
+      double a2 = 0.0, a1 = t->st[ip] * pc[t->ec[ip]] * psn[t->es[ip]];
+      double b2 = 0.0, b1 = sg * t->st[im] * pc[t->ec[im]] * psn[t->es[im]]; /* (-1)^m D(j, -m, m') */
+      size_t o = pqo(j0) + (size_t)mp * (size_t)(j0 + 1) + (size_t)m;
+      P[o] = a1 + b1;
+      Q[o] = a1 - b1;
+      for (int j = j0 + 1; j <= q; ++j) {
+        const size_t i = ridx(j, m, mp), k = ridx(j, -m, mp);
+        const double aj = t->ra[i] * ((ct - t->rc[i]) * a1 - t->rb[i] * a2);
+        const double bj = t->ra[k] * ((ct - t->rc[k]) * b1 - t->rb[k] * b2);
+        o = pqo(j) + (size_t)mp * (size_t)(j + 1) + (size_t)m;
+        P[o] = aj + bj;
+        Q[o] = aj - bj;
+        a2 = a1;
+        a1 = aj;
+        b2 = b1;
+        b1 = bj;
       }
     }
+  }
 }
 
 /* Lt (order pl) += M2L of M (order pm; pm, pl <= the geometry's order) along
@@ -428,7 +441,7 @@ static void rot_m2l_block(const rotab *t, int pm, int pl, int nb, const double *
                           const double *er, const double *ei, const double *g, int flip, double *Lt, size_t ls,
                           double *w) {
   const int q = t->q;
-  const double *Q = P + pqo(q + 1); /* rot_fold */
+  const double *Q = P + pqo(q + 1); /* rot_geometry */
   double *xr = w, *xi = xr + VB * FULL(q), *yr = xi + VB * FULL(q), *yi = yr + VB * FULL(q);
   double *lr = yi + VB * FULL(q), *li = lr + VB * FULL(q), *xs = li + VB * FULL(q), *ys = xs + VB * (2 * q + 2);
   double *qr = ys + VB * (2 * q + 2), *qi = qr + VB * (2 * q + 2);
@@ -522,17 +535,15 @@ static void rot_m2l_many(const rotab *t, int pm, int pl, int nv, const double *M
 }
 
 size_t hf__lap_rot_work(int p) {
-  return rotab_doubles(p) + roff(p + 1) + 4 * (size_t)(p + 1) + 2 + rot_block_doubles(p) + pq_doubles(p);
+  return rotab_doubles(p) + pq_doubles(p) + 4 * (size_t)(p + 1) + 2 + rot_block_doubles(p);
 }
 
 void hf__lap_m2l_rot(int pm, int pl, int nv, const double *M, const double d[3], double *Lt, double *work) {
   const int q = pm > pl ? pm : pl;
   rotab t;
   rotab_init(&t, q, work);
-  double *D = work + rotab_doubles(q), *er = D + roff(q + 1), *ei = er + q + 1, *g = ei + q + 1, *w = g + 2 * q + 2;
-  double *P = w + rot_block_doubles(q);
-  rot_geometry(&t, q, d, D, er, ei, g, pm + pl);
-  rot_fold(&t, q, D, P);
+  double *P = work + rotab_doubles(q), *er = P + pq_doubles(q), *ei = er + q + 1, *g = ei + q + 1, *w = g + 2 * q + 2;
+  rot_geometry(&t, q, d, P, er, ei, g, pm + pl);
   rot_m2l_many(&t, pm, pl, nv, M, FULL(pm), P, er, ei, g, 0, Lt, FULL(pl), w);
 }
 
@@ -672,7 +683,7 @@ struct hf__fmm {
   int rotate;           /* M2L by rotation (default) or direct */
   int rot_q;            /* order of the rotation tables (-1: none) */
   rotab tab;
-  double *rmem, *rD, *rer, *rei, *rg, *rw, *rP; /* tables; one pair's Wigner matrices, e^{imf}, N!/r^{N+1}; work; folded P, Q */
+  double *rmem, *rP, *rer, *rei, *rg, *rw; /* tables; one pair's folded Wigner tables, e^{imf}, N!/r^{N+1}; work */
 };
 
 static int fmm_fail(hf__fmm *f, int st, const char *what) {
@@ -1066,12 +1077,11 @@ int hf__fmm_plan(hf__fmm *f, size_t n, const double *x, double rad, int ps, int 
     if (!f->rmem) return fmm_fail(f, HF_ENOMEM, "fmm plan: out of memory for the rotation tables");
     f->rot_q = p;
     rotab_init(&f->tab, p, f->rmem);
-    f->rD = f->rmem + rotab_doubles(p);
-    f->rer = f->rD + roff(p + 1);
+    f->rP = f->rmem + rotab_doubles(p);
+    f->rer = f->rP + pq_doubles(p);
     f->rei = f->rer + p + 1;
     f->rg = f->rei + p + 1;
     f->rw = f->rg + 2 * p + 2;
-    f->rP = f->rw + rot_block_doubles(p);
   }
   f->planned = 1;
   snprintf(f->msg, sizeof f->msg, "no error");
@@ -1131,8 +1141,7 @@ int hf__fmm_eval_order(hf__fmm *f, const double *src, double *tgt, int order) {
       int qq = ma > mb ? ma : mb;
       qq = qq > la ? qq : la;
       qq = qq > lb ? qq : lb;
-      rot_geometry(&f->tab, qq, d, f->rD, f->rer, f->rei, f->rg, ng);
-      rot_fold(&f->tab, qq, f->rD, f->rP);
+      rot_geometry(&f->tab, qq, d, f->rP, f->rer, f->rei, f->rg, ng);
       rot_m2l_many(&f->tab, ma, lb, nv, Ma, sma, f->rP, f->rer, f->rei, f->rg, 0, Lb, slb, f->rw);
       rot_m2l_many(&f->tab, mb, la, nv, Mb, smb, f->rP, f->rer, f->rei, f->rg, 1, La, sla, f->rw);
     } else {
