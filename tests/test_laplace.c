@@ -269,6 +269,8 @@ static void test_m2l_rotation(void **state) {
 
 /* m2m is exact: the charges' multipole about the parent equals the sum of
  * their multipoles about two child centres moved there. */
+static double *random_src(size_t len, uint64_t *s); /* below */
+
 static void test_m2m(void **state) {
   (void)state;
   uint64_t s = 31;
@@ -304,6 +306,23 @@ static void test_m2m(void **state) {
   for (size_t k = 0; k < NC(p); ++k) {
     assert_close(Q[k], Mb1[k], 1e-13 * scale);
     assert_true(Q[k] == Q[NC(p) + k]);
+  }
+  /* four expansions at once (the vector-lane path) are four single ones, bit
+   * for bit, for M2M and L2L */
+  {
+    double *M4 = random_src(4 * NC(p), &s), *R4 = calloc(4 * NC(p), sizeof *R4), *R1 = calloc(4 * NC(p), sizeof *R1);
+    assert_true(M4 && R4 && R1);
+    hf__lap_m2m(p, 4, M4, d21, R4);
+    for (int v = 0; v < 4; ++v) hf__lap_m2m(p, 1, M4 + v * NC(p), d21, R1 + v * NC(p));
+    assert_memory_equal(R4, R1, 4 * NC(p) * sizeof *R4);
+    memset(R4, 0, 4 * NC(p) * sizeof *R4);
+    memset(R1, 0, 4 * NC(p) * sizeof *R1);
+    hf__lap_l2l(p, p, 4, M4, d21, R4);
+    for (int v = 0; v < 4; ++v) hf__lap_l2l(p, p, 1, M4 + v * NC(p), d21, R1 + v * NC(p));
+    assert_memory_equal(R4, R1, 4 * NC(p) * sizeof *R4);
+    free(M4);
+    free(R4);
+    free(R1);
   }
   free(Ma);
   free(Mb);

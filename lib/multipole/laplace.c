@@ -127,11 +127,121 @@ void hf__lap_p2m(int p, double q, const double y[3], double *M) {
   }
 }
 
+/* Four expansions at once (the translations below, the M2L's VB = 4), two
+ * by two in the lanes of a 16-byte vector where the compiler has vector
+ * types (SSE2 and NEON registers): as loops over the expansions with arrays
+ * of sums, GCC vectorizes the inner sums instead and keeps their order by
+ * adding one lane at a time. */
+#if defined(__GNUC__)
+typedef double pair2 __attribute__((vector_size(2 * sizeof(double))));
+static inline pair2 pair2_load(const double *x) {
+  pair2 v;
+  memcpy(&v, x, sizeof v);
+  return v;
+}
+static inline void pair2_store(double *x, pair2 v) { memcpy(x, &v, sizeof v); }
+#endif
+
+#if defined(__GNUC__)
+#define LANES_PMAX 20 /* orders of the four-lane translations (stack arrays) */
+/* Four expansions of order p, np reals apart, as full rows with the four
+ * values of each (n, m) side by side. */
+static void unpack4(int p, const double *A, size_t np, double *re, double *im) {
+  for (int v = 0; v < 4; ++v) {
+    const double *Av = A + (size_t)v * np;
+    for (int n = 0; n <= p; ++n) {
+      const double *a = Av + (size_t)n * (size_t)n;
+      const size_t o = fo(n);
+      re[4 * o + (size_t)v] = a[0];
+      im[4 * o + (size_t)v] = 0.0;
+      for (int m = 1; m <= n; ++m) {
+        const double sg = (m & 1) ? -1.0 : 1.0, r = a[2 * m - 1], i = a[2 * m];
+        re[4 * (o + (size_t)m) + (size_t)v] = r;
+        im[4 * (o + (size_t)m) + (size_t)v] = i;
+        re[4 * (o - (size_t)m) + (size_t)v] = sg * r;
+        im[4 * (o - (size_t)m) + (size_t)v] = -sg * i;
+      }
+    }
+  }
+}
+
+static void add4(double *out, size_t stride, size_t at, int imag, pair2 r0, pair2 r1, pair2 i0, pair2 i1) {
+  double r[4], i[4];
+  pair2_store(r, r0);
+  pair2_store(r + 2, r1);
+  pair2_store(i, i0);
+  pair2_store(i + 2, i1);
+  for (int v = 0; v < 4; ++v) {
+    out[(size_t)v * stride + at] += r[v];
+    if (imag) out[(size_t)v * stride + at + 1] += i[v];
+  }
+}
+
+/* m2m_orders for four expansions at once (pc, pp <= LANES_PMAX). */
+static void m2m4(int pc, int pp, const double *Mc, size_t nc, const double d[3], double *Mp, size_t np) {
+  double rr[FULL(LANES_PMAX)], ri[FULL(LANES_PMAX)], mr[4 * FULL(LANES_PMAX)], mi[4 * FULL(LANES_PMAX)];
+  regular(pp, d, rr, ri);
+  unpack4(pc, Mc, nc, mr, mi);
+  for (int n = 0; n <= pp; ++n)
+    for (int m = 0; m <= n; ++m) {
+      pair2 r0 = {0.0, 0.0}, r1 = r0, i0 = r0, i1 = r0;
+      const int jt = n < pc ? n : pc;
+      for (int j = 0; j <= jt; ++j) {
+        const int t = n - j, k0 = (-j > m - t) ? -j : m - t, k1 = (j < m + t) ? j : m + t;
+        const double *c = rr + fo(t) + m, *e = ri + fo(t) + m;
+        for (int k = k0; k <= k1; ++k) { /* (a + ib)(c - ie), at index m - k of row t */
+          const size_t at = 4 * (size_t)((ptrdiff_t)fo(j) + k);
+          const pair2 a0 = pair2_load(mr + at), a1 = pair2_load(mr + at + 2), b0 = pair2_load(mi + at),
+                      b1 = pair2_load(mi + at + 2);
+          const double cc = c[-k], ee = e[-k];
+          r0 += a0 * cc + b0 * ee;
+          r1 += a1 * cc + b1 * ee;
+          i0 += b0 * cc - a0 * ee;
+          i1 += b1 * cc - a1 * ee;
+        }
+      }
+      add4(Mp, np, sre(n, m), m != 0, r0, r1, i0, i1);
+    }
+}
+
+/* l2l_orders for four expansions at once (pp, pc <= LANES_PMAX). */
+static void l2l4(int pp, int pc, const double *Lp, size_t np, const double d[3], double *Lc, size_t nc) {
+  double rr[FULL(LANES_PMAX)], ri[FULL(LANES_PMAX)], lr[4 * FULL(LANES_PMAX)], li[4 * FULL(LANES_PMAX)];
+  regular(pp, d, rr, ri);
+  unpack4(pp, Lp, np, lr, li);
+  for (int a = 0; a <= pc && a <= pp; ++a)
+    for (int b = 0; b <= a; ++b) {
+      pair2 r0 = {0.0, 0.0}, r1 = r0, i0 = r0, i1 = r0;
+      for (int n = a; n <= pp; ++n) {
+        const int t = n - a, m0 = (-n > b - t) ? -n : b - t, m1 = (n < b + t) ? n : b + t;
+        const double *c = rr + fo(t) - b, *e = ri + fo(t) - b;
+        for (int m = m0; m <= m1; ++m) { /* (x + iy)(c - ie) at index m - b of row t */
+          const size_t at = 4 * (size_t)((ptrdiff_t)fo(n) + m);
+          const pair2 x0 = pair2_load(lr + at), x1 = pair2_load(lr + at + 2), y0 = pair2_load(li + at),
+                      y1 = pair2_load(li + at + 2);
+          const double cc = c[m], ee = e[m];
+          r0 += x0 * cc + y0 * ee;
+          r1 += x1 * cc + y1 * ee;
+          i0 += y0 * cc - x0 * ee;
+          i1 += y1 * cc - x1 * ee;
+        }
+      }
+      add4(Lc, nc, sre(a, b), b != 0, r0, r1, i0, i1);
+    }
+}
+#endif
+
 /* Mp (order pp; nv expansions np reals apart) += Mc (order pc; nc apart)
  * moved by d = child - parent:
  * Mp_n^m = sum_{j,k} Mc_j^k conj(R_{n-j}^{m-k}(d)). */
 static void m2m_orders(int pc, int pp, int nv, const double *Mc, size_t nc, const double d[3], double *Mp,
                        size_t np) {
+#if defined(__GNUC__)
+  if (nv == 4 && pc <= LANES_PMAX && pp <= LANES_PMAX) {
+    m2m4(pc, pp, Mc, nc, d, Mp, np);
+    return;
+  }
+#endif
   double rr[FULL(HF__LAP_PMAX)], ri[FULL(HF__LAP_PMAX)], mr[FULL(HF__LAP_PMAX)], mi[FULL(HF__LAP_PMAX)];
   regular(pp, d, rr, ri);
   for (int v = 0; v < nv; ++v) {
@@ -365,20 +475,6 @@ static void rot_geometry(const rotab *t, int q, const double d[3], double *P, do
  * w holds rot_block_doubles(t->q) doubles. */
 #define VB 4
 
-/* Four expansions at once (VB = 4), two by two in the lanes of a 16-byte
- * vector where the compiler has vector types (SSE2 and NEON registers): as
- * loops over v with arrays of sums, GCC vectorizes the sums over m instead
- * and keeps their order by adding one lane at a time. */
-#if defined(__GNUC__)
-typedef double pair2 __attribute__((vector_size(2 * sizeof(double))));
-static inline pair2 pair2_load(const double *x) {
-  pair2 v;
-  memcpy(&v, x, sizeof v);
-  return v;
-}
-static inline void pair2_store(double *x, pair2 v) { memcpy(x, &v, sizeof v); }
-#endif
-
 /* s = sum_{m < k} a[m] x[m VB + (0..3)] */
 static inline void dot4(int k, const double *restrict a, const double *restrict x, double *restrict s) {
 #if defined(__GNUC__)
@@ -551,6 +647,12 @@ void hf__lap_m2l_rot(int pm, int pl, int nv, const double *M, const double d[3],
  * reals apart. */
 static void l2l_orders(int pp, int pc, int nv, const double *Lp, size_t np, const double d[3], double *Lc,
                        size_t nc) {
+#if defined(__GNUC__)
+  if (nv == 4 && pc <= LANES_PMAX && pp <= LANES_PMAX) {
+    l2l4(pp, pc, Lp, np, d, Lc, nc);
+    return;
+  }
+#endif
   double rr[FULL(HF__LAP_PMAX)], ri[FULL(HF__LAP_PMAX)], lr[FULL(HF__LAP_PMAX)], li[FULL(HF__LAP_PMAX)];
   regular(pp, d, rr, ri);
   for (int v = 0; v < nv; ++v) {
