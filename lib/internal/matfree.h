@@ -72,8 +72,8 @@ enum { HF__MF_FAR_AUTO = 0, HF__MF_FAR_EXACT = 1, HF__MF_FAR_FMM = 2 };
  * solver tolerance when none is set (the velocities' error is about a tenth
  * of the product's). */
 #define HF__MF_FMM_THETA 0.5
-#define HF__MF_FMM_LEAF 8
-#define HF__MF_FMM_C 0.15 /* measured up to 0.072 (leaf 8) */
+#define HF__MF_FMM_LEAF 6
+#define HF__MF_FMM_C 0.15 /* measured up to 0.072 (leaves of 6 and 8) */
 #define HF__MF_FMM_PMAX 30
 #define HF__MF_FAR_PER_SOLVER 50.0
 /* Relaxed GMRES: iteration j's product may carry a far-field error of

@@ -475,28 +475,29 @@ static void rot_geometry(const rotab *t, int q, const double d[3], double *P, do
  * w holds rot_block_doubles(t->q) doubles. */
 #define VB 4
 
-/* s = sum_{m < k} a[m] x[m VB + (0..3)] */
-static inline void dot4(int k, const double *restrict a, const double *restrict x, double *restrict s) {
+/* s = sum_{m < k} a[m] x[m VB + (0..3)] and t = sum_{m < k} b[m] y[m VB +
+ * (0..3)] in one loop (four independent chains of additions, not two) */
+static inline void dot4x2(int k, const double *restrict a, const double *restrict x, const double *restrict b,
+                          const double *restrict y, double *restrict s, double *restrict t) {
 #if defined(__GNUC__)
-  pair2 lo = {0.0, 0.0}, hi = lo;
-  for (int m = 0; m < k; ++m, x += VB) {
-    lo += a[m] * pair2_load(x);
-    hi += a[m] * pair2_load(x + 2);
+  pair2 s0 = {0.0, 0.0}, s1 = s0, t0 = s0, t1 = s0;
+  for (int m = 0; m < k; ++m, x += VB, y += VB) {
+    s0 += a[m] * pair2_load(x);
+    s1 += a[m] * pair2_load(x + 2);
+    t0 += b[m] * pair2_load(y);
+    t1 += b[m] * pair2_load(y + 2);
   }
-  pair2_store(s, lo);
-  pair2_store(s + 2, hi);
+  pair2_store(s, s0);
+  pair2_store(s + 2, s1);
+  pair2_store(t, t0);
+  pair2_store(t + 2, t1);
 #else
-  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-  for (int m = 0; m < k; ++m, x += VB) {
-    s0 += a[m] * x[0];
-    s1 += a[m] * x[1];
-    s2 += a[m] * x[2];
-    s3 += a[m] * x[3];
-  }
-  s[0] = s0;
-  s[1] = s1;
-  s[2] = s2;
-  s[3] = s3;
+  for (int v = 0; v < VB; ++v) s[v] = t[v] = 0.0;
+  for (int m = 0; m < k; ++m, x += VB, y += VB)
+    for (int v = 0; v < VB; ++v) {
+      s[v] += a[m] * x[v];
+      t[v] += b[m] * y[v];
+    }
 #endif
 }
 
@@ -566,8 +567,7 @@ static void rot_m2l_block(const rotab *t, int pm, int pl, int nb, const double *
     for (int mp = 0; mp <= n; ++mp) {
       double sr[VB], si[VB];
       const double *pr = P + pqo(n) + (size_t)mp * (size_t)(n + 1), *pi = Q + (pr - P);
-      dot4(n + 1, pr, xr + o * VB, sr);
-      dot4(n + 1, pi, xi + o * VB, si);
+      dot4x2(n + 1, pr, xr + o * VB, pi, xi + o * VB, sr, si);
       const double c = 1.0 / cf[o + (size_t)mp];
       for (int v = 0; v < VB; ++v) {
         yr[(o + (size_t)mp) * VB + (size_t)v] = c * sr[v];
@@ -602,8 +602,7 @@ static void rot_m2l_block(const rotab *t, int pm, int pl, int nb, const double *
     for (int mp = 0; mp <= n; ++mp) {
       double sr[VB], si[VB];
       const double *pr = P + pqo(n) + (size_t)mp * (size_t)(n + 1), *pi = Q + (pr - P);
-      dot4(mt + 1, pr, xs, sr);
-      dot4(mt + 1, pi, ys, si);
+      dot4x2(mt + 1, pr, xs, pi, ys, sr, si);
       for (int v = 0; v < VB; ++v) {
         qr[mp * VB + v] = sr[v];
         qi[mp * VB + v] = si[v];
