@@ -119,4 +119,7 @@ add_executable(hydrofiber_clouds_bench bench/clouds.c)
 set_target_properties(hydrofiber_clouds_bench PROPERTIES OUTPUT_NAME hydrofiber-clouds-bench C_EXTENSIONS OFF
                       RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 target_compile_features(hydrofiber_clouds_bench PRIVATE c_std_11)
-target_link_libraries(hydrofiber_clouds_bench PRIVATE hf_example hydrofiber::hydrofiber hf_build_flags m)
+target_link_libraries(hydrofiber_clouds_bench PRIVATE hf_example hydrofiber::hydrofiber hf_build_flags m
+                      PkgConfig::HF_LAPACKE PkgConfig::HF_OPENBLAS)
+# the CLI whose `mobility --apply` call the benchmark times (a sibling binary)
+add_dependencies(hydrofiber_clouds_bench hydrofiber_cli)

@@ -16,21 +16,42 @@
  * seconds of this process (robust to other jobs on a shared machine); peak
  * memory is the process's peak resident size, measured in order of growing
  * need: the Rotne-Prager rate and the large iterative applies first, the dense
- * ones last. --big adds M = 4096 (about five minutes). */
+ * ones last. --big adds M = 4096 (about a minute).
+ *
+ * The reference of issue 12 §4 is measured in the same run: one dense
+ * Cholesky (LAPACKE_dpotrf, OpenBLAS) of order 5 760, the dense Galerkin
+ * system at M = 128 (a diagonally dominant SPD matrix of that order: the
+ * factorisation's cost does not depend on the values), against one whole
+ * `hydrofiber mobility --model multipole --solver iterative --apply FORCES`
+ * process at M = 1 024 (wall time from spawn to exit, and its peak memory),
+ * the CLI found next to this program or given by --cli PATH. */
 #define _POSIX_C_SOURCE 200809L
 #include "../cloud/cloud_gen.h"
 #include "example.h"
 
 #include <errno.h>
+#include <fcntl.h>
+#include <lapacke.h>
+#include <spawn.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <time.h>
+#include <unistd.h>
+
+extern char **environ;
 
 static double cpu_now(void) {
   struct timespec t;
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static double wall_now(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
   return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
@@ -132,6 +153,78 @@ static double rp_rate(size_t m) {
   return best > 0 ? (double)p.n * (double)p.n / best : -1;
 }
 
+/* One Cholesky factorisation of order n on this thread: wall and CPU
+ * seconds, best of reps (the matrix rebuilt before each). */
+static int cholesky_time(lapack_int n, int reps, double *wall, double *cpu) {
+  double *A = malloc((size_t)n * (size_t)n * sizeof *A);
+  if (!A) return -1;
+  *wall = *cpu = INFINITY;
+  for (int r = 0; r < reps; ++r) {
+    uint64_t s = 777;
+    for (lapack_int j = 0; j < n; ++j)
+      for (lapack_int i = j; i < n; ++i)
+        A[(size_t)j * (size_t)n + (size_t)i] = i == j ? (double)n : (2.0 * cloud_rand(&s) - 1.0) / (double)n;
+    const double w0 = wall_now(), c0 = cpu_now();
+    const lapack_int info = LAPACKE_dpotrf(LAPACK_COL_MAJOR, 'L', n, A, n);
+    const double w = wall_now() - w0, c = cpu_now() - c0;
+    if (info) {
+      free(A);
+      return -1;
+    }
+    *wall = fmin(*wall, w);
+    *cpu = fmin(*cpu, c);
+  }
+  free(A);
+  return 0;
+}
+
+static int write_vectors(const char *path, size_t n, const double *v) {
+  FILE *fp = fopen(path, "w");
+  if (!fp) return -1;
+  for (size_t i = 0; i < n; ++i) fprintf(fp, "%.17g %.17g %.17g\n", v[3 * i], v[3 * i + 1], v[3 * i + 2]);
+  return fclose(fp) ? -1 : 0;
+}
+
+typedef struct cli_run {
+  double wall, user, sys, peak_mb;
+} cli_run;
+
+/* One `cli mobility --model multipole --solver iterative --apply F X` process
+ * (output to /dev/null): wall time from spawn to exit, its CPU times and
+ * peak resident memory (the first child: RUSAGE_CHILDREN). The positions and forces go to files in dir. */
+static int cli_apply(const char *cli, const char *dir, const problem *p, cli_run *out) {
+  char xs[4096], fs[4096];
+  snprintf(xs, sizeof xs, "%s/clouds-bench-x.txt", dir);
+  snprintf(fs, sizeof fs, "%s/clouds-bench-f.txt", dir);
+  if (write_vectors(xs, p->n, p->x) || write_vectors(fs, p->n, p->f)) return -1;
+  char *args[] = {(char *)cli, "mobility", "--model", "multipole", "--solver", "iterative", "--apply", fs, xs, NULL};
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+  pid_t pid;
+  const double w0 = wall_now();
+  int rc = posix_spawn(&pid, cli, &fa, NULL, args, environ);
+  posix_spawn_file_actions_destroy(&fa);
+  if (rc) {
+    fprintf(stderr, "clouds-bench: cannot run %s: %s\n", cli, strerror(rc));
+    return -1;
+  }
+  int status;
+  struct rusage ru; /* this program's only child so far: RUSAGE_CHILDREN is that process */
+  if (waitpid(pid, &status, 0) != pid || getrusage(RUSAGE_CHILDREN, &ru)) return -1;
+  out->wall = wall_now() - w0;
+  out->user = (double)ru.ru_utime.tv_sec + 1e-6 * (double)ru.ru_utime.tv_usec;
+  out->sys = (double)ru.ru_stime.tv_sec + 1e-6 * (double)ru.ru_stime.tv_usec;
+  out->peak_mb = (double)ru.ru_maxrss / 1024.0;
+  remove(xs);
+  remove(fs);
+  if (!WIFEXITED(status) || WEXITSTATUS(status)) {
+    fprintf(stderr, "clouds-bench: %s mobility --apply failed\n", cli);
+    return -1;
+  }
+  return 0;
+}
+
 static int parse_sizes(const char *s, size_t *out, int max) {
   int n = 0;
   while (*s && n < max) {
@@ -160,7 +253,8 @@ static void write_table(FILE *fp, const row *rows, const double *expo, int nrows
 }
 
 int main(int argc, char **argv) {
-  const char *out = NULL;
+  const char *out = NULL, *cli = NULL;
+  char cli_buf[4096];
   size_t small[8] = {64, 128, 256}, large[4] = {1024};
   int nsmall = 3, nlarge = 1;
   for (int i = 1; i < argc; ++i) {
@@ -172,10 +266,17 @@ int main(int argc, char **argv) {
       if ((nsmall = parse_sizes(argv[++i], small, 8)) < 1) return fprintf(stderr, "clouds-bench: bad --sizes\n"), 2;
     } else if (!strcmp(argv[i], "--large") && i + 1 < argc) {
       if ((nlarge = parse_sizes(argv[++i], large, 4)) < 0) return fprintf(stderr, "clouds-bench: bad --large\n"), 2;
+    } else if (!strcmp(argv[i], "--cli") && i + 1 < argc) {
+      cli = argv[++i];
     } else {
-      fprintf(stderr, "usage: hydrofiber-clouds-bench [--out DIR] [--big] [--sizes M,..] [--large M,..]\n");
+      fprintf(stderr, "usage: hydrofiber-clouds-bench [--out DIR] [--big] [--sizes M,..] [--large M,..] [--cli PATH]\n");
       return 2;
     }
+  }
+  if (!cli) { /* the CLI next to this program */
+    const char *slash = strrchr(argv[0], '/');
+    snprintf(cli_buf, sizeof cli_buf, "%.*shydrofiber", slash ? (int)(slash - argv[0] + 1) : 0, argv[0]);
+    cli = cli_buf;
   }
   const char *blas = getenv("OPENBLAS_NUM_THREADS");
   if (!blas || strcmp(blas, "1"))
@@ -228,6 +329,20 @@ int main(int argc, char **argv) {
     problem_free(&p);
     ++nrows;
   }
+  /* the reference: one dense Cholesky of order 5 760 against one CLI call at
+   * M = 1 024 (the machine's state alike for both: one after the other) */
+  const lapack_int chol_n = 5760;
+  const size_t cli_m = 1024;
+  double chol_wall, chol_cpu;
+  cli_run cr;
+  problem cp;
+  if (cholesky_time(chol_n, 2, &chol_wall, &chol_cpu)) return fprintf(stderr, "clouds-bench: Cholesky failed\n"), 1;
+  if (problem_make(cli_m, &cp) || cli_apply(cli, out ? out : ".", &cp, &cr)) return 1;
+  problem_free(&cp);
+  printf("dense Cholesky of order %d (LAPACKE_dpotrf, best of 2): %.3f s wall, %.3f s CPU\n", (int)chol_n, chol_wall,
+         chol_cpu);
+  printf("`hydrofiber mobility --solver iterative --apply` at M = %zu: %.3f s wall (%.3f user + %.3f sys), peak %.0f MB;"
+         " ratio to the Cholesky %.2f\n", cli_m, cr.wall, cr.user, cr.sys, cr.peak_mb, cr.wall / chol_wall);
   /* rows sorted by M for the table, the exponents and the plot */
   for (int i = 1; i < nrows; ++i)
     for (int j = i; j > 0 && rows[j].m < rows[j - 1].m; --j) {
@@ -280,6 +395,11 @@ int main(int argc, char **argv) {
   write_table(fp, rows, expo, nrows);
   fprintf(fp, "\nRotne–Prager apply at M = %zu: M²/(CPU time of one apply, best of 10) = %.3g per second.\n\n",
           rp_m, rate);
+  fprintf(fp, "The reference of issue 12 §4, in the same run: one `hydrofiber mobility --model multipole --solver "
+              "iterative --apply FORCES` process at M = %zu (spawn to exit) took **%.3f s wall** (%.3f s user + "
+              "%.3f s sys), peak %.0f MB; one dense Cholesky of order %d by OpenBLAS (`LAPACKE_dpotrf`, one "
+              "thread, best of 2) took **%.3f s wall** (%.3f s CPU): ratio %.2f.\n\n",
+          cli_m, cr.wall, cr.user, cr.sys, cr.peak_mb, (int)chol_n, chol_wall, chol_cpu, cr.wall / chol_wall);
   fprintf(fp, "![cost against M](clouds-cost.png)\n");
   if (fclose(fp)) return 1;
   printf("wrote %s/clouds.dat, clouds-bench.md, clouds-cost.png\n", out);

@@ -452,10 +452,11 @@ static void rot_geometry(const rotab *t, int q, const double d[3], double *P, do
       size_t o = pqo(j0) + (size_t)mp * (size_t)(j0 + 1) + (size_t)m;
       P[o] = a1 + b1;
       Q[o] = a1 - b1;
-      for (int j = j0 + 1; j <= q; ++j) {
-        const size_t i = ridx(j, m, mp), k = ridx(j, -m, mp);
-        const double aj = t->ra[i] * ((ct - t->rc[i]) * a1 - t->rb[i] * a2);
-        const double bj = t->ra[k] * ((ct - t->rc[k]) * b1 - t->rb[k] * b2);
+      for (int j = j0 + 1; j <= q; ++j) { /* at -m: the same ra, rb and -rc (exactly) */
+        const size_t i = ridx(j, m, mp);
+        const double ra = t->ra[i], rb = t->rb[i], rc = t->rc[i];
+        const double aj = ra * ((ct - rc) * a1 - rb * a2);
+        const double bj = ra * ((ct + rc) * b1 - rb * b2);
         o = pqo(j) + (size_t)mp * (size_t)(j + 1) + (size_t)m;
         P[o] = aj + bj;
         Q[o] = aj - bj;
@@ -480,17 +481,28 @@ static void rot_geometry(const rotab *t, int q, const double d[3], double *P, do
 static inline void dot4x2(int k, const double *restrict a, const double *restrict x, const double *restrict b,
                           const double *restrict y, double *restrict s, double *restrict t) {
 #if defined(__GNUC__)
-  pair2 s0 = {0.0, 0.0}, s1 = s0, t0 = s0, t1 = s0;
-  for (int m = 0; m < k; ++m, x += VB, y += VB) {
+  pair2 s0 = {0.0, 0.0}, s1 = s0, t0 = s0, t1 = s0, u0 = s0, u1 = s0, w0 = s0, w1 = s0;
+  int m = 0;
+  for (; m + 1 < k; m += 2, x += 2 * VB, y += 2 * VB) {
+    s0 += a[m] * pair2_load(x);
+    s1 += a[m] * pair2_load(x + 2);
+    t0 += b[m] * pair2_load(y);
+    t1 += b[m] * pair2_load(y + 2);
+    u0 += a[m + 1] * pair2_load(x + VB);
+    u1 += a[m + 1] * pair2_load(x + VB + 2);
+    w0 += b[m + 1] * pair2_load(y + VB);
+    w1 += b[m + 1] * pair2_load(y + VB + 2);
+  }
+  if (m < k) {
     s0 += a[m] * pair2_load(x);
     s1 += a[m] * pair2_load(x + 2);
     t0 += b[m] * pair2_load(y);
     t1 += b[m] * pair2_load(y + 2);
   }
-  pair2_store(s, s0);
-  pair2_store(s + 2, s1);
-  pair2_store(t, t0);
-  pair2_store(t + 2, t1);
+  pair2_store(s, s0 + u0);
+  pair2_store(s + 2, s1 + u1);
+  pair2_store(t, t0 + w0);
+  pair2_store(t + 2, t1 + w1);
 #else
   for (int v = 0; v < VB; ++v) s[v] = t[v] = 0.0;
   for (int m = 0; m < k; ++m, x += VB, y += VB)
