@@ -629,6 +629,46 @@ static void test_fmm_eval_order(void **state) {
   hf__fmm_destroy(g);
 }
 
+/* The threaded evaluation (levels, far terms by target) gives the serial
+ * one's bits on 2, 3 and 4 threads, set before or after the plan, at the
+ * plan's order and a lower one; threads < 1 are refused. */
+static void test_fmm_threads(void **state) {
+  (void)state;
+  uint64_t s = 53;
+  const size_t n = 400;
+  const int ps = 4, pt = 4, nv = 4;
+  double *x = ball(n, 6.0 * cbrt((double)n) * 0.62, &s);
+  double *src = random_src(n * nv * NC(ps), &s);
+  const size_t nt = n * nv * NC(pt);
+  double *one = malloc(nt * sizeof *one), *many = malloc(nt * sizeof *many);
+  assert_true(one && many);
+  for (int order = 14; order >= 8; order -= 6) {
+    hf__fmm *f = fmm_new();
+    assert_int_equal(hf__fmm_plan(f, n, x, 1.0, ps, pt, 14, 0.5, nv, 6), HF_OK);
+    assert_int_equal(hf__fmm_eval_order(f, src, one, order), HF_OK);
+    for (int th = 2; th <= 4; ++th) {
+      hf__fmm *g = fmm_new();
+      if (th == 3) { /* before the plan */
+        assert_int_equal(hf__fmm_set_threads(g, th), HF_OK);
+        assert_int_equal(hf__fmm_plan(g, n, x, 1.0, ps, pt, 14, 0.5, nv, 6), HF_OK);
+      } else {
+        assert_int_equal(hf__fmm_plan(g, n, x, 1.0, ps, pt, 14, 0.5, nv, 6), HF_OK);
+        assert_int_equal(hf__fmm_set_threads(g, th), HF_OK);
+      }
+      assert_int_equal(hf__fmm_eval_order(g, src, many, order), HF_OK);
+      assert_memory_equal(one, many, nt * sizeof *one);
+      hf__fmm_destroy(g);
+    }
+    assert_int_equal(hf__fmm_set_threads(f, 0), HF_EINVAL);
+    assert_int_equal(hf__fmm_set_threads(NULL, 2), HF_EINVAL);
+    hf__fmm_destroy(f);
+  }
+  free(one);
+  free(many);
+  free(src);
+  free(x);
+}
+
 static void test_fmm_degenerate(void **state) {
   (void)state;
   uint64_t s = 47;
@@ -722,7 +762,7 @@ int main(void) {
     cmocka_unit_test(test_ncoef),     cmocka_unit_test(test_p2m_m2p), cmocka_unit_test(test_gradients_fd),
     cmocka_unit_test(test_m2l_l2p),   cmocka_unit_test(test_m2l_exact), cmocka_unit_test(test_m2l_rotation), cmocka_unit_test(test_m2m),
     cmocka_unit_test(test_l2l),       cmocka_unit_test(test_fmm_partition), cmocka_unit_test(test_fmm_accuracy),
-    cmocka_unit_test(test_fmm_eval_order), cmocka_unit_test(test_fmm_degenerate), cmocka_unit_test(test_fmm_errors),
+    cmocka_unit_test(test_fmm_eval_order), cmocka_unit_test(test_fmm_threads), cmocka_unit_test(test_fmm_degenerate), cmocka_unit_test(test_fmm_errors),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

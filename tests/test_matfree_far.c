@@ -247,6 +247,10 @@ static void test_threads_same_bits(void **state) {
       assert_memory_equal(t, t1, len * sizeof *t);
       assert_memory_equal(u, u1, 3 * n * sizeof *u);
     }
+    /* threads changed after the plan: the same again */
+    assert_int_equal(hf__mf_set_threads(mf, 4 - th), HF_OK);
+    assert_int_equal(hf__mf_galerkin_apply(mf, c, t), HF_OK);
+    assert_memory_equal(t, t1, len * sizeof *t);
     hf__mf_destroy(mf);
   }
   free(x);

@@ -99,6 +99,11 @@ int hf__fmm_eval(hf__fmm *f, const double *src, double *tgt);
  * [max(ps, pt), the plan's p]), on the plan's tree and lists. For a product
  * that needs less accuracy (relaxed Krylov iterations). */
 int hf__fmm_eval_order(hf__fmm *f, const double *src, double *tgt, int order);
+/* Threads of an evaluation (OpenMP builds; 1 by default): the upward and
+ * downward passes level by level, the far terms target by target in a fixed
+ * order: the same bits for any count. HF_OK, HF_EINVAL (threads < 1),
+ * HF_ENOMEM (scratch for them). */
+int hf__fmm_set_threads(hf__fmm *f, int threads);
 /* Work counts of the last plan (for benchmarks): translations between
  * accepted pairs (M2L, two per far pair: cell-cell, cell-point, point-point
  * together) and near pairs (hf__fmm_near). */

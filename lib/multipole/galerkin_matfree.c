@@ -141,6 +141,8 @@ void hf__mf_set_memory(hf__mf *mf, size_t bytes) {
 int hf__mf_set_threads(hf__mf *mf, int threads) {
   if (threads < 1 || threads > HF__MF_MAX_THREADS) return fail(mf, HF_EINVAL, "thread count out of range");
   if (grow_d(&mf->tws, &mf->tws_cap, (size_t)threads * mf->wssize)) return fail(mf, HF_ENOMEM, "out of memory for the threads");
+  if (mf->fmm && hf__fmm_set_threads(mf->fmm, threads))
+    return fail(mf, HF_ENOMEM, "out of memory for the threads");
   mf->threads = threads;
   return HF_OK;
 }
@@ -519,8 +521,8 @@ static void galerkin_apply_exact(hf__mf *mf, const double *c, double *t) {
  * pairs exactly, every other pair through four Laplace expansions a sphere
  * (source map, FMM, target map). The maps and the near pairs run on the team
  * row by row (each row written by one thread, its terms added in a fixed
- * order), the FMM on the calling thread: the result does not depend on the
- * thread count. */
+ * order), the FMM level by level and target by target (hf__fmm_set_threads):
+ * the result does not depend on the thread count. */
 static void galerkin_apply_far(hf__mf *mf, const double *c, double *t) {
   const size_t n = mf->n, NL = mf->NL;
   const int nth = team(mf, n);
@@ -968,6 +970,8 @@ static int plan_far(hf__mf *mf) {
   int st;
   if (!mf->gfar && (st = hf__gfar_create(&mf->gfar, mf->L))) return fail(mf, st, "out of memory for the far-field maps");
   if (!mf->fmm && (st = hf__fmm_create(&mf->fmm))) return fail(mf, st, "out of memory for the FMM");
+  if ((st = hf__fmm_set_threads(mf->fmm, mf->threads)))
+    return fail(mf, st, "out of memory for the FMM's threads");
   const int ps = hf__gfar_ps(mf->gfar), pt = hf__gfar_pt(mf->gfar);
   mf->fmm_p = far_order(far_tolerance(mf), HF__MF_FMM_THETA);
   if (mf->fmm_p < (ps > pt ? ps : pt)) mf->fmm_p = ps > pt ? ps : pt;

@@ -22,6 +22,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "hydrofiber/common.h"
 #include "internal/laplace.h"
@@ -797,6 +800,11 @@ struct hf__fmm {
   int rot_q;            /* order of the rotation tables (-1: none) */
   rotab tab;
   double *rmem, *rP, *rer, *rei, *rg, *rw; /* tables; one pair's folded Wigner tables, e^{imf}, N!/r^{N+1}; work */
+  /* threads (hf__fmm_set_threads): the far pairs by target, the cells by depth */
+  int threads, rot_threads;             /* asked for; scratch sets after the tables in rmem */
+  size_t *in_start, *in_list;           /* target t's far terms: in_list[in_start[t] ..], 2 k + direction, k ascending */
+  size_t *lvl_start, *lvl_cell, *depth; /* cells of depth l: lvl_cell[lvl_start[l] ..] */
+  size_t nlvl, cap_in, cap_lvl;
 };
 
 static int fmm_fail(hf__fmm *f, int st, const char *what) {
@@ -817,6 +825,7 @@ int hf__fmm_create(hf__fmm **out) {
   (*out)->ii = (*out)->ir + FULL(2 * HF__LAP_PMAX);
   (*out)->rotate = 1;
   (*out)->rot_q = -1;
+  (*out)->threads = 1;
   snprintf((*out)->msg, sizeof (*out)->msg, "no error");
   return HF_OK;
 }
@@ -849,6 +858,11 @@ void hf__fmm_destroy(hf__fmm *f) {
   free(f->cm);
   free(f->ir);
   free(f->rmem);
+  free(f->in_start);
+  free(f->in_list);
+  free(f->lvl_start);
+  free(f->lvl_cell);
+  free(f->depth);
   free(f);
 }
 
@@ -867,14 +881,17 @@ void hf__fmm_far_counts(const hf__fmm *f, size_t *cell_cell, size_t *cell_point,
 size_t hf__fmm_cells(const hf__fmm *f) { return f->planned ? f->ncell : 0; }
 void hf__fmm_set_rotation(hf__fmm *f, int on) { f->rotate = on != 0; }
 
-static size_t rot_doubles(int q) { return hf__lap_rot_work(q); }
+/* One thread's scratch for the rotation M2L (after the tables in rmem). */
+static size_t rot_scratch(int q) { return pq_doubles(q) + 4 * (size_t)(q + 1) + 2 + rot_block_doubles(q); }
 
 size_t hf__fmm_bytes(const hf__fmm *f) {
   if (!f) return 0;
   return sizeof *f + 2 * FULL(2 * HF__LAP_PMAX) * sizeof(double) +
          f->cap_n * (3 * sizeof(double) + 2 * sizeof(size_t) + 4 * sizeof(double) + 2 * sizeof(size_t) + 1 +
                      2 * sizeof(node)) +
-         f->cap_far * (2 * sizeof(node) + sizeof(double)) + (f->rot_q >= 0 ? rot_doubles(f->rot_q) * sizeof(double) : 0) + f->cap_near * 2 * sizeof(size_t) + f->cap_work * 2 * sizeof(double);
+         f->cap_far * (2 * sizeof(node) + sizeof(double)) +
+         (f->rot_q >= 0 ? (rotab_doubles(f->rot_q) + (size_t)f->rot_threads * rot_scratch(f->rot_q)) * sizeof(double) : 0) +
+         f->cap_near * 2 * sizeof(size_t) + f->cap_work * 2 * sizeof(double) + (2 * f->cap_in + 1 + 3 * f->cap_lvl + 1) * sizeof(size_t);
 }
 
 static inline int is_cell(node a) { return a >= 0; }
@@ -1135,6 +1152,98 @@ static int grow_points(hf__fmm *f, size_t n) {
   return HF_OK;
 }
 
+
+static double *scratch_of(const hf__fmm *f, int t) {
+  return f->rmem + rotab_doubles(f->rot_q) + (size_t)t * rot_scratch(f->rot_q);
+}
+
+/* Rotation tables for every order up to p and scratch for nth threads. */
+static int rot_alloc(hf__fmm *f, int p, int nth) {
+  if (p <= f->rot_q && nth <= f->rot_threads) return HF_OK;
+  const int q = p > f->rot_q ? p : f->rot_q, t = nth > f->rot_threads ? nth : f->rot_threads;
+  double *mem = malloc((rotab_doubles(q) + (size_t)t * rot_scratch(q)) * sizeof *mem);
+  if (!mem) return HF_ENOMEM;
+  free(f->rmem);
+  f->rmem = mem;
+  f->rot_q = q;
+  f->rot_threads = t;
+  rotab_init(&f->tab, q, f->rmem);
+  f->rP = scratch_of(f, 0);
+  f->rer = f->rP + pq_doubles(q);
+  f->rei = f->rer + q + 1;
+  f->rg = f->rei + q + 1;
+  f->rw = f->rg + 2 * q + 2;
+  return HF_OK;
+}
+
+static int grow_sz(size_t **p, size_t want) {
+  size_t *q = realloc(*p, (want ? want : 1) * sizeof *q);
+  if (!q) return HF_ENOMEM;
+  *p = q;
+  return HF_OK;
+}
+
+/* Target index of a node: cells first, then points. */
+static size_t target_of(const hf__fmm *f, node a) { return is_cell(a) ? (size_t)a : f->ncell + pidx(a); }
+
+/* The lists a threaded evaluation works from: every far pair's two terms by
+ * target (a counting sort: each target's terms in ascending pair order, the
+ * order in which the serial loop adds them), and the cells by depth (parents
+ * before their kids). */
+static int plan_threads(hf__fmm *f) {
+  const size_t nt = f->ncell + f->n;
+  if (nt + 1 > f->cap_in || 2 * f->nfar > f->cap_in) {
+    const size_t cap = (nt + 1 > 2 * f->nfar ? nt + 1 : 2 * f->nfar);
+    if (grow_sz(&f->in_start, cap + 1) || grow_sz(&f->in_list, cap)) return HF_ENOMEM;
+    f->cap_in = cap;
+  }
+  if (f->ncell + 1 > f->cap_lvl) {
+    if (grow_sz(&f->lvl_start, f->ncell + 2) || grow_sz(&f->lvl_cell, f->ncell + 1) ||
+        grow_sz(&f->depth, f->ncell + 1))
+      return HF_ENOMEM;
+    f->cap_lvl = f->ncell + 1;
+  }
+  size_t *st = f->in_start;
+  memset(st, 0, (nt + 1) * sizeof *st);
+  for (size_t k = 0; k < f->nfar; ++k) {
+    st[target_of(f, f->fb[k]) + 1]++;
+    st[target_of(f, f->fa[k]) + 1]++;
+  }
+  for (size_t t = 0; t < nt; ++t) st[t + 1] += st[t];
+  for (size_t k = 0; k < f->nfar; ++k) { /* fill with st[t] as the cursor, then shift back */
+    f->in_list[st[target_of(f, f->fb[k])]++] = 2 * k;     /* a's multipole into b */
+    f->in_list[st[target_of(f, f->fa[k])]++] = 2 * k + 1; /* b's into a */
+  }
+  for (size_t t = nt; t > 0; --t) st[t] = st[t - 1];
+  st[0] = 0;
+  /* depths: a parent's id is below its kids' */
+  size_t maxd = 0;
+  if (f->ncell) f->depth[0] = 0;
+  for (size_t c = 0; c < f->ncell; ++c)
+    for (size_t k = 0; k < f->nkid[c]; ++k) {
+      const node kid = f->kids[f->kid0[c] + k];
+      if (is_cell(kid)) {
+        f->depth[kid] = f->depth[c] + 1;
+        maxd = f->depth[kid] > maxd ? f->depth[kid] : maxd;
+      }
+    }
+  f->nlvl = f->ncell ? maxd + 1 : 0;
+  memset(f->lvl_start, 0, (f->nlvl + 1) * sizeof *f->lvl_start);
+  for (size_t c = 0; c < f->ncell; ++c) f->lvl_start[f->depth[c] + 1]++;
+  for (size_t l = 0; l < f->nlvl; ++l) f->lvl_start[l + 1] += f->lvl_start[l];
+  for (size_t c = 0; c < f->ncell; ++c) f->lvl_cell[f->lvl_start[f->depth[c]]++] = c;
+  for (size_t l = f->nlvl; l > 0; --l) f->lvl_start[l] = f->lvl_start[l - 1];
+  if (f->nlvl) f->lvl_start[0] = 0;
+  return HF_OK;
+}
+
+int hf__fmm_set_threads(hf__fmm *f, int threads) {
+  if (!f || threads < 1) return HF_EINVAL;
+  if (f->rot_q >= 0 && rot_alloc(f, f->rot_q, threads)) return fmm_fail(f, HF_ENOMEM, "fmm: out of memory for the thread scratch");
+  f->threads = threads;
+  return HF_OK;
+}
+
 int hf__fmm_plan(hf__fmm *f, size_t n, const double *x, double rad, int ps, int pt, int p, double theta, int nv,
                  size_t leaf) {
   if (!f) return HF_EINVAL;
@@ -1183,25 +1292,128 @@ int hf__fmm_plan(hf__fmm *f, size_t n, const double *x, double rad, int ps, int 
     if (!f->cm) return fmm_fail(f, HF_ENOMEM, "fmm plan: out of memory for the cell expansions");
   }
   f->cl = f->cm + work;
-  if (p > f->rot_q) { /* rotation tables for every order up to p */
-    free(f->rmem);
-    f->rot_q = -1;
-    f->rmem = malloc(rot_doubles(p) * sizeof *f->rmem);
-    if (!f->rmem) return fmm_fail(f, HF_ENOMEM, "fmm plan: out of memory for the rotation tables");
-    f->rot_q = p;
-    rotab_init(&f->tab, p, f->rmem);
-    f->rP = f->rmem + rotab_doubles(p);
-    f->rer = f->rP + pq_doubles(p);
-    f->rei = f->rer + p + 1;
-    f->rg = f->rei + p + 1;
-    f->rw = f->rg + 2 * p + 2;
-  }
+  if (rot_alloc(f, p, f->threads)) return fmm_fail(f, HF_ENOMEM, "fmm plan: out of memory for the rotation tables");
+  if (plan_threads(f)) return fmm_fail(f, HF_ENOMEM, "fmm plan: out of memory for the thread lists");
   f->planned = 1;
   snprintf(f->msg, sizeof f->msg, "no error");
   return HF_OK;
 }
 
 int hf__fmm_eval(hf__fmm *f, const double *src, double *tgt) { return hf__fmm_eval_order(f, src, tgt, f->p); }
+
+/* The two sides of far pair k at evaluation order p: a's multipole into b's
+ * local (Ma order ma, ms apart -> Lb order lb) and b's into a's. */
+typedef struct far_terms {
+  const double *Ma, *Mb;
+  double *La, *Lb;
+  int ma, mb, la, lb, qq, ng;
+  size_t sma, smb, sla, slb;
+  double d[3];
+} far_terms;
+
+static void far_pair(const hf__fmm *f, size_t k, int p, const double *src, double *tgt, far_terms *o) {
+  const int ps = f->ps, pt = f->pt, nv = f->nv;
+  const size_t ns1 = FULL(ps), nt1 = FULL(pt), nc1 = FULL(f->p), ns = nv * ns1, nt = nv * nt1, nc = nv * nc1;
+  const node a = f->fa[k], b = f->fb[k];
+  const int q = pair_order(f, f->ftr[k], p);
+  const double *ca = centre(f, a), *cb = centre(f, b);
+  for (int c = 0; c < 3; ++c) o->d[c] = cb[c] - ca[c];
+  if (is_cell(b)) {
+    o->Ma = f->cm + (size_t)a * nc, o->Mb = f->cm + (size_t)b * nc, o->La = f->cl + (size_t)a * nc,
+    o->Lb = f->cl + (size_t)b * nc;
+    o->ma = o->mb = o->la = o->lb = q;
+    o->sma = o->smb = o->sla = o->slb = nc1;
+  } else if (is_cell(a)) {
+    const size_t j = pidx(b);
+    o->Ma = f->cm + (size_t)a * nc, o->La = f->cl + (size_t)a * nc, o->Mb = src + j * ns, o->Lb = tgt + j * nt;
+    o->ma = o->la = q, o->mb = ps, o->lb = pt;
+    o->sma = o->sla = nc1, o->smb = ns1, o->slb = nt1;
+  } else {
+    const size_t i = pidx(a), j = pidx(b);
+    o->Ma = src + i * ns, o->Mb = src + j * ns, o->La = tgt + i * nt, o->Lb = tgt + j * nt;
+    o->ma = o->mb = ps, o->la = o->lb = pt;
+    o->sma = o->smb = ns1, o->sla = o->slb = nt1;
+  }
+  o->ng = (o->ma + o->lb > o->mb + o->la) ? o->ma + o->lb : o->mb + o->la;
+  int qq = o->ma > o->mb ? o->ma : o->mb;
+  qq = qq > o->la ? qq : o->la;
+  o->qq = qq > o->lb ? qq : o->lb;
+}
+
+static void upward_cell(const hf__fmm *f, size_t c, int p, const double *src) {
+  const int ps = f->ps, nv = f->nv;
+  const size_t ns1 = FULL(ps), nc1 = FULL(f->p), ns = nv * ns1, nc = nv * nc1;
+  const double *cen = f->cc + 3 * c;
+  for (size_t k = 0; k < f->nkid[c]; ++k) {
+    const node kid = f->kids[f->kid0[c] + k];
+    const double *kc = centre(f, kid), d[3] = {kc[0] - cen[0], kc[1] - cen[1], kc[2] - cen[2]};
+    if (is_cell(kid)) m2m_orders(p, p, nv, f->cm + (size_t)kid * nc, nc1, d, f->cm + c * nc, nc1);
+    else m2m_orders(ps, p, nv, src + pidx(kid) * ns, ns1, d, f->cm + c * nc, nc1);
+  }
+}
+
+static void downward_cell(const hf__fmm *f, size_t c, int p, double *tgt) {
+  if (!f->lin[c]) return;
+  const int pt = f->pt, nv = f->nv;
+  const size_t nt1 = FULL(pt), nc1 = FULL(f->p), nt = nv * nt1, nc = nv * nc1;
+  const double *cen = f->cc + 3 * c;
+  for (size_t k = 0; k < f->nkid[c]; ++k) {
+    const node kid = f->kids[f->kid0[c] + k];
+    const double *kc = centre(f, kid), d[3] = {kc[0] - cen[0], kc[1] - cen[1], kc[2] - cen[2]};
+    if (is_cell(kid)) l2l_orders(p, p, nv, f->cl + c * nc, nc1, d, f->cl + (size_t)kid * nc, nc1);
+    else l2l_orders(p, pt, nv, f->cl + c * nc, nc1, d, tgt + pidx(kid) * nt, nt1);
+  }
+}
+
+static int thread_id(void) {
+#ifdef _OPENMP
+  return omp_get_thread_num();
+#else
+  return 0;
+#endif
+}
+
+/* The threaded evaluation: the upward pass level by level (deepest first),
+ * the far terms target by target, each target's terms in ascending pair
+ * order, the downward pass level by level (top first). Every expansion
+ * receives the same terms in the same order as in the serial evaluation,
+ * each computed by the same arithmetic (a pair's geometry is a function of
+ * its d and orders alone): the same bits on any number of threads. */
+static void eval_threaded(hf__fmm *f, const double *src, double *tgt, int p, int nth) {
+  const int nv = f->nv;
+  const size_t ntg = f->ncell + f->n;
+  (void)nth;
+  for (size_t l = f->nlvl; l-- > 0;) {
+    const size_t c0 = f->lvl_start[l], c1 = f->lvl_start[l + 1];
+#ifdef _OPENMP
+#pragma omp parallel for num_threads(nth) schedule(dynamic, 1) if (c1 - c0 > 1)
+#endif
+    for (size_t i = c0; i < c1; ++i) upward_cell(f, f->lvl_cell[i], p, src);
+  }
+#ifdef _OPENMP
+#pragma omp parallel for num_threads(nth) schedule(dynamic, 4)
+#endif
+  for (size_t t = 0; t < ntg; ++t) {
+    double *P = scratch_of(f, thread_id()), *er = P + pq_doubles(f->rot_q), *ei = er + f->rot_q + 1,
+           *g = ei + f->rot_q + 1, *w = g + 2 * f->rot_q + 2;
+    for (size_t e = f->in_start[t]; e < f->in_start[t + 1]; ++e) {
+      const size_t k = f->in_list[e] / 2;
+      const int back = (int)(f->in_list[e] % 2);
+      far_terms o;
+      far_pair(f, k, p, src, tgt, &o);
+      rot_geometry(&f->tab, o.qq, o.d, P, er, ei, g, o.ng);
+      if (!back) rot_m2l_many(&f->tab, o.ma, o.lb, nv, o.Ma, o.sma, P, er, ei, g, 0, o.Lb, o.slb, w);
+      else rot_m2l_many(&f->tab, o.mb, o.la, nv, o.Mb, o.smb, P, er, ei, g, 1, o.La, o.sla, w);
+    }
+  }
+  for (size_t l = 0; l < f->nlvl; ++l) {
+    const size_t c0 = f->lvl_start[l], c1 = f->lvl_start[l + 1];
+#ifdef _OPENMP
+#pragma omp parallel for num_threads(nth) schedule(dynamic, 1) if (c1 - c0 > 1)
+#endif
+    for (size_t i = c0; i < c1; ++i) downward_cell(f, f->lvl_cell[i], p, tgt);
+  }
+}
 
 int hf__fmm_eval_order(hf__fmm *f, const double *src, double *tgt, int order) {
   if (!f) return HF_EINVAL;
@@ -1210,69 +1422,34 @@ int hf__fmm_eval_order(hf__fmm *f, const double *src, double *tgt, int order) {
   const int ps = f->ps, pt = f->pt, nv = f->nv, qmin = ps > pt ? ps : pt;
   const int p = order < qmin ? qmin : (order > f->p ? f->p : order); /* the cells' order this time */
   /* cell expansions keep the plan's layout (nv x ncoef(plan p)); lower orders are its prefixes */
-  const size_t ns1 = FULL(ps), nt1 = FULL(pt), nc1 = FULL(f->p), ns = nv * ns1, nt = nv * nt1, nc = nv * nc1;
+  const size_t nt = nv * FULL(pt), nc = nv * FULL(f->p);
   if (f->n) memset(tgt, 0, f->n * nt * sizeof *tgt);
   if (f->ncell) memset(f->cm, 0, 2 * f->ncell * nc * sizeof *f->cm);
-  /* upward: children have larger ids than their parents */
-  for (size_t c = f->ncell; c-- > 0;) {
-    const double *cen = f->cc + 3 * c;
-    for (size_t k = 0; k < f->nkid[c]; ++k) {
-      const node kid = f->kids[f->kid0[c] + k];
-      const double *kc = centre(f, kid), d[3] = {kc[0] - cen[0], kc[1] - cen[1], kc[2] - cen[2]};
-      if (is_cell(kid)) m2m_orders(p, p, nv, f->cm + (size_t)kid * nc, nc1, d, f->cm + c * nc, nc1);
-      else m2m_orders(ps, p, nv, src + pidx(kid) * ns, ns1, d, f->cm + c * nc, nc1);
-    }
+#ifdef _OPENMP
+  const int nth = f->threads < f->rot_threads ? f->threads : f->rot_threads;
+  if (nth > 1 && f->rotate) {
+    eval_threaded(f, src, tgt, p, nth);
+    return HF_OK;
   }
+#endif
+  /* upward: children have larger ids than their parents */
+  for (size_t c = f->ncell; c-- > 0;) upward_cell(f, c, p, src);
   /* far pairs, both directions on one geometry (rotation or irregular table
    * of d = c_b - c_a), at the pair's own order on the cell sides */
   for (size_t k = 0; k < f->nfar; ++k) {
-    const node a = f->fa[k], b = f->fb[k];
-    const int q = pair_order(f, f->ftr[k], p);
-    const double *ca = centre(f, a), *cb = centre(f, b), d[3] = {cb[0] - ca[0], cb[1] - ca[1], cb[2] - ca[2]};
-    /* orders: a's multipole into b's local (ma -> lb), b's into a's (mb -> la) */
-    const double *Ma, *Mb;
-    double *La, *Lb;
-    int ma, mb, la, lb;
-    size_t sma, smb, sla, slb;
-    if (is_cell(b)) {
-      Ma = f->cm + (size_t)a * nc, Mb = f->cm + (size_t)b * nc, La = f->cl + (size_t)a * nc, Lb = f->cl + (size_t)b * nc;
-      ma = mb = la = lb = q;
-      sma = smb = sla = slb = nc1;
-    } else if (is_cell(a)) {
-      const size_t j = pidx(b);
-      Ma = f->cm + (size_t)a * nc, La = f->cl + (size_t)a * nc, Mb = src + j * ns, Lb = tgt + j * nt;
-      ma = la = q, mb = ps, lb = pt;
-      sma = sla = nc1, smb = ns1, slb = nt1;
-    } else {
-      const size_t i = pidx(a), j = pidx(b);
-      Ma = src + i * ns, Mb = src + j * ns, La = tgt + i * nt, Lb = tgt + j * nt;
-      ma = mb = ps, la = lb = pt;
-      sma = smb = ns1, sla = slb = nt1;
-    }
-    const int ng = (ma + lb > mb + la) ? ma + lb : mb + la;
+    far_terms o;
+    far_pair(f, k, p, src, tgt, &o);
     if (f->rotate) {
-      int qq = ma > mb ? ma : mb;
-      qq = qq > la ? qq : la;
-      qq = qq > lb ? qq : lb;
-      rot_geometry(&f->tab, qq, d, f->rP, f->rer, f->rei, f->rg, ng);
-      rot_m2l_many(&f->tab, ma, lb, nv, Ma, sma, f->rP, f->rer, f->rei, f->rg, 0, Lb, slb, f->rw);
-      rot_m2l_many(&f->tab, mb, la, nv, Mb, smb, f->rP, f->rer, f->rei, f->rg, 1, La, sla, f->rw);
+      rot_geometry(&f->tab, o.qq, o.d, f->rP, f->rer, f->rei, f->rg, o.ng);
+      rot_m2l_many(&f->tab, o.ma, o.lb, nv, o.Ma, o.sma, f->rP, f->rer, f->rei, f->rg, 0, o.Lb, o.slb, f->rw);
+      rot_m2l_many(&f->tab, o.mb, o.la, nv, o.Mb, o.smb, f->rP, f->rer, f->rei, f->rg, 1, o.La, o.sla, f->rw);
     } else {
-      irregular(ng, d, f->ir, f->ii);
-      m2l_table(ma, lb, nv, Ma, sma, f->ir, f->ii, 0, Lb, slb);
-      m2l_table(mb, la, nv, Mb, smb, f->ir, f->ii, 1, La, sla);
+      irregular(o.ng, o.d, f->ir, f->ii);
+      m2l_table(o.ma, o.lb, nv, o.Ma, o.sma, f->ir, f->ii, 0, o.Lb, o.slb);
+      m2l_table(o.mb, o.la, nv, o.Mb, o.smb, f->ir, f->ii, 1, o.La, o.sla);
     }
   }
   /* downward */
-  for (size_t c = 0; c < f->ncell; ++c) {
-    if (!f->lin[c]) continue;
-    const double *cen = f->cc + 3 * c;
-    for (size_t k = 0; k < f->nkid[c]; ++k) {
-      const node kid = f->kids[f->kid0[c] + k];
-      const double *kc = centre(f, kid), d[3] = {kc[0] - cen[0], kc[1] - cen[1], kc[2] - cen[2]};
-      if (is_cell(kid)) l2l_orders(p, p, nv, f->cl + c * nc, nc1, d, f->cl + (size_t)kid * nc, nc1);
-      else l2l_orders(p, pt, nv, f->cl + c * nc, nc1, d, tgt + pidx(kid) * nt, nt1);
-    }
-  }
+  for (size_t c = 0; c < f->ncell; ++c) downward_cell(f, c, p, tgt);
   return HF_OK;
 }
