@@ -24,7 +24,8 @@
  * factorisation's cost does not depend on the values), against one whole
  * `hydrofiber mobility --model multipole --solver iterative --apply FORCES`
  * process at M = 1 024 (wall time from spawn to exit, and its peak memory),
- * the CLI found next to this program or given by --cli PATH. */
+ * the CLI found next to this program or given by --cli PATH; and one cold
+ * apply at M = 1 024 on two threads against one (wall, best of 3). */
 #define _POSIX_C_SOURCE 200809L
 #include "../cloud/cloud_gen.h"
 #include "example.h"
@@ -96,6 +97,22 @@ static int problem_make(size_t m, problem *p) {
     p->f2[i] = p->f[i] * (1.0 + 1e-3 * (2.0 * cloud_rand(&s) - 1.0));
   }
   return 0;
+}
+
+static int make_mobility(const char *model, const char *solver, hf_mobility **m);
+
+/* Wall seconds of one cold apply (fresh evaluator) on `threads` threads. */
+static double threads_apply(const problem *p, int threads, double *u) {
+  hf_mobility *m = NULL;
+  if (make_mobility("multipole", "iterative", &m) || hf_mobility_set_threads(m, threads)) {
+    hf_mobility_destroy(&m);
+    return -1.0;
+  }
+  const double t0 = wall_now();
+  const int rc = hf_mobility_apply(m, p->n, p->x, p->f, u);
+  const double t = wall_now() - t0;
+  hf_mobility_destroy(&m);
+  return rc ? -1.0 : t;
 }
 
 static int make_mobility(const char *model, const char *solver, hf_mobility **m) {
@@ -338,6 +355,24 @@ int main(int argc, char **argv) {
   problem cp;
   if (cholesky_time(chol_n, 2, &chol_wall, &chol_cpu)) return fprintf(stderr, "clouds-bench: Cholesky failed\n"), 1;
   if (problem_make(cli_m, &cp) || cli_apply(cli, out ? out : ".", &cp, &cr)) return 1;
+  /* two threads against one (wall, best of 3, alternating; the same bits) */
+  double th_wall[2] = {INFINITY, INFINITY};
+  int th_same = 1;
+  {
+    double *u1 = malloc(3 * cp.n * sizeof *u1), *u2 = malloc(3 * cp.n * sizeof *u2);
+    if (!u1 || !u2) return 1;
+    for (int r = 0; r < 3; ++r)
+      for (int t = 0; t < 2; ++t) {
+        const double w = threads_apply(&cp, t + 1, t ? u2 : u1);
+        if (w < 0) return fprintf(stderr, "clouds-bench: threaded apply failed\n"), 1;
+        th_wall[t] = fmin(th_wall[t], w);
+      }
+    th_same = !memcmp(u1, u2, 3 * cp.n * sizeof *u1);
+    free(u1);
+    free(u2);
+  }
+  printf("one cold apply at M = %zu (wall, best of 3): 1 thread %.3f s, 2 threads %.3f s: %.2fx (%s)\n", cli_m,
+         th_wall[0], th_wall[1], th_wall[0] / th_wall[1], th_same ? "the same bits" : "RESULTS DIFFER");
   problem_free(&cp);
   printf("dense Cholesky of order %d (LAPACKE_dpotrf, best of 2): %.3f s wall, %.3f s CPU\n", (int)chol_n, chol_wall,
          chol_cpu);
@@ -400,6 +435,10 @@ int main(int argc, char **argv) {
               "%.3f s sys), peak %.0f MB; one dense Cholesky of order %d by OpenBLAS (`LAPACKE_dpotrf`, one "
               "thread, best of 2) took **%.3f s wall** (%.3f s CPU): ratio %.2f.\n\n",
           cli_m, cr.wall, cr.user, cr.sys, cr.peak_mb, (int)chol_n, chol_wall, chol_cpu, cr.wall / chol_wall);
+  fprintf(fp, "Two threads against one (`hf_mobility_set_threads`), one cold apply at M = %zu, wall, best of 3 "
+              "alternating: %.3f s against %.3f s, **%.2fx** (%s; the machine has 2 cores and may be shared).\n\n",
+          cli_m, th_wall[1], th_wall[0], th_wall[0] / th_wall[1],
+          th_same ? "velocities the same bits" : "velocities DIFFER");
   fprintf(fp, "![cost against M](clouds-cost.png)\n");
   if (fclose(fp)) return 1;
   printf("wrote %s/clouds.dat, clouds-bench.md, clouds-cost.png\n", out);

@@ -191,7 +191,9 @@ HF_API int hf_mobility_set_solver(hf_mobility *m, const char *solver);
  * Krylov solve stops at relative residual tol/10; from 600 beads on the far
  * field is summed by a fast multipole method whose expansion order is chosen
  * for an error of 5 tol on the Galerkin product (the velocities' share of it
- * is about a tenth). Default ::HF_MOBILITY_SOLVER_TOLERANCE. The dense path
+ * is about a tenth or less), lowered in the later Krylov iterations as the
+ * residual falls, with the final residual checked at that full order.
+ * Default ::HF_MOBILITY_SOLVER_TOLERANCE. The dense path
  * does not depend on it. Accepted and ignored by the other models.
  * @return ::HF_OK, ::HF_EINVAL (NULL, or tol outside [1e-14, 1e-2])
  */

@@ -16,15 +16,13 @@
 #ifdef __linux__
 #include <sys/mman.h>
 #endif
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 #include "galerkin_impl.h"
 #include "internal/cells.h"
 #include "internal/galerkin_far.h"
 #include "internal/laplace.h"
 #include "internal/matfree.h"
+#include "internal/threads.h"
 
 /* g scalings of the Galerkin unknowns (galerkin.c): g_F = DF F, g_T = DT T */
 static const double DF_ = 0.28209479177387814347;
@@ -452,14 +450,6 @@ static int team(const hf__mf *mf, size_t tasks) {
 #endif
 }
 
-static int thread_id(void) {
-#ifdef _OPENMP
-  return omp_get_thread_num();
-#else
-  return 0;
-#endif
-}
-
 /* t = self blocks of c, spheres i0 .. i1 - 1. */
 static void self_apply(const hf__mf *mf, size_t i0, size_t i1, const double *c, double *t) {
   for (size_t i = i0; i < i1; ++i)
@@ -489,7 +479,7 @@ static void galerkin_apply_exact(hf__mf *mf, const double *c, double *t) {
 #pragma omp parallel num_threads(nth) if (nth > 1)
 #endif
   {
-    double *ws = mf->tws + (size_t)thread_id() * mf->wssize;
+    double *ws = mf->tws + (size_t)hf__thread_id() * mf->wssize;
 #ifdef _OPENMP
 #pragma omp for schedule(dynamic, 1)
 #endif
@@ -539,7 +529,7 @@ static void galerkin_apply_far(hf__mf *mf, const double *c, double *t) {
 #pragma omp parallel for num_threads(nth) if (nth > 1) schedule(dynamic, 16)
 #endif
   for (size_t i = 0; i < n; ++i) {
-    double *ws = mf->tws + (size_t)thread_id() * mf->wssize, *pbuf = ws + 4 * NL;
+    double *ws = mf->tws + (size_t)hf__thread_id() * mf->wssize, *pbuf = ws + 4 * NL;
     self_apply(mf, i, i + 1, c, t);
     for (size_t k = mf->istart[i]; k < mf->istart[i + 1]; ++k) {
       const size_t j = mf->nj[k];
@@ -897,7 +887,7 @@ static int store_pairs(hf__mf *mf) {
 #pragma omp parallel for num_threads(nth) if (nth > 1) schedule(dynamic, 8)
 #endif
     for (size_t i = 0; i < n; ++i) { /* every pair's data written by one thread: any thread count gives the same */
-      double *ws = mf->tws + (size_t)thread_id() * mf->wssize;
+      double *ws = mf->tws + (size_t)hf__thread_id() * mf->wssize;
       for (size_t j = i + 1; j < n; ++j) {
         const size_t p = pair_index(n, i, j);
         if (p >= ns) break;
@@ -1002,7 +992,7 @@ static int plan_far(hf__mf *mf) {
 #pragma omp parallel for num_threads(nth) if (nth > 1) schedule(static)
 #endif
   for (size_t k = 0; k < ns; ++k) { /* every pair's data written by one thread */
-    double *ws = mf->tws + (size_t)thread_id() * mf->wssize, r, e[3], *D = mf->npd + k * per;
+    double *ws = mf->tws + (size_t)hf__thread_id() * mf->wssize, r, e[3], *D = mf->npd + k * per;
     pair_geometry(mf->x, mf->ni[k], mf->nj[k], &r, e);
     pair_wigner(mf, e, D, ws);
     D[mf->wsize] = r;

@@ -22,12 +22,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 #include "hydrofiber/common.h"
 #include "internal/laplace.h"
+#include "internal/threads.h"
 
 #define FULL(p) ((size_t)((p) + 1) * (size_t)((p) + 1))
 
@@ -1365,14 +1363,6 @@ static void downward_cell(const hf__fmm *f, size_t c, int p, double *tgt) {
   }
 }
 
-static int thread_id(void) {
-#ifdef _OPENMP
-  return omp_get_thread_num();
-#else
-  return 0;
-#endif
-}
-
 /* The threaded evaluation: the upward pass level by level (deepest first),
  * the far terms target by target, each target's terms in ascending pair
  * order, the downward pass level by level (top first). Every expansion
@@ -1394,7 +1384,7 @@ static void eval_threaded(hf__fmm *f, const double *src, double *tgt, int p, int
 #pragma omp parallel for num_threads(nth) schedule(dynamic, 4)
 #endif
   for (size_t t = 0; t < ntg; ++t) {
-    double *P = scratch_of(f, thread_id()), *er = P + pq_doubles(f->rot_q), *ei = er + f->rot_q + 1,
+    double *P = scratch_of(f, hf__thread_id()), *er = P + pq_doubles(f->rot_q), *ei = er + f->rot_q + 1,
            *g = ei + f->rot_q + 1, *w = g + 2 * f->rot_q + 2;
     for (size_t e = f->in_start[t]; e < f->in_start[t + 1]; ++e) {
       const size_t k = f->in_list[e] / 2;
