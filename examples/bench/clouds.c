@@ -208,7 +208,7 @@ typedef struct cli_run {
 
 /* One `cli mobility --model multipole --solver iterative --apply F X` process
  * (output to /dev/null): wall time from spawn to exit, its CPU times and
- * peak resident memory (the first child: RUSAGE_CHILDREN). The positions and forces go to files in dir. */
+ * peak resident memory (RUSAGE_CHILDREN). The positions and forces go to files in dir. */
 static int cli_apply(const char *cli, const char *dir, const problem *p, cli_run *out) {
   char xs[4096], fs[4096];
   snprintf(xs, sizeof xs, "%s/clouds-bench-x.txt", dir);
@@ -227,12 +227,12 @@ static int cli_apply(const char *cli, const char *dir, const problem *p, cli_run
     return -1;
   }
   int status;
-  struct rusage ru; /* this program's only child so far: RUSAGE_CHILDREN is that process */
-  if (waitpid(pid, &status, 0) != pid || getrusage(RUSAGE_CHILDREN, &ru)) return -1;
+  struct rusage r0, ru; /* RUSAGE_CHILDREN: the waited-for children so far; this one is the difference */
+  if (getrusage(RUSAGE_CHILDREN, &r0) || waitpid(pid, &status, 0) != pid || getrusage(RUSAGE_CHILDREN, &ru)) return -1;
   out->wall = wall_now() - w0;
-  out->user = (double)ru.ru_utime.tv_sec + 1e-6 * (double)ru.ru_utime.tv_usec;
-  out->sys = (double)ru.ru_stime.tv_sec + 1e-6 * (double)ru.ru_stime.tv_usec;
-  out->peak_mb = (double)ru.ru_maxrss / 1024.0;
+  out->user = (double)(ru.ru_utime.tv_sec - r0.ru_utime.tv_sec) + 1e-6 * (double)(ru.ru_utime.tv_usec - r0.ru_utime.tv_usec);
+  out->sys = (double)(ru.ru_stime.tv_sec - r0.ru_stime.tv_sec) + 1e-6 * (double)(ru.ru_stime.tv_usec - r0.ru_stime.tv_usec);
+  out->peak_mb = (double)ru.ru_maxrss / 1024.0; /* the largest child's: these runs are alike */
   remove(xs);
   remove(fs);
   if (!WIFEXITED(status) || WEXITSTATUS(status)) {
@@ -303,6 +303,31 @@ int main(int argc, char **argv) {
     return 1;
   }
 
+  /* The reference first, while this process is small (a spawned child's peak
+   * memory counts its parent's pages until it execs): the whole CLI call at
+   * M = 1 024, three times, each a new process, then one dense Cholesky of
+   * order 5 760, best of 2. */
+  const lapack_int chol_n = 5760;
+  const size_t cli_m = 1024;
+  double chol_wall, chol_cpu;
+  cli_run cr = {INFINITY, 0, 0, 0}, runs[3];
+  {
+    problem cp;
+    if (problem_make(cli_m, &cp)) return 1;
+    for (int r = 0; r < 3; ++r) {
+      if (cli_apply(cli, out ? out : ".", &cp, &runs[r])) return 1;
+      if (runs[r].wall < cr.wall) cr = runs[r];
+    }
+    problem_free(&cp);
+  }
+  if (cholesky_time(chol_n, 2, &chol_wall, &chol_cpu)) return fprintf(stderr, "clouds-bench: Cholesky failed\n"), 1;
+  printf("`hydrofiber mobility --solver iterative --apply` at M = %zu, three processes: %.3f, %.3f, %.3f s wall; best "
+         "%.3f s (%.3f user + %.3f sys), peak %.0f MB\n", cli_m, runs[0].wall, runs[1].wall, runs[2].wall, cr.wall,
+         cr.user, cr.sys, cr.peak_mb);
+  printf("dense Cholesky of order %d (LAPACKE_dpotrf, best of 2): %.3f s wall, %.3f s CPU; CLI / Cholesky %.2f\n",
+         (int)chol_n, chol_wall, chol_cpu, cr.wall / chol_wall);
+  fflush(stdout);
+
   const size_t rp_m = 1024;
   const double rate = rp_rate(rp_m);
   printf("Rotne-Prager apply at M = %zu: M^2/(CPU time of one apply) = %.3g per second\n", rp_m, rate);
@@ -346,15 +371,8 @@ int main(int argc, char **argv) {
     problem_free(&p);
     ++nrows;
   }
-  /* the reference: one dense Cholesky of order 5 760 against one CLI call at
-   * M = 1 024 (the machine's state alike for both: one after the other) */
-  const lapack_int chol_n = 5760;
-  const size_t cli_m = 1024;
-  double chol_wall, chol_cpu;
-  cli_run cr;
   problem cp;
-  if (cholesky_time(chol_n, 2, &chol_wall, &chol_cpu)) return fprintf(stderr, "clouds-bench: Cholesky failed\n"), 1;
-  if (problem_make(cli_m, &cp) || cli_apply(cli, out ? out : ".", &cp, &cr)) return 1;
+  if (problem_make(cli_m, &cp)) return 1;
   /* two threads against one (wall, best of 3, alternating; the same bits) */
   double th_wall[2] = {INFINITY, INFINITY};
   int th_same = 1;
@@ -374,10 +392,6 @@ int main(int argc, char **argv) {
   printf("one cold apply at M = %zu (wall, best of 3): 1 thread %.3f s, 2 threads %.3f s: %.2fx (%s)\n", cli_m,
          th_wall[0], th_wall[1], th_wall[0] / th_wall[1], th_same ? "the same bits" : "RESULTS DIFFER");
   problem_free(&cp);
-  printf("dense Cholesky of order %d (LAPACKE_dpotrf, best of 2): %.3f s wall, %.3f s CPU\n", (int)chol_n, chol_wall,
-         chol_cpu);
-  printf("`hydrofiber mobility --solver iterative --apply` at M = %zu: %.3f s wall (%.3f user + %.3f sys), peak %.0f MB;"
-         " ratio to the Cholesky %.2f\n", cli_m, cr.wall, cr.user, cr.sys, cr.peak_mb, cr.wall / chol_wall);
   /* rows sorted by M for the table, the exponents and the plot */
   for (int i = 1; i < nrows; ++i)
     for (int j = i; j > 0 && rows[j].m < rows[j - 1].m; --j) {
@@ -430,11 +444,13 @@ int main(int argc, char **argv) {
   write_table(fp, rows, expo, nrows);
   fprintf(fp, "\nRotne–Prager apply at M = %zu: M²/(CPU time of one apply, best of 10) = %.3g per second.\n\n",
           rp_m, rate);
-  fprintf(fp, "The reference of issue 12 §4, in the same run: one `hydrofiber mobility --model multipole --solver "
-              "iterative --apply FORCES` process at M = %zu (spawn to exit) took **%.3f s wall** (%.3f s user + "
-              "%.3f s sys), peak %.0f MB; one dense Cholesky of order %d by OpenBLAS (`LAPACKE_dpotrf`, one "
-              "thread, best of 2) took **%.3f s wall** (%.3f s CPU): ratio %.2f.\n\n",
-          cli_m, cr.wall, cr.user, cr.sys, cr.peak_mb, (int)chol_n, chol_wall, chol_cpu, cr.wall / chol_wall);
+  fprintf(fp, "The reference of issue 12 §4, first in the same run: one `hydrofiber mobility --model multipole "
+              "--solver iterative --apply FORCES` process at M = %zu (spawn to exit; three processes: %.3f, %.3f, "
+              "%.3f s) took at best **%.3f s wall** (%.3f s user + %.3f s sys), peak %.0f MB; one dense Cholesky "
+              "of order %d by OpenBLAS (`LAPACKE_dpotrf`, one thread, best of 2) took **%.3f s wall** (%.3f s "
+              "CPU): ratio %.2f.\n\n",
+          cli_m, runs[0].wall, runs[1].wall, runs[2].wall, cr.wall, cr.user, cr.sys, cr.peak_mb, (int)chol_n,
+          chol_wall, chol_cpu, cr.wall / chol_wall);
   fprintf(fp, "Two threads against one (`hf_mobility_set_threads`), one cold apply at M = %zu, wall, best of 3 "
               "alternating: %.3f s against %.3f s, **%.2fx** (%s; the machine has 2 cores and may be shared).\n\n",
           cli_m, th_wall[1], th_wall[0], th_wall[0] / th_wall[1],
