@@ -1363,6 +1363,7 @@ static void downward_cell(const hf__fmm *f, size_t c, int p, double *tgt) {
   }
 }
 
+#ifdef _OPENMP
 /* The threaded evaluation: the upward pass level by level (deepest first),
  * the far terms target by target, each target's terms in ascending pair
  * order, the downward pass level by level (top first). Every expansion
@@ -1404,6 +1405,7 @@ static void eval_threaded(hf__fmm *f, const double *src, double *tgt, int p, int
     for (size_t i = c0; i < c1; ++i) downward_cell(f, f->lvl_cell[i], p, tgt);
   }
 }
+#endif
 
 int hf__fmm_eval_order(hf__fmm *f, const double *src, double *tgt, int order) {
   if (!f) return HF_EINVAL;
