@@ -910,11 +910,11 @@ static double far_tolerance(const hf__mf *mf) { return mf->far_tol > 0.0 ? mf->f
 
 /* Order of the FMM for the far-field tolerance: the smallest p with
  * HF__MF_FMM_C theta^(p + 1) <= tol. The Galerkin product's measured
- * relative error on clouds of fibers follows C theta^(p + 1) with C from
- * 1e-3 to 2.7e-2 at theta = 0.5, L = 1..4, 200 to 1 024 spheres
- * (docs/matrix-free.md "Far field"), so the
- * bound holds with a margin of 2 or more; -1 if it needs more than
- * HF__MF_FMM_PMAX (then every pair is applied exactly). */
+ * relative error on clouds of fibers follows C theta^(p + 1) with C up to
+ * 0.05 at theta = 0.5 and the leaves of HF__MF_FMM_LEAF (0.072 at leaves of
+ * 8; docs/matrix-free.md "One tolerance"), so the bound holds with a margin
+ * of 2 or more; -1 if it needs more than HF__MF_FMM_PMAX (then every pair is
+ * applied exactly). */
 static int far_order(double tol, double theta) {
   const double p = ceil(log(tol / HF__MF_FMM_C) / log(theta)) - 1.0;
   return p < 0.0 ? 0 : (p > HF__MF_FMM_PMAX ? -1 : (int)p);
@@ -1038,7 +1038,8 @@ static double dot(size_t len, const double *a, const double *b) {
 }
 
 /* Far-field accuracy of the next products: relative error delta (at most
- * the far-field tolerance's order, at least the points' own orders). */
+ * the far-field tolerance's order, at least the points' own orders); nothing
+ * without the FMM. */
 static void far_accuracy(hf__mf *mf, double delta) {
   if (!mf->far) return;
   const int p = far_order(delta, HF__MF_FMM_THETA);
@@ -1171,10 +1172,8 @@ static int solve_gmres(hf__mf *mf, const double *b, double *x, double *wk, int m
        * the product's error may grow as the residual falls, to
        * HF__MF_RELAX tol ||b|| / ||r_j||, never below the far-field
        * tolerance; the true residual that ends a cycle is at full accuracy */
-      if (mf->far) {
-        const double d0 = far_tolerance(mf), d = fabs(g[j]) > 0.0 ? HF__MF_RELAX * mf->tol * bn / fabs(g[j]) : d0;
-        far_accuracy(mf, d > d0 ? d : d0);
-      }
+      const double d0 = far_tolerance(mf), d = fabs(g[j]) > 0.0 ? HF__MF_RELAX * mf->tol * bn / fabs(g[j]) : d0;
+      far_accuracy(mf, d > d0 ? d : d0);
       system_apply(mf, Z, w, tmp);
       mf->iters++;
       for (int i = 0; i <= j; ++i) {

@@ -642,17 +642,34 @@ static void rot_m2l_many(const rotab *t, int pm, int pl, int nv, const double *M
                   Lt + (size_t)v * ls, ls, w);
 }
 
-size_t hf__lap_rot_work(int p) {
-  return rotab_doubles(p) + pq_doubles(p) + 4 * (size_t)(p + 1) + 2 + rot_block_doubles(p);
+/* One scratch set of the rotation M2L for tables of order q: a pair's folded
+ * Wigner tables, e^{imf}, N!/r^{N+1} and the translation work, in this order
+ * from base (rot_scratch(q) doubles). */
+typedef struct rot_ws {
+  double *P, *er, *ei, *g, *w;
+} rot_ws;
+
+static size_t rot_scratch(int q) { return pq_doubles(q) + 4 * (size_t)(q + 1) + 2 + rot_block_doubles(q); }
+
+static rot_ws rot_ws_at(double *base, int q) {
+  rot_ws r;
+  r.P = base;
+  r.er = r.P + pq_doubles(q);
+  r.ei = r.er + q + 1;
+  r.g = r.ei + q + 1;
+  r.w = r.g + 2 * q + 2;
+  return r;
 }
+
+size_t hf__lap_rot_work(int p) { return rotab_doubles(p) + rot_scratch(p); }
 
 void hf__lap_m2l_rot(int pm, int pl, int nv, const double *M, const double d[3], double *Lt, double *work) {
   const int q = pm > pl ? pm : pl;
   rotab t;
   rotab_init(&t, q, work);
-  double *P = work + rotab_doubles(q), *er = P + pq_doubles(q), *ei = er + q + 1, *g = ei + q + 1, *w = g + 2 * q + 2;
-  rot_geometry(&t, q, d, P, er, ei, g, pm + pl);
-  rot_m2l_many(&t, pm, pl, nv, M, FULL(pm), P, er, ei, g, 0, Lt, FULL(pl), w);
+  const rot_ws r = rot_ws_at(work + rotab_doubles(q), q);
+  rot_geometry(&t, q, d, r.P, r.er, r.ei, r.g, pm + pl);
+  rot_m2l_many(&t, pm, pl, nv, M, FULL(pm), r.P, r.er, r.ei, r.g, 0, Lt, FULL(pl), r.w);
 }
 
 /* Lc_a^b += sum_{n,m} Lp_n^m conj(R_{n-a}^{m-b}(d)); nv expansions np and nc
@@ -797,12 +814,12 @@ struct hf__fmm {
   int rotate;           /* M2L by rotation (default) or direct */
   int rot_q;            /* order of the rotation tables (-1: none) */
   rotab tab;
-  double *rmem, *rP, *rer, *rei, *rg, *rw; /* tables; one pair's folded Wigner tables, e^{imf}, N!/r^{N+1}; work */
+  double *rmem;         /* rotation tables, then one scratch set a thread (rot_ws) */
   /* threads (hf__fmm_set_threads): the far pairs by target, the cells by depth */
   int threads, rot_threads;             /* asked for; scratch sets after the tables in rmem */
   size_t *in_start, *in_list;           /* target t's far terms: in_list[in_start[t] ..], 2 k + direction, k ascending */
   size_t *lvl_start, *lvl_cell, *depth; /* cells of depth l: lvl_cell[lvl_start[l] ..] */
-  size_t nlvl, cap_in, cap_lvl;
+  size_t nlvl, cap_start, cap_list, cap_lstart, cap_lcell, cap_depth;
 };
 
 static int fmm_fail(hf__fmm *f, int st, const char *what) {
@@ -879,8 +896,6 @@ void hf__fmm_far_counts(const hf__fmm *f, size_t *cell_cell, size_t *cell_point,
 size_t hf__fmm_cells(const hf__fmm *f) { return f->planned ? f->ncell : 0; }
 void hf__fmm_set_rotation(hf__fmm *f, int on) { f->rotate = on != 0; }
 
-/* One thread's scratch for the rotation M2L (after the tables in rmem). */
-static size_t rot_scratch(int q) { return pq_doubles(q) + 4 * (size_t)(q + 1) + 2 + rot_block_doubles(q); }
 
 size_t hf__fmm_bytes(const hf__fmm *f) {
   if (!f) return 0;
@@ -889,7 +904,7 @@ size_t hf__fmm_bytes(const hf__fmm *f) {
                      2 * sizeof(node)) +
          f->cap_far * (2 * sizeof(node) + sizeof(double)) +
          (f->rot_q >= 0 ? (rotab_doubles(f->rot_q) + (size_t)f->rot_threads * rot_scratch(f->rot_q)) * sizeof(double) : 0) +
-         f->cap_near * 2 * sizeof(size_t) + f->cap_work * 2 * sizeof(double) + (2 * f->cap_in + 1 + 3 * f->cap_lvl + 1) * sizeof(size_t);
+         f->cap_near * 2 * sizeof(size_t) + f->cap_work * 2 * sizeof(double) + (f->cap_start + f->cap_list + f->cap_lstart + f->cap_lcell + f->cap_depth) * sizeof(size_t);
 }
 
 static inline int is_cell(node a) { return a >= 0; }
@@ -1150,9 +1165,9 @@ static int grow_points(hf__fmm *f, size_t n) {
   return HF_OK;
 }
 
-
-static double *scratch_of(const hf__fmm *f, int t) {
-  return f->rmem + rotab_doubles(f->rot_q) + (size_t)t * rot_scratch(f->rot_q);
+/* Thread t's rotation scratch (after the tables in rmem). */
+static rot_ws scratch_of(const hf__fmm *f, int t) {
+  return rot_ws_at(f->rmem + rotab_doubles(f->rot_q) + (size_t)t * rot_scratch(f->rot_q), f->rot_q);
 }
 
 /* Rotation tables for every order up to p and scratch for nth threads. */
@@ -1166,18 +1181,15 @@ static int rot_alloc(hf__fmm *f, int p, int nth) {
   f->rot_q = q;
   f->rot_threads = t;
   rotab_init(&f->tab, q, f->rmem);
-  f->rP = scratch_of(f, 0);
-  f->rer = f->rP + pq_doubles(q);
-  f->rei = f->rer + q + 1;
-  f->rg = f->rei + q + 1;
-  f->rw = f->rg + 2 * q + 2;
   return HF_OK;
 }
 
-static int grow_sz(size_t **p, size_t want) {
-  size_t *q = realloc(*p, (want ? want : 1) * sizeof *q);
+static int grow_sz(size_t **p, size_t *cap, size_t want) {
+  if (want <= *cap) return HF_OK;
+  size_t *q = realloc(*p, want * sizeof *q);
   if (!q) return HF_ENOMEM;
   *p = q;
+  *cap = want;
   return HF_OK;
 }
 
@@ -1190,17 +1202,10 @@ static size_t target_of(const hf__fmm *f, node a) { return is_cell(a) ? (size_t)
  * before their kids). */
 static int plan_threads(hf__fmm *f) {
   const size_t nt = f->ncell + f->n;
-  if (nt + 1 > f->cap_in || 2 * f->nfar > f->cap_in) {
-    const size_t cap = (nt + 1 > 2 * f->nfar ? nt + 1 : 2 * f->nfar);
-    if (grow_sz(&f->in_start, cap + 1) || grow_sz(&f->in_list, cap)) return HF_ENOMEM;
-    f->cap_in = cap;
-  }
-  if (f->ncell + 1 > f->cap_lvl) {
-    if (grow_sz(&f->lvl_start, f->ncell + 2) || grow_sz(&f->lvl_cell, f->ncell + 1) ||
-        grow_sz(&f->depth, f->ncell + 1))
-      return HF_ENOMEM;
-    f->cap_lvl = f->ncell + 1;
-  }
+  if (grow_sz(&f->in_start, &f->cap_start, nt + 1) || grow_sz(&f->in_list, &f->cap_list, 2 * f->nfar + 1) ||
+      grow_sz(&f->lvl_start, &f->cap_lstart, f->ncell + 2) || grow_sz(&f->lvl_cell, &f->cap_lcell, f->ncell + 1) ||
+      grow_sz(&f->depth, &f->cap_depth, f->ncell + 1))
+    return HF_ENOMEM;
   size_t *st = f->in_start;
   memset(st, 0, (nt + 1) * sizeof *st);
   for (size_t k = 0; k < f->nfar; ++k) {
@@ -1373,35 +1378,27 @@ static void downward_cell(const hf__fmm *f, size_t c, int p, double *tgt) {
 static void eval_threaded(hf__fmm *f, const double *src, double *tgt, int p, int nth) {
   const int nv = f->nv;
   const size_t ntg = f->ncell + f->n;
-  (void)nth;
   for (size_t l = f->nlvl; l-- > 0;) {
     const size_t c0 = f->lvl_start[l], c1 = f->lvl_start[l + 1];
-#ifdef _OPENMP
 #pragma omp parallel for num_threads(nth) schedule(dynamic, 1) if (c1 - c0 > 1)
-#endif
     for (size_t i = c0; i < c1; ++i) upward_cell(f, f->lvl_cell[i], p, src);
   }
-#ifdef _OPENMP
 #pragma omp parallel for num_threads(nth) schedule(dynamic, 4)
-#endif
   for (size_t t = 0; t < ntg; ++t) {
-    double *P = scratch_of(f, hf__thread_id()), *er = P + pq_doubles(f->rot_q), *ei = er + f->rot_q + 1,
-           *g = ei + f->rot_q + 1, *w = g + 2 * f->rot_q + 2;
+    const rot_ws r = scratch_of(f, hf__thread_id());
     for (size_t e = f->in_start[t]; e < f->in_start[t + 1]; ++e) {
       const size_t k = f->in_list[e] / 2;
       const int back = (int)(f->in_list[e] % 2);
       far_terms o;
       far_pair(f, k, p, src, tgt, &o);
-      rot_geometry(&f->tab, o.qq, o.d, P, er, ei, g, o.ng);
-      if (!back) rot_m2l_many(&f->tab, o.ma, o.lb, nv, o.Ma, o.sma, P, er, ei, g, 0, o.Lb, o.slb, w);
-      else rot_m2l_many(&f->tab, o.mb, o.la, nv, o.Mb, o.smb, P, er, ei, g, 1, o.La, o.sla, w);
+      rot_geometry(&f->tab, o.qq, o.d, r.P, r.er, r.ei, r.g, o.ng);
+      if (!back) rot_m2l_many(&f->tab, o.ma, o.lb, nv, o.Ma, o.sma, r.P, r.er, r.ei, r.g, 0, o.Lb, o.slb, r.w);
+      else rot_m2l_many(&f->tab, o.mb, o.la, nv, o.Mb, o.smb, r.P, r.er, r.ei, r.g, 1, o.La, o.sla, r.w);
     }
   }
   for (size_t l = 0; l < f->nlvl; ++l) {
     const size_t c0 = f->lvl_start[l], c1 = f->lvl_start[l + 1];
-#ifdef _OPENMP
 #pragma omp parallel for num_threads(nth) schedule(dynamic, 1) if (c1 - c0 > 1)
-#endif
     for (size_t i = c0; i < c1; ++i) downward_cell(f, f->lvl_cell[i], p, tgt);
   }
 }
@@ -1428,13 +1425,14 @@ int hf__fmm_eval_order(hf__fmm *f, const double *src, double *tgt, int order) {
   for (size_t c = f->ncell; c-- > 0;) upward_cell(f, c, p, src);
   /* far pairs, both directions on one geometry (rotation or irregular table
    * of d = c_b - c_a), at the pair's own order on the cell sides */
+  const rot_ws r = scratch_of(f, 0);
   for (size_t k = 0; k < f->nfar; ++k) {
     far_terms o;
     far_pair(f, k, p, src, tgt, &o);
     if (f->rotate) {
-      rot_geometry(&f->tab, o.qq, o.d, f->rP, f->rer, f->rei, f->rg, o.ng);
-      rot_m2l_many(&f->tab, o.ma, o.lb, nv, o.Ma, o.sma, f->rP, f->rer, f->rei, f->rg, 0, o.Lb, o.slb, f->rw);
-      rot_m2l_many(&f->tab, o.mb, o.la, nv, o.Mb, o.smb, f->rP, f->rer, f->rei, f->rg, 1, o.La, o.sla, f->rw);
+      rot_geometry(&f->tab, o.qq, o.d, r.P, r.er, r.ei, r.g, o.ng);
+      rot_m2l_many(&f->tab, o.ma, o.lb, nv, o.Ma, o.sma, r.P, r.er, r.ei, r.g, 0, o.Lb, o.slb, r.w);
+      rot_m2l_many(&f->tab, o.mb, o.la, nv, o.Mb, o.smb, r.P, r.er, r.ei, r.g, 1, o.La, o.sla, r.w);
     } else {
       irregular(o.ng, o.d, f->ir, f->ii);
       m2l_table(o.ma, o.lb, nv, o.Ma, o.sma, f->ir, f->ii, 0, o.Lb, o.slb);
