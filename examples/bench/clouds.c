@@ -195,9 +195,14 @@ static int cholesky_time(lapack_int n, int reps, double *wall, double *cpu) {
   return 0;
 }
 
+/* A new file only ("wx", C11): a file of that name already there is the
+ * user's, never overwritten. */
 static int write_vectors(const char *path, size_t n, const double *v) {
-  FILE *fp = fopen(path, "w");
-  if (!fp) return -1;
+  FILE *fp = fopen(path, "wx");
+  if (!fp) {
+    fprintf(stderr, "clouds-bench: cannot create %s (%s)\n", path, strerror(errno));
+    return -1;
+  }
   for (size_t i = 0; i < n; ++i) fprintf(fp, "%.17g %.17g %.17g\n", v[3 * i], v[3 * i + 1], v[3 * i + 2]);
   return fclose(fp) ? -1 : 0;
 }
@@ -213,28 +218,32 @@ static int cli_apply(const char *cli, const char *dir, const problem *p, cli_run
   char xs[4096], fs[4096];
   snprintf(xs, sizeof xs, "%s/clouds-bench-x.txt", dir);
   snprintf(fs, sizeof fs, "%s/clouds-bench-f.txt", dir);
-  if (write_vectors(xs, p->n, p->x) || write_vectors(fs, p->n, p->f)) return -1;
+  if (write_vectors(xs, p->n, p->x)) return -1;
+  if (write_vectors(fs, p->n, p->f)) {
+    remove(xs);
+    return -1;
+  }
   char *args[] = {(char *)cli, "mobility", "--model", "multipole", "--solver", "iterative", "--apply", fs, xs, NULL};
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
   pid_t pid;
   const double w0 = wall_now();
-  int rc = posix_spawn(&pid, cli, &fa, NULL, args, environ);
+  int status = 0;
+  struct rusage r0, ru; /* RUSAGE_CHILDREN: the waited-for children so far; this one is the difference */
+  int rc = getrusage(RUSAGE_CHILDREN, &r0) ? errno : posix_spawn(&pid, cli, &fa, NULL, args, environ);
   posix_spawn_file_actions_destroy(&fa);
+  if (!rc && (waitpid(pid, &status, 0) != pid || getrusage(RUSAGE_CHILDREN, &ru))) rc = errno;
+  remove(xs); /* ours: created above */
+  remove(fs);
   if (rc) {
     fprintf(stderr, "clouds-bench: cannot run %s: %s\n", cli, strerror(rc));
     return -1;
   }
-  int status;
-  struct rusage r0, ru; /* RUSAGE_CHILDREN: the waited-for children so far; this one is the difference */
-  if (getrusage(RUSAGE_CHILDREN, &r0) || waitpid(pid, &status, 0) != pid || getrusage(RUSAGE_CHILDREN, &ru)) return -1;
   out->wall = wall_now() - w0;
   out->user = (double)(ru.ru_utime.tv_sec - r0.ru_utime.tv_sec) + 1e-6 * (double)(ru.ru_utime.tv_usec - r0.ru_utime.tv_usec);
   out->sys = (double)(ru.ru_stime.tv_sec - r0.ru_stime.tv_sec) + 1e-6 * (double)(ru.ru_stime.tv_usec - r0.ru_stime.tv_usec);
   out->peak_mb = (double)ru.ru_maxrss / 1024.0; /* the largest child's: these runs are alike */
-  remove(xs);
-  remove(fs);
   if (!WIFEXITED(status) || WEXITSTATUS(status)) {
     fprintf(stderr, "clouds-bench: %s mobility --apply failed\n", cli);
     return -1;
