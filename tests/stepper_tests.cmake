@@ -4,6 +4,9 @@ hf_add_unit_test(jacobian test_jacobian.c)
 hf_add_unit_test(stiff test_stiff.c)
 # The stepper's cell-list pair searches against the all-pairs loops.
 hf_add_unit_test(pair_search test_pair_search.c)
+# The step error's domain margins (gaps, bond windows), and a squeezed
+# lubrication gap's local error against a tight reference.
+hf_add_unit_test(domain_margin test_domain_margin.c)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_stability.c)
   hf_add_unit_test(stability test_stability.c LABELS stability)
 endif()

@@ -275,10 +275,13 @@ static void test_grazing(void **state) {
     assert_int_equal(graze(0.0, 0.002, &rows, &t, &bi, &bj, &gap), HF_STOP_TEND);
     assert_true(rows.t_first > 0.0);
     assert_int_equal(graze(rows.floor, 10.0, NULL, &t, &bi, &bj, &gap), HF_STOP_GAP_FLOOR);
-    print_message("  floor %.10f: stop at t = %.6f (first row below at %.3f), gap %.12f, beads %zu %zu\n",
+    print_message("  floor %.17g: stop at t = %.6f (first row below at %.3f), gap %.17g, beads %zu %zu\n",
                   rows.floor, t, rows.t_first, gap, bi, bj);
     assert_true(fabs(t - rows.t_first) <= 0.05);
-    assert_true(gap <= rows.floor && gap > rows.floor - 1e-9);
+    /* at the floor to rounding: the dip is located on the squared distance in
+     * Bernstein form, the gap then measured from the interpolated state (a
+     * few ulps apart) */
+    assert_true(gap <= rows.floor + 1e-14 && gap > rows.floor - 1e-9);
   }
 }
 

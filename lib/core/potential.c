@@ -54,6 +54,30 @@ int hf__bond_law(const hf__potential *p, double l, size_t fib, size_t n, double 
   return HF_OK;
 }
 
+double hf__bond_margin_ratio(const hf_system *sys, const double *e, const double *y0, const double *y1, double frac) {
+  double worst = 0.0;
+  for (size_t k = 0; k < sys->npot; k++) {
+    const hf__potential *p = &sys->pot[k];
+    if (p->kind != HF__POT_FENE || hf__potential_is_inert(p)) continue;
+    const double l0 = p->p[1], delta = p->p[2];
+    size_t f0, f1;
+    hf__potential_fibers(p, sys, &f0, &f1);
+    for (size_t fib = f0; fib < f1; fib++)
+      for (size_t n = sys->fiber_off[fib]; n + 1 < sys->fiber_off[fib + 1]; n++) {
+        double b0[3], b1[3], de[3];
+        sub3(y0 + 3 * (n + 1), y0 + 3 * n, b0);
+        sub3(y1 + 3 * (n + 1), y1 + 3 * n, b1);
+        sub3(e + 3 * (n + 1), e + 3 * n, de);
+        const double l1 = sqrt(dot3(b1, b1));
+        const double m = fmin(delta - fabs(sqrt(dot3(b0, b0)) - l0), delta - fabs(l1 - l0));
+        if (!(m > 0.0 && l1 > 0.0)) continue; /* outside: the forces refuse the state */
+        const double r = fabs(dot3(de, b1)) / (l1 * frac * m);
+        if (r > worst) worst = r;
+      }
+  }
+  return worst;
+}
+
 /* Stretching of every bond of the potential's fibers: FENE-like or harmonic. */
 static int eval_bonds(const hf__potential *p, const hf_system *sys, const double *x, double *f,
                       double *U, hf__error *err) {

@@ -204,8 +204,26 @@ int hf__end_dip_search(hf_stepper *st, double D, hf__pairs *pairs, double *theta
 /* Statuses after which a trial step may be retried with a smaller step. */
 int hf__is_recoverable(int status);
 
-/* Scaled RMS norm of e against tolerances at states y0, y1. */
-double hf__error_norm(const hf_stepper *st, const double *e, const double *y0, const double *y1);
+/* The error of a trial step from its estimate e (states y0 -> y1): the
+ * larger of the scaled RMS norm against rtol and atol and the domain
+ * margins, i.e. the estimate's share of a fraction HF__DOMAIN_FRAC of each
+ * close non-bonded pair's surface gap (hf__gap_margin_ratio) and of each
+ * FENE bond's distance to its window's edge (hf__bond_margin_ratio). Near a
+ * contact or a bond's limit an RMS over 3M coordinates scaled by |y| allows
+ * errors larger than the gap itself; the margins make the controller shrink
+ * the step before a stage crosses them, where the evaluator or the bond
+ * would refuse it (docs/steppers.md "Domain margins"). HF_OK or the pair
+ * search's failure. */
+int hf__step_error(hf_stepper *st, const double *e, const double *y0, const double *y1, double *err);
+#define HF__DOMAIN_FRAC 0.25
+/* Non-bonded pairs with a surface gap below this many diameters at y1 are
+ * watched (an error estimate reaching a quarter of a diameter is rejected by
+ * the RMS norm at any tolerance the library accepts). */
+#define HF__DOMAIN_WATCH 1.0
+/* The largest of |(e_i - e_j) . n| / (frac gap) over non-bonded bead pairs
+ * with a positive surface gap below HF__DOMAIN_WATCH diameters at y1, n the
+ * unit vector between their centres; 0 if none. Cell lists (st->pairs). */
+int hf__gap_margin_ratio(hf_stepper *st, const double *e, const double *y1, double frac, double *ratio);
 
 extern const hf__stepper_ops hf__euler_ops, hf__rk4_ops, hf__dopri5_ops, hf__ros34pw2_ops;
 

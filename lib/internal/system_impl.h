@@ -69,6 +69,14 @@ const double *hf__system_absolute(const hf_system *sys, const double *y, const d
 int hf__potential_eval(const hf__potential *p, const hf_system *sys, const double *x,
                        double *f, double *U, hf__error *err);
 
+/* Domain margin of a step for its error control: the largest over the bonds
+ * of finite-extension (FENE) potentials of |(e_{n+1} - e_n) . b| / (frac m),
+ * b the bond's unit vector at y1, m = delta - |l - l0| the smaller distance
+ * of its length to the window's edge at y0 and y1, e the step's error
+ * estimate; 0 without such bonds. Above 1: the estimated error could carry a
+ * bond a fraction frac of the way out of its window. */
+double hf__bond_margin_ratio(const hf_system *sys, const double *e, const double *y0, const double *y1, double frac);
+
 /* Total forces at positions y (+ origin, if origin != NULL: the user callback
  * sees y + origin, computed into xabs[3M]; built-in potentials see y, since
  * they depend on differences only). */

@@ -69,8 +69,7 @@ static int dopri5_trial(hf_stepper *st, double t, const double *y, double h, dou
     for (int j = 0; j < 6; j++) e += dp_e[j] * k[j][i];
     st->ytmp[i] = h * e;
   }
-  *err = hf__error_norm(st, st->ytmp, y, ynew);
-  return HF_OK;
+  return hf__step_error(st, st->ytmp, y, ynew, err);
 }
 
 /* Dormand & Prince's continuous extension of order 4 (Hairer, Norsett & Wanner

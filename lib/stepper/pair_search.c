@@ -197,3 +197,28 @@ int hf__end_dip_search(hf_stepper *st, double D, hf__pairs *pairs, double *theta
   ends_free(&E);
   return rc;
 }
+
+int hf__gap_margin_ratio(hf_stepper *st, const double *e, const double *y1, double frac, double *ratio) {
+  const hf_system *sys = st->sys;
+  const double dia = 2.0 * sys->radius, lim = (dia + HF__DOMAIN_WATCH * dia) * CUTOFF_MARGIN;
+  *ratio = 0.0;
+  if (sys->nbeads < 2 || !(dia > 0.0)) return HF_OK;
+  const int rc = hf__cell_pairs(sys->nbeads, y1, lim, &st->pairs);
+  if (rc != HF_OK) return rc == HF_EINVAL ? HF_EDOMAIN : rc;
+  double worst = 0.0;
+  for (size_t k = 0; k < st->pairs.n; k++) {
+    const size_t i = st->pairs.i[k], j = st->pairs.j[k];
+    if (bonded(sys, i, j)) continue; /* the bond's window is the bond margin's */
+    double r[3], de[3];
+    for (int a = 0; a < 3; a++) {
+      r[a] = y1[3 * i + a] - y1[3 * j + a];
+      de[a] = e[3 * i + a] - e[3 * j + a];
+    }
+    const double d = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]), gap = d - dia;
+    if (!(gap > 0.0)) continue; /* touching or overlapping: the evaluator's domain, not a margin */
+    const double q = fabs(r[0] * de[0] + r[1] * de[1] + r[2] * de[2]) / (d * frac * gap);
+    if (q > worst) worst = q;
+  }
+  *ratio = worst;
+  return HF_OK;
+}

@@ -315,8 +315,7 @@ static int ros_trial(hf_stepper *st, double t, const double *y, double h, double
    * A domain check, not a right-hand side: not counted in nforce. */
   rc = hf__system_forces_at(st->sys, t + h, ynew, st->origin, st->xscratch, st->force);
   if (rc != HF_OK) return hf__propagate(&st->err, &st->sys->err);
-  *err = hf__error_norm(st, g, y, ynew);
-  return HF_OK;
+  return hf__step_error(st, g, y, ynew, err);
 }
 
 /* No continuous extension of its own (none is published with the method): the

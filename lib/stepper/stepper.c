@@ -306,7 +306,7 @@ int hf__stepper_rhs(hf_stepper *st, double t, const double *y, double *dydt) {
   return HF_OK;
 }
 
-double hf__error_norm(const hf_stepper *st, const double *e, const double *y0, const double *y1) {
+int hf__step_error(hf_stepper *st, const double *e, const double *y0, const double *y1, double *err) {
   double s = 0.0;
   for (size_t i = 0; i < st->n3; i++) {
     const double sc = st->atol + st->rtol * fmax(fabs(y0[i]), fabs(y1[i]));
@@ -314,7 +314,13 @@ double hf__error_norm(const hf_stepper *st, const double *e, const double *y0, c
     s += q * q;
   }
   const double r = sqrt(s / (double)st->n3);
-  return isfinite(r) ? r : INFINITY;
+  *err = INFINITY;
+  if (!isfinite(r)) return HF_OK;
+  double gap = 0.0;
+  const int rc = hf__gap_margin_ratio(st, e, y1, HF__DOMAIN_FRAC, &gap);
+  if (rc != HF_OK) return hf__fail(&st->err, rc, "the domain margin's pair search failed");
+  *err = fmax(r, fmax(gap, hf__bond_margin_ratio(st->sys, e, y0, y1, HF__DOMAIN_FRAC)));
+  return HF_OK;
 }
 
 /* Publish origin + y as the system's positions (and remember what was
