@@ -68,6 +68,8 @@ struct hf__mf {
   /* clusters: beads cl_bead[cl_start[c] .. cl_start[c+1]) */
   size_t ncl;
   size_t *cl_start, *cl_bead, *bead_cl;
+  /* lubrication pairs inside cluster c: li/lj/ld index cl_lub[cl_lub_start[c] .. cl_lub_start[c+1]) */
+  size_t *cl_lub_start, *cl_lub, cl_lub_start_cap, cl_lub_cap;
   double *fac;                       /* Cholesky factors, concatenated */
   size_t *foff, *zoff;               /* per cluster offsets into fac and piv */
   size_t fac_cap;
@@ -114,6 +116,7 @@ static int store_pairs(hf__mf *mf);
 static int plan_far(hf__mf *mf);
 static int near_rows(hf__mf *mf);
 static double far_tolerance(const hf__mf *mf);
+static int grow_z(size_t **p, size_t *cap, size_t want);
 static int far_order(double tol, double theta);
 
 static int fail(hf__mf *mf, int st, const char *what) {
@@ -191,6 +194,8 @@ void hf__mf_destroy(hf__mf *mf) {
   free(mf->cl_start);
   free(mf->cl_bead);
   free(mf->bead_cl);
+  free(mf->cl_lub_start);
+  free(mf->cl_lub);
   free(mf->fac);
   free(mf->foff);
   free(mf->zoff);
@@ -704,9 +709,8 @@ static int cluster_galerkin(hf__mf *mf, size_t c, double *A) {
 static void cluster_delta(const hf__mf *mf, size_t c, double *Dl) {
   const size_t *bead = mf->cl_bead + mf->cl_start[c], k = mf->cl_start[c + 1] - mf->cl_start[c], N6 = 6 * k;
   memset(Dl, 0, N6 * N6 * sizeof *Dl);
-  for (size_t q = 0; q < mf->nlub; ++q) {
-    const size_t i = mf->li[q], j = mf->lj[q];
-    if (mf->bead_cl[i] != c || mf->bead_cl[j] != c) continue;
+  for (size_t u = mf->cl_lub_start[c]; u < mf->cl_lub_start[c + 1]; ++u) {
+    const size_t q = mf->cl_lub[u], i = mf->li[q], j = mf->lj[q];
     size_t loc[2] = {0, 0};
     for (size_t a = 0; a < k; ++a) {
       if (bead[a] == i) loc[0] = 6 * a;
@@ -774,6 +778,19 @@ static int factor_clusters(hf__mf *mf) {
     if (!p) return fail(mf, HF_ENOMEM, "out of memory for the preconditioner");
     mf->piv = p;
     mf->piv_cap = piv;
+  }
+  if (lub) { /* each cluster's own lubrication pairs, in pair order (counting sort: O(pairs), not O(clusters x pairs)) */
+    if (grow_z(&mf->cl_lub_start, &mf->cl_lub_start_cap, mf->ncl + 1) || grow_z(&mf->cl_lub, &mf->cl_lub_cap, mf->nlub))
+      return fail(mf, HF_ENOMEM, "out of memory for the preconditioner");
+    size_t *start = mf->cl_lub_start;
+    memset(start, 0, (mf->ncl + 1) * sizeof *start);
+    for (size_t q = 0; q < mf->nlub; ++q)
+      if (mf->bead_cl[mf->li[q]] == mf->bead_cl[mf->lj[q]]) start[mf->bead_cl[mf->li[q]] + 1]++;
+    for (size_t c = 0; c < mf->ncl; ++c) start[c + 1] += start[c];
+    for (size_t q = 0; q < mf->nlub; ++q) /* start[c] runs ahead as the fill pointer ... */
+      if (mf->bead_cl[mf->li[q]] == mf->bead_cl[mf->lj[q]]) mf->cl_lub[start[mf->bead_cl[mf->li[q]]]++] = q;
+    for (size_t c = mf->ncl; c > 0; --c) start[c] = start[c - 1]; /* ... and is put back */
+    start[0] = 0;
   }
   double *A = mf->fac + total, *Dl = A + kmax * NL * kmax * NL;
   for (size_t c = 0; c < mf->ncl; ++c) {
