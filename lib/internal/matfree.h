@@ -73,7 +73,7 @@ enum { HF__MF_FAR_AUTO = 0, HF__MF_FAR_EXACT = 1, HF__MF_FAR_FMM = 2 };
  * of the product's). */
 #define HF__MF_FMM_THETA 0.5
 #define HF__MF_FMM_LEAF 6
-#define HF__MF_FMM_C 0.15 /* measured up to 0.072 (leaves of 6 and 8) */
+#define HF__MF_FMM_C 0.072 /* the largest measured (leaves of 8); up to 0.05 at leaves of 6 */
 #define HF__MF_FMM_PMAX 30
 #define HF__MF_FAR_PER_SOLVER 50.0
 /* Relaxed GMRES: iteration j's product may carry a far-field error of

@@ -929,9 +929,10 @@ static double far_tolerance(const hf__mf *mf) { return mf->far_tol > 0.0 ? mf->f
  * HF__MF_FMM_C theta^(p + 1) <= tol. The Galerkin product's measured
  * relative error on clouds of fibers follows C theta^(p + 1) with C up to
  * 0.05 at theta = 0.5 and the leaves of HF__MF_FMM_LEAF (0.072 at leaves of
- * 8; docs/matrix-free.md "One tolerance"), so the bound holds with a margin
- * of 2 or more; -1 if it needs more than HF__MF_FMM_PMAX (then every pair is
- * applied exactly). */
+ * 8; docs/matrix-free.md "One tolerance"): HF__MF_FMM_C is the largest
+ * measured, so the bound holds on every cloud measured, and the velocities'
+ * error is a tenth of the product's or less (measured: a twentieth); -1 if
+ * it needs more than HF__MF_FMM_PMAX (then every pair is applied exactly). */
 static int far_order(double tol, double theta) {
   const double p = ceil(log(tol / HF__MF_FMM_C) / log(theta)) - 1.0;
   return p < 0.0 ? 0 : (p > HF__MF_FMM_PMAX ? -1 : (int)p);
