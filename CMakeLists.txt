@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.18)
-project(hydrofiber VERSION 0.3.1 LANGUAGES C
+project(hydrofiber VERSION 0.3.2 LANGUAGES C
         DESCRIPTION "Elastic fibers settling in Stokes flow with precise hydrodynamic interactions")
 
 include(GNUInstallDirs)
