@@ -210,15 +210,17 @@ int hf__is_recoverable(int status);
  * close non-bonded pair's surface gap (hf__gap_margin_ratio) and of each
  * FENE bond's distance to its window's edge (hf__bond_margin_ratio). Near a
  * contact or a bond's limit an RMS over 3M coordinates scaled by |y| allows
- * errors larger than the gap itself; the margins make the controller shrink
- * the step before a stage crosses them, where the evaluator or the bond
- * would refuse it (docs/steppers.md "Domain margins"). HF_OK or the pair
+ * errors larger than the gap itself; the margins bound the error of the
+ * step's result there (not of its stages, which may still cross a contact
+ * and be refused: docs/steppers.md "Domain margins"). HF_OK or the pair
  * search's failure. */
 int hf__step_error(hf_stepper *st, const double *e, const double *y0, const double *y1, double *err);
 #define HF__DOMAIN_FRAC 0.25
 /* Non-bonded pairs with a surface gap below this many diameters at y1 are
- * watched (an error estimate reaching a quarter of a diameter is rejected by
- * the RMS norm at any tolerance the library accepts). */
+ * watched. A pair farther apart exceeds its margin only with an error of a
+ * quarter diameter or more, which the RMS norm rejects by itself unless the
+ * tolerance is loose (at 1 024 beads in a cloud of radius 20 d: rtol above
+ * about 2e-4). */
 #define HF__DOMAIN_WATCH 1.0
 /* The largest of |(e_i - e_j) . n| / (frac gap) over non-bonded bead pairs
  * with a positive surface gap below HF__DOMAIN_WATCH diameters at y1, n the

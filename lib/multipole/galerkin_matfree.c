@@ -784,11 +784,12 @@ static int factor_clusters(hf__mf *mf) {
       return fail(mf, HF_ENOMEM, "out of memory for the preconditioner");
     size_t *start = mf->cl_lub_start;
     memset(start, 0, (mf->ncl + 1) * sizeof *start);
+    const size_t *cl = mf->bead_cl;
     for (size_t q = 0; q < mf->nlub; ++q)
-      if (mf->bead_cl[mf->li[q]] == mf->bead_cl[mf->lj[q]]) start[mf->bead_cl[mf->li[q]] + 1]++;
+      if (cl[mf->li[q]] == cl[mf->lj[q]]) start[cl[mf->li[q]] + 1]++;
     for (size_t c = 0; c < mf->ncl; ++c) start[c + 1] += start[c];
     for (size_t q = 0; q < mf->nlub; ++q) /* start[c] runs ahead as the fill pointer ... */
-      if (mf->bead_cl[mf->li[q]] == mf->bead_cl[mf->lj[q]]) mf->cl_lub[start[mf->bead_cl[mf->li[q]]]++] = q;
+      if (cl[mf->li[q]] == cl[mf->lj[q]]) mf->cl_lub[start[cl[mf->li[q]]]++] = q;
     for (size_t c = mf->ncl; c > 0; --c) start[c] = start[c - 1]; /* ... and is put back */
     start[0] = 0;
   }

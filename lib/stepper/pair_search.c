@@ -9,6 +9,7 @@
 #include "internal/cells.h"
 #include "internal/stepper_impl.h"
 #include "internal/system_impl.h"
+#include "internal/vec3.h"
 
 /* Widening of a cut-off, against rounding in the cell search's distances. */
 #define CUTOFF_MARGIN (1.0 + 1e-9)
@@ -210,13 +211,11 @@ int hf__gap_margin_ratio(hf_stepper *st, const double *e, const double *y1, doub
     const size_t i = st->pairs.i[k], j = st->pairs.j[k];
     if (bonded(sys, i, j)) continue; /* the bond's window is the bond margin's */
     double r[3], de[3];
-    for (int a = 0; a < 3; a++) {
-      r[a] = y1[3 * i + a] - y1[3 * j + a];
-      de[a] = e[3 * i + a] - e[3 * j + a];
-    }
-    const double d = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]), gap = d - dia;
+    sub3(y1 + 3 * i, y1 + 3 * j, r);
+    sub3(e + 3 * i, e + 3 * j, de);
+    const double d = sqrt(dot3(r, r)), gap = d - dia;
     if (!(gap > 0.0)) continue; /* touching or overlapping: the evaluator's domain, not a margin */
-    const double q = fabs(r[0] * de[0] + r[1] * de[1] + r[2] * de[2]) / (d * frac * gap);
+    const double q = fabs(dot3(r, de)) / (d * frac * gap);
     if (q > worst) worst = q;
   }
   *ratio = worst;
